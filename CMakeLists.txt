@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(quadmotion VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(QUADMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(QUADMOTION_BUILD_BENCH "Build the Google Benchmark binaries" ON)
+option(QUADMOTION_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(QUADMOTION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(QUADMOTION_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SQLite3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(Threads REQUIRED)
+
+# Path of the shared real data beside the checkout (tests skip when it is absent).
+set(QUADMOTION_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Shared real data folder")
+
+# ---- the core library: one target, sources listed per module ----
+add_library(quadmotion)
+add_library(quadmotion::quadmotion ALIAS quadmotion)
+target_include_directories(quadmotion PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(quadmotion
+  PUBLIC Eigen3::Eigen
+  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt nanoflann::nanoflann Threads::Threads)
+target_compile_options(quadmotion PRIVATE -Wall -Wextra)
+
+foreach(module core util io prepare db features index retrieval recognition reconstruction video synth report)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
+  endif()
+endforeach()
+
+# ---- the CLI ----
+add_subdirectory(apps/quadmotion)
+
+if(QUADMOTION_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(QUADMOTION_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(QUADMOTION_BUILD_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

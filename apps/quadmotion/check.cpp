@@ -1,0 +1,6 @@
+// `quadmotion check`: placeholder registration until the data-layer work lands.
+#include "commands.hpp"
+
+namespace quadmotion::cli {
+void add_check_command(CLI::App& app) { (void)app; }
+}  // namespace quadmotion::cli

@@ -1,0 +1,14 @@
+// The quadmotion CLI: one file per subcommand, each registering itself on the app. The
+// subcommands only parse options, call the library and print; no algorithms live here.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace quadmotion::cli {
+
+// Each add_*_command adds one subcommand (and its callback) to `app`.
+void add_info_command(CLI::App& app);
+void add_check_command(CLI::App& app);
+void add_db_command(CLI::App& app);
+
+}  // namespace quadmotion::cli

@@ -1,0 +1,28 @@
+// quadmotion command-line front end. Errors from the library are printed as one line on
+// stderr and give exit code 1; usage errors give CLI11's message and exit code 2.
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+#include "quadmotion/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"quadmotion: search, classify and reconstruct quadruped motion capture"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "quadmotion 0.1.0");
+  quadmotion::cli::add_info_command(app);
+  quadmotion::cli::add_check_command(app);
+  quadmotion::cli::add_db_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  } catch (const quadmotion::Error& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadmotion: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,79 @@
+// Readers and writers of motion files. Every reader validates its input once, converts to
+// the library's convention (millimetres, Z up, NaN = missing) and throws FormatError naming
+// the file, the place and what was expected versus found. Recoverable oddities (a truncated
+// data section, a cut-short last text row) are reported through `Warnings` and reading goes on.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quadmotion/motion.hpp"
+
+namespace quadmotion::io {
+
+using Warnings = std::vector<std::string>;
+
+enum class Format { kAuto, kC3d, kBvh, kTrc, kCsv, kDogJoints, kDlc, kCsv2d };
+
+// Format name as used on the command line: "c3d", "bvh", "trc", "csv", "dog-joints", "dlc", "csv2d".
+std::string format_name(Format f);
+// Parses a format name (also "auto"); throws InvalidArgument on an unknown name.
+Format parse_format(const std::string& name);
+// Detects the format from the extension and, where ambiguous, the first bytes or lines.
+Format detect_format(const std::filesystem::path& path);
+
+// Axis that is "up" in a source file; readers rotate it to +Z.
+enum class UpAxis { kX, kY, kZ };
+
+struct ReadOptions {
+  Format format = Format::kAuto;
+  // Frame rate to use when the file does not give one (CSV without a Time column), or to
+  // override it; 0 = take it from the file.
+  double fps = 0.0;
+  // BVH/dog-joints: length unit of the file in millimetres (1000 = metres, 10 = cm,
+  // 0 = the format's default: metres for the dog files; for BVH metres unless the file looks
+  // like CMU data, whose unit is 0.056444 m).
+  double unit_mm = 0.0;
+  // Up axis of the source; default per format (BVH and dog joints: Y; others: Z).
+  std::optional<UpAxis> up;
+};
+
+// Reads any supported 3D motion file (C3D, BVH, TRC, marker CSV, dog joint text).
+Motion read_motion(const std::filesystem::path& path, const ReadOptions& options = {},
+                   Warnings* warnings = nullptr);
+
+Motion read_c3d(const std::filesystem::path& path, Warnings* warnings = nullptr);
+Motion read_bvh(const std::filesystem::path& path, const ReadOptions& options = {},
+                Warnings* warnings = nullptr);
+Motion read_trc(const std::filesystem::path& path, Warnings* warnings = nullptr);
+// Marker CSV: columns <Name>X,<Name>Y,<Name>Z, optional "Frame" and "Time" columns (the
+// VHDC layout). fps from the Time column, else from options.fps, else an error.
+Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& options = {},
+                       Warnings* warnings = nullptr);
+// MANN dog joint positions: 27 joints x 3 per line, metres, Y up, 60 fps.
+Motion read_dog_joints(const std::filesystem::path& path, const ReadOptions& options = {},
+                       Warnings* warnings = nullptr);
+
+void write_c3d(const Motion& motion, const std::filesystem::path& path);  // Intel float
+void write_trc(const Motion& motion, const std::filesystem::path& path);
+void write_marker_csv(const Motion& motion, const std::filesystem::path& path);
+// Writes by extension (.c3d, .trc, .csv).
+void write_motion(const Motion& motion, const std::filesystem::path& path);
+
+struct Read2DOptions {
+  Format format = Format::kAuto;  // kDlc or kCsv2d
+  double likelihood_threshold = 0.0;  // DLC predictions below it become missing
+  double fps = 0.0;
+};
+
+// DeepLabCut CSV (labelled layout: three index columns and x, y; prediction layout: one
+// index column and x, y, likelihood) or a generic 2D CSV (<Name>_x,<Name>_y or <Name>X,<Name>Y
+// columns, optional Frame/Time). Empty cells become missing.
+Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options = {},
+                     Warnings* warnings = nullptr);
+// Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion").
+void write_dlc_csv(const Track2D& track, const std::filesystem::path& path);
+
+}  // namespace quadmotion::io
