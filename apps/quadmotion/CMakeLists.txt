@@ -2,7 +2,12 @@ add_executable(quadmotion_cli
   main.cpp
   info.cpp
   check.cpp
-  db.cpp)
+  db.cpp
+  synth.cpp
+  demo.cpp
+  search.cpp
+  cycles.cpp
+  eval.cpp)
 set_target_properties(quadmotion_cli PROPERTIES OUTPUT_NAME quadmotion RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(quadmotion_cli PRIVATE quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(quadmotion_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,4 +1,4 @@
-// `quadmotion check`: placeholder registration until the data-layer work lands.
+// PLACEHOLDER: `quadmotion check` registration until the data-layer work lands.
 #include "commands.hpp"
 
 namespace quadmotion::cli {

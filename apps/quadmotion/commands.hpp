@@ -10,5 +10,10 @@ namespace quadmotion::cli {
 void add_info_command(CLI::App& app);
 void add_check_command(CLI::App& app);
 void add_db_command(CLI::App& app);
+void add_synth_command(CLI::App& app);
+void add_demo_command(CLI::App& app);
+void add_search_command(CLI::App& app);
+void add_cycles_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
 
 }  // namespace quadmotion::cli

@@ -1,4 +1,4 @@
-// `quadmotion db`: placeholder registration until the data-layer work lands.
+// PLACEHOLDER: `quadmotion db` registration until the data-layer work lands.
 #include "commands.hpp"
 
 namespace quadmotion::cli {

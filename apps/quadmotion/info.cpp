@@ -1,4 +1,4 @@
-// `quadmotion info`: placeholder registration until the data-layer work lands.
+// PLACEHOLDER: `quadmotion info` registration until the data-layer work lands.
 #include "commands.hpp"
 
 namespace quadmotion::cli {

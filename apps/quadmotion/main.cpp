@@ -13,6 +13,11 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_info_command(app);
   quadmotion::cli::add_check_command(app);
   quadmotion::cli::add_db_command(app);
+  quadmotion::cli::add_synth_command(app);
+  quadmotion::cli::add_demo_command(app);
+  quadmotion::cli::add_search_command(app);
+  quadmotion::cli::add_cycles_command(app);
+  quadmotion::cli::add_eval_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
