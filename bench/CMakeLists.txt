@@ -9,8 +9,7 @@ function(quadmotion_bench name)
   target_compile_definitions(${name} PRIVATE QUADMOTION_SHARED_DATA="${QUADMOTION_SHARED_DATA}")
 endfunction()
 
-# Each benchmark's own file adds itself below (one include per bench_*.cmake).
-file(GLOB QUADMOTION_BENCH_FRAGMENTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
-foreach(fragment ${QUADMOTION_BENCH_FRAGMENTS})
-  include(${fragment})
-endforeach()
+# One fragment per benchmark binary (it finds its peers' packages and calls quadmotion_bench).
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_synth.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_index.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_lng.cmake OPTIONAL)
