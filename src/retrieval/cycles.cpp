@@ -1,0 +1,1 @@
+// PLACEHOLDER: empty until the retrieval work lands.

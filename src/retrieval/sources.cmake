@@ -1,0 +1,4 @@
+target_sources(quadmotion PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/lng.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/cycles.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/evaluation.cpp)
