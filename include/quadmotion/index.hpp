@@ -1,0 +1,91 @@
+// Exact Euclidean k-nearest-neighbour search over row-major float32 data (the paper's
+// pose kNN, section 4.2). The index works on the caller's data in place (it keeps a
+// pointer, never a copy): the data must outlive the index and must not change. Two
+// methods give identical answers: a kd-tree (nanoflann) and a brute-force scan, which is
+// faster for small databases; IndexMethod::kAuto chooses by the number of rows.
+//
+// Results are sorted by (distance, row): equal distances come out in row order, and when
+// several rows tie for the k-th place the smaller rows are kept, so an answer never depends
+// on the method or the tree layout. Distances are Euclidean (not squared), in the feature
+// units. Searches are const and thread-safe; building is not.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace quadmotion::index {
+
+struct Neighbour {
+  int64_t row = 0;
+  float distance = 0.0f;  // Euclidean, not squared
+};
+
+enum class IndexMethod { kAuto, kKdTree, kBruteForce };
+
+struct IndexOptions {
+  IndexMethod method = IndexMethod::kAuto;
+  int leaf_size = 16;  // kd-tree: maximum points per leaf (nanoflann's leaf_max_size)
+  // kAuto uses the brute-force scan up to this many rows, the kd-tree above.
+  int64_t brute_force_max_rows = 4096;
+  bool IsValid(std::string* error) const;
+};
+
+// Rows a search must skip: sorted, disjoint half-open ranges [first, last). Used to keep a
+// query's own trial (session, subject) out of its answers without spending k on it.
+struct RowRanges {
+  std::vector<std::pair<int64_t, int64_t>> ranges;
+  bool empty() const { return ranges.empty(); }
+  bool contains(int64_t row) const;
+  // Adds [first, last) and keeps the ranges sorted and merged.
+  void add(int64_t first, int64_t last);
+};
+
+// Squared Euclidean distance accumulated in dimension order in float; the kd-tree and the
+// brute-force scan both use exactly this function, so they agree bit for bit.
+float squared_distance(const float* a, const float* b, int dim);
+
+// The obvious reference: every row's distance, sorted by (distance, row), first min(k, rows).
+std::vector<Neighbour> brute_force_knn(const float* data, int64_t rows, int dim, const float* query, int k,
+                                       const RowRanges* excluded = nullptr);
+
+class KnnIndex {
+ public:
+  KnnIndex();
+  // Builds over `rows` rows of `dim` floats at `data` (kept by pointer). rows may be 0.
+  // Throws InvalidArgument for dim < 1, rows < 0 or invalid options.
+  KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions& options = {});
+  KnnIndex(KnnIndex&&) noexcept;
+  KnnIndex& operator=(KnnIndex&&) noexcept;
+  ~KnnIndex();
+
+  int64_t rows() const { return rows_; }
+  int dim() const { return dim_; }
+  // The method in use (kAuto resolved).
+  IndexMethod method() const { return method_; }
+  // Bytes held by the index beyond the data it points to.
+  size_t memory_bytes() const;
+
+  // The min(k, rows - excluded) nearest rows to query[0..dim), sorted by (distance, row).
+  // k must be >= 1 (InvalidArgument otherwise).
+  std::vector<Neighbour> knn(const float* query, int k, const RowRanges* excluded = nullptr) const;
+  // Same, into `out` (reused storage: no allocation once it has grown).
+  void knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded = nullptr) const;
+  // `n` queries of dim floats each (row-major); result i belongs to query i.
+  std::vector<std::vector<Neighbour>> knn_batch(const float* queries, int64_t n, int k,
+                                                const RowRanges* excluded = nullptr) const;
+
+ private:
+  struct Tree;
+  const float* data_ = nullptr;
+  int64_t rows_ = 0;
+  int dim_ = 0;
+  IndexMethod method_ = IndexMethod::kBruteForce;
+  IndexOptions options_;
+  std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace quadmotion::index
