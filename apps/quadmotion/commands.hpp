@@ -15,5 +15,8 @@ void add_demo_command(CLI::App& app);
 void add_search_command(CLI::App& app);
 void add_cycles_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_recognize_command(CLI::App& app);
+// Subcommands of `eval` (called by add_eval_command on the `eval` parent).
+void add_eval_recognition_command(CLI::App& eval);
 
 }  // namespace quadmotion::cli
