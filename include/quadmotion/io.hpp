@@ -4,9 +4,13 @@
 // data section, a cut-short last text row) are reported through `Warnings` and reading goes on.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "quadmotion/motion.hpp"
@@ -45,8 +49,39 @@ Motion read_motion(const std::filesystem::path& path, const ReadOptions& options
                    Warnings* warnings = nullptr);
 
 Motion read_c3d(const std::filesystem::path& path, Warnings* warnings = nullptr);
+// The same from bytes in memory (used by read_c3d, the fuzzer and the mutation test); `name`
+// stands for the file in messages, meta.source and (its stem) meta.name.
+Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name,
+                      Warnings* warnings = nullptr);
+
+// Header and parameter facts of a C3D file, as read_c3d interprets them (see
+// docs/formats-c3d.md). Frame numbers are the file's own (1-based in most files).
+struct C3dInfo {
+  std::string processor;        // "intel", "dec" or "mips"
+  bool float_storage = false;   // POINT:SCALE < 0
+  double scale = 0.0;           // POINT:SCALE (header word 7 when the parameter is absent)
+  int points = 0;               // 3D points per frame (header word 2)
+  int analog_per_frame = 0;     // analog samples per 3D frame, all channels together
+  int analog_channels = 0;      // ANALOG:USED
+  double rate = 0.0;            // POINT:RATE, Hz
+  double analog_rate = 0.0;     // ANALOG:RATE, Hz (0 when absent)
+  std::string units;            // POINT:UNITS as written, trimmed
+  double unit_mm = 1.0;         // millimetres per unit of the file
+  int64_t first_frame = 1;      // number of the first frame stored
+  int64_t frames_declared = 0;  // frame count the header/parameters promise
+  int64_t frames = 0;           // whole frames the data section holds (what read_c3d returns)
+  int64_t data_start = 0;       // byte offset of the data section
+  std::vector<std::string> labels;  // point labels as read_c3d names the markers
+};
+// Parses the header and parameter section; does not require point data (an analog-only
+// file gives points = 0). Throws FormatError like read_c3d.
+C3dInfo read_c3d_info(const std::filesystem::path& path, Warnings* warnings = nullptr);
 Motion read_bvh(const std::filesystem::path& path, const ReadOptions& options = {},
                 Warnings* warnings = nullptr);
+// The same from text in memory (for fuzzing and tests); `name` stands in for the file name
+// in error messages and becomes meta.name.
+Motion read_bvh_text(std::string_view text, const std::string& name, const ReadOptions& options = {},
+                     Warnings* warnings = nullptr);
 Motion read_trc(const std::filesystem::path& path, Warnings* warnings = nullptr);
 // Marker CSV: columns <Name>X,<Name>Y,<Name>Z, optional "Frame" and "Time" columns (the
 // VHDC layout). fps from the Time column, else from options.fps, else an error.

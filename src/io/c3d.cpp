@@ -1,7 +1,796 @@
-// PLACEHOLDER: replaced by the real implementation; every function throws until then.
+// C3D reader and writer (https://www.c3d.org, "The C3D File Format User Guide").
+//
+// A C3D file is a 512-byte header block, a parameter section of 512-byte blocks (groups and
+// parameters such as POINT:LABELS) and a data section of frames, each frame holding the 3D
+// points (X, Y, Z, residual word) followed by the analog samples of that frame. Numbers are
+// in the byte order and float format of the processor named in the parameter section:
+// Intel (little-endian IEEE), DEC (little-endian integers, VAX F floats) or MIPS (big-endian
+// IEEE). Points are stored as int16 times POINT:SCALE when the scale is positive, as float32
+// when it is negative.
+//
+// The reader takes the whole file as bytes and every access goes through bounds-checked
+// helpers, so a damaged file gives a FormatError naming the byte offset and never a read
+// out of bounds. Every loop is bounded by the file size: parameter records only move forward
+// and the frame count is capped by the whole frames the data section holds.
+// docs/formats-c3d.md documents which header field or parameter wins when they disagree.
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <unordered_map>
+#include <unordered_set>
+
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
+
 namespace quadmotion::io {
-Motion read_c3d(const std::filesystem::path&, Warnings*) { throw quadmotion::Error("not implemented yet"); }
-void write_c3d(const Motion&, const std::filesystem::path&) { throw quadmotion::Error("not implemented yet"); }
+namespace {
+
+constexpr size_t kBlock = 512;
+constexpr uint8_t kKey = 0x50;  // byte 1 of every C3D header
+constexpr int kIntel = 84, kDec = 85, kMips = 86;
+constexpr size_t kMaxLabelsShown = 5;  // duplicate labels listed in one warning
+
+std::string byte_place(size_t offset) { return "byte " + std::to_string(offset); }
+
+std::string hex_byte(unsigned v) {
+  static const char* kDigits = "0123456789abcdef";
+  return std::string("0x") + kDigits[(v >> 4) & 15] + kDigits[v & 15];
 }
+
+// Converts a VAX F float (as stored by DEC processors) to IEEE. VAX F keeps the 16-bit halves
+// swapped relative to IEEE little-endian and has an exponent bias of 128 with the hidden bit
+// at 0.5, so after swapping the halves the value is the IEEE value divided by 4.
+float dec_to_float(const uint8_t* b) {
+  const uint32_t bits = static_cast<uint32_t>(b[2]) | static_cast<uint32_t>(b[3]) << 8 |
+                        static_cast<uint32_t>(b[0]) << 16 | static_cast<uint32_t>(b[1]) << 24;
+  if ((bits & 0x7f800000u) == 0) return 0.0f;  // exponent 0: zero (or a reserved operand)
+  return std::bit_cast<float>(bits) / 4.0f;
+}
+
+// Bounds-checked view of the file bytes in one processor's number format.
+class Bytes {
+ public:
+  Bytes(std::span<const std::byte> data, const std::string& file) : data_(data), file_(file) {}
+
+  size_t size() const { return data_.size(); }
+  const std::string& file() const { return file_; }
+  void set_processor(int p) { proc_ = p; }
+  int processor() const { return proc_; }
+
+  // Throws unless [offset, offset + n) lies in the file.
+  void require(size_t offset, size_t n, const char* what) const {
+    if (offset > data_.size() || n > data_.size() - offset)
+      throw FormatError(file_, byte_place(offset),
+                        std::string("expected ") + what + " (" + std::to_string(n) +
+                            " bytes), found end of file at byte " + std::to_string(data_.size()));
+  }
+  const uint8_t* ptr(size_t offset) const { return reinterpret_cast<const uint8_t*>(data_.data()) + offset; }
+
+  uint8_t u8(size_t o, const char* what = "a byte") const {
+    require(o, 1, what);
+    return *ptr(o);
+  }
+  int8_t i8(size_t o, const char* what = "a byte") const { return static_cast<int8_t>(u8(o, what)); }
+  uint16_t u16(size_t o, const char* what = "a 16-bit word") const {
+    require(o, 2, what);
+    return u16_unchecked(ptr(o));
+  }
+  int16_t i16(size_t o, const char* what = "a 16-bit word") const {
+    return static_cast<int16_t>(u16(o, what));
+  }
+  float f32(size_t o, const char* what = "a 32-bit float") const {
+    require(o, 4, what);
+    return f32_unchecked(ptr(o));
+  }
+
+  uint16_t u16_unchecked(const uint8_t* p) const {
+    return proc_ == kMips ? static_cast<uint16_t>(p[0] << 8 | p[1]) : static_cast<uint16_t>(p[1] << 8 | p[0]);
+  }
+  float f32_unchecked(const uint8_t* p) const {
+    if (proc_ == kDec) return dec_to_float(p);
+    uint32_t bits;
+    if (proc_ == kMips)
+      bits = static_cast<uint32_t>(p[0]) << 24 | static_cast<uint32_t>(p[1]) << 16 |
+             static_cast<uint32_t>(p[2]) << 8 | p[3];
+    else
+      bits = static_cast<uint32_t>(p[3]) << 24 | static_cast<uint32_t>(p[2]) << 16 |
+             static_cast<uint32_t>(p[1]) << 8 | p[0];
+    return std::bit_cast<float>(bits);
+  }
+
+ private:
+  std::span<const std::byte> data_;
+  const std::string& file_;
+  int proc_ = kIntel;
+};
+
+// One parameter record: type (-1 char, 1 byte, 2 int16, 4 float), dimensions and where its
+// data lies in the file (already checked to lie inside it).
+struct Param {
+  int type = 0;
+  std::vector<int> dims;
+  size_t offset = 0;  // byte offset of the data
+  size_t count = 0;   // number of elements (product of dims, 1 for a scalar)
+  size_t record = 0;  // byte offset of the record, for messages
+};
+
+struct Parameters {
+  std::map<std::string, Param> by_name;  // "GROUP:NAME", upper case
+
+  const Param* find(const std::string& key) const {
+    auto it = by_name.find(key);
+    return it == by_name.end() ? nullptr : &it->second;
+  }
+};
+
+std::string upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string trim(const std::string& s) {
+  size_t b = 0, e = s.size();
+  auto blank = [](char c) { return c == ' ' || c == '\0' || c == '\t' || c == '\r' || c == '\n'; };
+  while (b < e && blank(s[b])) ++b;
+  while (e > b && blank(s[e - 1])) --e;
+  return s.substr(b, e - b);
+}
+
+bool valid_utf8(const std::string& s) {
+  for (size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const size_t n = c < 0x80 ? 0 : (c >> 5) == 6 ? 1 : (c >> 4) == 14 ? 2 : (c >> 3) == 30 ? 3 : 4;
+    if (n == 4 || i + n >= s.size()) return false;  // bad lead byte or cut-short sequence
+    for (size_t k = 1; k <= n; ++k)
+      if ((static_cast<unsigned char>(s[i + k]) >> 6) != 2) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+// Labels are plain bytes in the file; old files use Latin-1, new ones UTF-8. Control bytes
+// become '_' so that names print on one line and serialise to JSON.
+std::string clean_text(const std::string& raw) {
+  std::string s = trim(raw);
+  for (char& c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) c = '_';
+  }
+  if (valid_utf8(s)) return s;
+  std::string out;
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x80) {
+      out += c;
+    } else {
+      out += static_cast<char>(0xc0 | (u >> 6));
+      out += static_cast<char>(0x80 | (u & 0x3f));
+    }
+  }
+  return out;
+}
+
+// Reads the group/parameter records from `start` (first record, after the 4-byte section
+// header) up to `end`. Records only move forward (the next-record offset must be positive),
+// so the loop ends within (end - start) / 4 steps. A record whose data would run past `end`
+// is skipped with a warning: only the few parameters read_c3d needs matter, and the header
+// gives fallbacks for most of them.
+Parameters parse_parameters(const Bytes& in, size_t start, size_t end, Warnings* warnings) {
+  Parameters params;
+  std::map<int, std::string> groups;
+  struct Pending {
+    int group;
+    std::string name;
+    Param p;
+  };
+  std::vector<Pending> pending;
+  size_t o = start;
+  bool warned_skip = false;
+  while (o + 2 <= end) {
+    const int name_len = std::abs(static_cast<int>(in.i8(o)));
+    const int id = in.i8(o + 1);
+    if (name_len == 0) break;  // end of the section
+    const size_t name_at = o + 2;
+    const size_t next_at = name_at + name_len;  // the 16-bit offset to the next record
+    if (next_at + 2 > end) break;
+    std::string name(reinterpret_cast<const char*>(in.ptr(name_at)), name_len);
+    name = upper(trim(name));
+    const int next = in.i16(next_at);
+    if (id < 0) {
+      groups[-id] = name;
+    } else if (id > 0) {
+      // type, number of dimensions, dimensions, data
+      Param p;
+      p.record = o;
+      bool ok = next_at + 4 <= end;
+      if (ok) {
+        p.type = in.i8(next_at + 2);
+        const int ndims = in.u8(next_at + 3);
+        ok = next_at + 4 + ndims <= end && (p.type == -1 || p.type == 1 || p.type == 2 || p.type == 4);
+        if (ok) {
+          size_t count = 1;
+          for (int d = 0; d < ndims && ok; ++d) {
+            const int dim = in.u8(next_at + 4 + d);
+            p.dims.push_back(dim);
+            count *= static_cast<size_t>(dim);
+            ok = count <= end;  // no parameter is larger than the file
+          }
+          p.offset = next_at + 4 + ndims;
+          p.count = count;
+          const size_t bytes = count * static_cast<size_t>(std::abs(p.type));
+          ok = ok && p.offset <= end && bytes <= end - p.offset;
+        }
+      }
+      if (ok) {
+        pending.push_back({id, name, p});
+      } else if (warnings && !warned_skip) {
+        warned_skip = true;
+        warnings->push_back(in.file() + ": " + byte_place(o) + ": parameter " + name + " of group " +
+                            std::to_string(id) +
+                            " has a bad type or runs past the parameter section; ignored");
+      }
+    }
+    if (next <= 0) break;  // last record
+    o = next_at + static_cast<size_t>(next);
+  }
+  for (auto& e : pending) {
+    auto g = groups.find(e.group);
+    if (g == groups.end()) continue;
+    params.by_name.emplace(g->second + ":" + e.name, e.p);
+  }
+  return params;
+}
+
+// Numeric values of a parameter (byte, int16 or float) as doubles; int16 values are read
+// as signed unless `unsigned16` (counts and block numbers are unsigned in practice).
+std::vector<double> numbers(const Bytes& in, const Param* p, bool unsigned16 = false) {
+  std::vector<double> v;
+  if (!p || p->type == -1) return v;
+  v.reserve(p->count);
+  for (size_t i = 0; i < p->count; ++i) {
+    if (p->type == 1)
+      v.push_back(in.u8(p->offset + i));
+    else if (p->type == 2)
+      v.push_back(unsigned16 ? in.u16(p->offset + 2 * i) : in.i16(p->offset + 2 * i));
+    else
+      v.push_back(in.f32(p->offset + 4 * i));
+  }
+  return v;
+}
+
+std::optional<double> first_number(const Bytes& in, const Param* p, bool unsigned16 = false) {
+  if (!p || p->type == -1 || p->count == 0) return std::nullopt;
+  const double v = numbers(in, p, unsigned16).front();
+  if (!std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// Strings of a char parameter: dims [length, count...] give count strings of `length`
+// bytes; one dimension is one string; a scalar is one character.
+std::vector<std::string> strings(const Bytes& in, const Param* p) {
+  std::vector<std::string> out;
+  if (!p || p->type != -1) return out;
+  const size_t len = p->dims.empty() ? 1 : static_cast<size_t>(p->dims[0]);
+  if (len == 0) return out;
+  const size_t n = p->count / len;
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i)
+    out.emplace_back(reinterpret_cast<const char*>(in.ptr(p->offset + i * len)), len);
+  return out;
+}
+
+// Millimetres per unit of POINT:UNITS, or 0 when the name is unknown.
+double unit_to_mm(const std::string& units) {
+  std::string u;
+  for (char c : units) u += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (u == "mm" || u.rfind("milli", 0) == 0) return 1.0;
+  if (u == "cm" || u.rfind("centi", 0) == 0) return 10.0;
+  if (u == "dm" || u.rfind("deci", 0) == 0) return 100.0;
+  if (u == "m" || u.rfind("met", 0) == 0) return 1000.0;  // "meters", "metres", "mete" (cut)
+  if (u == "in" || u == "inch" || u == "inches" || u == "\"") return 25.4;
+  if (u == "ft" || u == "feet" || u == "foot") return 304.8;
+  return 0.0;
+}
+
+// Everything read_c3d needs from the header and parameter section.
+struct Layout {
+  C3dInfo info;
+  size_t frame_bytes = 0;
+  size_t point_bytes = 0;
+};
+
+// `always_labels`: build the label list even when the data section holds no whole frame
+// (read_c3d rejects such files, so it skips the work on damaged headers with 65535 points).
+Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
+  const std::string& file = in.file();
+  auto warn = [&](const std::string& w) {
+    if (warnings) warnings->push_back(file + ": " + w);
+  };
+  if (in.size() < kBlock)
+    throw FormatError(file, "byte 0",
+                      "expected a 512-byte C3D header, found " + std::to_string(in.size()) + " bytes");
+  const unsigned key = in.u8(1);
+  if (key != kKey) throw FormatError(file, "byte 1", "expected the C3D key 0x50, found " + hex_byte(key));
+  const unsigned param_block = in.u8(0);
+  if (param_block < 2)
+    throw FormatError(
+        file, "byte 0",
+        "expected a parameter section block number of at least 2, found " + std::to_string(param_block));
+  const size_t param_start = (param_block - 1) * kBlock;
+  in.require(param_start, 4, "the parameter section header");
+  const int proc = in.u8(param_start + 3);
+  if (proc != kIntel && proc != kDec && proc != kMips)
+    throw FormatError(
+        file, byte_place(param_start + 3),
+        "expected processor type 84 (Intel), 85 (DEC) or 86 (MIPS), found " + std::to_string(proc));
+  in.set_processor(proc);
+
+  Layout L;
+  C3dInfo& info = L.info;
+  info.processor = proc == kIntel ? "intel" : proc == kDec ? "dec" : "mips";
+  const int hdr_points = in.u16(2);
+  const int hdr_analog = in.u16(4);
+  const int64_t hdr_first = in.u16(6);
+  const int64_t hdr_last = in.u16(8);
+  const float hdr_scale = in.f32(12);
+  const unsigned hdr_data_block = in.u16(16);
+  const float hdr_rate = in.f32(20);
+
+  // The parameters end where the data begin (when the data follow them) or at the file end;
+  // the block count in the section header is not trusted (parameterOverflow.c3d).
+  size_t param_end = in.size();
+  if (hdr_data_block >= 2 && (hdr_data_block - 1) * kBlock > param_start)
+    param_end = std::min(param_end, (hdr_data_block - 1) * kBlock);
+  const Parameters P = parse_parameters(in, param_start + 4, param_end, warnings);
+
+  // Points: the header count lays out the data; POINT:USED should agree.
+  info.points = hdr_points;
+  if (auto used = first_number(in, P.find("POINT:USED"), true); used && static_cast<int>(*used) != hdr_points)
+    warn("POINT:USED is " + std::to_string(static_cast<int>(*used)) + " but the header (byte 2) says " +
+         std::to_string(hdr_points) + "; using the header");
+
+  // Scale: POINT:SCALE, else the header; its sign chooses integer or float storage.
+  double scale = hdr_scale;
+  if (auto s = first_number(in, P.find("POINT:SCALE")); s && *s != 0.0) {
+    if (std::isfinite(hdr_scale) && hdr_scale != 0.0f && (*s < 0) != (hdr_scale < 0))
+      warn("POINT:SCALE and the header scale (byte 12) differ in sign; using POINT:SCALE");
+    scale = *s;
+  }
+  if (!std::isfinite(scale) || scale == 0.0) {
+    if (info.points > 0)
+      throw FormatError(file, "byte 12",
+                        "expected a non-zero POINT:SCALE or header scale, found " + std::to_string(scale));
+    scale = -1.0;
+  }
+  info.scale = scale;
+  info.float_storage = scale < 0;
+
+  // Rate: POINT:RATE, else the header.
+  double rate = hdr_rate;
+  if (auto r = first_number(in, P.find("POINT:RATE")); r && *r > 0) rate = *r;
+  if (!std::isfinite(rate) || !(rate > 0) || rate > 1e7)
+    throw FormatError(
+        file, "byte 20",
+        "expected a positive frame rate in POINT:RATE or the header, found " + std::to_string(rate));
+  info.rate = rate;
+
+  // Analog samples per frame: header word 3 (channels x samples per point frame). When that
+  // overflowed 16 bits the parameters give it.
+  info.analog_per_frame = hdr_analog;
+  const auto analog_used = first_number(in, P.find("ANALOG:USED"), true);
+  const auto analog_rate = first_number(in, P.find("ANALOG:RATE"));
+  info.analog_channels = analog_used ? static_cast<int>(*analog_used) : 0;
+  info.analog_rate = analog_rate && *analog_rate > 0 ? *analog_rate : 0.0;
+  if (analog_used && analog_rate && *analog_rate > 0) {
+    const double per = std::round(*analog_rate / rate);
+    const double total = *analog_used * per;
+    if (total > 65535 && total < 1e9 && static_cast<int64_t>(total) % 65536 == hdr_analog) {
+      info.analog_per_frame = static_cast<int>(total);
+      warn(
+          "analog samples per frame overflow the header (byte 4); using ANALOG:USED x ANALOG:RATE / "
+          "POINT:RATE = " +
+          std::to_string(info.analog_per_frame));
+    }
+  }
+
+  // Units.
+  info.unit_mm = 1.0;
+  const auto units = strings(in, P.find("POINT:UNITS"));
+  if (!units.empty()) info.units = clean_text(units.front());
+  if (info.points > 0) {
+    if (info.units.empty()) {
+      warn("no POINT:UNITS; assuming mm");
+    } else if (double f = unit_to_mm(info.units); f > 0) {
+      info.unit_mm = f;
+    } else {
+      warn("unknown POINT:UNITS '" + info.units + "'; assuming mm");
+    }
+  }
+
+  // Data start: header word 9, else POINT:DATA_START.
+  unsigned data_block = hdr_data_block;
+  if (data_block < 2) {
+    if (auto d = first_number(in, P.find("POINT:DATA_START"), true)) data_block = static_cast<unsigned>(*d);
+  }
+  if (data_block < 2 || (data_block - 1) * kBlock > in.size())
+    throw FormatError(file, "byte 16",
+                      "expected a data start block within the file (2.." +
+                          std::to_string(in.size() / kBlock + 1) + "), found " + std::to_string(data_block));
+  info.data_start = static_cast<int64_t>((data_block - 1) * kBlock);
+
+  // Frame layout and count.
+  const size_t word = info.float_storage ? 4 : 2;
+  L.point_bytes = static_cast<size_t>(info.points) * 4 * word;
+  L.frame_bytes = L.point_bytes + static_cast<size_t>(info.analog_per_frame) * word;
+  const size_t data_bytes = in.size() - static_cast<size_t>(info.data_start);
+  const int64_t available = L.frame_bytes > 0 ? static_cast<int64_t>(data_bytes / L.frame_bytes) : 0;
+
+  int64_t n = hdr_last >= hdr_first ? hdr_last - hdr_first + 1 : 0;
+  info.first_frame = hdr_first;
+  int64_t param_n = 0;
+  if (const Param* f = P.find("POINT:FRAMES")) {
+    if (auto v = first_number(in, f, true); v && *v >= 0 && *v < 1e12)
+      param_n = static_cast<int64_t>(std::llround(*v));
+  }
+  int64_t trial_n = 0, trial_first = 0;
+  {
+    const auto s = numbers(in, P.find("TRIAL:ACTUAL_START_FIELD"), true);
+    const auto e = numbers(in, P.find("TRIAL:ACTUAL_END_FIELD"), true);
+    if (s.size() >= 2 && e.size() >= 2) {
+      trial_first = static_cast<int64_t>(s[0]) + static_cast<int64_t>(s[1]) * 65536;
+      const int64_t last = static_cast<int64_t>(e[0]) + static_cast<int64_t>(e[1]) * 65536;
+      if (last >= trial_first) trial_n = last - trial_first + 1;
+    }
+  }
+  if (trial_first > 65535 && trial_first % 65536 == hdr_first) info.first_frame = trial_first;
+  for (int64_t c : {param_n, trial_n}) {
+    if (c > n && (n == 0 || c > 65535 || hdr_last == 65535 || (c - n) % 65536 == 0)) n = c;
+  }
+  if (n > 0 && available > n && (available - n) % 65536 == 0) {
+    warn("the frame count overflowed 16 bits in the header and parameters; using the data size (" +
+         std::to_string(available) + " frames)");
+    n = available;
+  }
+  if (n == 0 && available > 0 && info.points > 0) {
+    warn("the header and parameters give no frame count; reading the " + std::to_string(available) +
+         " whole frames of the data section");
+    n = available;
+  }
+  info.frames_declared = n;
+  info.frames = std::min(n, available);
+
+  if (info.frames == 0 && !always_labels) return L;
+
+  // Labels: POINT:LABELS, LABELS2, LABELS3, ... in order, the first `points` of them.
+  std::vector<std::string> raw = strings(in, P.find("POINT:LABELS"));
+  for (int k = 2; raw.size() < static_cast<size_t>(info.points) && k < 1000; ++k) {
+    const Param* more = P.find("POINT:LABELS" + std::to_string(k));
+    if (!more) break;
+    for (auto& s : strings(in, more)) raw.push_back(std::move(s));
+  }
+  raw.resize(static_cast<size_t>(info.points));
+  std::unordered_set<std::string> taken;
+  taken.reserve(raw.size() * 2);
+  std::unordered_map<std::string, int> next_suffix;
+  std::vector<std::string> renamed;
+  info.labels.reserve(raw.size());
+  for (size_t i = 0; i < raw.size(); ++i) {
+    std::string name = clean_text(raw[i]);
+    if (name.empty()) name = "M" + std::to_string(i + 1);
+    if (taken.count(name)) {
+      int& k = next_suffix[name];
+      if (k < 2) k = 2;
+      std::string unique;
+      do unique = name + "_" + std::to_string(k++);
+      while (taken.count(unique));
+      renamed.push_back(name + " -> " + unique);
+      name = unique;
+    }
+    taken.insert(name);
+    info.labels.push_back(std::move(name));
+  }
+  if (!renamed.empty()) {
+    std::string list;
+    for (size_t i = 0; i < renamed.size() && i < kMaxLabelsShown; ++i) list += (i ? ", " : "") + renamed[i];
+    if (renamed.size() > kMaxLabelsShown) list += ", ...";
+    warn(std::to_string(renamed.size()) + " duplicate point labels made unique: " + list);
+  }
+  return L;
+}
+
+std::vector<std::byte> slurp(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw FormatError(path.string(), "", "cannot open the file for reading");
+  f.seekg(0, std::ios::end);
+  const std::streamoff size = f.tellg();
+  if (size < 0) throw FormatError(path.string(), "", "cannot determine the file size");
+  f.seekg(0);
+  std::vector<std::byte> bytes(static_cast<size_t>(size));
+  if (size > 0 && !f.read(reinterpret_cast<char*>(bytes.data()), size))
+    throw FormatError(path.string(), "", "cannot read the file");
+  return bytes;
+}
+
+// ---- writer -----------------------------------------------------------------------------
+
+class Writer {
+ public:
+  void u8(uint8_t v) { buf.push_back(static_cast<char>(v)); }
+  void i8(int8_t v) { u8(static_cast<uint8_t>(v)); }
+  void u16(uint16_t v) {
+    u8(static_cast<uint8_t>(v & 0xff));
+    u8(static_cast<uint8_t>(v >> 8));
+  }
+  void f32(float v) {
+    const auto b = std::bit_cast<uint32_t>(v);
+    for (int k = 0; k < 4; ++k) u8(static_cast<uint8_t>(b >> (8 * k)));
+  }
+  void text(const std::string& s) { buf += s; }
+  void pad_to_block() { buf.resize((buf.size() + kBlock - 1) / kBlock * kBlock, '\0'); }
+  void put_u16_at(size_t o, uint16_t v) {
+    buf[o] = static_cast<char>(v & 0xff);
+    buf[o + 1] = static_cast<char>(v >> 8);
+  }
+  std::string buf;
+};
+
+// One parameter or group record (Intel byte order).
+struct Record {
+  std::string name;
+  int group = 0;  // group id (positive); records of a group definition have is_group
+  bool is_group = false;
+  int type = 0;
+  std::vector<int> dims;
+  std::string data;  // raw little-endian bytes
+};
+
+Record group_record(const std::string& name, int id) { return {name, id, true, 0, {}, {}}; }
+Record int_param(const std::string& name, int group, uint16_t v) {
+  Record r{name, group, false, 2, {}, {}};
+  r.data = {static_cast<char>(v & 0xff), static_cast<char>(v >> 8)};
+  return r;
+}
+Record float_param(const std::string& name, int group, float v) {
+  Record r{name, group, false, 4, {}, {}};
+  const auto b = std::bit_cast<uint32_t>(v);
+  for (int k = 0; k < 4; ++k) r.data += static_cast<char>(b >> (8 * k));
+  return r;
+}
+Record int_array_param(const std::string& name, int group, const std::vector<uint16_t>& v) {
+  Record r{name, group, false, 2, {static_cast<int>(v.size())}, {}};
+  for (auto x : v) r.data += std::string{static_cast<char>(x & 0xff), static_cast<char>(x >> 8)};
+  return r;
+}
+Record string_param(const std::string& name, int group, const std::string& s) {
+  return {name, group, false, -1, {static_cast<int>(s.size())}, s};
+}
+Record strings_param(const std::string& name, int group, const std::vector<std::string>& v, size_t len) {
+  Record r{name, group, false, -1, {static_cast<int>(len), static_cast<int>(v.size())}, {}};
+  for (const auto& s : v) r.data += s + std::string(len - s.size(), ' ');
+  return r;
+}
+
+void write_record(Writer& w, const Record& r, bool last) {
+  w.i8(static_cast<int8_t>(r.name.size()));
+  w.i8(static_cast<int8_t>(r.is_group ? -r.group : r.group));
+  w.text(r.name);
+  // offset from the start of this field to the next record: itself (2), the rest, the
+  // description length byte (1) and an empty description.
+  const size_t rest = r.is_group ? 0 : 2 + r.dims.size() + r.data.size();
+  w.u16(last ? 0 : static_cast<uint16_t>(2 + rest + 1));
+  if (!r.is_group) {
+    w.i8(static_cast<int8_t>(r.type));
+    w.u8(static_cast<uint8_t>(r.dims.size()));
+    for (int d : r.dims) w.u8(static_cast<uint8_t>(d));
+    w.text(r.data);
+  }
+  w.u8(0);  // description length
+}
+
+}  // namespace
+
+Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name, Warnings* warnings) {
+  Bytes in(bytes, name);
+  Warnings local;
+  const Layout L = parse_layout(in, &local, false);
+  const C3dInfo& info = L.info;
+  if (info.points == 0)
+    throw FormatError(name, "byte 2",
+                      "no point data (the file holds 0 3D points" +
+                          std::string(info.analog_channels > 0 ? ", analog channels only)" : ")"));
+  if (info.frames == 0) {
+    if (info.frames_declared == 0)
+      throw FormatError(name, "byte 8", "expected at least one frame, found a frame count of 0");
+    throw FormatError(
+        name, byte_place(static_cast<size_t>(info.data_start)),
+        "expected at least one whole frame of " + std::to_string(L.frame_bytes) + " bytes, found " +
+            std::to_string(in.size() - static_cast<size_t>(info.data_start)) + " bytes of data");
+  }
+  if (info.frames < info.frames_declared)
+    local.push_back(name + ": data section holds " + std::to_string(info.frames) +
+                    " whole frames, header promises " + std::to_string(info.frames_declared) + "; read " +
+                    std::to_string(info.frames));
+
+  Motion m(info.frames, info.labels, info.rate);
+  m.meta.name = std::filesystem::path(name).stem().string();
+  m.meta.source = name;
+  const int P = info.points;
+  const double scale = std::abs(info.scale) * info.unit_mm;  // integer storage: int16 -> mm
+  const float unit = static_cast<float>(info.unit_mm);
+  in.require(static_cast<size_t>(info.data_start), static_cast<size_t>(info.frames) * L.frame_bytes,
+             "the frames");
+  for (int64_t f = 0; f < info.frames; ++f) {
+    const uint8_t* p = in.ptr(static_cast<size_t>(info.data_start) + static_cast<size_t>(f) * L.frame_bytes);
+    float* out = m.frame(f).data();
+    for (int k = 0; k < P; ++k, out += 3) {
+      float x, y, z;
+      bool missing;
+      if (info.float_storage) {
+        x = in.f32_unchecked(p) * unit;
+        y = in.f32_unchecked(p + 4) * unit;
+        z = in.f32_unchecked(p + 8) * unit;
+        const float residual = in.f32_unchecked(p + 12);
+        missing = residual < 0 || std::isnan(residual);
+        p += 16;
+      } else {
+        x = static_cast<float>(static_cast<int16_t>(in.u16_unchecked(p)) * scale);
+        y = static_cast<float>(static_cast<int16_t>(in.u16_unchecked(p + 2)) * scale);
+        z = static_cast<float>(static_cast<int16_t>(in.u16_unchecked(p + 4)) * scale);
+        missing = static_cast<int16_t>(in.u16_unchecked(p + 6)) < 0;
+        p += 8;
+      }
+      if (missing || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;  // stays NaN
+      out[0] = x;
+      out[1] = y;
+      out[2] = z;
+    }
+  }
+  if (warnings) warnings->insert(warnings->end(), local.begin(), local.end());
+  return m;
+}
+
+Motion read_c3d(const std::filesystem::path& path, Warnings* warnings) {
+  const auto bytes = slurp(path);
+  return read_c3d_bytes(bytes, path.string(), warnings);
+}
+
+C3dInfo read_c3d_info(const std::filesystem::path& path, Warnings* warnings) {
+  const auto bytes = slurp(path);
+  const std::string name = path.string();
+  Bytes in(bytes, name);
+  return parse_layout(in, warnings, true).info;
+}
+
+void write_c3d(const Motion& motion, const std::filesystem::path& path) {
+  motion.validate();
+  const size_t M = motion.markers.size();
+  if (M == 0) throw InvalidArgument("write_c3d " + path.string() + ": a C3D file needs at least one marker");
+  if (M > 65535)
+    throw InvalidArgument("write_c3d " + path.string() + ": C3D holds at most 65535 points, found " +
+                          std::to_string(M));
+  if (motion.num_frames == 0)
+    throw InvalidArgument("write_c3d " + path.string() + ": a C3D file needs at least one frame");
+  if (motion.num_frames > 0xffffffffLL)
+    throw InvalidArgument("write_c3d " + path.string() + ": too many frames for C3D");
+  size_t label_len = 1;
+  for (const auto& n : motion.markers) {
+    if (n.size() > 255)
+      throw InvalidArgument("write_c3d " + path.string() +
+                            ": marker name longer than 255 bytes: " + n.substr(0, 40) + "...");
+    label_len = std::max(label_len, n.size());
+  }
+  const int64_t frames = motion.num_frames;
+  const float rate = static_cast<float>(motion.fps);
+  constexpr float kScale = -1.0f;  // negative: float storage; 1 mm per residual unit
+
+  // Parameter records. Frame counts above 65535 go to POINT:FRAMES as a float and to
+  // TRIAL:ACTUAL_*_FIELD as two 16-bit words (low, high), as Vicon and ezc3d do.
+  std::vector<Record> recs;
+  recs.push_back(group_record("POINT", 1));
+  recs.push_back(int_param("USED", 1, static_cast<uint16_t>(M)));
+  recs.push_back(float_param("SCALE", 1, kScale));
+  recs.push_back(float_param("RATE", 1, rate));
+  const size_t data_start_index = recs.size();
+  recs.push_back(int_param("DATA_START", 1, 0));  // patched below
+  if (frames <= 65535)
+    recs.push_back(int_param("FRAMES", 1, static_cast<uint16_t>(frames)));
+  else
+    recs.push_back(float_param("FRAMES", 1, static_cast<float>(frames)));
+  for (size_t start = 0, k = 1; start < M; start += 255, ++k) {
+    std::vector<std::string> chunk(
+        motion.markers.begin() + static_cast<std::ptrdiff_t>(start),
+        motion.markers.begin() + static_cast<std::ptrdiff_t>(std::min(M, start + 255)));
+    recs.push_back(strings_param(k == 1 ? "LABELS" : "LABELS" + std::to_string(k), 1, chunk, label_len));
+  }
+  recs.push_back(string_param("UNITS", 1, "mm"));
+  recs.push_back(group_record("ANALOG", 2));
+  recs.push_back(int_param("USED", 2, 0));
+  recs.push_back(float_param("RATE", 2, rate));
+  recs.push_back(group_record("TRIAL", 3));
+  recs.push_back(int_array_param("ACTUAL_START_FIELD", 3, {1, 0}));
+  recs.push_back(int_array_param(
+      "ACTUAL_END_FIELD", 3, {static_cast<uint16_t>(frames & 0xffff), static_cast<uint16_t>(frames >> 16)}));
+
+  auto encode_params = [&](uint16_t data_block) {
+    recs[data_start_index] = int_param("DATA_START", 1, data_block);
+    Writer w;
+    w.u8(1);
+    w.u8(kKey);
+    w.u8(0);  // block count, patched
+    w.u8(kIntel);
+    for (size_t i = 0; i < recs.size(); ++i) write_record(w, recs[i], i + 1 == recs.size());
+    w.u8(0);  // a zero name length after the last record, for readers that look for it
+    w.pad_to_block();
+    return w.buf;
+  };
+  std::string params = encode_params(0);
+  const size_t param_blocks = params.size() / kBlock;
+  if (param_blocks > 255 || 2 + param_blocks > 65535)
+    throw InvalidArgument("write_c3d " + path.string() + ": parameter section too large for C3D");
+  const auto data_block = static_cast<uint16_t>(2 + param_blocks);
+  params = encode_params(data_block);
+  params[2] = static_cast<char>(param_blocks);
+
+  Writer h;
+  h.u8(2);  // parameter section starts at block 2
+  h.u8(kKey);
+  h.u16(static_cast<uint16_t>(M));
+  h.u16(0);  // analog samples per frame
+  h.u16(1);  // first frame
+  h.u16(static_cast<uint16_t>(std::min<int64_t>(frames, 65535)));
+  h.u16(0);  // max interpolation gap
+  h.f32(kScale);
+  h.u16(data_block);
+  h.u16(0);  // analog samples per 3D frame
+  h.f32(rate);
+  h.pad_to_block();
+
+  Writer d;
+  d.buf.reserve(static_cast<size_t>(frames) * M * 16);
+  for (int64_t f = 0; f < frames; ++f) {
+    for (size_t k = 0; k < M; ++k) {
+      const float* p = motion.at(f, static_cast<int>(k));
+      if (std::isnan(p[0]) || std::isnan(p[1]) || std::isnan(p[2])) {
+        d.f32(0);
+        d.f32(0);
+        d.f32(0);
+        d.f32(-1.0f);  // residual -1: missing
+      } else {
+        d.f32(p[0]);
+        d.f32(p[1]);
+        d.f32(p[2]);
+        d.f32(0.0f);
+      }
+    }
+  }
+  d.pad_to_block();
+
+  // Write next to the target and rename, so a failure never leaves a half-written file.
+  auto tmp = path;
+  tmp += ".tmp-qm";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("write_c3d: cannot open " + tmp.string() + " for writing");
+    out.write(h.buf.data(), static_cast<std::streamsize>(h.buf.size()));
+    out.write(params.data(), static_cast<std::streamsize>(params.size()));
+    out.write(d.buf.data(), static_cast<std::streamsize>(d.buf.size()));
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw Error("write_c3d: cannot write " + path.string());
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw Error("write_c3d: cannot rename the output to " + path.string());
+  }
+}
+
+}  // namespace quadmotion::io
