@@ -3,9 +3,14 @@
 // The HTML report is a single self-contained page: headline table, figures, notes.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "quadmotion/motion.hpp"
 
 namespace quadmotion::report {
 
@@ -37,5 +42,36 @@ class HtmlReport {
   std::string title_;
   std::vector<std::string> body_;
 };
+
+// ---- Figures of motion (added by the synth/report module) ----
+
+// One row of a stick-figure figure: the given frames of a motion drawn side by side in a
+// side view (X to the right, Z up, millimetres), each frame shifted right by `spacing_mm`
+// (0 = automatic) and relative to its own root marker position.
+struct StickPanel {
+  std::string title;
+  const Motion* motion = nullptr;
+  std::vector<int64_t> frames;
+  double spacing_mm = 0;
+};
+
+// gnuplot script (for gnuplot() above) drawing the panels as a multiplot, one row each.
+// `edges` are marker-name pairs; an edge touching a left marker (name ending in "L" or
+// containing "FL"/"HL") is drawn dark, a right one light, the rest black. `root` names the
+// marker each frame is centred on horizontally ("" = first marker).
+std::string stick_figure_script(const std::vector<StickPanel>& panels,
+                                const std::vector<std::pair<std::string, std::string>>& edges,
+                                const std::string& root = "Withers");
+
+// A Hildebrand gait graph: stance of each hoof (LF, RF, LH, RH) as horizontal bars over
+// time; rows from top LH, LF, RF, RH as in Hildebrand (1965). Times in any unit (the demo
+// uses strides from a left-hind strike).
+struct Footfall {
+  std::string title;
+  std::array<std::vector<std::pair<double, double>>, 4> stances;  // [start, end] per hoof
+  double t0 = 0, t1 = 1;
+  std::string x_label = "stride";
+};
+std::string footfall_script(const std::vector<Footfall>& panels);
 
 }  // namespace quadmotion::report

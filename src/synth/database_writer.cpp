@@ -1,0 +1,115 @@
+// Streaming a synthetic database into SQLite: one trial at a time inside one transaction,
+// so memory stays at one trial whatever the database size, and an interrupted run leaves
+// nothing behind.
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <system_error>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/progress.hpp"
+#include "quadmotion/synth.hpp"
+
+namespace quadmotion::synth {
+namespace {
+
+std::string options_json(const SynthOptions& o) {
+  nlohmann::json j;
+  j["horses"] = o.horses;
+  std::vector<std::string> gaits;
+  for (Gait g : o.gaits) gaits.push_back(gait_name(g));
+  j["gaits"] = gaits;
+  j["trials"] = o.trials;
+  j["seconds"] = o.seconds;
+  j["fps"] = o.fps;
+  j["seed"] = o.seed;
+  j["markerset"] = o.markerset;
+  j["noise_mm"] = o.noise_mm;
+  j["gaps"] = o.gaps;
+  j["overground"] = o.overground;
+  j["curve_radius_m"] = o.curve_radius_m;
+  j["session"] = o.session;
+  return j.dump();
+}
+
+}  // namespace
+
+std::string SynthSummary::to_json() const {
+  nlohmann::json j;
+  j["trials"] = trials;
+  j["frames"] = frames;
+  j["seconds"] = seconds;
+  j["generate_seconds"] = generate_seconds;
+  j["frames_per_second"] = frames_per_second;
+  return j.dump();
+}
+
+SynthSummary write_database(const SynthOptions& options, Database& db, Progress* progress) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument(error);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  double gen = 0;
+  SynthSummary sum;
+  Database::Transaction tx(db);
+  db.set_meta("synth.seed", std::to_string(options.seed));
+  db.set_meta("synth.options", options_json(options));
+  for (int horse = 0; horse < options.horses; ++horse)
+    for (Gait gait : options.gaits)
+      for (int take = 1; take <= options.trials; ++take) {
+        const auto g0 = Clock::now();
+        SynthTrial trial = generate_trial(options, horse, gait, take);
+        gen += std::chrono::duration<double>(Clock::now() - g0).count();
+        const int64_t id = db.add_trial(trial.motion, options.markerset);
+        for (auto& a : trial.annotations) a.trial = id;
+        db.add_annotations(trial.annotations);
+        sum.trials += 1;
+        sum.frames += trial.motion.num_frames;
+        if (progress) progress->update(sum.frames);
+      }
+  tx.commit();
+  sum.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  sum.generate_seconds = gen;
+  sum.frames_per_second = sum.seconds > 0 ? static_cast<double>(sum.frames) / sum.seconds : 0.0;
+  return sum;
+}
+
+SynthSummary create_database(const SynthOptions& options, const std::filesystem::path& path, bool overwrite,
+                             bool show_progress) {
+  namespace fs = std::filesystem;
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument(error);
+  std::error_code ec;
+  if (fs::exists(path, ec) && !overwrite)
+    throw DatabaseError(path.string() + ": exists; pass --force to overwrite it");
+  if (fs::is_directory(path, ec)) throw DatabaseError(path.string() + ": is a directory");
+  // Build beside the target, then rename: the old file survives any failure.
+  fs::path tmp = path;
+  tmp += ".partial";
+  auto cleanup = [&] {
+    for (const char* suffix : {"", "-journal", "-wal", "-shm"}) {
+      fs::path p = tmp;
+      p += suffix;
+      fs::remove(p, ec);
+    }
+  };
+  cleanup();
+  SynthSummary sum;
+  try {
+    Database db = Database::create(tmp, true);
+    Progress bar("synth", options.total_frames());
+    sum = write_database(options, db, show_progress ? &bar : nullptr);
+    bar.finish();
+  } catch (...) {
+    cleanup();
+    throw;
+  }
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    cleanup();
+    throw DatabaseError(path.string() + ": cannot move the new database into place: " + ec.message());
+  }
+  return sum;
+}
+
+}  // namespace quadmotion::synth

@@ -1,0 +1,4 @@
+target_sources(quadmotion PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/generator.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/measure.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/database_writer.cpp)
