@@ -38,11 +38,21 @@ struct ResampleOptions {
   bool IsValid(std::string* error) const;
 };
 
-// Resamples to target_fps with an anti-aliasing low-pass (windowed-sinc FIR at 0.9 x the
-// new Nyquist frequency when downsampling) and cubic interpolation at the new time base:
-// output frame j is at time j / target_fps of the input's time axis (input frame 0 at t = 0).
-// NaN samples make the output NaN wherever the filter support touches them.
+// Resamples to target_fps with an anti-aliasing low-pass (Blackman-windowed sinc FIR with its
+// cut-off at 0.9 x the new Nyquist frequency and its stopband from the new Nyquist on, only
+// when downsampling) and Catmull-Rom cubic interpolation at the new time base: output frame j
+// is at time j / target_fps of the input's time axis (input frame 0 at t = 0); there are
+// resampled_frame_count(...) output frames. Each run of present samples of a marker is
+// resampled on its own, extended past its ends by odd reflection (x[-k] = 2 x[0] - x[k]) so
+// the filter does not ring at the ends; an output time inside a gap (or outside every run)
+// is NaN. Fill short gaps first (fill_gaps) to keep them from growing. Marker names and
+// metadata are kept, fps becomes target_fps. Throws InvalidArgument on invalid options or
+// an invalid motion.
 Motion resample(const Motion& motion, const ResampleOptions& options);
+
+// Output frames of resample(): floor((frames - 1) * target_fps / fps) + 1 (0 for no frames),
+// i.e. every output time j / target_fps that lies within the input's time span.
+int64_t resampled_frame_count(int64_t frames, double fps, double target_fps);
 
 struct SwapEvent {
   std::string marker_a, marker_b;  // the pair whose labels are exchanged
