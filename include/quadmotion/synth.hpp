@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadmotion/database.hpp"
@@ -105,6 +106,9 @@ struct SynthOptions {
 
 // Marker names generated for a marker set ("horse14" or "horse-vhdc").
 std::vector<std::string> marker_names(const std::string& markerset);
+// Marker pairs to draw a stick figure of that marker set: head, neck chain, back, and each
+// leg from the withers or sacrum to its hoof.
+std::vector<std::pair<std::string, std::string>> stick_edges(const std::string& markerset);
 
 struct SynthTrial {
   Motion motion;                        // meta: name H1_walk_1, subject, session, label, take

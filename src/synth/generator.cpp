@@ -34,9 +34,9 @@ inline double min_jerk(double s) { return s * s * s * (10.0 + s * (-15.0 + 6.0 *
 
 const GaitPattern kPatterns[] = {
     // walk: lateral sequence LH, LF, RH, RF at quarter-stride intervals, duty ~0.63
-    {{0.25, 0.75, 0.0, 0.5}, {0.64, 0.64, 0.62, 0.62}, 0.17, 0.36, {0.050, 0.045}, 0.045, true, 3.0},
+    {{0.25, 0.75, 0.0, 0.5}, {0.62, 0.62, 0.60, 0.60}, 0.17, 0.36, {0.046, 0.042}, 0.045, true, 20.0},
     // trot: diagonal pairs (LH+RF, RH+LF) together, half a stride apart, duty ~0.41
-    {{0.5, 0.0, 0.0, 0.5}, {0.42, 0.42, 0.40, 0.40}, 0.70, 0.57, {0.090, 0.052}, 0.050, false, 2.5},
+    {{0.5, 0.0, 0.0, 0.5}, {0.42, 0.42, 0.38, 0.38}, 0.70, 0.57, {0.082, 0.047}, 0.045, false, -1.5},
     // pace: lateral pairs (LH+LF, RH+RF) together, half a stride apart
     {{0.0, 0.5, 0.0, 0.5}, {0.40, 0.40, 0.40, 0.40}, 0.85, 0.60, {0.070, 0.055}, 0.040, false, 1.5},
     // canter, left lead: RH, then LH+RF, then LF, then suspension
@@ -195,6 +195,23 @@ std::vector<std::string> marker_names(const std::string& markerset) {
   throw InvalidArgument("unknown synthetic marker set '" + markerset + "', expected horse14 or horse-vhdc");
 }
 
+std::vector<std::pair<std::string, std::string>> stick_edges(const std::string& markerset) {
+  std::vector<std::pair<std::string, std::string>> e;
+  if (markerset == "horse14") {
+    e = {{"HeadL", "HeadR"}, {"HeadL", "Neck1"}, {"HeadR", "Neck1"}};
+    for (int i = 1; i < 6; ++i) e.push_back({"Neck" + std::to_string(i), "Neck" + std::to_string(i + 1)});
+    e.push_back({"Neck6", "Withers"});
+  } else if (markerset == "horse-vhdc") {
+    e = {{"Head", "Withers"}};
+  } else {
+    throw InvalidArgument("unknown synthetic marker set '" + markerset + "', expected horse14 or horse-vhdc");
+  }
+  e.insert(
+      e.end(),
+      {{"Withers", "Sacrum"}, {"Withers", "HFL"}, {"Withers", "HFR"}, {"Sacrum", "HHL"}, {"Sacrum", "HHR"}});
+  return e;
+}
+
 SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int take) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument(error);
@@ -240,7 +257,8 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
 
   // Slow wanders: the horse drifts on the belt and moves its head about.
   const Wander drift_x(rng, 0.025 * h, 4.0, 9.0), drift_y(rng, 0.015 * h, 5.0, 11.0);
-  const Wander neck_wander(rng, 3.0, 3.0, 8.0), head_wander(rng, 3.0, 2.5, 7.0), head_yaw(rng, 4.0, 3.0, 9.0);
+  const Wander neck_wander(rng, 2.0, 6.0, 15.0), head_wander(rng, 2.0, 5.0, 12.0),
+      head_yaw(rng, 4.0, 4.0, 12.0);
   const double yaw_amp = rng.uniform(0.8, 1.6) * kDeg, yaw_phase = rng.uniform(0, 2 * kPi);
   const double surge_amp = 0.006 * h;
   const double curve =

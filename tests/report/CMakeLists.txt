@@ -1,0 +1,1 @@
+quadmotion_test(test_report report_test.cpp)
