@@ -1,35 +1,269 @@
-// Stub until the implementation lands (minutes away); see include/quadmotion/lng.hpp.
+// Pose search, the lazy neighbourhood graph and LNG motion search (see lng.hpp for the
+// algorithm and the project's reading of its dynamic programme).
 #include "quadmotion/lng.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
 
 #include "quadmotion/error.hpp"
 
 namespace quadmotion::retrieval {
+
+using features::FeatureDatabase;
+using index::Neighbour;
+
+std::string exclude_name(Exclude e) {
+  switch (e) {
+    case Exclude::kNone:
+      return "none";
+    case Exclude::kSameTrial:
+      return "same-trial";
+    case Exclude::kSameSession:
+      return "same-session";
+    case Exclude::kSameSubject:
+      return "same-subject";
+  }
+  return "none";
+}
+
+Exclude parse_exclude(const std::string& name) {
+  if (name == "none" || name.empty()) return Exclude::kNone;
+  if (name == "same-trial") return Exclude::kSameTrial;
+  if (name == "same-session") return Exclude::kSameSession;
+  if (name == "same-subject") return Exclude::kSameSubject;
+  throw InvalidArgument(
+      "quadmotion: exclude: expected none, same-trial, same-session or same-subject, found '" + name + "'");
+}
+
+index::RowRanges excluded_rows(const FeatureDatabase& db, Exclude exclude, const QueryIdentity& who) {
+  index::RowRanges out;
+  if (exclude == Exclude::kNone) return out;
+  for (const auto& t : db.trials) {
+    bool drop = who.trial >= 0 && t.id == who.trial;
+    // A session belongs to a subject: "M1" of another horse is another session.
+    if (exclude == Exclude::kSameSession && !who.session.empty())
+      drop = drop || (t.session == who.session && t.subject == who.subject);
+    if (exclude == Exclude::kSameSubject && !who.subject.empty()) drop = drop || t.subject == who.subject;
+    if (drop) out.add(t.first_row, t.first_row + t.num_rows);
+  }
+  return out;
+}
+
+QueryIdentity identity_of(const FeatureDatabase& db, int trial_index) {
+  const auto& t = db.trials.at(static_cast<size_t>(trial_index));
+  return {t.id, t.session, t.subject};
+}
+
+std::vector<PoseMatch> search_pose(const FeatureDatabase& db, const index::KnnIndex& index,
+                                   const float* feature, int k, const index::RowRanges* excluded) {
+  std::vector<PoseMatch> out;
+  for (const Neighbour& n : index.knn(feature, k, excluded)) {
+    const int ti = db.row_trial[static_cast<size_t>(n.row)];
+    const auto& t = db.trials[static_cast<size_t>(ti)];
+    out.push_back({t.id, ti, t.source_frame(db.row_frame[static_cast<size_t>(n.row)]), n.row, n.distance});
+  }
+  return out;
+}
+
+// ---- the graph ----
+
+bool LngGraphOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
+  if (window < 0) return fail("window must be >= 0 (0 = unbounded), found " + std::to_string(window));
+  return true;
+}
+
+LngGraph::LngGraph(const FeatureDatabase& db, const LngGraphOptions& options) : db_(&db), options_(options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: LNG: " + error);
+}
+
+void LngGraph::reset() {
+  layers_.clear();
+  pushed_ = 0;
+}
+
+std::span<const LngPath> LngGraph::paths() const {
+  if (layers_.empty()) return {};
+  return layers_.back().paths;
+}
+
+int64_t LngGraph::count_paths(int min_length) const {
+  int64_t n = 0;
+  for (const LngPath& p : paths()) n += p.length >= min_length;
+  return n;
+}
+
+// Fills layer.paths from its nodes and the previous layer's paths. Predecessors of row n
+// are the rows of the previous kNN set in [n - s_max, n - 1] (n too with zero steps),
+// found by binary search; of those in the same trial and within s_max frames the longest
+// path wins, then the smallest total, then the smallest row.
+void LngGraph::extend(Layer& layer, const Layer* previous) const {
+  const int s_max = options_.s_max;
+  const int min_step = options_.allow_zero_step ? 0 : 1;
+  const auto& row_trial = db_->row_trial;
+  const auto& row_frame = db_->row_frame;
+  layer.paths.resize(layer.nodes.size());
+  for (size_t j = 0; j < layer.nodes.size(); ++j) {
+    const Neighbour& node = layer.nodes[j];
+    const LngPath* best = nullptr;
+    if (previous && !previous->nodes.empty()) {
+      const auto& prev = previous->nodes;
+      const int64_t lo = node.row - s_max, hi = node.row - min_step;
+      auto it = std::lower_bound(prev.begin(), prev.end(), lo,
+                                 [](const Neighbour& a, int64_t r) { return a.row < r; });
+      const int32_t trial = row_trial[static_cast<size_t>(node.row)];
+      const int32_t frame = row_frame[static_cast<size_t>(node.row)];
+      for (; it != prev.end() && it->row <= hi; ++it) {
+        const size_t m = static_cast<size_t>(it->row);
+        if (row_trial[m] != trial) continue;
+        const int step = frame - row_frame[m];
+        if (step < min_step || step > s_max) continue;
+        const LngPath& cand = previous->paths[static_cast<size_t>(it - prev.begin())];
+        if (!best || cand.length > best->length || (cand.length == best->length && cand.total < best->total))
+          best = &cand;  // rows ascend, so a tie keeps the smaller row
+      }
+    }
+    LngPath& p = layer.paths[j];
+    p.row = node.row;
+    p.distance = node.distance;
+    if (best) {
+      p.total = best->total + node.distance;
+      p.length = best->length + 1;
+      p.start_row = best->start_row;
+    } else {
+      p.total = node.distance;
+      p.length = 1;
+      p.start_row = node.row;
+    }
+  }
+}
+
+void LngGraph::push(std::span<const Neighbour> knn) {
+  const int window = options_.window;
+  const bool slide = window > 0 && static_cast<int>(layers_.size()) == window;
+  if (slide)
+    std::rotate(layers_.begin(), layers_.begin() + 1, layers_.end());  // reuse the oldest storage
+  else
+    layers_.emplace_back();
+  Layer& layer = layers_.back();
+  layer.nodes.assign(knn.begin(), knn.end());
+  std::sort(layer.nodes.begin(), layer.nodes.end(),
+            [](const Neighbour& a, const Neighbour& b) { return a.row < b.row; });
+  // Duplicate rows in one kNN set would be the same node twice; keep the first.
+  layer.nodes.erase(std::unique(layer.nodes.begin(), layer.nodes.end(),
+                                [](const Neighbour& a, const Neighbour& b) { return a.row == b.row; }),
+                    layer.nodes.end());
+  ++pushed_;
+  if (slide) {
+    // Dropping the oldest set changes every path: rerun the programme over the window.
+    for (size_t i = 0; i < layers_.size(); ++i) extend(layers_[i], i == 0 ? nullptr : &layers_[i - 1]);
+  } else {
+    extend(layer, layers_.size() >= 2 ? &layers_[layers_.size() - 2] : nullptr);
+  }
+}
+
+// ---- motion search ----
+
+bool LngOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (k < 1) return fail("k must be >= 1, found " + std::to_string(k));
+  if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
+  if (top < 0) return fail("top must be >= 0 (0 = all), found " + std::to_string(top));
+  if (min_length < 0)
+    return fail("min_length must be >= 0 (0 = the whole query), found " + std::to_string(min_length));
+  return true;
+}
+
 namespace {
-[[noreturn]] void todo() { throw Error("quadmotion: lng: not implemented yet"); }
+void check(const LngOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: motion search: " + error);
+}
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 }  // namespace
-std::string exclude_name(Exclude) { todo(); }
-Exclude parse_exclude(const std::string&) { todo(); }
-index::RowRanges excluded_rows(const features::FeatureDatabase&, Exclude, const QueryIdentity&) { todo(); }
-QueryIdentity identity_of(const features::FeatureDatabase&, int) { todo(); }
-std::vector<PoseMatch> search_pose(const features::FeatureDatabase&, const index::KnnIndex&, const float*,
-                                   int, const index::RowRanges*) {
-  todo();
+
+MotionSearchResult search_motion(const FeatureDatabase& db, std::span<const std::vector<Neighbour>> knn_sets,
+                                 const LngOptions& options) {
+  check(options);
+  const auto t0 = std::chrono::steady_clock::now();
+  MotionSearchResult result;
+  const int64_t m = static_cast<int64_t>(knn_sets.size());
+  result.query_frames = m;
+  if (m == 0) return result;
+  const int need = options.min_length > 0 ? static_cast<int>(std::min<int64_t>(options.min_length, m))
+                                          : static_cast<int>(m);
+  LngGraph graph(db, {options.s_max, options.allow_zero_step, 0});
+  for (const auto& set : knn_sets) graph.push(set);
+
+  std::vector<MotionMatch> candidates;
+  for (const LngPath& p : graph.paths()) {
+    if (p.length < need) continue;
+    const int ti = db.row_trial[static_cast<size_t>(p.row)];
+    const auto& t = db.trials[static_cast<size_t>(ti)];
+    MotionMatch mm;
+    mm.trial = t.id;
+    mm.trial_index = ti;
+    mm.first_row = p.start_row;
+    mm.last_row = p.row;
+    mm.start = t.source_frame(db.row_frame[static_cast<size_t>(p.start_row)]);
+    mm.end = t.source_frame(db.row_frame[static_cast<size_t>(p.row)]);
+    mm.length = p.length;
+    mm.cost = p.cost();
+    candidates.push_back(mm);
+  }
+  result.full_paths = static_cast<int64_t>(candidates.size());
+  std::sort(candidates.begin(), candidates.end(), [](const MotionMatch& a, const MotionMatch& b) {
+    if (a.cost != b.cost) return a.cost < b.cost;
+    if (a.trial_index != b.trial_index) return a.trial_index < b.trial_index;
+    if (a.start != b.start) return a.start < b.start;
+    return a.end < b.end;
+  });
+  // Greedy overlap suppression: accepted segments of a trial are disjoint, kept by start.
+  std::map<int, std::map<int64_t, int64_t>> accepted;
+  for (const MotionMatch& c : candidates) {
+    if (options.top > 0 && static_cast<int>(result.matches.size()) >= options.top) break;
+    auto& segs = accepted[c.trial_index];
+    auto it = segs.upper_bound(c.end);  // first segment starting after c ends
+    if (it != segs.begin() && std::prev(it)->second >= c.start) continue;
+    segs.emplace(c.start, c.end);
+    result.matches.push_back(c);
+  }
+  result.graph_seconds = seconds_since(t0);
+  return result;
 }
-bool LngGraphOptions::IsValid(std::string*) const { todo(); }
-LngGraph::LngGraph(const features::FeatureDatabase& db, const LngGraphOptions& options)
-    : db_(&db), options_(options) {}
-void LngGraph::push(std::span<const index::Neighbour>) { todo(); }
-void LngGraph::reset() { todo(); }
-std::span<const LngPath> LngGraph::paths() const { todo(); }
-int64_t LngGraph::count_paths(int) const { todo(); }
-void LngGraph::extend(Layer&, const Layer*) const { todo(); }
-bool LngOptions::IsValid(std::string*) const { todo(); }
-MotionSearchResult search_motion(const features::FeatureDatabase&, const index::KnnIndex&,
-                                 const features::FeatureMatrix&, const LngOptions&, const QueryIdentity&) {
-  todo();
+
+MotionSearchResult search_motion(const FeatureDatabase& db, const index::KnnIndex& index,
+                                 const features::FeatureMatrix& query, const LngOptions& options,
+                                 const QueryIdentity& who) {
+  check(options);
+  if (query.dim() != db.dim())
+    throw InvalidArgument("quadmotion: motion search: the query has " + std::to_string(query.dim()) +
+                          " feature dimensions, the database " + std::to_string(db.dim()));
+  if (query.frames < 1) throw InvalidArgument("quadmotion: motion search: the query has no frames");
+  for (int64_t f = 0; f < query.frames; ++f)
+    if (!query.valid[static_cast<size_t>(f)])
+      throw InvalidArgument("quadmotion: motion search: query frame " + std::to_string(f) +
+                            " has no feature vector (a feature marker is missing)");
+  const auto t0 = std::chrono::steady_clock::now();
+  const index::RowRanges excluded = excluded_rows(db, options.exclude, who);
+  std::vector<std::vector<Neighbour>> sets(static_cast<size_t>(query.frames));
+  for (int64_t f = 0; f < query.frames; ++f)
+    index.knn(query.row(f), options.k, sets[static_cast<size_t>(f)], excluded.empty() ? nullptr : &excluded);
+  const double knn_seconds = seconds_since(t0);
+  MotionSearchResult result = search_motion(db, sets, options);
+  result.knn_seconds = knn_seconds;
+  return result;
 }
-MotionSearchResult search_motion(const features::FeatureDatabase&,
-                                 std::span<const std::vector<index::Neighbour>>, const LngOptions&) {
-  todo();
-}
+
 }  // namespace quadmotion::retrieval

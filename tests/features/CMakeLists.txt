@@ -1,0 +1,1 @@
+quadmotion_test(features_test features_test.cpp)

@@ -1,0 +1,1 @@
+quadmotion_test(knn_index_test knn_index_test.cpp)

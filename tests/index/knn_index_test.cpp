@@ -1,0 +1,208 @@
+// The kd-tree and the brute-force scan against the obvious reference: every row's
+// distance, sorted by (distance, row). Random data in several dimensions, k from 1 to 4096,
+// duplicates and ties, k beyond the database, exclusions, and real VHDC features.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/features.hpp"
+#include "quadmotion/index.hpp"
+#include "quadmotion/io.hpp"
+#include "quadmotion/markerset.hpp"
+#include "test_support.hpp"
+
+namespace qi = quadmotion::index;
+
+namespace {
+
+std::vector<float> make_random(int64_t rows, int dim, uint32_t seed, int grid = 0) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> normal(0.0f, 100.0f);
+  std::uniform_int_distribution<int> cell(0, grid > 0 ? grid - 1 : 0);
+  std::vector<float> v(static_cast<size_t>(rows * dim));
+  // grid > 0: coordinates on a tiny integer grid, so many rows coincide and distances tie.
+  for (auto& x : v) x = grid > 0 ? static_cast<float>(cell(rng)) : normal(rng);
+  return v;
+}
+
+void expect_same(const std::vector<qi::Neighbour>& got, const std::vector<qi::Neighbour>& want,
+                 const std::string& what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  for (size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].row, want[i].row) << what << " rank " << i;
+    ASSERT_EQ(got[i].distance, want[i].distance) << what << " rank " << i;
+  }
+}
+
+void compare_all(const std::vector<float>& data, int64_t rows, int dim, const std::vector<int>& ks,
+                 const std::vector<float>& queries, int nq, const qi::RowRanges* excluded = nullptr) {
+  for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+    for (int leaf : {1, 16, 64}) {
+      if (method == qi::IndexMethod::kBruteForce && leaf != 16) continue;
+      qi::IndexOptions o;
+      o.method = method;
+      o.leaf_size = leaf;
+      qi::KnnIndex index(data.data(), rows, dim, o);
+      EXPECT_EQ(index.method(), method);
+      for (int k : ks) {
+        for (int q = 0; q < nq; ++q) {
+          const float* qp = queries.data() + q * dim;
+          const auto want = qi::brute_force_knn(data.data(), rows, dim, qp, k, excluded);
+          expect_same(index.knn(qp, k, excluded), want,
+                      "dim " + std::to_string(dim) + " k " + std::to_string(k) + " leaf " + std::to_string(leaf) +
+                          (method == qi::IndexMethod::kKdTree ? " tree" : " brute") + " query " + std::to_string(q));
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+TEST(SquaredDistance, MatchesDoublePrecision) {
+  const auto a = make_random(1, 15, 1), b = make_random(1, 15, 2);
+  double want = 0;
+  for (int d = 0; d < 15; ++d) want += (double(a[d]) - b[d]) * (double(a[d]) - b[d]);
+  EXPECT_NEAR(qi::squared_distance(a.data(), b.data(), 15), want, want * 1e-6);
+  EXPECT_EQ(qi::squared_distance(a.data(), a.data(), 15), 0.0f);
+}
+
+TEST(BruteForceReference, SortedByDistanceThenRow) {
+  // Rows 0..3 at distances 2, 1, 1, 0 from the origin: order 3, 1, 2, 0.
+  const std::vector<float> data = {2, 0, 0, 1, -1, 0, 0, 0};
+  const float q[2] = {0, 0};
+  const auto r = qi::brute_force_knn(data.data(), 4, 2, q, 10);
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r[0].row, 3);
+  EXPECT_EQ(r[1].row, 1);
+  EXPECT_EQ(r[2].row, 2);
+  EXPECT_EQ(r[3].row, 0);
+  EXPECT_FLOAT_EQ(r[3].distance, 2.0f);  // not squared
+}
+
+TEST(KnnIndex, RandomDataAllDimensionsAndK) {
+  const int64_t rows = 5000;
+  for (int dim : {2, 3, 15, 30}) {
+    const auto data = make_random(rows, dim, 10 + dim);
+    // Queries: some database rows themselves (distance 0) and fresh points.
+    auto queries = make_random(6, dim, 99 + dim);
+    queries.insert(queries.end(), data.begin() + 17 * dim, data.begin() + 18 * dim);
+    compare_all(data, rows, dim, {1, 2, 7, 64, 256, 1000, 4096}, queries, 7);
+  }
+}
+
+TEST(KnnIndex, DuplicatesAndTiesAreDeterministic) {
+  // 3000 rows on a 4 x 4 x 4 grid: every point has ~47 copies, every distance ties.
+  const int64_t rows = 3000;
+  const int dim = 3;
+  const auto data = make_random(rows, dim, 5, 4);
+  const std::vector<float> queries = {0, 0, 0, 1.5f, 1.5f, 1.5f, 3, 0, 2, 1, 1, 1};
+  compare_all(data, rows, dim, {1, 5, 47, 48, 300, 2999}, queries, 4);
+  // Ties come out in row order: all rows equal to the query at distance 0, ascending.
+  qi::KnnIndex tree(data.data(), rows, dim, {qi::IndexMethod::kKdTree, 8, 0});
+  const auto r = tree.knn(queries.data(), 5);
+  for (size_t i = 0; i + 1 < r.size(); ++i)
+    if (r[i].distance == r[i + 1].distance) EXPECT_LT(r[i].row, r[i + 1].row);
+  // And all rows identical: the k smallest rows.
+  const std::vector<float> same(300, 7.0f);
+  qi::KnnIndex flat(same.data(), 100, 3, {qi::IndexMethod::kKdTree, 4, 0});
+  const float q[3] = {7, 7, 8};
+  const auto s = flat.knn(q, 10);
+  ASSERT_EQ(s.size(), 10u);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_EQ(s[i].row, i);
+    EXPECT_EQ(s[i].distance, 1.0f);
+  }
+}
+
+TEST(KnnIndex, KLargerThanDatabaseReturnsAllRows) {
+  const auto data = make_random(50, 15, 3);
+  const auto q = make_random(1, 15, 4);
+  for (auto method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+    qi::KnnIndex index(data.data(), 50, 15, {method, 16, 4096});
+    const auto r = index.knn(q.data(), 4096);
+    ASSERT_EQ(r.size(), 50u);
+    expect_same(r, qi::brute_force_knn(data.data(), 50, 15, q.data(), 50), "all rows");
+  }
+  compare_all(data, 50, 15, {49, 50, 51, 4096}, q, 1);
+}
+
+TEST(KnnIndex, EmptyDatabaseAndBadArguments) {
+  qi::KnnIndex empty(nullptr, 0, 15);
+  const float q[15] = {};
+  EXPECT_TRUE(empty.knn(q, 5).empty());
+  const auto data = make_random(10, 15, 1);
+  qi::KnnIndex index(data.data(), 10, 15);
+  EXPECT_THROW(index.knn(q, 0), quadmotion::InvalidArgument);
+  EXPECT_THROW(qi::KnnIndex(data.data(), 10, 0), quadmotion::InvalidArgument);
+  EXPECT_THROW(qi::KnnIndex(data.data(), 10, 15, {qi::IndexMethod::kKdTree, 0, 0}), quadmotion::InvalidArgument);
+}
+
+TEST(KnnIndex, AutoChoosesBruteForceForSmallDatabases) {
+  const auto data = make_random(5000, 15, 8);
+  EXPECT_EQ(qi::KnnIndex(data.data(), 5000, 15, {qi::IndexMethod::kAuto, 16, 4096}).method(),
+            qi::IndexMethod::kKdTree);
+  EXPECT_EQ(qi::KnnIndex(data.data(), 4096, 15, {qi::IndexMethod::kAuto, 16, 4096}).method(),
+            qi::IndexMethod::kBruteForce);
+}
+
+TEST(KnnIndex, ExcludedRowsNeverReturnedAndKStillFilled) {
+  const int64_t rows = 4000;
+  const auto data = make_random(rows, 15, 21);
+  qi::RowRanges ex;
+  ex.add(0, 100);
+  ex.add(1500, 2600);
+  ex.add(2590, 2700);  // merges with the previous range
+  ex.add(3999, 4000);
+  ASSERT_EQ(ex.ranges.size(), 3u);
+  EXPECT_TRUE(ex.contains(0));
+  EXPECT_TRUE(ex.contains(2650));
+  EXPECT_FALSE(ex.contains(2700));
+  EXPECT_FALSE(ex.contains(100));
+  std::vector<float> queries(data.begin() + 2000 * 15, data.begin() + 2001 * 15);  // an excluded row
+  const auto fresh = make_random(2, 15, 22);
+  queries.insert(queries.end(), fresh.begin(), fresh.end());
+  compare_all(data, rows, 15, {1, 256, 3000}, queries, 3, &ex);
+  qi::KnnIndex index(data.data(), rows, 15, {qi::IndexMethod::kKdTree, 16, 0});
+  const auto r = index.knn(queries.data(), 256, &ex);
+  ASSERT_EQ(r.size(), 256u);
+  for (const auto& n : r) EXPECT_FALSE(ex.contains(n.row));
+  EXPECT_GT(r[0].distance, 0.0f);  // the query row itself is excluded
+  EXPECT_EQ(index.knn(queries.data(), 5000, &ex).size(), static_cast<size_t>(rows - 100 - 1200 - 1));
+}
+
+TEST(KnnIndex, BatchEqualsSingleQueries) {
+  const auto data = make_random(6000, 15, 31);
+  const auto queries = make_random(20, 15, 32);
+  qi::KnnIndex index(data.data(), 6000, 15);
+  const auto batch = index.knn_batch(queries.data(), 20, 256);
+  ASSERT_EQ(batch.size(), 20u);
+  for (int i = 0; i < 20; ++i) expect_same(batch[i], index.knn(queries.data() + i * 15, 256), "batch");
+}
+
+TEST(KnnIndex, RealVhdcFeaturesMatchBruteForce) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  // Every trial of session M1 (60 Hz), pos and vel features, one database.
+  std::vector<quadmotion::Motion> motions;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().filename().string().find("_M1_") != std::string::npos && e.path().extension() == ".csv")
+      motions.push_back(quadmotion::io::read_marker_csv(e.path()));
+  ASSERT_EQ(motions.size(), 6u);
+  const auto& set = quadmotion::builtin_markerset("horse-vhdc");
+  for (auto fs : {quadmotion::features::FeatureSet::kPos, quadmotion::features::FeatureSet::kVel}) {
+    quadmotion::features::FeatureOptions fo;
+    fo.set = fs;
+    const auto fdb = quadmotion::features::build_feature_database(motions, set, fo);
+    ASSERT_EQ(fdb.rows(), 3600);
+    qi::KnnIndex tree(fdb.values.data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kKdTree, 16, 0});
+    qi::KnnIndex brute(fdb.values.data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kBruteForce, 16, 0});
+    for (int64_t r = 0; r < fdb.rows(); r += 97) {
+      const auto want = qi::brute_force_knn(fdb.values.data(), fdb.rows(), fdb.dim(), fdb.row(r), 256);
+      expect_same(tree.knn(fdb.row(r), 256), want, "vhdc tree row " + std::to_string(r));
+      expect_same(brute.knn(fdb.row(r), 256), want, "vhdc brute row " + std::to_string(r));
+      EXPECT_EQ(want[0].distance, 0.0f);
+    }
+  }
+}

@@ -1,0 +1,2 @@
+quadmotion_test(lng_test lng_test.cpp)
+quadmotion_test(test_cycles cycles_test.cpp)
