@@ -1,6 +1,135 @@
-// PLACEHOLDER: `quadmotion eval recognition` registration until its issue lands.
+// `quadmotion eval recognition DB [--test DB2 | --split trial|session|subject]`: frame
+// accuracy of kNN and LNG voting per class and group, the confusion matrix, the unknown
+// rate (and with --drop-class the open-set rate), the paper's per-frame vote figures
+// (figures 4 and 5) and recognition.json in --out. Keys: docs/recognition.md.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "commands.hpp"
+#include "quadmotion/database.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/progress.hpp"
+#include "quadmotion/recognition.hpp"
+#include "quadmotion/report.hpp"
 
 namespace quadmotion::cli {
-void add_eval_recognition_command(CLI::App& eval) { (void)eval; }
+namespace {
+
+struct EvalRecognitionArgs {
+  std::string db, test, split = "trial", method = "knn,lng", out, features = "pos", markerset;
+  std::vector<std::string> drop;
+  int k = 256, window = 10, s_max = 3, min_votes = 1, figure_frames = 90, threads = 0;
+  double fps = 30.0, margin = 0.0;
+  bool json = false, no_figures = false;
+};
+
+void run_eval_recognition(const EvalRecognitionArgs& a) {
+  recognition::EvalOptions eo;
+  eo.methods = recognition::parse_methods(a.method);
+  eo.recognizer.k = a.k;
+  eo.recognizer.window = a.window;
+  eo.recognizer.s_max = a.s_max;
+  eo.recognizer.min_votes = a.min_votes;
+  eo.recognizer.margin = a.margin;
+  eo.figure_frames = a.figure_frames;
+  eo.drop_classes = a.drop;
+  if (a.split == "trial")
+    eo.exclude = a.test.empty() ? retrieval::Exclude::kSameTrial : retrieval::Exclude::kNone;
+  else if (a.split == "session")
+    eo.exclude = retrieval::Exclude::kSameSession;
+  else if (a.split == "subject")
+    eo.exclude = retrieval::Exclude::kSameSubject;
+  else
+    throw InvalidArgument("eval recognition: --split: expected trial, session or subject, found '" + a.split +
+                          "'");
+  std::string error;
+  if (!eo.IsValid(&error)) throw InvalidArgument("eval recognition: " + error);
+  if (!(a.fps > 0)) throw InvalidArgument("eval recognition: --fps must be > 0");
+
+  features::FeatureOptions fo;
+  fo.set = features::parse_feature_set(a.features);
+  fo.fps = a.fps;
+  fo.markerset = a.markerset;
+  const Database db = Database::open(a.db, /*read_only=*/true);
+  const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
+  const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+  features::FeatureDatabase tdb;
+  if (!a.test.empty()) {
+    const Database test = Database::open(a.test, /*read_only=*/true);
+    tdb = features::build_feature_database(test, fo);
+  }
+  int64_t total = 0;
+  for (const auto& t : (a.test.empty() ? fdb : tdb).trials) total += t.frames;
+  Progress progress("recognition", total);
+  recognition::EvalResult result =
+      recognition::evaluate(fdb, index, a.test.empty() ? nullptr : &tdb, eo, a.threads, &progress);
+  progress.finish();
+
+  if (!a.out.empty()) {
+    std::filesystem::create_directories(a.out);
+    if (!a.no_figures) recognition::write_figures(result, a.out);
+    const auto path = std::filesystem::path(a.out) / "recognition.json";
+    const auto tmp = path.string() + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << result.to_json() << "\n";
+      if (!f) throw Error("eval recognition: cannot write " + tmp);
+    }
+    std::filesystem::rename(tmp, path);
+  }
+  if (a.json) {
+    fmt::print("{}\n", result.to_json());
+    return;
+  }
+  for (const auto& table : result.tables()) fmt::print("{}\n", table.to_text());
+  fmt::print("{} query trials, {} frames ({} without features) in {:.2f} s", result.query_trials,
+             result.query_frames, result.invalid_frames, result.seconds);
+  if (!a.out.empty()) fmt::print("; wrote {}/recognition.json and {} figures", a.out, result.figures.size());
+  fmt::print("\n");
+}
+
+}  // namespace
+
+void add_eval_recognition_command(CLI::App& eval) {
+  auto args = std::make_shared<EvalRecognitionArgs>();
+  CLI::App* cmd =
+      eval.add_subcommand("recognition", "Frame accuracy of kNN and LNG voting, confusion matrix, figures");
+  cmd->add_option("db", args->db, "labelled database (the trials' labels are the classes)")->required();
+  cmd->add_option("--test", args->test,
+                  "separate database of query trials (default: the database's own trials)");
+  cmd->add_option(
+         "--split", args->split,
+         "what a query must not find: trial (its own trial), session or subject (all its session's or "
+         "subject's trials); with --test only session and subject apply")
+      ->capture_default_str();
+  cmd->add_option("--method", args->method, "comma-separated methods: knn, lng")->capture_default_str();
+  cmd->add_option(
+      "--drop-class", args->drop,
+      "leave this class out of the database (open set: its frames should come out unknown; repeatable)");
+  cmd->add_option("--k", args->k, "neighbours per frame")->capture_default_str();
+  cmd->add_option("--window", args->window, "LNG window w in feature frames (>= 1)")->capture_default_str();
+  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
+      ->capture_default_str();
+  cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
+  cmd->add_option("--margin", args->margin,
+                  "unknown when the best class leads by less than this fraction of the votes")
+      ->capture_default_str();
+  cmd->add_option("--fps", args->fps, "feature rate in Hz")->capture_default_str();
+  cmd->add_option("--features", args->features, "pos, vel or acc")->capture_default_str();
+  cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
+  cmd->add_option("--figure-frames", args->figure_frames, "frames in the vote figures (0 = whole query)")
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "query trials in parallel (0 = all cores)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "folder for recognition.json and the figures");
+  cmd->add_flag("--no-figures", args->no_figures, "write recognition.json only");
+  cmd->add_flag("--json", args->json, "print recognition.json instead of tables");
+  cmd->callback([args] { run_eval_recognition(*args); });
+}
+
 }  // namespace quadmotion::cli

@@ -1,0 +1,1 @@
+quadmotion_bench(bench_recognition bench_recognition.cpp)

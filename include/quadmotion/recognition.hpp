@@ -1,0 +1,284 @@
+// Action recognition (the paper's section 5 and 7.2, as DESIGN.md specifies it): which
+// class (gait) is the animal in, frame by frame, from its feature vectors alone.
+//
+// Two voting methods share one kNN search per frame:
+//   kNN voting  the k nearest database frames vote for their trial's class;
+//   LNG voting  only the end poses of lazy-neighbourhood-graph paths that reach back over
+//               the window vote: at the t-th frame (1-based) the paths of length min(t, w),
+//               so the first frame votes like plain kNN and later frames only through
+//               connected paths. Poses that are numerically close but reached from another
+//               direction drop out, and a motion unlike anything in the database finds few
+//               or no connected paths.
+// A frame is `unknown` when it has fewer than `min_votes` votes, or when its best class
+// leads the second by less than `margin` (as a fraction of the frame's votes).
+//
+// The Recognizer is the online form: it takes one feature frame at a time and keeps only
+// the last w kNN sets (an LngGraph with a window), so a frame costs one kNN search plus
+// O(w k log k). recognize() (offline) runs the same Recognizer over a whole query, and
+// evaluate() runs it over every query trial of a split. Classes are the trials' labels.
+// Thread safety: a Recognizer is single-threaded; several may share one database and index.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "quadmotion/features.hpp"
+#include "quadmotion/index.hpp"
+#include "quadmotion/lng.hpp"
+#include "quadmotion/markerset.hpp"
+
+namespace quadmotion {
+class Database;
+class Progress;
+namespace report {
+class HtmlReport;
+struct Table;
+}  // namespace report
+}  // namespace quadmotion
+
+namespace quadmotion::recognition {
+
+enum class Method { kKnn, kLng };
+std::string method_name(Method m);  // "knn", "lng"
+// Parses "knn" | "lng"; throws InvalidArgument naming the accepted values.
+Method parse_method(const std::string& name);
+// Parses a comma-separated list such as "knn,lng" (duplicates removed, order kept).
+std::vector<Method> parse_methods(const std::string& list);
+
+// The classes of a feature database: its trials' labels, sorted, and the class of every row.
+struct ClassMap {
+  std::vector<std::string> names;    // sorted, unique
+  std::vector<int32_t> trial_class;  // per FeatureDatabase trial
+  std::vector<int32_t> row_class;    // per FeatureDatabase row
+  int size() const { return static_cast<int>(names.size()); }
+  int index_of(const std::string& name) const;  // -1 if absent
+};
+// Throws InvalidArgument ("the database has no class labels: trial X has none") when a
+// trial has an empty label or the database has no trials.
+ClassMap class_map(const features::FeatureDatabase& db);
+
+struct RecognizerOptions {
+  int k = 256;      // neighbours per frame
+  int window = 10;  // w: LNG window in feature frames (10 at 30 Hz = 1/3 s)
+  int s_max = 3;    // LNG: largest database step per query frame
+  bool allow_zero_step = false;
+  int min_votes = 1;  // fewer votes than this: unknown
+  double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
+  bool lng = true;    // run the LNG (kNN votes are always counted; they are free)
+  bool IsValid(std::string* error) const;
+};
+
+// One method's votes at one frame.
+struct Votes {
+  std::vector<int32_t> counts;  // per class (ClassMap order)
+  int32_t voters = 0;           // kNN: neighbours found; LNG: voting paths
+  int label = -1;               // ClassMap index, -1 = unknown
+};
+
+struct FrameResult {
+  int64_t frame = 0;  // 0-based feature frame of the query (or stream)
+  bool valid = true;  // false: the frame had no feature vector; no votes, both unknown
+  Votes knn, lng;     // lng is empty (no counts) when options.lng is false
+  const Votes& votes(Method m) const { return m == Method::kKnn ? knn : lng; }
+};
+
+// The decision rule shared by both methods: unknown (-1) when voters < min_votes, or when
+// the best class leads the second by less than margin * voters, or by nothing at all (a
+// tie is never decided); otherwise the best class.
+int decide(std::span<const int32_t> counts, int32_t voters, const RecognizerOptions& options);
+
+class Recognizer {
+ public:
+  // `db`, `index` (built over db's rows) and `classes` (class_map(db)) must outlive the
+  // recogniser. `excluded` rows are never returned by the kNN searches (a query's own
+  // trial, session or subject). Throws InvalidArgument on invalid options or mismatches.
+  Recognizer(const features::FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+             const RecognizerOptions& options, index::RowRanges excluded = {});
+
+  // Recognises the next frame from its feature vector (db.dim() floats). A NaN anywhere
+  // makes it an invalid frame: unknown, no votes, and the graph starts again after it
+  // (paths cannot cross a frame without features). The reference stays valid until the
+  // next push/reset.
+  const FrameResult& push(const float* feature);
+  // Forgets every frame (the next frame is frame 0 and votes like kNN again).
+  void reset();
+
+  int64_t frames() const { return frames_; }
+  const RecognizerOptions& options() const { return options_; }
+  const ClassMap& classes() const { return *classes_; }
+  // The kNN set of the latest valid frame (sorted by distance).
+  std::span<const index::Neighbour> neighbours() const { return knn_; }
+
+ private:
+  const features::FeatureDatabase* db_;
+  const index::KnnIndex* index_;
+  const ClassMap* classes_;
+  RecognizerOptions options_;
+  index::RowRanges excluded_;
+  retrieval::LngGraph graph_;
+  std::vector<index::Neighbour> knn_;
+  FrameResult result_;
+  int64_t frames_ = 0;
+};
+
+// Fraction of frames per class label ("unknown" included when any frame is unknown).
+using ClassFractions = std::map<std::string, double>;
+
+struct RecognitionResult {
+  std::vector<std::string> classes;  // ClassMap names
+  std::vector<FrameResult> frames;
+  double seconds = 0;  // wall time of the recognition (kNN + graph)
+  ClassFractions summary(Method m) const;
+  // The CLI's JSON: {"method", "classes", "frames": [{frame, label, votes: {class: count},
+  // paths}], "summary": {class: fraction}}; `paths` is the number of voters (LNG paths, or
+  // neighbours for kNN).
+  std::string to_json(Method m) const;
+};
+
+// Every frame of `query` (db.dim() columns) through one Recognizer.
+RecognitionResult recognize(const features::FeatureDatabase& db, const index::KnnIndex& index,
+                            const ClassMap& classes, const features::FeatureMatrix& query,
+                            const RecognizerOptions& options, const index::RowRanges& excluded = {});
+
+// One frame's JSON object {frame, label, votes, paths} (used by the stream).
+std::string frame_json(const FrameResult& frame, const ClassMap& classes, Method m);
+
+// A copy of `db` holding only the trials for which keep(trial) is true (rows renumbered,
+// trial order kept). Used to remove a class for open-set experiments.
+features::FeatureDatabase subset(const features::FeatureDatabase& db,
+                                 const std::function<bool(const features::FeatureTrial&)>& keep);
+
+// ---- streaming input ----
+
+// Turns a live stream of marker frames at `input_fps` into feature frames at
+// `feature_fps`: feature frame j (time j / feature_fps) is interpolated linearly between
+// the two input frames around it, then normalised as features::normalised_points does.
+// Velocity and acceleration use backward differences (the stream cannot see the next
+// frame), where the offline features use central ones. An input frame with a missing
+// feature marker (NaN) makes the feature frames that need it NaN (invalid).
+class StreamFeatures {
+ public:
+  // The input frame holds `set`'s markers in its order, x y z each, mm, Z up.
+  StreamFeatures(const MarkerSet& set, features::FeatureSet features, double input_fps, double feature_fps);
+  int columns() const { return static_cast<int>(names_.size()) * 3; }
+  const std::vector<std::string>& marker_names() const { return names_; }
+  // Adds the next input frame (columns() floats) and calls emit(feature) for each feature
+  // frame that became due (zero, one or more; features::kFeatureDim floats each).
+  void add(std::span<const float> frame, const std::function<void(const float*)>& emit);
+  int64_t input_frames() const { return inputs_; }
+  int64_t feature_frames() const { return outputs_; }
+
+ private:
+  std::vector<std::string> names_;
+  RoleIndices roles_;
+  features::FeatureSet set_;
+  double input_fps_, feature_fps_;
+  std::vector<float> previous_;              // the last input frame
+  std::vector<std::vector<float>> history_;  // the last two normalised feature frames
+  int64_t inputs_ = 0, outputs_ = 0;
+};
+
+// Parses one CSV line of `columns` numbers (commas, semicolons, tabs or spaces between
+// them; an empty field or "nan" is a missing value). Returns false and sets `error`
+// ("expected 21 numbers, found 20", "field 3 is not a number: 'abc'") otherwise.
+// columns < 0 accepts any number of fields.
+bool parse_stream_line(const std::string& line, int columns, std::vector<float>& out, std::string* error);
+// When `line` is a header naming the marker columns (e.g. VHDC's "Frame","Time",HeadX,...),
+// sets column_of[i] = the field holding input column i (marker i / 3, axis i % 3, named
+// <marker>X, <marker>_x, <marker>.x, any case) and returns true; extra fields are ignored.
+// Returns false when the line is not such a header (some field is a number).
+// Throws InvalidArgument when it is a header but a marker column is missing.
+bool parse_stream_header(const std::string& line, const std::vector<std::string>& markers,
+                         std::vector<int>& column_of);
+
+// ---- evaluation ----
+
+struct EvalOptions {
+  RecognizerOptions recognizer;
+  std::vector<Method> methods = {Method::kKnn, Method::kLng};
+  // What a query must not find: kSameTrial (split trial), kSameSession, kSameSubject; with
+  // a separate test database kNone is usual (its trials are not in the database).
+  retrieval::Exclude exclude = retrieval::Exclude::kSameTrial;
+  // Open set: classes left out of the search database (queries of these classes stay, and
+  // `unknown` is their right answer).
+  std::vector<std::string> drop_classes;
+  int figure_frames = 90;  // frames shown in the per-frame vote figures (0 = whole query)
+  bool IsValid(std::string* error) const;
+};
+
+struct Score {
+  int64_t frames = 0, correct = 0, unknown = 0, wrong = 0;
+  double accuracy() const { return frames ? static_cast<double>(correct) / frames : 0.0; }
+  double unknown_rate() const { return frames ? static_cast<double>(unknown) / frames : 0.0; }
+  void add(int truth, int label);  // truth = database class index or -1 (class not in the database)
+};
+
+struct MethodEval {
+  Method method = Method::kLng;
+  // Frames whose true class is in the database: correct = right label.
+  Score known;
+  // Frames whose true class is not in the database (open set): `unknown` is the right answer.
+  Score novel;
+  std::vector<Score> per_class;  // per query class (EvalResult::query_classes)
+  // confusion[true query class][predicted database class, or the last column = unknown]
+  std::vector<std::vector<int64_t>> confusion;
+  // Per group of queries: the query session for a session split, the subject for a subject
+  // split, the test database's session for a test database, "all" otherwise.
+  std::map<std::string, Score> groups;
+  std::map<std::string, std::vector<Score>> group_class;  // group -> per query class
+  double mean_voters = 0;                                 // per valid frame
+};
+
+// The per-frame votes of one representative query (the paper's figures 4 and 5).
+struct QueryTrace {
+  std::string trial, label, group;
+  std::vector<FrameResult> frames;  // the first figure_frames frames
+};
+
+struct EvalResult {
+  std::string split;                       // "trial", "session", "subject" or "test"
+  std::vector<std::string> classes;        // database classes (after drop_classes)
+  std::vector<std::string> dropped;        // EvalOptions::drop_classes
+  std::vector<std::string> query_classes;  // classes of the queries (database ones first)
+  RecognizerOptions recognizer;
+  std::string features;  // "pos", "vel", "acc"
+  double fps = 0;
+  int64_t database_rows = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
+  std::vector<MethodEval> methods;
+  std::vector<QueryTrace> traces;    // first walk and trot query (or the first two classes)
+  std::vector<std::string> figures;  // files written by write_figures (relative to its dir)
+  double seconds = 0;
+
+  const MethodEval* find(Method m) const;
+  std::string to_json() const;  // recognition.json (keys documented in docs/recognition.md)
+  // Headline table (method x known accuracy, unknown rate, open-set unknown rate) and the
+  // per-class / per-group / confusion tables for people.
+  std::vector<report::Table> tables() const;
+};
+
+// Recognises every frame of every labelled query trial: the trials of `test` when given
+// (no rows of `db` are then the query itself; options.exclude still applies by session or
+// subject name), else every trial of `db` with options.exclude. With drop_classes the
+// search runs on subset(db) without them (its index built here) while the queries keep them. Queries run in
+// parallel over `threads` (0 = hardware concurrency); results do not depend on it.
+EvalResult evaluate(const features::FeatureDatabase& db, const index::KnnIndex& index,
+                    const features::FeatureDatabase* test, const EvalOptions& options, int threads = 1,
+                    Progress* progress = nullptr);
+
+// Writes the figures (per-frame class votes, white = 0 to black = k, like the paper's
+// figures 4 and 5) as SVG and PNG into `dir` and records them in result.figures.
+void write_figures(EvalResult& result, const std::filesystem::path& dir);
+
+// The demo's step: builds the feature database of `db` at 30 Hz (pos features), evaluates
+// with options.exclude (the demo uses kSameSubject), writes recognition.json and the
+// figures into `out_dir` / "recognition", and adds a heading, the headline table and the
+// figures to `report` (figure paths relative to out_dir). Returns the result.
+EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& out_dir,
+                               report::HtmlReport& report, const EvalOptions& options = {});
+
+}  // namespace quadmotion::recognition

@@ -1,0 +1,414 @@
+// Recognition evaluation: every frame of every labelled query trial through the Recognizer,
+// scored per method, class and group, with a confusion matrix and the open-set counts
+// (queries whose class the database does not hold, where `unknown` is the right answer).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/progress.hpp"
+#include "quadmotion/recognition.hpp"
+#include "quadmotion/report.hpp"
+
+namespace quadmotion::recognition {
+
+using features::FeatureDatabase;
+
+bool EvalOptions::IsValid(std::string* error) const {
+  if (!recognizer.IsValid(error)) return false;
+  if (methods.empty()) {
+    if (error) *error = "no recognition method given (expected knn, lng or both)";
+    return false;
+  }
+  if (figure_frames < 0) {
+    if (error) *error = "figure_frames must be >= 0, found " + std::to_string(figure_frames);
+    return false;
+  }
+  return true;
+}
+
+void Score::add(int truth, int label) {
+  ++frames;
+  if (label < 0)
+    ++unknown;
+  else if (label == truth)
+    ++correct;
+  else
+    ++wrong;
+}
+
+const MethodEval* EvalResult::find(Method m) const {
+  for (const auto& me : methods)
+    if (me.method == m) return &me;
+  return nullptr;
+}
+
+namespace {
+
+std::string split_name(retrieval::Exclude e, bool test) {
+  if (test) return "test";
+  switch (e) {
+    case retrieval::Exclude::kSameSession:
+      return "session";
+    case retrieval::Exclude::kSameSubject:
+      return "subject";
+    default:
+      return "trial";
+  }
+}
+
+// The sessions of the database trials a query may see, joined with '+'.
+std::string visible_sessions(const FeatureDatabase& db, const index::RowRanges& excluded) {
+  std::set<std::string> s;
+  for (const auto& t : db.trials)
+    if (t.num_rows > 0 && !excluded.contains(t.first_row)) s.insert(t.session.empty() ? "?" : t.session);
+  std::string out;
+  for (const auto& x : s) out += (out.empty() ? "" : "+") + x;
+  return out;
+}
+
+// What one query trial produced: per frame the label of each method.
+struct TrialOutcome {
+  int truth = -1;  // query class index (EvalResult::query_classes)
+  std::string group;
+  std::vector<std::vector<int8_t>> labels;  // [method][frame], -1 = unknown
+  std::vector<int64_t> voters;              // [method] sum over valid frames
+  int64_t valid = 0, invalid = 0;
+  std::vector<FrameResult> trace;  // only for the representative queries
+};
+
+}  // namespace
+
+EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, const FeatureDatabase* test,
+                    const EvalOptions& options, int threads, Progress* progress) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: recognition evaluation: " + error);
+  const auto t0 = std::chrono::steady_clock::now();
+  // Open set: the search database without the dropped classes; queries keep them.
+  const FeatureDatabase* sdb = &db;
+  const index::KnnIndex* sindex = &index;
+  FeatureDatabase reduced;
+  index::KnnIndex reduced_index;
+  if (!options.drop_classes.empty()) {
+    reduced = subset(db, [&](const features::FeatureTrial& t) {
+      return std::find(options.drop_classes.begin(), options.drop_classes.end(), t.label) ==
+             options.drop_classes.end();
+    });
+    if (reduced.trials.empty())
+      throw InvalidArgument("quadmotion: recognition evaluation: dropping the classes leaves no trials");
+    reduced_index = index::KnnIndex(reduced.values.data(), reduced.rows(), reduced.dim());
+    sdb = &reduced;
+    sindex = &reduced_index;
+  }
+  const ClassMap classes = class_map(*sdb);
+  const FeatureDatabase& qdb = test ? *test : db;
+  if (qdb.dim() != db.dim() || qdb.layout.set != db.layout.set)
+    throw InvalidArgument("quadmotion: recognition evaluation: the test database has other features (" +
+                          features::feature_set_name(qdb.layout.set) + ") than the database (" +
+                          features::feature_set_name(db.layout.set) + ")");
+
+  EvalResult result;
+  result.split = split_name(options.exclude, test != nullptr);
+  result.classes = classes.names;
+  result.recognizer = options.recognizer;
+  result.features = features::feature_set_name(db.layout.set);
+  result.fps = db.fps;
+  result.database_rows = sdb->rows();
+  result.dropped = options.drop_classes;
+
+  // Query classes: the database's first, then classes only the queries have (sorted).
+  result.query_classes = classes.names;
+  std::set<std::string> novel;
+  std::vector<int> queries;  // trial indices of qdb
+  for (size_t ti = 0; ti < qdb.trials.size(); ++ti) {
+    const auto& t = qdb.trials[ti];
+    if (t.label.empty() || t.frames == 0) continue;
+    queries.push_back(static_cast<int>(ti));
+    if (classes.index_of(t.label) < 0) novel.insert(t.label);
+  }
+  result.query_classes.insert(result.query_classes.end(), novel.begin(), novel.end());
+  auto query_class = [&](const std::string& label) {
+    return static_cast<int>(std::find(result.query_classes.begin(), result.query_classes.end(), label) -
+                            result.query_classes.begin());
+  };
+
+  // Representative queries for the figures: the first walk and trot trial, else the first
+  // trials of the first two query classes.
+  std::vector<int> trace_trials;
+  {
+    std::vector<std::string> wanted;
+    for (const char* g : {"walk", "trot"})
+      if (std::find(result.query_classes.begin(), result.query_classes.end(), g) !=
+          result.query_classes.end())
+        wanted.push_back(g);
+    for (const auto& c : result.query_classes)
+      if (wanted.size() < 2 && std::find(wanted.begin(), wanted.end(), c) == wanted.end())
+        wanted.push_back(c);
+    for (const auto& w : wanted)
+      for (int ti : queries)
+        if (qdb.trials[static_cast<size_t>(ti)].label == w) {
+          trace_trials.push_back(ti);
+          break;
+        }
+  }
+
+  const size_t nm = options.methods.size();
+  RecognizerOptions ropt = options.recognizer;
+  ropt.lng = std::find(options.methods.begin(), options.methods.end(), Method::kLng) != options.methods.end();
+
+  std::vector<TrialOutcome> outcomes(queries.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int64_t> done_frames{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&]() {
+    std::vector<float> nan_row(static_cast<size_t>(db.dim()), std::numeric_limits<float>::quiet_NaN());
+    try {
+      for (size_t q = next++; q < queries.size(); q = next++) {
+        const int ti = queries[q];
+        const auto& t = qdb.trials[static_cast<size_t>(ti)];
+        // Trial ids of `db` survive subset(), so a query from `db` is excluded by id too.
+        retrieval::QueryIdentity who =
+            test ? retrieval::QueryIdentity{-1, t.session, t.subject} : retrieval::identity_of(db, ti);
+        index::RowRanges excluded = retrieval::excluded_rows(*sdb, options.exclude, who);
+        TrialOutcome& out = outcomes[q];
+        out.truth = query_class(t.label);
+        switch (test ? retrieval::Exclude::kSameSession : options.exclude) {
+          case retrieval::Exclude::kSameSession:
+            out.group = (t.session.empty() ? "?" : t.session) + " -> " + visible_sessions(*sdb, excluded);
+            break;
+          case retrieval::Exclude::kSameSubject:
+            out.group = t.subject.empty() ? "?" : t.subject;
+            break;
+          default:
+            out.group = "all";
+        }
+        const bool traced = std::find(trace_trials.begin(), trace_trials.end(), ti) != trace_trials.end();
+        Recognizer rec(*sdb, *sindex, classes, ropt, std::move(excluded));
+        out.labels.assign(nm, std::vector<int8_t>(static_cast<size_t>(t.frames), -1));
+        out.voters.assign(nm, 0);
+        for (int64_t f = 0; f < t.frames; ++f) {
+          const int64_t row = qdb.row_of(ti, f);
+          const FrameResult& r = rec.push(row >= 0 ? qdb.row(row) : nan_row.data());
+          if (r.valid)
+            ++out.valid;
+          else
+            ++out.invalid;
+          for (size_t m = 0; m < nm; ++m) {
+            const Votes& v = r.votes(options.methods[m]);
+            out.labels[m][static_cast<size_t>(f)] = static_cast<int8_t>(v.label);
+            out.voters[m] += v.voters;
+          }
+          if (traced && (options.figure_frames == 0 || f < options.figure_frames)) out.trace.push_back(r);
+        }
+        done_frames += t.frames;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = queries.size();
+    }
+  };
+  int n_threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n_threads = std::max(1, std::min<int>(n_threads, static_cast<int>(queries.size())));
+  if (n_threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+  if (progress) progress->update(done_frames.load());
+
+  // Merge in query order (independent of the thread count).
+  const size_t nq = result.query_classes.size();
+  const size_t ndb = classes.names.size();
+  result.methods.resize(nm);
+  int64_t valid_frames = 0;
+  for (size_t m = 0; m < nm; ++m) {
+    MethodEval& me = result.methods[m];
+    me.method = options.methods[m];
+    me.per_class.assign(nq, {});
+    me.confusion.assign(nq, std::vector<int64_t>(ndb + 1, 0));
+  }
+  for (size_t q = 0; q < queries.size(); ++q) {
+    const TrialOutcome& o = outcomes[q];
+    const auto& t = qdb.trials[static_cast<size_t>(queries[q])];
+    result.query_trials += 1;
+    result.query_frames += t.frames;
+    result.invalid_frames += o.invalid;
+    valid_frames += o.valid;
+    const int truth_db = o.truth < static_cast<int>(ndb) ? o.truth : -1;
+    for (size_t m = 0; m < nm; ++m) {
+      MethodEval& me = result.methods[m];
+      auto& gc = me.group_class[o.group];
+      if (gc.empty()) gc.assign(nq, {});
+      for (int8_t label : o.labels[m]) {
+        (truth_db >= 0 ? me.known : me.novel).add(truth_db, label);
+        me.per_class[static_cast<size_t>(o.truth)].add(truth_db, label);
+        me.groups[o.group].add(truth_db, label);
+        gc[static_cast<size_t>(o.truth)].add(truth_db, label);
+        me.confusion[static_cast<size_t>(o.truth)][label < 0 ? ndb : static_cast<size_t>(label)] += 1;
+      }
+      me.mean_voters += static_cast<double>(o.voters[m]);
+    }
+    if (!o.trace.empty()) result.traces.push_back({t.name, t.label, o.group, o.trace});
+  }
+  for (auto& me : result.methods) me.mean_voters = valid_frames ? me.mean_voters / valid_frames : 0.0;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+namespace {
+
+nlohmann::json score_json(const Score& s) {
+  return {{"frames", s.frames}, {"correct", s.correct},     {"unknown", s.unknown},
+          {"wrong", s.wrong},   {"accuracy", s.accuracy()}, {"unknown_rate", s.unknown_rate()}};
+}
+
+std::string percent(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f%%", 100.0 * x);
+  return buf;
+}
+
+}  // namespace
+
+std::string EvalResult::to_json() const {
+  nlohmann::json j;
+  j["split"] = split;
+  j["features"] = features;
+  j["fps"] = fps;
+  j["k"] = recognizer.k;
+  j["window"] = recognizer.window;
+  j["s_max"] = recognizer.s_max;
+  j["min_votes"] = recognizer.min_votes;
+  j["margin"] = recognizer.margin;
+  j["classes"] = classes;
+  j["dropped_classes"] = dropped;
+  j["query_classes"] = query_classes;
+  j["database_rows"] = database_rows;
+  j["query_trials"] = query_trials;
+  j["query_frames"] = query_frames;
+  j["invalid_frames"] = invalid_frames;
+  j["seconds"] = seconds;
+  nlohmann::json methods_j = nlohmann::json::object();
+  for (const MethodEval& me : methods) {
+    nlohmann::json m;
+    m["known"] = score_json(me.known);
+    m["accuracy"] = me.known.accuracy();
+    m["unknown_rate"] = me.known.unknown_rate();
+    m["novel"] = score_json(me.novel);
+    m["mean_voters"] = me.mean_voters;
+    nlohmann::json pc = nlohmann::json::object();
+    for (size_t c = 0; c < query_classes.size(); ++c) pc[query_classes[c]] = score_json(me.per_class[c]);
+    m["per_class"] = pc;
+    nlohmann::json groups_j = nlohmann::json::object();
+    for (const auto& [g, s] : me.groups) {
+      nlohmann::json gj = score_json(s);
+      nlohmann::json gpc = nlohmann::json::object();
+      const auto& gc = me.group_class.at(g);
+      for (size_t c = 0; c < query_classes.size(); ++c)
+        if (gc[c].frames > 0) gpc[query_classes[c]] = score_json(gc[c]);
+      gj["per_class"] = gpc;
+      groups_j[g] = gj;
+    }
+    m["groups"] = groups_j;
+    std::vector<std::string> cols = classes;
+    cols.push_back("unknown");
+    m["confusion"] = {{"rows", query_classes}, {"columns", cols}, {"counts", me.confusion}};
+    methods_j[method_name(me.method)] = m;
+  }
+  j["methods"] = methods_j;
+  nlohmann::json traces_j = nlohmann::json::array();
+  for (const QueryTrace& t : traces) {
+    nlohmann::json tj;
+    tj["trial"] = t.trial;
+    tj["label"] = t.label;
+    tj["group"] = t.group;
+    tj["frames"] = t.frames.size();
+    for (const MethodEval& me : methods) {
+      std::vector<int32_t> voters;
+      for (const auto& f : t.frames) voters.push_back(f.votes(me.method).voters);
+      tj["voters"][method_name(me.method)] = voters;
+    }
+    traces_j.push_back(tj);
+  }
+  j["traces"] = traces_j;
+  j["figures"] = figures;
+  return j.dump(2);
+}
+
+std::vector<report::Table> EvalResult::tables() const {
+  std::vector<report::Table> out;
+  const bool open_set =
+      std::any_of(methods.begin(), methods.end(), [](const MethodEval& m) { return m.novel.frames > 0; });
+  report::Table head;
+  head.title = "Recognition (" + split + " split, " + features + " features at " +
+               std::to_string(static_cast<int>(fps)) + " Hz, k = " + std::to_string(recognizer.k) +
+               ", w = " + std::to_string(recognizer.window) + ")";
+  head.header = {"method", "frames", "correct", "unknown", "wrong", "mean voters"};
+  if (open_set) head.header.insert(head.header.end(), {"novel frames", "novel unknown"});
+  for (const MethodEval& me : methods) {
+    std::vector<std::string> row = {
+        method_name(me.method),
+        std::to_string(me.known.frames),
+        percent(me.known.accuracy()),
+        percent(me.known.unknown_rate()),
+        percent(me.known.frames ? static_cast<double>(me.known.wrong) / me.known.frames : 0),
+        std::to_string(static_cast<int>(std::lround(me.mean_voters)))};
+    if (open_set) {
+      row.push_back(std::to_string(me.novel.frames));
+      row.push_back(percent(me.novel.unknown_rate()));
+    }
+    head.rows.push_back(row);
+  }
+  out.push_back(head);
+
+  report::Table per;
+  per.title = "Per group and class (correct / unknown; a class outside the database is correct when unknown)";
+  per.header = {"group", "class"};
+  for (const MethodEval& me : methods) {
+    per.header.push_back(method_name(me.method) + " correct");
+    per.header.push_back(method_name(me.method) + " unknown");
+  }
+  if (!methods.empty())
+    for (const auto& [g, gc] : methods.front().group_class)
+      for (size_t c = 0; c < query_classes.size(); ++c) {
+        if (gc[c].frames == 0) continue;
+        std::vector<std::string> row = {g, query_classes[c]};
+        for (const MethodEval& me : methods) {
+          const Score& s = me.group_class.at(g)[c];
+          const bool is_novel = c >= classes.size();
+          row.push_back(is_novel ? "-" : percent(s.accuracy()));
+          row.push_back(percent(s.unknown_rate()));
+        }
+        per.rows.push_back(row);
+      }
+  out.push_back(per);
+
+  for (const MethodEval& me : methods) {
+    report::Table conf;
+    conf.title =
+        "Confusion matrix, " + method_name(me.method) + " (rows: true class, columns: decision; frames)";
+    conf.header = {"true \\ decided"};
+    for (const auto& c : classes) conf.header.push_back(c);
+    conf.header.push_back("unknown");
+    for (size_t r = 0; r < query_classes.size(); ++r) {
+      std::vector<std::string> row = {query_classes[r]};
+      for (int64_t v : me.confusion[r]) row.push_back(std::to_string(v));
+      conf.rows.push_back(row);
+    }
+    out.push_back(conf);
+  }
+  return out;
+}
+
+}  // namespace quadmotion::recognition

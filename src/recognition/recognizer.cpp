@@ -1,0 +1,252 @@
+// Per-frame kNN voting and LNG-path voting, online (Recognizer) and offline (recognize);
+// see include/quadmotion/recognition.hpp for the methods and the decision rule.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/recognition.hpp"
+
+namespace quadmotion::recognition {
+
+using features::FeatureDatabase;
+using index::Neighbour;
+
+std::string method_name(Method m) { return m == Method::kKnn ? "knn" : "lng"; }
+
+Method parse_method(const std::string& name) {
+  if (name == "knn") return Method::kKnn;
+  if (name == "lng") return Method::kLng;
+  throw InvalidArgument("quadmotion: recognition method: expected knn or lng, found '" + name + "'");
+}
+
+std::vector<Method> parse_methods(const std::string& list) {
+  std::vector<Method> out;
+  size_t start = 0;
+  while (start <= list.size()) {
+    const size_t comma = std::min(list.find(',', start), list.size());
+    const std::string item = list.substr(start, comma - start);
+    const Method m = parse_method(item);
+    if (std::find(out.begin(), out.end(), m) == out.end()) out.push_back(m);
+    start = comma + 1;
+  }
+  return out;
+}
+
+int ClassMap::index_of(const std::string& name) const {
+  auto it = std::lower_bound(names.begin(), names.end(), name);
+  return it != names.end() && *it == name ? static_cast<int>(it - names.begin()) : -1;
+}
+
+ClassMap class_map(const FeatureDatabase& db) {
+  if (db.trials.empty()) throw InvalidArgument("quadmotion: recognition: the database has no trials");
+  ClassMap map;
+  for (const auto& t : db.trials) {
+    if (t.label.empty())
+      throw InvalidArgument("quadmotion: recognition: the database has no class labels: trial '" + t.name +
+                            "' has none (import with --meta-from-name or --label)");
+    map.names.push_back(t.label);
+  }
+  std::sort(map.names.begin(), map.names.end());
+  map.names.erase(std::unique(map.names.begin(), map.names.end()), map.names.end());
+  map.trial_class.reserve(db.trials.size());
+  for (const auto& t : db.trials) map.trial_class.push_back(map.index_of(t.label));
+  map.row_class.resize(static_cast<size_t>(db.rows()));
+  for (int64_t r = 0; r < db.rows(); ++r)
+    map.row_class[static_cast<size_t>(r)] =
+        map.trial_class[static_cast<size_t>(db.row_trial[static_cast<size_t>(r)])];
+  return map;
+}
+
+bool RecognizerOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (k < 1) return fail("k must be >= 1, found " + std::to_string(k));
+  if (window < 1) return fail("window must be >= 1 frame, found " + std::to_string(window));
+  if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
+  if (min_votes < 1) return fail("min_votes must be >= 1, found " + std::to_string(min_votes));
+  if (!(margin >= 0 && margin < 1)) return fail("margin must be in [0, 1), found " + std::to_string(margin));
+  return true;
+}
+
+int decide(std::span<const int32_t> counts, int32_t voters, const RecognizerOptions& options) {
+  if (voters < options.min_votes || counts.empty()) return -1;
+  int best = 0;
+  int32_t second = 0;
+  for (size_t c = 1; c < counts.size(); ++c) {
+    if (counts[c] > counts[static_cast<size_t>(best)]) {
+      second = counts[static_cast<size_t>(best)];
+      best = static_cast<int>(c);
+    } else {
+      second = std::max(second, counts[c]);
+    }
+  }
+  const int32_t lead = counts[static_cast<size_t>(best)] - second;
+  if (lead <= 0) return -1;
+  if (static_cast<double>(lead) < options.margin * voters) return -1;
+  return best;
+}
+
+namespace {
+retrieval::LngGraphOptions graph_options(const RecognizerOptions& o) {
+  retrieval::LngGraphOptions g;
+  g.s_max = o.s_max;
+  g.allow_zero_step = o.allow_zero_step;
+  g.window = o.window;
+  return g;
+}
+const RecognizerOptions& checked(const RecognizerOptions& o) {
+  std::string error;
+  if (!o.IsValid(&error)) throw InvalidArgument("quadmotion: recognition: " + error);
+  return o;
+}
+}  // namespace
+
+Recognizer::Recognizer(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+                       const RecognizerOptions& options, index::RowRanges excluded)
+    : db_(&db),
+      index_(&index),
+      classes_(&classes),
+      options_(checked(options)),
+      excluded_(std::move(excluded)),
+      graph_(db, graph_options(options)) {
+  if (index.rows() != db.rows() || index.dim() != db.dim())
+    throw InvalidArgument("quadmotion: recognition: the index (" + std::to_string(index.rows()) + " rows x " +
+                          std::to_string(index.dim()) + ") was not built over the database (" +
+                          std::to_string(db.rows()) + " x " + std::to_string(db.dim()) + ")");
+  if (static_cast<int64_t>(classes.row_class.size()) != db.rows())
+    throw InvalidArgument("quadmotion: recognition: the class map does not belong to the database");
+  result_.knn.counts.assign(static_cast<size_t>(classes.size()), 0);
+  if (options_.lng) result_.lng.counts.assign(static_cast<size_t>(classes.size()), 0);
+  knn_.reserve(static_cast<size_t>(options_.k));
+}
+
+void Recognizer::reset() {
+  graph_.reset();
+  knn_.clear();
+  frames_ = 0;
+}
+
+const FrameResult& Recognizer::push(const float* feature) {
+  FrameResult& r = result_;
+  r.frame = frames_++;
+  std::fill(r.knn.counts.begin(), r.knn.counts.end(), 0);
+  std::fill(r.lng.counts.begin(), r.lng.counts.end(), 0);
+  r.knn.voters = r.lng.voters = 0;
+  r.knn.label = r.lng.label = -1;
+  const int dim = db_->dim();
+  r.valid = true;
+  for (int d = 0; d < dim; ++d)
+    if (std::isnan(feature[d])) r.valid = false;
+  if (!r.valid) {
+    // No path can cross a frame without features: the window starts again after it.
+    graph_.reset();
+    knn_.clear();
+    return r;
+  }
+  index_->knn(feature, options_.k, knn_, excluded_.empty() ? nullptr : &excluded_);
+  const int32_t* row_class = classes_->row_class.data();
+  for (const Neighbour& n : knn_) ++r.knn.counts[static_cast<size_t>(row_class[n.row])];
+  r.knn.voters = static_cast<int32_t>(knn_.size());
+  r.knn.label = decide(r.knn.counts, r.knn.voters, options_);
+  if (options_.lng) {
+    graph_.push(knn_);
+    // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset.
+    const int need = graph_.layers();
+    for (const retrieval::LngPath& p : graph_.paths())
+      if (p.length >= need) {
+        ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
+        ++r.lng.voters;
+      }
+    r.lng.label = decide(r.lng.counts, r.lng.voters, options_);
+  }
+  return r;
+}
+
+ClassFractions RecognitionResult::summary(Method m) const {
+  ClassFractions out;
+  if (frames.empty()) return out;
+  for (const auto& c : classes) out[c] = 0;
+  for (const FrameResult& f : frames) {
+    const int label = f.votes(m).label;
+    out[label < 0 ? "unknown" : classes[static_cast<size_t>(label)]] += 1;
+  }
+  for (auto& [name, v] : out) v /= static_cast<double>(frames.size());
+  return out;
+}
+
+namespace {
+nlohmann::json frame_object(const FrameResult& f, const std::vector<std::string>& classes, Method m) {
+  const Votes& v = f.votes(m);
+  nlohmann::json j;
+  j["frame"] = f.frame;
+  j["label"] = v.label < 0 ? std::string("unknown") : classes[static_cast<size_t>(v.label)];
+  nlohmann::json votes = nlohmann::json::object();
+  for (size_t c = 0; c < v.counts.size(); ++c) votes[classes[c]] = v.counts[c];
+  j["votes"] = votes;
+  j["paths"] = v.voters;
+  if (!f.valid) j["valid"] = false;
+  return j;
+}
+}  // namespace
+
+std::string frame_json(const FrameResult& frame, const ClassMap& classes, Method m) {
+  return frame_object(frame, classes.names, m).dump();
+}
+
+std::string RecognitionResult::to_json(Method m) const {
+  nlohmann::json j;
+  j["method"] = method_name(m);
+  j["classes"] = classes;
+  nlohmann::json arr = nlohmann::json::array();
+  for (const FrameResult& f : frames) arr.push_back(frame_object(f, classes, m));
+  j["frames"] = std::move(arr);
+  nlohmann::json s = nlohmann::json::object();
+  for (const auto& [name, v] : summary(m)) s[name] = v;
+  j["summary"] = s;
+  j["seconds"] = seconds;
+  return j.dump(2);
+}
+
+RecognitionResult recognize(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+                            const features::FeatureMatrix& query, const RecognizerOptions& options,
+                            const index::RowRanges& excluded) {
+  if (query.dim() != db.dim())
+    throw InvalidArgument("quadmotion: recognition: the query has " + std::to_string(query.dim()) +
+                          " feature dimensions, the database " + std::to_string(db.dim()));
+  const auto t0 = std::chrono::steady_clock::now();
+  Recognizer rec(db, index, classes, options, excluded);
+  RecognitionResult out;
+  out.classes = classes.names;
+  out.frames.reserve(static_cast<size_t>(query.frames));
+  for (int64_t f = 0; f < query.frames; ++f) out.frames.push_back(rec.push(query.row(f)));
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+FeatureDatabase subset(const FeatureDatabase& db,
+                       const std::function<bool(const features::FeatureTrial&)>& keep) {
+  FeatureDatabase out;
+  out.layout = db.layout;
+  out.fps = db.fps;
+  const size_t dim = static_cast<size_t>(db.dim());
+  for (const auto& t : db.trials) {
+    if (!keep(t)) continue;
+    features::FeatureTrial nt = t;
+    nt.first_row = out.rows();
+    const int32_t ti = static_cast<int32_t>(out.trials.size());
+    for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+      out.values.insert(out.values.end(), db.row(r), db.row(r) + dim);
+      out.row_trial.push_back(ti);
+      out.row_frame.push_back(db.row_frame[static_cast<size_t>(r)]);
+    }
+    out.trials.push_back(nt);
+  }
+  out.update_spread();
+  return out;
+}
+
+}  // namespace quadmotion::recognition

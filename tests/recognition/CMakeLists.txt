@@ -1,0 +1,3 @@
+quadmotion_test(test_recognition recognizer_test.cpp)
+quadmotion_test(test_recognition_headline headline_test.cpp)
+quadmotion_test(test_recognition_cli cli_test.cpp)

@@ -1,0 +1,196 @@
+// `quadmotion recognize` (file/trial input and the stdin stream) and `quadmotion eval
+// recognition` on a small synthetic database, and their bad-input behaviour.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "quadmotion/database.hpp"
+#include "quadmotion/synth.hpp"
+#include "test_support.hpp"
+
+namespace quadmotion {
+namespace {
+
+using testing::run_cli;
+
+// Two horses x walk, trot x 2 trials x 4 s at 120 Hz with the VHDC marker set (7 markers,
+// 21 stream columns).
+const std::filesystem::path& small_db() {
+  static const std::filesystem::path path = [] {
+    auto dir = testing::temp_dir("recognition-cli");
+    synth::SynthOptions o;
+    o.horses = 2;
+    o.trials = 2;
+    o.seconds = 4.0;
+    o.markerset = "horse-vhdc";
+    synth::create_database(o, dir / "small.qmdb", true, false);
+    return dir / "small.qmdb";
+  }();
+  return path;
+}
+
+std::vector<nlohmann::json> json_lines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+TEST(RecognizeCli, TrialInputJson) {
+  const auto r = run_cli("recognize " + small_db().string() + " --input H1_walk_1 --k 32 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["method"], "lng");
+  ASSERT_EQ(j["frames"].size(), 120u);  // 4 s at 30 Hz
+  const auto& f0 = j["frames"][0];
+  EXPECT_EQ(f0["frame"], 0);
+  EXPECT_EQ(f0["paths"], 32);  // the first frame votes like kNN
+  EXPECT_EQ(f0["votes"]["walk"].get<int>() + f0["votes"]["trot"].get<int>(), 32);
+  // Its own trial is excluded, the other walk trials recognise it.
+  EXPECT_GT(j["summary"]["walk"].get<double>(), 0.9);
+  const auto knn =
+      run_cli("recognize " + small_db().string() + " --input H2_trot_2 --k 32 --method knn --json");
+  ASSERT_EQ(knn.exit_code, 0) << knn.err;
+  EXPECT_GT(nlohmann::json::parse(knn.out)["summary"]["trot"].get<double>(), 0.9);
+}
+
+TEST(RecognizeCli, TableForPeople) {
+  const auto r = run_cli("recognize " + small_db().string() + " --input H1_trot_1 --k 32");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("summary:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("trot"), std::string::npos) << r.out;
+}
+
+TEST(RecognizeCli, BadOptionsGiveOneLineAndNonZeroExit) {
+  const std::string db = small_db().string();
+  for (const char* args : {" --input H1_walk_1 --method svm", " --input H1_walk_1 --window 0",
+                           " --input no_such_trial", " --input H1_walk_1 --stream"}) {
+    const auto r = run_cli("recognize " + db + std::string(args));
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("quadmotion: ", 0), 0u) << r.err;
+  }
+  EXPECT_NE(run_cli("recognize " + db + " --input H1_walk_1 --method svm").err.find("knn or lng"),
+            std::string::npos);
+  EXPECT_NE(run_cli("recognize " + db + " --input H1_walk_1 --window 0").err.find("window"),
+            std::string::npos);
+}
+
+TEST(RecognizeCli, DatabaseWithoutLabels) {
+  const auto dir = testing::temp_dir("recognition-nolabels");
+  {
+    Database db = Database::create(dir / "nolabel.qmdb");
+    synth::SynthOptions o;
+    o.horses = 1;
+    o.seconds = 2.0;
+    o.markerset = "horse-vhdc";
+    auto t = synth::generate_trial(o, 0, synth::Gait::kWalk, 1);
+    t.motion.meta.label.clear();
+    db.add_trial(t.motion, "horse-vhdc");
+  }
+  const auto r = run_cli("recognize " + (dir / "nolabel.qmdb").string() + " --input H1_walk_1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no class labels"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(RecognizeCli, StreamOneLinePerFrameAndBadLinesReported) {
+  synth::SynthOptions o;
+  o.horses = 3;  // horse H3 is not in the database
+  o.seconds = 2.0;
+  o.markerset = "horse-vhdc";
+  const Motion m = synth::generate_trial(o, 2, synth::Gait::kTrot, 1).motion;
+  const auto dir = testing::temp_dir("recognition-stream");
+  const auto input = dir / "stream.csv";
+  {
+    std::ofstream f(input);
+    for (int64_t fr = 0; fr < m.num_frames; ++fr) {
+      const int64_t line = fr + 1;
+      if (line == 5) {
+        f << "1,2,3\n";  // too few columns
+        continue;
+      }
+      if (line == 9) {
+        f << "abc";
+        for (int c = 1; c < 21; ++c) f << ",0";
+        f << "\n";
+        continue;
+      }
+      for (int c = 0; c < 21; ++c) f << (c ? "," : "") << m.xyz[static_cast<size_t>(fr * 21 + c)];
+      f << "\n";
+    }
+  }
+  const auto r = run_cli("recognize " + small_db().string() + " --stream --k 32", input.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), static_cast<size_t>(m.num_frames));  // one per input line, errors included
+  EXPECT_EQ(lines[4]["line"], 5);
+  ASSERT_TRUE(lines[4].contains("error"));
+  EXPECT_NE(lines[4]["error"].get<std::string>().find("line 5"), std::string::npos);
+  EXPECT_NE(lines[4]["error"].get<std::string>().find("expected 21 numbers, found 3"), std::string::npos);
+  ASSERT_TRUE(lines[8].contains("error"));
+  EXPECT_NE(lines[8]["error"].get<std::string>().find("not a number"), std::string::npos);
+  EXPECT_NE(r.err.find("line 9"), std::string::npos);
+  // 120 Hz in, 30 Hz features: every fourth line makes a new frame (0, 4, 8, ...).
+  EXPECT_TRUE(lines[0]["new"].get<bool>());
+  EXPECT_EQ(lines[0]["frame"], 0);
+  EXPECT_FALSE(lines[1]["new"].get<bool>());
+  EXPECT_EQ(lines[239]["input_frame"], 239);
+  int trot = 0, with_frame = 0;
+  for (const auto& l : lines)
+    if (!l.contains("error") && l["new"].get<bool>()) {
+      ++with_frame;
+      trot += l["label"] == "trot";
+    }
+  EXPECT_EQ(with_frame, 58);  // 60 feature frames, two of them on the bad lines 5 and 9
+  EXPECT_GT(trot, 0.8 * with_frame) << r.out.substr(0, 2000);
+}
+
+TEST(RecognizeCli, StreamWithVhdcHeader) {
+  QM_SHARED_OR_SKIP(csv, "horse-vhdc/Horse1_M2_walk1_kinematics.csv");
+  const auto r = run_cli("recognize " + small_db().string() + " --stream --k 32 --method knn", csv.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = json_lines(r.out);
+  ASSERT_EQ(lines.size(), 1200u);  // the header line gives no output
+  EXPECT_EQ(lines[0]["line"], 2);
+  for (const auto& l : lines) ASSERT_FALSE(l.contains("error")) << l.dump();
+}
+
+TEST(EvalRecognitionCli, JsonFiguresAndSplit) {
+  const auto dir = testing::temp_dir("recognition-eval");
+  const auto r = run_cli("eval recognition " + small_db().string() +
+                         " --split subject --k 32 --threads 1 --out " + dir.string());
+  if (r.exit_code != 0 && r.err.find("recognition") != std::string::npos &&
+      r.err.find("The following argument") != std::string::npos)
+    GTEST_SKIP() << "the `eval` parent command is not registered yet: " << r.err;
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream f(dir / "recognition.json");
+  ASSERT_TRUE(f.good());
+  const auto j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["split"], "subject");
+  EXPECT_EQ(j["query_frames"], 8 * 120);
+  EXPECT_EQ(j["methods"]["lng"]["known"]["frames"], 8 * 120);
+  EXPECT_EQ(j["methods"]["lng"]["groups"].size(), 2u);  // H1, H2
+  const auto& conf = j["methods"]["knn"]["confusion"]["counts"];
+  int64_t total = 0;
+  for (const auto& row : conf)
+    for (const auto& v : row) total += v.get<int64_t>();
+  EXPECT_EQ(total, 8 * 120);
+  ASSERT_EQ(j["figures"].size(), 4u);  // walk and trot, kNN and LNG
+  for (const auto& fig : j["figures"]) {
+    EXPECT_TRUE(std::filesystem::exists(dir / fig.get<std::string>())) << fig;
+    auto png = dir / fig.get<std::string>();
+    png.replace_extension(".png");
+    EXPECT_TRUE(std::filesystem::exists(png)) << png;
+  }
+  const auto bad = run_cli("eval recognition " + small_db().string() + " --split horse");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("trial, session or subject"), std::string::npos) << bad.err;
+}
+
+}  // namespace
+}  // namespace quadmotion

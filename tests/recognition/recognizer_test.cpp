@@ -1,0 +1,237 @@
+// The Recognizer against slow obvious references: kNN votes against a brute-force kNN
+// count, LNG votes against an exhaustive reachability programme over the window.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/recognition.hpp"
+#include "recognition_support.hpp"
+
+namespace quadmotion::recognition {
+namespace {
+
+using features::FeatureDatabase;
+
+const FeatureDatabase& small_db() {
+  static const FeatureDatabase db = [] {
+    synth::SynthOptions o;
+    o.horses = 2;
+    o.trials = 2;
+    o.seconds = 3.0;
+    o.markerset = "horse-vhdc";
+    return testing::synthetic_features(o);
+  }();
+  return db;
+}
+
+TEST(Decide, MajorityTiesMarginAndMinimumVotes) {
+  RecognizerOptions o;
+  const std::vector<int32_t> a = {5, 3}, tie = {4, 4}, none = {0, 0}, clear = {1, 7, 0};
+  EXPECT_EQ(decide(a, 8, o), 0);
+  EXPECT_EQ(decide(tie, 8, o), -1);
+  EXPECT_EQ(decide(none, 0, o), -1);
+  EXPECT_EQ(decide(clear, 8, o), 1);
+  o.margin = 0.5;  // the lead must be at least half the votes
+  EXPECT_EQ(decide(a, 8, o), -1);
+  EXPECT_EQ(decide(clear, 8, o), 1);  // lead 6 >= 4
+  o.margin = 0;
+  o.min_votes = 9;
+  EXPECT_EQ(decide(a, 8, o), -1);
+  EXPECT_EQ(decide(a, 9, o), 0);
+}
+
+TEST(Methods, ParseAndReject) {
+  EXPECT_EQ(parse_method("knn"), Method::kKnn);
+  EXPECT_EQ(parse_method("lng"), Method::kLng);
+  EXPECT_THROW(parse_method("svm"), InvalidArgument);
+  const auto list = parse_methods("lng,knn,lng");
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0], Method::kLng);
+  EXPECT_EQ(list[1], Method::kKnn);
+  EXPECT_THROW(parse_methods("knn,"), InvalidArgument);
+}
+
+TEST(Options, Validation) {
+  RecognizerOptions o;
+  std::string error;
+  EXPECT_TRUE(o.IsValid(&error));
+  o.window = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("window"), std::string::npos);
+  o = {};
+  o.k = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  o = {};
+  o.margin = 1.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  RecognizerOptions bad;
+  bad.window = 0;
+  EXPECT_THROW(Recognizer(db, index, classes, bad), InvalidArgument);
+}
+
+TEST(ClassMap, LabelsSortedAndUnlabelledRejected) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  ASSERT_EQ(classes.names, (std::vector<std::string>{"trot", "walk"}));
+  for (int64_t r = 0; r < db.rows(); ++r)
+    ASSERT_EQ(classes.names[static_cast<size_t>(classes.row_class[static_cast<size_t>(r)])],
+              db.trials[static_cast<size_t>(db.row_trial[static_cast<size_t>(r)])].label);
+  FeatureDatabase unlabelled = db;
+  unlabelled.trials[1].label.clear();
+  try {
+    class_map(unlabelled);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("no class labels"), std::string::npos) << e.what();
+  }
+}
+
+// Reference LNG votes at the newest of `sets`: nodes of the newest set reachable by a chain
+// through all of the last min(t, w) sets (same trial, 1..s_max frames per step).
+std::vector<int32_t> reference_lng(const FeatureDatabase& db, const ClassMap& classes,
+                                   const std::vector<std::vector<index::Neighbour>>& sets, int w, int s_max) {
+  const size_t t = sets.size();
+  const size_t first = t > static_cast<size_t>(w) ? t - static_cast<size_t>(w) : 0;
+  std::vector<int64_t> alive;
+  for (const auto& n : sets[first]) alive.push_back(n.row);
+  for (size_t i = first + 1; i < t; ++i) {
+    std::vector<int64_t> next;
+    for (const auto& n : sets[i])
+      for (int64_t m : alive)
+        if (db.row_trial[static_cast<size_t>(m)] == db.row_trial[static_cast<size_t>(n.row)]) {
+          const int step = db.row_frame[static_cast<size_t>(n.row)] - db.row_frame[static_cast<size_t>(m)];
+          if (step >= 1 && step <= s_max) {
+            next.push_back(n.row);
+            break;
+          }
+        }
+    alive = next;
+  }
+  std::vector<int32_t> counts(static_cast<size_t>(classes.size()), 0);
+  for (int64_t r : alive) ++counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(r)])];
+  return counts;
+}
+
+TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  RecognizerOptions o;
+  o.k = 24;
+  o.window = 6;
+  int64_t lng_votes = 0, frames = 0;
+  for (int ti : {0, 3, 5}) {
+    const auto who = retrieval::identity_of(db, ti);
+    const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameTrial, who);
+    Recognizer rec(db, index, classes, o, excluded);
+    std::vector<std::vector<index::Neighbour>> sets;
+    const auto& t = db.trials[static_cast<size_t>(ti)];
+    for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+      const FrameResult& fr = rec.push(db.row(r));
+      sets.push_back(
+          index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
+      std::vector<int32_t> knn_counts(2, 0);
+      for (const auto& n : sets.back()) {
+        ASSERT_FALSE(excluded.contains(n.row)) << "a query found its own trial";
+        ++knn_counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])];
+      }
+      ASSERT_EQ(fr.knn.counts, knn_counts) << "trial " << ti << " row " << r;
+      ASSERT_EQ(fr.knn.voters, o.k);
+      const auto lng_counts = reference_lng(db, classes, sets, o.window, o.s_max);
+      ASSERT_EQ(fr.lng.counts, lng_counts) << "trial " << ti << " row " << r;
+      if (r == t.first_row) {
+        ASSERT_EQ(fr.lng.counts, fr.knn.counts) << "the first frame votes like kNN";
+      }
+      lng_votes += fr.lng.voters;
+      ++frames;
+    }
+  }
+  // The window filters: fewer LNG voters than neighbours on average, but not none.
+  EXPECT_GT(lng_votes, 0);
+  EXPECT_LT(lng_votes, frames * o.k);
+}
+
+TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  RecognizerOptions o;
+  o.k = 16;
+  o.window = 4;
+  Recognizer rec(db, index, classes, o);
+  const auto& t = db.trials[0];
+  for (int i = 0; i < 6; ++i) rec.push(db.row(t.first_row + i));
+  std::vector<float> bad(db.row(t.first_row + 6), db.row(t.first_row + 6) + db.dim());
+  bad[4] = std::numeric_limits<float>::quiet_NaN();
+  const FrameResult& r = rec.push(bad.data());
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.knn.label, -1);
+  EXPECT_EQ(r.lng.label, -1);
+  EXPECT_EQ(r.lng.voters, 0);
+  EXPECT_EQ(r.frame, 6);
+  const FrameResult& after = rec.push(db.row(t.first_row + 7));
+  EXPECT_TRUE(after.valid);
+  EXPECT_EQ(after.frame, 7);
+  EXPECT_EQ(after.lng.counts, after.knn.counts) << "after a gap the window starts again";
+}
+
+TEST(Recognize, OfflineRunsTheOnlineCode) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  RecognizerOptions o;
+  o.k = 32;
+  const auto& t = db.trials[2];
+  features::FeatureMatrix q;
+  q.layout = db.layout;
+  q.fps = db.fps;
+  q.frames = t.num_rows;
+  q.values.assign(db.row(t.first_row), db.row(t.first_row) + t.num_rows * db.dim());
+  q.valid.assign(static_cast<size_t>(t.num_rows), 1);
+  const index::RowRanges excluded =
+      retrieval::excluded_rows(db, retrieval::Exclude::kSameTrial, retrieval::identity_of(db, 2));
+  const RecognitionResult res = recognize(db, index, classes, q, o, excluded);
+  Recognizer rec(db, index, classes, o, excluded);
+  ASSERT_EQ(res.frames.size(), static_cast<size_t>(t.num_rows));
+  for (int64_t f = 0; f < t.num_rows; ++f) {
+    const FrameResult& r = rec.push(q.row(f));
+    ASSERT_EQ(res.frames[static_cast<size_t>(f)].lng.counts, r.lng.counts);
+    ASSERT_EQ(res.frames[static_cast<size_t>(f)].knn.counts, r.knn.counts);
+  }
+  // This trial's class is walk or trot; the summary adds up to one.
+  double sum = 0;
+  for (const auto& [name, v] : res.summary(Method::kLng)) sum += v;
+  EXPECT_NEAR(sum, 1.0, 1e-9);
+  EXPECT_NE(res.to_json(Method::kLng).find("\"summary\""), std::string::npos);
+}
+
+TEST(Subset, DropsTrialsAndKeepsRowsConsistent) {
+  const FeatureDatabase& db = small_db();
+  const FeatureDatabase walk = subset(db, [](const features::FeatureTrial& t) { return t.label == "walk"; });
+  ASSERT_EQ(walk.trials.size(), db.trials.size() / 2);
+  int64_t rows = 0;
+  for (size_t i = 0; i < walk.trials.size(); ++i) {
+    const auto& t = walk.trials[i];
+    EXPECT_EQ(t.label, "walk");
+    EXPECT_EQ(t.first_row, rows);
+    rows += t.num_rows;
+    const int src = db.find_trial(t.name);
+    ASSERT_GE(src, 0);
+    const auto& s = db.trials[static_cast<size_t>(src)];
+    for (int64_t r = 0; r < t.num_rows; ++r) {
+      ASSERT_EQ(walk.row_trial[static_cast<size_t>(t.first_row + r)], static_cast<int32_t>(i));
+      ASSERT_EQ(walk.row_frame[static_cast<size_t>(t.first_row + r)],
+                db.row_frame[static_cast<size_t>(s.first_row + r)]);
+      ASSERT_EQ(walk.row(t.first_row + r)[7], db.row(s.first_row + r)[7]);
+    }
+  }
+  EXPECT_EQ(walk.rows(), rows);
+}
+
+}  // namespace
+}  // namespace quadmotion::recognition
