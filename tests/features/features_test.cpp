@@ -1,12 +1,13 @@
 // Pose normalisation and the pos / vel / acc feature sets on constructed motions with known
 // answers, the FeatureDatabase bookkeeping, and the real VHDC trials.
+#include "quadmotion/features.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
 #include "quadmotion/error.hpp"
-#include "quadmotion/features.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/markerset.hpp"
 #include "test_support.hpp"
@@ -36,8 +37,9 @@ Motion horse(int64_t frames, double fps, double (*lf_dx)(double t)) {
   for (int64_t f = 0; f < frames; ++f) {
     const double t = static_cast<double>(f) / fps;
     const double wx = 100.0 + 50.0 * t, wy = -20.0, wz = 1500.0;  // the body moves, which must not matter
-    const double offsets[7][3] = {{600, 0, 100},    {0, 0, 0},       {-1000, 0, -50}, {lf_dx(t), 150, -1480},
-                                  {50, -150, -1480}, {-950, 150, -1450}, {-900, -150, -1450}};
+    const double offsets[7][3] = {{600, 0, 100},          {0, 0, 0},         {-1000, 0, -50},
+                                  {lf_dx(t), 150, -1480}, {50, -150, -1480}, {-950, 150, -1450},
+                                  {-900, -150, -1450}};
     for (int k = 0; k < 7; ++k) {
       float* p = m.at(f, k);
       p[0] = static_cast<float>(wx + offsets[k][0]);
@@ -63,7 +65,7 @@ Motion turned(const Motion& in, double deg, double shift_x, double shift_y) {
 }
 
 double still(double) { return 40.0; }
-double linear(double t) { return 40.0 + 300.0 * t; }       // 300 mm/s
+double linear(double t) { return 40.0 + 300.0 * t; }         // 300 mm/s
 double quadratic(double t) { return 40.0 + 250.0 * t * t; }  // acceleration 500 mm/s^2
 
 }  // namespace
@@ -145,9 +147,9 @@ TEST(Features, MissingMarkersMakeFramesInvalid) {
   EXPECT_NEAR(vel.row(5)[3], 300.0, 0.1);  // forward difference
   const auto acc = qf::compute_features(m, roles, qf::FeatureSet::kAcc);
   EXPECT_EQ(acc.num_valid(), 7);
-  EXPECT_TRUE(acc.valid[3]);   // uses frames 1, 2, 3
+  EXPECT_TRUE(acc.valid[3]);             // uses frames 1, 2, 3
   EXPECT_NEAR(acc.row(3)[3], 0.0, 1.0);  // linear motion: no acceleration
-  EXPECT_FALSE(acc.valid[9]);  // frame 9 alone between a gap and the end: no stencil
+  EXPECT_FALSE(acc.valid[9]);            // frame 9 alone between a gap and the end: no stencil
   EXPECT_FALSE(acc.valid[4]);
   const Motion lone = [] {
     Motion x = horse(3, 60, still);
@@ -168,8 +170,10 @@ TEST(FeatureDatabase, RowsSkippedFramesAndFrameMapping) {
   for (int ax = 0; ax < 3; ++ax) a.at(2, 0)[ax] = quadmotion::kMissing;
   qf::FeatureDatabase fdb;
   const auto roles = vhdc_roles();
-  fdb.add(qf::compute_features(a, roles, qf::FeatureSet::kPos), {.id = 7, .name = "a", .label = "walk"}, 10, 60);
-  fdb.add(qf::compute_features(b, roles, qf::FeatureSet::kPos), {.id = 9, .name = "b", .label = "trot"}, 6, 60);
+  fdb.add(qf::compute_features(a, roles, qf::FeatureSet::kPos), {.id = 7, .name = "a", .label = "walk"}, 10,
+          60);
+  fdb.add(qf::compute_features(b, roles, qf::FeatureSet::kPos), {.id = 9, .name = "b", .label = "trot"}, 6,
+          60);
   fdb.update_spread();
   EXPECT_EQ(fdb.rows(), 15);
   EXPECT_EQ(fdb.dim(), 15);
@@ -235,10 +239,10 @@ TEST(Features, RealVhdcTrials) {
   double mean[15] = {};
   for (int64_t f = 0; f < pos.frames; ++f)
     for (int d = 0; d < 15; ++d) mean[d] += pos.row(f)[d] / pos.frames;
-  EXPECT_GT(mean[0], 200.0);     // head_x
-  EXPECT_LT(mean[9], -500.0);    // lh_x
-  EXPECT_LT(mean[12], -500.0);   // rh_x
-  EXPECT_GT(mean[4], mean[7]);   // lf is left (+Y when facing +X) of rf
+  EXPECT_GT(mean[0], 200.0);    // head_x
+  EXPECT_LT(mean[9], -500.0);   // lh_x
+  EXPECT_LT(mean[12], -500.0);  // rh_x
+  EXPECT_GT(mean[4], mean[7]);  // lf is left (+Y when facing +X) of rf
   for (int h = 1; h < 5; ++h) EXPECT_LT(mean[h * 3 + 2], -1000.0) << h;  // hooves far below the root
   // Resampled to 30 Hz: 300 frames, velocity features in mm/s of the same size as at 60 Hz.
   qf::FeatureOptions fo;

@@ -51,8 +51,9 @@ void compare_all(const std::vector<float>& data, int64_t rows, int dim, const st
           const float* qp = queries.data() + q * dim;
           const auto want = qi::brute_force_knn(data.data(), rows, dim, qp, k, excluded);
           expect_same(index.knn(qp, k, excluded), want,
-                      "dim " + std::to_string(dim) + " k " + std::to_string(k) + " leaf " + std::to_string(leaf) +
-                          (method == qi::IndexMethod::kKdTree ? " tree" : " brute") + " query " + std::to_string(q));
+                      "dim " + std::to_string(dim) + " k " + std::to_string(k) + " leaf " +
+                          std::to_string(leaf) + (method == qi::IndexMethod::kKdTree ? " tree" : " brute") +
+                          " query " + std::to_string(q));
         }
       }
     }
@@ -137,7 +138,8 @@ TEST(KnnIndex, EmptyDatabaseAndBadArguments) {
   qi::KnnIndex index(data.data(), 10, 15);
   EXPECT_THROW(index.knn(q, 0), quadmotion::InvalidArgument);
   EXPECT_THROW(qi::KnnIndex(data.data(), 10, 0), quadmotion::InvalidArgument);
-  EXPECT_THROW(qi::KnnIndex(data.data(), 10, 15, {qi::IndexMethod::kKdTree, 0, 0}), quadmotion::InvalidArgument);
+  EXPECT_THROW(qi::KnnIndex(data.data(), 10, 15, {qi::IndexMethod::kKdTree, 0, 0}),
+               quadmotion::InvalidArgument);
 }
 
 TEST(KnnIndex, AutoChoosesBruteForceForSmallDatabases) {

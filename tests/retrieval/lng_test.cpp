@@ -1,6 +1,8 @@
 // The lazy neighbourhood graph against an exhaustive dynamic programme over all database
 // frames (explicit edges, no binary search), against full path enumeration on tiny data,
 // and on the real VHDC trials.
+#include "quadmotion/lng.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +13,6 @@
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/io.hpp"
-#include "quadmotion/lng.hpp"
 #include "quadmotion/markerset.hpp"
 #include "test_support.hpp"
 
@@ -70,7 +71,8 @@ qf::FeatureMatrix query_from(const qf::FeatureDatabase& db, int64_t first, int m
   q.valid.assign(static_cast<size_t>(m), 1);
   for (int i = 0; i < m; ++i)
     for (int d = 0; d < kDim; ++d)
-      q.values.push_back(db.row(first + static_cast<int64_t>(i) * stride)[d] + static_cast<float>(noise > 0 ? n(rng) : 0));
+      q.values.push_back(db.row(first + static_cast<int64_t>(i) * stride)[d] +
+                         static_cast<float>(noise > 0 ? n(rng) : 0));
   return q;
 }
 
@@ -85,8 +87,8 @@ struct RefPath {
 // found by scanning every node of the previous layer and testing the edge definition
 // directly; the choice rule is the documented one (longest, then smallest total, then row).
 std::vector<std::map<int64_t, RefPath>> exhaustive(const qf::FeatureDatabase& db,
-                                                   const std::vector<std::vector<qi::Neighbour>>& sets, int s_max,
-                                                   bool zero) {
+                                                   const std::vector<std::vector<qi::Neighbour>>& sets,
+                                                   int s_max, bool zero) {
   std::vector<std::map<int64_t, RefPath>> layers;
   for (size_t i = 0; i < sets.size(); ++i) {
     std::map<int64_t, RefPath> cur;
@@ -98,7 +100,8 @@ std::vector<std::map<int64_t, RefPath>> exhaustive(const qf::FeatureDatabase& db
           if (db.row_trial[m] != db.row_trial[node.row]) continue;
           const int step = db.row_frame[node.row] - db.row_frame[m];
           if (step > s_max || step < (zero ? 0 : 1)) continue;
-          if (!best || path.length > best->length || (path.length == best->length && path.total < best->total) ||
+          if (!best || path.length > best->length ||
+              (path.length == best->length && path.total < best->total) ||
               (path.length == best->length && path.total == best->total && m < best_row)) {
             best = &path;
             best_row = m;
@@ -126,7 +129,8 @@ std::vector<std::vector<qi::Neighbour>> all_rows(const qf::FeatureDatabase& db, 
   return sets;
 }
 
-std::vector<std::vector<qi::Neighbour>> knn_sets(const qf::FeatureDatabase& db, const qf::FeatureMatrix& q, int k) {
+std::vector<std::vector<qi::Neighbour>> knn_sets(const qf::FeatureDatabase& db, const qf::FeatureMatrix& q,
+                                                 int k) {
   std::vector<std::vector<qi::Neighbour>> sets;
   for (int64_t i = 0; i < q.frames; ++i) {
     auto s = qi::brute_force_knn(db.values.data(), db.rows(), kDim, q.row(i), k);
@@ -138,7 +142,8 @@ std::vector<std::vector<qi::Neighbour>> knn_sets(const qf::FeatureDatabase& db, 
 
 // Matches from the reference: full-length paths at the last layer, by cost, overlaps removed.
 std::vector<qr::MotionMatch> reference_matches(const qf::FeatureDatabase& db,
-                                               const std::vector<std::map<int64_t, RefPath>>& layers, int top) {
+                                               const std::vector<std::map<int64_t, RefPath>>& layers,
+                                               int top) {
   std::vector<qr::MotionMatch> cands;
   const int m = static_cast<int>(layers.size());
   for (const auto& [row, p] : layers.back()) {
@@ -159,7 +164,8 @@ std::vector<qr::MotionMatch> reference_matches(const qf::FeatureDatabase& db,
   for (const auto& c : cands) {
     if (top > 0 && static_cast<int>(out.size()) >= top) break;
     bool overlap = false;
-    for (const auto& o : out) overlap = overlap || (o.trial_index == c.trial_index && o.start <= c.end && c.start <= o.end);
+    for (const auto& o : out)
+      overlap = overlap || (o.trial_index == c.trial_index && o.start <= c.end && c.start <= o.end);
     if (!overlap) out.push_back(c);
   }
   return out;
@@ -281,7 +287,8 @@ TEST(Lng, SkippedFramesWidenStepsButNeverJoinTrials) {
   q.layout = db.layout;
   q.frames = 4;
   q.valid.assign(4, 1);
-  for (int f : {3, 4, 7, 8}) q.values.insert(q.values.end(), db.row(db.row_of(0, f)), db.row(db.row_of(0, f)) + kDim);
+  for (int f : {3, 4, 7, 8})
+    q.values.insert(q.values.end(), db.row(db.row_of(0, f)), db.row(db.row_of(0, f)) + kDim);
   const auto sets = all_rows(db, q);
   qr::LngOptions o;
   o.k = 22;
@@ -362,7 +369,7 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
 }
 
 TEST(Lng, ExclusionsKeepTheQueryFromFindingItself) {
-  const auto db = make_db(4, 100, 51);  // t0 walk S1 A, t1 trot S2 A, t2 walk S1 B, t3 trot S2 B
+  const auto db = make_db(4, 100, 51);               // t0 walk S1 A, t1 trot S2 A, t2 walk S1 B, t3 trot S2 B
   const auto q = query_from(db, 10, 10, 1, 0.0, 1);  // exactly trial 0, frames 10..19
   qi::KnnIndex index(db.values.data(), db.rows(), kDim);
   qr::LngOptions o;
@@ -480,7 +487,8 @@ TEST(Lng, RealVhdcWalkQueryFindsWalks) {
     const auto res = qr::search_motion(db, index, seg, o);
     ASSERT_GE(res.matches.size(), 3u) << qf::feature_set_name(fs);
     for (const auto& m : res.matches) {
-      EXPECT_EQ(db.trials[m.trial_index].label, "walk") << qf::feature_set_name(fs) << " " << db.trials[m.trial_index].name;
+      EXPECT_EQ(db.trials[m.trial_index].label, "walk")
+          << qf::feature_set_name(fs) << " " << db.trials[m.trial_index].name;
       // Frames are reported in the 60 Hz trial's own numbers: about 2 s of 60 Hz frames
       // for a 1 s query at 1x to 3x speed.
       EXPECT_GE(m.end - m.start, 58);
