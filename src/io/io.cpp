@@ -1,10 +1,184 @@
-// PLACEHOLDER: replaced by the real implementation; every function throws until then.
-#include "quadmotion/error.hpp"
+// Format names, detection and dispatch of the readers and writers.
+//
+// Detection goes by extension first; a .csv is sniffed (a DeepLabCut "scorer" row, 2D
+// point columns, or 3D marker columns), a .txt must hold 81 numbers per line (MANN dog
+// joints), and a file with another extension is recognised by its first bytes when possible.
 #include "quadmotion/io.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/text_util.hpp"
+#include "quadmotion/error.hpp"
+
 namespace quadmotion::io {
-std::string format_name(Format) { throw quadmotion::Error("not implemented yet"); }
-Format parse_format(const std::string&) { throw quadmotion::Error("not implemented yet"); }
-Format detect_format(const std::filesystem::path&) { throw quadmotion::Error("not implemented yet"); }
-Motion read_motion(const std::filesystem::path&, const ReadOptions&, Warnings*) { throw quadmotion::Error("not implemented yet"); }
-void write_motion(const Motion&, const std::filesystem::path&) { throw quadmotion::Error("not implemented yet"); }
+
+namespace {
+
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string e = path.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return e;
 }
+
+// The first `n` bytes of a file (fewer when it is shorter); throws when it cannot be opened.
+std::string head(const std::filesystem::path& path, size_t n) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw FormatError(path.string(), "", "cannot open the file for reading");
+  std::string s(n, '\0');
+  s.resize(std::fread(s.data(), 1, n, f));
+  std::fclose(f);
+  return s;
+}
+
+// First non-blank line of a text head.
+std::string_view first_line(std::string_view text) {
+  detail::Lines lines(text);
+  std::string_view line;
+  while (lines.next(&line))
+    if (!detail::is_blank(line)) return line;
+  return {};
+}
+
+// A .csv is DeepLabCut when its first cell is "scorer"; 2D when its point columns are
+// x/y pairs without any Z column; 3D marker CSV otherwise.
+Format sniff_csv(std::string_view text) {
+  const std::string_view line = first_line(text);
+  std::vector<std::string_view> cells;
+  detail::split_cells(line, line.find(',') != std::string_view::npos ? ',' : ';', &cells);
+  if (!cells.empty() && cells[0] == "scorer") return Format::kDlc;
+  bool has_z = false, has_2d = false;
+  for (auto c : cells) {
+    if (c.size() < 2) continue;
+    const char b = c.back();
+    if (b == 'Z' || b == 'z') has_z = true;
+    if (c.size() > 2 &&
+        (detail::iequals(c.substr(c.size() - 2), "_x") || detail::iequals(c.substr(c.size() - 2), "_y")))
+      has_2d = true;
+  }
+  if (has_2d && !has_z) return Format::kCsv2d;
+  return Format::kCsv;
+}
+
+bool looks_like_dog_joints(std::string_view text) {
+  const std::string_view line = first_line(text);
+  std::vector<std::string_view> cells;
+  detail::split_runs(line, ", \t;", &cells);
+  if (cells.size() != 81) return false;
+  double v;
+  for (auto c : cells)
+    if (!detail::parse_double(c, &v)) return false;
+  return true;
+}
+
+}  // namespace
+
+std::string format_name(Format f) {
+  switch (f) {
+    case Format::kAuto:
+      return "auto";
+    case Format::kC3d:
+      return "c3d";
+    case Format::kBvh:
+      return "bvh";
+    case Format::kTrc:
+      return "trc";
+    case Format::kCsv:
+      return "csv";
+    case Format::kDogJoints:
+      return "dog-joints";
+    case Format::kDlc:
+      return "dlc";
+    case Format::kCsv2d:
+      return "csv2d";
+  }
+  return "unknown";
+}
+
+Format parse_format(const std::string& name) {
+  for (Format f : {Format::kAuto, Format::kC3d, Format::kBvh, Format::kTrc, Format::kCsv, Format::kDogJoints,
+                   Format::kDlc, Format::kCsv2d})
+    if (detail::iequals(name, format_name(f))) return f;
+  throw InvalidArgument("unknown format '" + name +
+                        "'; expected auto, c3d, bvh, trc, csv, dog-joints, dlc or csv2d");
+}
+
+Format detect_format(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".c3d") return Format::kC3d;
+  if (ext == ".bvh") return Format::kBvh;
+  if (ext == ".trc") return Format::kTrc;
+  const std::string text = head(path, 8192);
+  if (ext == ".csv") return sniff_csv(text);
+  if (ext == ".txt") {
+    if (looks_like_dog_joints(text)) return Format::kDogJoints;
+    throw FormatError(path.string(), "",
+                      "a .txt file must hold 81 numbers per line (MANN dog joints); pass --format");
+  }
+  // Unknown extension: recognise the content.
+  const std::string_view line = detail::trim(first_line(text));
+  if (line.substr(0, 9) == "HIERARCHY") return Format::kBvh;
+  if (line.substr(0, 12) == "PathFileType") return Format::kTrc;
+  if (text.size() >= 512 && text[1] == 'P') return Format::kC3d;  // C3D header word 1: 0x50 in byte 2
+  if (looks_like_dog_joints(text)) return Format::kDogJoints;
+  throw InvalidArgument(
+      "cannot tell the format of " + path.string() +
+      " from its extension or content; pass --format (c3d, bvh, trc, csv, dog-joints, dlc, csv2d)");
+}
+
+Motion read_motion(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
+  if (!(options.fps >= 0) || !std::isfinite(options.fps))
+    throw InvalidArgument("fps must be positive (or 0 for the file's own), found " +
+                          std::to_string(options.fps));
+  if (!(options.unit_mm >= 0) || !std::isfinite(options.unit_mm))
+    throw InvalidArgument(
+        "unit must be a positive number of millimetres (or 0 for the format's default), found " +
+        std::to_string(options.unit_mm));
+  if (!std::filesystem::exists(path)) throw InvalidArgument("no such file: " + path.string());
+  const Format f = options.format == Format::kAuto ? detect_format(path) : options.format;
+  Motion m;
+  switch (f) {
+    case Format::kC3d:
+    case Format::kTrc:
+      // These readers take no options: the up axis and a forced rate are applied here.
+      m = f == Format::kC3d ? read_c3d(path, warnings) : read_trc(path, warnings);
+      if (options.up) detail::rotate_to_z_up(&m, *options.up);
+      if (options.fps > 0) m.fps = options.fps;
+      if (options.unit_mm > 0 && warnings)
+        warnings->push_back(path.string() + ": the unit option is ignored for " + format_name(f) +
+                            " (the file states its units)");
+      break;
+    case Format::kBvh:
+      m = read_bvh(path, options, warnings);
+      if (options.fps > 0) m.fps = options.fps;
+      break;
+    case Format::kCsv:
+      m = read_marker_csv(path, options, warnings);
+      break;
+    case Format::kDogJoints:
+      m = read_dog_joints(path, options, warnings);
+      break;
+    case Format::kDlc:
+    case Format::kCsv2d:
+      throw InvalidArgument(path.string() + " is a 2D keypoint file (" + format_name(f) +
+                            "), not 3D motion: use the 2D input (read_track2d, the --2d options of the CLI)");
+    case Format::kAuto:
+      break;
+  }
+  if (m.meta.name.empty()) m.meta.name = path.stem().string();
+  if (m.meta.source.empty()) m.meta.source = path.string();
+  return m;
+}
+
+void write_motion(const Motion& motion, const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".c3d") return write_c3d(motion, path);
+  if (ext == ".trc") return write_trc(motion, path);
+  if (ext == ".csv") return write_marker_csv(motion, path);
+  throw InvalidArgument("cannot write " + path.string() + ": the extension must be .c3d, .trc or .csv");
+}
+
+}  // namespace quadmotion::io

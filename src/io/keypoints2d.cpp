@@ -1,7 +1,338 @@
-// PLACEHOLDER: replaced by the real implementation; every function throws until then.
+// 2D keypoint input: DeepLabCut CSV (labelled-data and prediction layouts, single or multi
+// animal) and a generic 2D CSV, into a Track2D (frames x points x 2, NaN = missing); and a
+// writer of DeepLabCut's prediction layout.
+//
+// DeepLabCut CSVs carry three header rows (scorer, bodyparts, coords; multi-animal files add
+// "individuals" after scorer), then one row per frame. The leading index columns are those
+// whose "coords" cell is empty: three in labelled data (labeled-data, video, image), one in
+// predictions (the frame number). Coordinates come as x, y or x, y, likelihood per part.
+#include <cmath>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
+
 namespace quadmotion::io {
-Track2D read_track2d(const std::filesystem::path&, const Read2DOptions&, Warnings*) { throw quadmotion::Error("not implemented yet"); }
-void write_dlc_csv(const Track2D&, const std::filesystem::path&) { throw quadmotion::Error("not implemented yet"); }
+
+namespace {
+
+using detail::Cell;
+using detail::line_col_place;
+using detail::line_place;
+using detail::shown;
+
+// What a column holds: an index cell, or coordinate `axis` (0 x, 1 y, 2 likelihood) of a point.
+struct Column {
+  int point = -1;  // -1: index (DLC) or frame, -2: time, -3: ignored
+  int axis = 0;
+};
+
+struct Table {
+  std::vector<std::string> points;
+  std::vector<Column> columns;
+  bool has_likelihood = false;
+  int time_col = -1, frame_col = -1;
+  size_t index_cols = 0;  // DLC: leading index columns joined into the frame name
+};
+
+Track2D read_rows(const std::string& file, detail::Lines* lines, char delim, const Table& t,
+                  const Read2DOptions& options, Warnings* warnings) {
+  const size_t np = t.points.size(), needed = t.columns.size();
+  std::vector<float> xy, lk;
+  std::vector<std::string> frame_names;
+  std::vector<double> times, index;
+  std::vector<std::string_view> cells;
+  std::vector<double> row(np * 3);
+  std::string_view line;
+  int64_t rows = 0;
+  while (lines->next(&line)) {
+    if (detail::is_blank(line)) continue;
+    detail::split_cells(line, delim, &cells);
+    if (cells.size() < needed) {
+      if (lines->only_blank_left()) {
+        if (warnings)
+          warnings->push_back(file + ": " + line_place(lines->number()) + ": last row is cut short (" +
+                              std::to_string(cells.size()) + " of " + std::to_string(needed) +
+                              " cells), dropped it");
+        break;
+      }
+      throw FormatError(
+          file, line_place(lines->number()),
+          "expected " + std::to_string(needed) + " cells, found " + std::to_string(cells.size()));
+    }
+    for (size_t c = needed; c < cells.size(); ++c)
+      if (!cells[c].empty())
+        throw FormatError(file, line_col_place(lines->number(), c),
+                          "expected " + std::to_string(needed) + " cells, found more: " + shown(cells[c]));
+    std::string name;
+    for (size_t c = 0; c < t.index_cols; ++c) {
+      if (cells[c].empty()) continue;
+      if (!name.empty()) name.push_back('/');
+      name.append(cells[c]);
+    }
+    std::fill(row.begin(), row.end(), std::numeric_limits<double>::quiet_NaN());
+    double frame_no = static_cast<double>(rows + 1), time = std::numeric_limits<double>::quiet_NaN();
+    for (size_t c = t.index_cols; c < needed; ++c) {
+      const Column& col = t.columns[c];
+      if (col.point == -3) continue;
+      double v;
+      const Cell k = detail::parse_cell(cells[c], &v);
+      if (k == Cell::kBad) {
+        if (col.point == -1) {  // a non-numeric frame id (image name) in a generic CSV
+          name = std::string(cells[c]);
+          continue;
+        }
+        throw FormatError(file, line_col_place(lines->number(), c),
+                          "expected a number, found " + shown(cells[c]));
+      }
+      if (col.point >= 0)
+        row[static_cast<size_t>(col.point) * 3 + static_cast<size_t>(col.axis)] = v;
+      else if (col.point == -1 && k == Cell::kNumber)
+        frame_no = v, name = std::string(cells[c]);
+      else if (col.point == -2)
+        time = v;
+    }
+    const size_t at = xy.size();
+    xy.resize(at + np * 2);
+    if (t.has_likelihood) lk.resize(rows * np + np);
+    for (size_t p = 0; p < np; ++p) {
+      double x = row[p * 3], y = row[p * 3 + 1];
+      const double l = row[p * 3 + 2];
+      if (t.has_likelihood) lk[static_cast<size_t>(rows) * np + p] = static_cast<float>(l);
+      // Below-threshold predictions are missing; NaN likelihood never passes a positive threshold.
+      if (t.has_likelihood && options.likelihood_threshold > 0 && !(l >= options.likelihood_threshold))
+        x = y = std::numeric_limits<double>::quiet_NaN();
+      if (std::isnan(x) || std::isnan(y)) {
+        xy[at + p * 2] = xy[at + p * 2 + 1] = kMissing;
+      } else {
+        xy[at + p * 2] = static_cast<float>(x), xy[at + p * 2 + 1] = static_cast<float>(y);
+      }
+    }
+    frame_names.push_back(std::move(name));
+    if (t.time_col >= 0 && !std::isnan(time)) times.push_back(time), index.push_back(frame_no);
+    ++rows;
+  }
+  Track2D track;
+  track.points = t.points;
+  track.num_frames = rows;
+  track.xy = std::move(xy);
+  track.likelihood = std::move(lk);
+  bool any_name = false;
+  for (const auto& n : frame_names) any_name |= !n.empty();
+  if (any_name) track.frame_names = std::move(frame_names);
+  track.fps = options.fps > 0 ? options.fps : detail::estimate_rate(times, index);
+  return track;
 }
+
+Track2D read_dlc(const std::string& file, std::string_view text, const Read2DOptions& options,
+                 Warnings* warnings) {
+  detail::Lines lines(text);
+  std::string_view line;
+  std::vector<std::string_view> cells;
+  // Header rows, keyed by their first cell.
+  std::vector<std::string> scorer, individuals, bodyparts, coords;
+  int64_t coords_line = 0;
+  while (coords.empty()) {
+    if (!lines.next(&line))
+      throw FormatError(file, line_place(lines.number() + 1),
+                        "expected the DeepLabCut 'coords' header row, found end of file");
+    if (detail::is_blank(line)) continue;
+    detail::split_cells(line, ',', &cells);
+    std::vector<std::string> v(cells.begin(), cells.end());
+    const std::string_view key = cells[0];
+    if (key == "scorer" && scorer.empty())
+      scorer = std::move(v);
+    else if (key == "individuals" && individuals.empty() && !scorer.empty())
+      individuals = std::move(v);
+    else if (key == "bodyparts" && bodyparts.empty() && !scorer.empty())
+      bodyparts = std::move(v);
+    else if (key == "coords" && !bodyparts.empty())
+      coords = std::move(v), coords_line = lines.number();
+    else
+      throw FormatError(file, line_place(lines.number()),
+                        std::string("expected the DeepLabCut header row '") +
+                            (scorer.empty()      ? "scorer"
+                             : bodyparts.empty() ? "bodyparts"
+                                                 : "coords") +
+                            "', found " + shown(key));
+  }
+  const size_t n = coords.size();
+  if (bodyparts.size() != n || (!individuals.empty() && individuals.size() != n))
+    throw FormatError(file, line_place(coords_line),
+                      "the header rows have different lengths (" + std::to_string(bodyparts.size()) +
+                          " bodyparts cells, " + std::to_string(n) + " coords cells)");
+  Table t;
+  t.index_cols = 1;
+  while (t.index_cols < n && coords[t.index_cols].empty()) ++t.index_cols;
+  t.columns.assign(n, Column{});
+  while (n > t.index_cols && coords[n - 1].empty() && bodyparts[n - 1].empty())
+    t.columns.pop_back(), coords.pop_back();
+  for (size_t c = t.index_cols; c < coords.size();) {
+    if (coords[c] != "x")
+      throw FormatError(file, line_col_place(coords_line, c),
+                        "expected coordinate 'x' starting a body part, found " + shown(coords[c]));
+    if (c + 1 >= coords.size() || coords[c + 1] != "y" || bodyparts[c + 1] != bodyparts[c])
+      throw FormatError(
+          file, line_col_place(coords_line, c + 1),
+          "expected 'y' of body part " + shown(bodyparts[c]) + ", found " +
+              (c + 1 < coords.size() ? shown(coords[c + 1]) : std::string("the end of the row")));
+    std::string name =
+        individuals.empty() || individuals[c].empty() ? bodyparts[c] : individuals[c] + "_" + bodyparts[c];
+    if (name.empty()) throw FormatError(file, line_col_place(coords_line, c), "body part without a name");
+    for (const auto& p : t.points)
+      if (p == name)
+        throw FormatError(file, line_col_place(coords_line, c),
+                          "body part " + shown(name) + " appears twice");
+    const int p = static_cast<int>(t.points.size());
+    t.points.push_back(name);
+    t.columns[c] = {p, 0};
+    t.columns[c + 1] = {p, 1};
+    c += 2;
+    if (c < coords.size() && coords[c] == "likelihood") t.columns[c++] = {p, 2}, t.has_likelihood = true;
+  }
+  if (t.points.empty()) throw FormatError(file, line_place(coords_line), "no body parts in the header");
+  t.columns.resize(coords.size());
+  Track2D track = read_rows(file, &lines, ',', t, options, warnings);
+  return track;
+}
+
+Track2D read_csv2d(const std::string& file, std::string_view text, const Read2DOptions& options,
+                   Warnings* warnings) {
+  detail::Lines lines(text);
+  std::string_view line;
+  while (lines.next(&line) && detail::is_blank(line)) {
+  }
+  if (detail::is_blank(line)) throw FormatError(file, "", "empty file: expected a header row");
+  const int64_t header_line = lines.number();
+  const char delim = line.find(',') != std::string_view::npos
+                         ? ','
+                         : (line.find(';') != std::string_view::npos ? ';' : '\t');
+  std::vector<std::string_view> cells;
+  detail::split_cells(line, delim, &cells);
+  Table t;
+  t.index_cols = 0;
+  t.columns.assign(cells.size(), Column{-3, 0});
+  // Suffix of a 2D coordinate column: "_x"/"_y"/"_likelihood" (any case) or "X"/"Y".
+  auto split = [](std::string_view h, std::string_view* base, int* axis) {
+    static constexpr std::pair<std::string_view, int> kSuffixes[] = {
+        {"_x", 0}, {"_y", 1}, {"_likelihood", 2}, {".x", 0}, {".y", 1}, {" x", 0}, {" y", 1}};
+    for (auto [suf, a] : kSuffixes)
+      if (h.size() > suf.size() && detail::iequals(h.substr(h.size() - suf.size()), suf))
+        return *base = h.substr(0, h.size() - suf.size()), *axis = a, true;
+    if (h.size() > 1 && (h.back() == 'X' || h.back() == 'Y'))
+      return *base = h.substr(0, h.size() - 1), *axis = h.back() == 'X' ? 0 : 1, true;
+    return false;
+  };
+  for (size_t c = 0; c < cells.size(); ++c) {
+    const std::string_view h = cells[c];
+    if (h.empty() && c + 1 == cells.size()) continue;
+    if (t.frame_col < 0 &&
+        (detail::iequals(h, "frame") || detail::iequals(h, "frame#") || detail::iequals(h, "image"))) {
+      t.columns[c] = {-1, 0}, t.frame_col = static_cast<int>(c);
+      continue;
+    }
+    if (t.time_col < 0 && (detail::iequals(h, "time") || detail::iequals(h, "t"))) {
+      t.columns[c] = {-2, 0}, t.time_col = static_cast<int>(c);
+      continue;
+    }
+    std::string_view base, b2;
+    int axis = 0, a2 = 0;
+    if (!split(h, &base, &axis) || axis != 0)
+      throw FormatError(
+          file, line_col_place(header_line, c),
+          "expected frame, time or a <name>_x / <Name>X column starting a point, found " + shown(h));
+    if (c + 1 >= cells.size() || !split(cells[c + 1], &b2, &a2) || b2 != base || a2 != 1)
+      throw FormatError(file, line_col_place(header_line, c + 1),
+                        "expected the y column of " + shown(base) + ", found " +
+                            (c + 1 < cells.size() ? shown(cells[c + 1]) : std::string("the end of the row")));
+    const int p = static_cast<int>(t.points.size());
+    for (const auto& q : t.points)
+      if (q == base)
+        throw FormatError(file, line_col_place(header_line, c), "point " + shown(base) + " appears twice");
+    t.points.emplace_back(base);
+    t.columns[c] = {p, 0};
+    t.columns[c + 1] = {p, 1};
+    ++c;
+    if (c + 1 < cells.size() && split(cells[c + 1], &b2, &a2) && b2 == base && a2 == 2)
+      t.columns[++c] = {p, 2}, t.has_likelihood = true;
+  }
+  if (t.points.empty())
+    throw FormatError(file, line_place(header_line), "no <name>_x,<name>_y point columns");
+  while (!t.columns.empty() && t.columns.back().point == -3) t.columns.pop_back();
+  return read_rows(file, &lines, delim, t, options, warnings);
+}
+
+bool looks_like_dlc(std::string_view text) {
+  detail::Lines lines(text);
+  std::string_view line;
+  while (lines.next(&line))
+    if (!detail::is_blank(line)) return detail::unquote(line.substr(0, line.find(','))) == "scorer";
+  return false;
+}
+
+}  // namespace
+
+Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options, Warnings* warnings) {
+  if (options.format != Format::kAuto && options.format != Format::kDlc && options.format != Format::kCsv2d)
+    throw InvalidArgument("2D input format must be dlc or csv2d, found " + format_name(options.format));
+  if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
+    throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
+                          std::to_string(options.likelihood_threshold));
+  const std::string file = path.string();
+  const std::string text = detail::slurp(path);
+  Format f = options.format;
+  if (f == Format::kAuto) f = looks_like_dlc(text) ? Format::kDlc : Format::kCsv2d;
+  Track2D track =
+      f == Format::kDlc ? read_dlc(file, text, options, warnings) : read_csv2d(file, text, options, warnings);
+  detail::set_meta_from_path(&track.meta, path);
+  return track;
+}
+
+void write_dlc_csv(const Track2D& track, const std::filesystem::path& path) {
+  track.validate();
+  const bool names = track.frame_names.size() == static_cast<size_t>(track.num_frames);
+  const bool have_lk = track.likelihood.size() == static_cast<size_t>(track.num_frames) * track.points.size();
+  auto cell_text = [](std::string* out, const std::string& s) {
+    if (s.find_first_of(",\"\r\n") == std::string::npos) return void(out->append(s));
+    out->push_back('"');
+    for (char c : s) {
+      if (c == '"') out->push_back('"');
+      out->push_back(c);
+    }
+    out->push_back('"');
+  };
+  std::string out = "scorer";
+  for (size_t p = 0; p < track.points.size(); ++p) out += ",quadmotion,quadmotion,quadmotion";
+  out += "\nbodyparts";
+  for (const auto& p : track.points)
+    for (int k = 0; k < 3; ++k) out.push_back(','), cell_text(&out, p);
+  out += "\ncoords";
+  for (size_t p = 0; p < track.points.size(); ++p) out += ",x,y,likelihood";
+  out.push_back('\n');
+  for (int64_t f = 0; f < track.num_frames; ++f) {
+    if (names && !track.frame_names[static_cast<size_t>(f)].empty())
+      cell_text(&out, track.frame_names[static_cast<size_t>(f)]);
+    else
+      out += std::to_string(f);
+    for (int p = 0; p < track.num_points(); ++p) {
+      const float* q = track.at(f, p);
+      const bool present = !std::isnan(q[0]) && !std::isnan(q[1]);
+      out.push_back(',');
+      if (present) detail::append_float(&out, q[0]);
+      out.push_back(',');
+      if (present) detail::append_float(&out, q[1]);
+      out.push_back(',');
+      const float l =
+          have_lk ? track.likelihood[static_cast<size_t>(f) * track.points.size() + static_cast<size_t>(p)]
+                  : (present ? 1.0f : 0.0f);
+      if (!std::isnan(l)) detail::append_float(&out, l);
+    }
+    out.push_back('\n');
+  }
+  detail::write_atomically(path, out);
+}
+
+}  // namespace quadmotion::io
