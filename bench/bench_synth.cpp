@@ -1,7 +1,8 @@
 // Throughput of the synthetic generator: generation alone (one 10 s trial at 120 Hz, per
 // marker set, with and without noise and gaps) and generation streamed into a SQLite
 // database. Counter `frames_per_second` is frames generated (and stored) per wall second;
-// the goal is at least 1e6 for generation plus storage.
+// the goal is at least 1e6 for generation plus storage. BM_GenerateTrial's rate is per CPU
+// second of the benchmark thread (Google Benchmark's default) unless UseRealTime is shown.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -30,6 +31,7 @@ static void BM_GenerateTrial(benchmark::State& state) {
   state.SetLabel(o.markerset + (state.range(1) ? " noise 1 mm, gaps 1%" : ""));
 }
 BENCHMARK(BM_GenerateTrial)->Args({1, 0})->Args({1, 1})->Args({0, 0})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_GenerateTrial)->Args({1, 0})->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // Generation plus storage: the whole database streamed into SQLite in one transaction.
 static void BM_GenerateAndStore(benchmark::State& state) {
@@ -52,6 +54,9 @@ static void BM_GenerateAndStore(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.counters["generation_share"] = total > 0 ? gen / total : 0.0;
 }
+// Rates per wall second (UseRealTime) and per process CPU second (MeasureProcessCPUTime,
+// meaningful when other jobs share the machine).
 BENCHMARK(BM_GenerateAndStore)->Arg(10)->Arg(100)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GenerateAndStore)->Arg(100)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 BENCHMARK_MAIN();

@@ -29,6 +29,7 @@ const DemoStep kDemoSteps[] = {
     {"synthetic database", demo_step_database},
     {"gaits", demo_step_gaits},
     {"synthetic versus VHDC", demo_step_vhdc},
+    {"recognition", demo_step_recognition},
 };
 
 std::string f2(double v) { return fmt::format("{:.2f}", v); }
@@ -102,12 +103,14 @@ void demo_step_database(DemoContext& ctx) {
   ctx.html->add_heading("The default synthetic database (DB_quad)");
   ctx.html->add_paragraph(fmt::format(
       "{} horses x {} gaits (walk, trot) x {} trials x {:g} s at {:g} Hz, seed {}, marker set {}: {} trials, "
-      "{} frames, generated and stored in SQLite in {:.2f} s ({:.0f} frames/s; generation alone {:.2f} s).",
+      "{} frames, generated and stored in SQLite in {:.2f} s ({:.0f} frames/s; generation alone {:.2f} s; "
+      "{:.0f} frames per CPU second).",
       o.horses, o.gaits.size(), o.trials, o.seconds, o.fps, o.seed, o.markerset, sum.trials, sum.frames,
-      sum.seconds, sum.frames_per_second, sum.generate_seconds));
+      sum.seconds, sum.frames_per_second, sum.generate_seconds, sum.frames_per_cpu_second));
   ctx.add_headline("synth", "trials", std::to_string(sum.trials));
   ctx.add_headline("synth", "frames", std::to_string(sum.frames));
   ctx.add_headline("synth", "generated + stored (frames/s)", f0(sum.frames_per_second));
+  ctx.add_headline("synth", "generated + stored (frames/CPU s)", f0(sum.frames_per_cpu_second));
 }
 
 void demo_step_gaits(DemoContext& ctx) {

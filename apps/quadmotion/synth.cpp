@@ -38,8 +38,9 @@ void run_synth(const SynthArgs& a) {
   std::printf("%s: %lld trials, %lld frames (%d horses x %zu gaits x %d trials x %g s at %g Hz, seed %llu)\n",
               a.out.c_str(), static_cast<long long>(sum.trials), static_cast<long long>(sum.frames), o.horses,
               o.gaits.size(), o.trials, o.seconds, o.fps, static_cast<unsigned long long>(o.seed));
-  std::printf("%.3f s, %s frames/s generated and stored (generation alone %.3f s)\n", sum.seconds,
-              fmt::format("{:.0f}", sum.frames_per_second).c_str(), sum.generate_seconds);
+  std::printf(
+      "%.3f s, %.0f frames/s generated and stored (generation alone %.3f s; %.0f frames per CPU second)\n",
+      sum.seconds, sum.frames_per_second, sum.generate_seconds, sum.frames_per_cpu_second);
 }
 
 }  // namespace
@@ -70,7 +71,7 @@ void add_synth_command(CLI::App& app) {
   cmd->add_flag("--force", args->force, "Overwrite an existing database");
   cmd->add_flag("--json", args->json,
                 "Print the summary as JSON: trials, frames, seconds, generate_seconds, "
-                "frames_per_second");
+                "frames_per_second, cpu_seconds, frames_per_cpu_second");
   cmd->callback([args] { run_synth(*args); });
 }
 

@@ -128,6 +128,8 @@ struct SynthSummary {
   double seconds = 0;            // wall time of generation plus storage
   double generate_seconds = 0;   // of which generation
   double frames_per_second = 0;  // frames / seconds
+  double cpu_seconds = 0;        // process CPU time spent (all threads), for loaded machines
+  double frames_per_cpu_second = 0;
   std::string to_json() const;
 };
 

@@ -3,7 +3,9 @@
 // nothing behind.
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <system_error>
 
 #include "quadmotion/error.hpp"
@@ -41,6 +43,8 @@ std::string SynthSummary::to_json() const {
   j["seconds"] = seconds;
   j["generate_seconds"] = generate_seconds;
   j["frames_per_second"] = frames_per_second;
+  j["cpu_seconds"] = cpu_seconds;
+  j["frames_per_cpu_second"] = frames_per_cpu_second;
   return j.dump();
 }
 
@@ -49,6 +53,7 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
   if (!options.IsValid(&error)) throw InvalidArgument(error);
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   double gen = 0;
   SynthSummary sum;
   Database::Transaction tx(db);
@@ -71,6 +76,8 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
   sum.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   sum.generate_seconds = gen;
   sum.frames_per_second = sum.seconds > 0 ? static_cast<double>(sum.frames) / sum.seconds : 0.0;
+  sum.cpu_seconds = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+  sum.frames_per_cpu_second = sum.cpu_seconds > 0 ? static_cast<double>(sum.frames) / sum.cpu_seconds : 0.0;
   return sum;
 }
 
@@ -97,9 +104,10 @@ SynthSummary create_database(const SynthOptions& options, const std::filesystem:
   SynthSummary sum;
   try {
     Database db = Database::create(tmp, true);
-    Progress bar("synth", options.total_frames());
-    sum = write_database(options, db, show_progress ? &bar : nullptr);
-    bar.finish();
+    std::optional<Progress> bar;
+    if (show_progress) bar.emplace("synth", options.total_frames());
+    sum = write_database(options, db, bar ? &*bar : nullptr);
+    if (bar) bar->finish();
   } catch (...) {
     cleanup();
     throw;

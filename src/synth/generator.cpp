@@ -71,7 +71,37 @@ struct Wander {
     p2 = rng.uniform(0, 2 * kPi);
   }
   double operator()(double t) const { return a1 * std::sin(w1 * t + p1) + a2 * std::sin(w2 * t + p2); }
+
+  // Per-frame evaluation without libm: two phasors rotated by one frame each step. start(dt)
+  // positions them at t = 0; value() is the wander at the current frame; step() advances.
+  void start(double dt) {
+    c1 = std::cos(p1), s1 = std::sin(p1), c2 = std::cos(p2), s2 = std::sin(p2);
+    r1c = std::cos(w1 * dt), r1s = std::sin(w1 * dt), r2c = std::cos(w2 * dt), r2s = std::sin(w2 * dt);
+  }
+  double value() const { return a1 * s1 + a2 * s2; }
+  void step() {
+    const double n1 = c1 * r1c - s1 * r1s, m1 = s1 * r1c + c1 * r1s;
+    const double n2 = c2 * r2c - s2 * r2s, m2 = s2 * r2c + c2 * r2s;
+    c1 = n1, s1 = m1, c2 = n2, s2 = m2;
+  }
+
+ private:
+  double c1 = 1, s1 = 0, c2 = 1, s2 = 0, r1c = 1, r1s = 0, r2c = 1, r2s = 0;
 };
+
+// sin and cos of a small angle (|x| < 0.6 rad) by Taylor series to x^9 (error < 1e-9).
+inline void small_sincos(double x, double& s, double& c) {
+  const double x2 = x * x;
+  s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
+  c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0))));
+}
+
+// sin(2 pi u) to within 0.002 (Bhaskara on each half period): used for the small
+// stride-periodic yaw and surge terms.
+inline double approx_sin_cycle(double u) {
+  u -= std::floor(u);
+  return u < 0.5 ? stance_load(2.0 * u) : -stance_load(2.0 * u - 1.0);
+}
 
 // One stance of one hoof: strike and lift-off times (s), footprint on the ground (mm, in
 // the ground frame) and the lift height of the swing that follows it.
@@ -133,7 +163,8 @@ Subject make_subject(uint64_t seed, int index, int count) {
   const double h = 1350.0 + 400.0 * (slot[index] + rng.uniform(0.15, 0.85)) / n;
 
   Subject s;
-  s.name = "H" + std::to_string(index + 1);
+  s.name = std::to_string(index + 1);
+  s.name.insert(s.name.begin(), 'H');
   s.withers_height = h;
   // Proportions after the VHDC horse (withers marker 1.30 m: withers-sacrum 0.75 m, fore
   // hooves 0.32 m ahead of the withers, hind hooves just behind the sacrum) and typical
@@ -256,10 +287,9 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
   out.stride_frequency_hz = strides.size() / mean_period;
 
   // Slow wanders: the horse drifts on the belt and moves its head about.
-  const Wander drift_x(rng, 0.025 * h, 4.0, 9.0), drift_y(rng, 0.015 * h, 5.0, 11.0);
-  const Wander neck_wander(rng, 2.0, 6.0, 15.0), head_wander(rng, 2.0, 5.0, 12.0),
-      head_yaw(rng, 4.0, 4.0, 12.0);
-  const double yaw_amp = rng.uniform(0.8, 1.6) * kDeg, yaw_phase = rng.uniform(0, 2 * kPi);
+  Wander drift_x(rng, 0.025 * h, 4.0, 9.0), drift_y(rng, 0.015 * h, 5.0, 11.0);
+  Wander neck_wander(rng, 2.0, 6.0, 15.0), head_wander(rng, 2.0, 5.0, 12.0), head_yaw(rng, 4.0, 4.0, 12.0);
+  const double yaw_amp = rng.uniform(0.8, 1.6) * kDeg, yaw_phase = rng.uniform();
   const double surge_amp = 0.006 * h;
   const double curve =
       options.overground && options.curve_radius_m > 0 ? 1.0 / (options.curve_radius_m * 1000.0) : 0.0;
@@ -352,6 +382,9 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
   constexpr double kNeckU[6] = {0.93, 0.80, 0.66, 0.52, 0.38, 0.24};
   const double crest = 0.07 * subj.neck_length;
 
+  const double ct0 = std::cos(subj.neck_angle_deg * kDeg), st0 = std::sin(subj.neck_angle_deg * kDeg);
+  const double ca0 = std::cos(subj.head_angle_deg * kDeg), sa0 = std::sin(subj.head_angle_deg * kDeg);
+  for (Wander* w : {&drift_x, &drift_y, &neck_wander, &head_wander, &head_yaw}) w->start(1.0 / fps);
   std::array<size_t, 4> cur{};  // index of the latest stance whose strike <= t, per hoof
   size_t cur_stride = 0;
   const int M = m.num_markers();
@@ -388,22 +421,36 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
     const double lateral = (load[0] + load[2]) - (load[1] + load[3]);
 
     // Trunk: withers and sacrum.
-    const double sb = progression(t) + surge_amp * std::sin(4.0 * kPi * phi);
+    const double sb = speed * t + drift_x.value() + surge_amp * approx_sin_cycle(2.0 * phi);
     const double psi = curve * sb;
-    const double yaw = psi + yaw_amp * std::sin(2.0 * kPi * phi + yaw_phase);
-    const double cy = std::cos(yaw), sy = std::sin(yaw);
+    const double yaw_osc = yaw_amp * approx_sin_cycle(phi + yaw_phase);
+    const double yaw = psi + yaw_osc;
+    double cy, sy;
+    if (curve == 0.0)
+      small_sincos(yaw, sy, cy);
+    else
+      cy = std::cos(yaw), sy = std::sin(yaw);
     double wx, wy;
-    path(sb, 0.0, drift_y(t) + sway * lateral, wx, wy);
+    path(sb, 0.0, drift_y.value() + sway * lateral, wx, wy);
     const double wz = h + bounce * fore_load;
     const double sx = wx - subj.body_length * cy, sy_ = wy - subj.body_length * sy;
     const double sz = h - subj.sacrum_drop + bounce * hind_load;
 
     // Neck and head in the sagittal plane of the head (yaw of the trunk plus a wander).
-    const double hyaw = yaw + head_yaw(t) * kDeg;
-    const double chy = std::cos(hyaw), shy = std::sin(hyaw);
-    const double theta = subj.neck_angle_deg * kDeg + neck_wander(t) * kDeg - nod * fore_load;
-    const double alpha = subj.head_angle_deg * kDeg + head_wander(t) * kDeg + 0.5 * nod * fore_load;
-    const double ct = std::cos(theta), st = std::sin(theta), ca = std::cos(alpha), sa = std::sin(alpha);
+    double chy, shy;
+    const double hyaw_rel = yaw_osc + head_yaw.value() * kDeg;  // head yaw off the path direction
+    if (curve == 0.0) {
+      small_sincos(hyaw_rel, shy, chy);
+    } else {
+      chy = std::cos(psi + hyaw_rel), shy = std::sin(psi + hyaw_rel);
+    }
+    // Neck and head angles: resting angle (precomputed sin/cos) plus a small deviation.
+    double dst, dct, dsa, dca;
+    small_sincos(neck_wander.value() * kDeg - nod * fore_load, dst, dct);
+    small_sincos(head_wander.value() * kDeg + 0.5 * nod * fore_load, dsa, dca);
+    const double ct = ct0 * dct - st0 * dst, st = st0 * dct + ct0 * dst;
+    const double ca = ca0 * dca - sa0 * dsa, sa = sa0 * dca + ca0 * dsa;
+    drift_x.step(), drift_y.step(), neck_wander.step(), head_wander.step(), head_yaw.step();
     // Sagittal (forward d, up z) coordinates relative to the withers.
     const double bx = base_dx, bz = base_dz;
     const double px = bx + subj.neck_length * ct, pz = bz + subj.neck_length * st;  // poll
