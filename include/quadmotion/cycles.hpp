@@ -8,7 +8,8 @@
 // Heights and velocities come from a local linear fit over a short window, so measurement noise
 // of a few millimetres does not flicker the contact state; short NaN gaps are bridged by linear
 // interpolation, longer gaps make the state unknown and no event is placed at or across them.
-// A strike is the first frame of a contact that follows an observed swing; a cycle (stride) of
+// A strike is the first frame of a contact that follows an observed swing (refined to where the
+// hoof reaches its stance level); a cycle (stride) of
 // a hoof runs from one of its strikes to the frame before its next strike.
 //
 // Events can be stored as annotations (kinds "strike", "contact", "cycle", label = hoof name
@@ -55,6 +56,12 @@ struct CycleOptions {
   double min_contact_seconds = 0.04;
   // NaN gaps up to this long are bridged by linear interpolation; longer gaps are unknown.
   double max_gap_seconds = 0.1;
+  // The loose height and speed limits above find contacts; the strike (first contact frame)
+  // is then placed where the lightly smoothed height (3-frame mean) first comes within
+  // strike_tolerance_mm of the contact's own stance level (median height over the first half
+  // of the contact), searching back from the loose start over the preceding descent. This
+  // keeps strikes within a frame of touch-down for hooves that land fast.
+  double strike_tolerance_mm = 3.0;
 
   bool IsValid(std::string* error) const;
 };

@@ -135,6 +135,7 @@ bool CycleOptions::IsValid(std::string* error) const {
   if (speed_tolerance_mm_s == 0 && speed_fraction == 0) return fail("speed tolerance is zero");
   if (!(min_swing_seconds >= 0 && min_contact_seconds >= 0 && max_gap_seconds >= 0))
     return fail("min_swing_seconds, min_contact_seconds and max_gap_seconds must be >= 0");
+  if (!(strike_tolerance_mm > 0)) return fail("strike_tolerance_mm must be > 0");
   return true;
 }
 
@@ -175,7 +176,7 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
   out.reference_hoof = options.reference_hoof;
 
   // Smoothed height and horizontal velocity (mm, mm/s) per hoof.
-  std::array<std::vector<double>, 4> z, vx, vy;
+  std::array<std::vector<double>, 4> z, vx, vy, zl;  // zl: 3-frame mean height (strike refinement)
   for (int h = 0; h < 4; ++h) {
     const int m = roles.hooves[h];
     std::array<std::vector<double>, 3> raw;
@@ -190,6 +191,15 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
     local_linear(raw[1], half, value, slope);
     vy[h] = slope;
     local_linear(raw[2], half, z[h], slope);
+    zl[h].assign(static_cast<size_t>(n), kNaN);
+    for (int64_t f = 0; f < n; ++f) {
+      if (std::isnan(raw[2][f])) continue;
+      double sum = 0;
+      int cnt = 0;
+      for (int64_t i = std::max<int64_t>(0, f - 1); i <= std::min(n - 1, f + 1); ++i)
+        if (!std::isnan(raw[2][i])) sum += raw[2][i], ++cnt;
+      zl[h][f] = sum / cnt;
+    }
     for (int64_t f = 0; f < n; ++f) {
       vx[h][f] *= fps;
       vy[h][f] *= fps;
@@ -256,6 +266,7 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
     clean_runs(s, kContact, kSwing, min_contact, true);
     // The cleaning may leave a short contact beside unknown frames set to swing; that is fine.
 
+    const int64_t max_back = std::max<int64_t>(1, std::llround(0.1 * fps));
     for (int64_t f = 0; f < n;) {
       if (s[f] != kContact) {
         ++f;
@@ -263,8 +274,23 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
       }
       int64_t g = f;
       while (g < n && s[g] == kContact) ++g;
-      hc.contacts.push_back({f, g - 1});
-      if (f > 0 && s[f - 1] == kSwing) hc.strikes.push_back(f);
+      int64_t first = f;
+      if (f > 0 && s[f - 1] == kSwing) {
+        // Refine the strike: stance level from the first half of the contact, then the first
+        // frame of the run within strike_tolerance_mm of it that leads into the contact. The
+        // walk back keeps at least one swing frame before the strike.
+        std::vector<double> head(zl[h].begin() + f,
+                                 zl[h].begin() + std::min(g, f + std::max<int64_t>(3, (g - f) / 2)));
+        const double lim = quantile(std::move(head), 0.5) + options.strike_tolerance_mm;
+        while (std::isfinite(lim) && first - 2 >= 0 && f - (first - 1) <= max_back &&
+               s[first - 2] == kSwing && zl[h][first - 1] <= lim) {
+          s[first - 1] = kContact;
+          --first;
+        }
+        while (std::isfinite(lim) && first < g - 1 && !(zl[h][first] <= lim)) s[first++] = kSwing;
+        hc.strikes.push_back(first);
+      }
+      hc.contacts.push_back({first, g - 1});
       f = g;
     }
     for (size_t i = 0; i + 1 < hc.strikes.size(); ++i) {
