@@ -620,6 +620,10 @@ Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name,
   m.meta.source = name;
   const int P = info.points;
   const double scale = std::abs(info.scale) * info.unit_mm;  // integer storage: int16 -> mm
+  // int16 x scale must fit a float (a double -> float conversion out of range is undefined)
+  if (!info.float_storage && scale * 32768.0 > std::numeric_limits<float>::max())
+    throw FormatError(name, "byte 12",
+                      "expected an integer POINT:SCALE below 1e33, found " + std::to_string(info.scale));
   const float unit = static_cast<float>(info.unit_mm);
   in.require(static_cast<size_t>(info.data_start), static_cast<size_t>(info.frames) * L.frame_bytes,
              "the frames");

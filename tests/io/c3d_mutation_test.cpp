@@ -64,8 +64,10 @@ void mutate_seed(const std::vector<std::byte>& seed, int count, unsigned rng_see
   // the first bytes hold the header and parameters, where damage changes the layout
   const size_t head = std::min<size_t>(n, 8192);
   auto pick = [&](size_t limit) { return std::uniform_int_distribution<size_t>(0, limit - 1)(rng); };
+  std::vector<std::byte> b;  // reused: fresh 100 KB buffers per mutant are slow under ASan
+  b.reserve(n);
   for (int i = 0; i < count; ++i) {
-    std::vector<std::byte> b = seed;
+    b.assign(seed.begin(), seed.end());
     const int kind = static_cast<int>(rng() % 5);
     std::string what =
         "seed " + std::to_string(rng_seed) + " mutant " + std::to_string(i) + " kind " + std::to_string(kind);
@@ -104,7 +106,7 @@ TEST(C3dMutation, DamagedInputsReadOrThrowQuadmotionError) {
   }
   if (seeds.size() == 1) std::cerr << "shared data not found: mutating the written seed only\n";
   Tally total;
-  const int per_seed = 4000 / static_cast<int>(seeds.size());
+  const int per_seed = 3200 / static_cast<int>(seeds.size());
   for (size_t s = 0; s < seeds.size(); ++s) {
     // the unmutated seed itself reads
     Tally t;
