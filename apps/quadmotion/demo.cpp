@@ -65,6 +65,20 @@ report::Footfall footfall(const std::string& title, const synth::GaitMeasurement
   return fp;
 }
 
+// Canter and gallop come with either lead; express a right-lead measurement as the mirror
+// left-lead one (LF <-> RF, LH <-> RH, phases re-referenced to the new LH) so that phases
+// can be averaged. Left lead <=> the right hind lands in the second half of the stride.
+bool mirror_to_left_lead(synth::GaitMeasurement& g) {
+  if (!(g.phase[3] < 0.5)) return false;
+  const auto p = g.phase;
+  const auto d = g.duty;
+  g.phase = {p[1], p[0], p[3], p[2]};
+  g.duty = {d[1], d[0], d[3], d[2]};
+  const double ref = g.phase[2];
+  for (double& ph : g.phase) ph = ph - ref - std::floor(ph - ref);
+  return true;
+}
+
 struct Mean {
   double sum = 0;
   int n = 0;
@@ -127,10 +141,14 @@ void demo_step_gaits(DemoContext& ctx) {
   for (synth::Gait gait : synth::all_gaits()) {
     std::array<Mean, 4> duty, phase;
     Mean susp, freq, speed;
+    int right_leads = 0;
     for (int horse = 0; horse < o.horses; ++horse) {
       auto trial = synth::generate_trial(o, horse, gait, 1);
       auto g = synth::measure_gait(trial.motion);
-      for (int h = 0; h < 4; ++h) duty[h].add(g.duty[h]), phase[h].add(g.phase[h]);
+      auto gm = g;
+      if (gait == synth::Gait::kCanter || gait == synth::Gait::kGallop)
+        right_leads += mirror_to_left_lead(gm);
+      for (int h = 0; h < 4; ++h) duty[h].add(gm.duty[h]), phase[h].add(gm.phase[h]);
       susp.add(g.suspension);
       freq.add(g.stride_frequency_hz);
       speed.add(g.speed_mm_s / 1000.0);
@@ -139,10 +157,13 @@ void demo_step_gaits(DemoContext& ctx) {
         shown_g.push_back(g);
       }
     }
-    const std::string name = synth::gait_name(gait);
+    std::string name = synth::gait_name(gait);
+    if (gait == synth::Gait::kCanter || gait == synth::Gait::kGallop)
+      name += fmt::format(" ({} of {} right lead, mirrored)", right_leads, o.horses);
     table.rows.push_back({name, f2(duty[0].get()), f2(duty[1].get()), f2(duty[2].get()), f2(duty[3].get()),
                           f2(phase[0].get()), f2(phase[1].get()), f2(phase[3].get()), f2(susp.get()),
                           f2(freq.get()), f2(speed.get())});
+    name = synth::gait_name(gait);
     ctx.add_headline(
         "gait " + name, "duty fore/hind",
         f2(0.5 * (duty[0].get() + duty[1].get())) + " / " + f2(0.5 * (duty[2].get() + duty[3].get())));
@@ -155,7 +176,7 @@ void demo_step_gaits(DemoContext& ctx) {
   std::vector<report::Footfall> falls;
   for (size_t i = 0; i < shown.size(); ++i) {
     const auto& m = shown[i].motion;
-    panels.push_back({fmt::format("{} ({} , {:.1f} m/s, {:.2f} Hz): one stride", m.meta.label, m.meta.subject,
+    panels.push_back({fmt::format("{} ({}, {:.1f} m/s, {:.2f} Hz): one stride", m.meta.label, m.meta.subject,
                                   shown[i].speed_mm_s / 1000.0, shown_g[i].stride_frequency_hz),
                       &m, stride_frames(shown_g[i], m.fps, 6), 0});
     falls.push_back(footfall(m.meta.label, shown_g[i]));

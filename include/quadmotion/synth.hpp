@@ -126,7 +126,7 @@ struct SynthSummary {
   int64_t trials = 0;
   int64_t frames = 0;
   double seconds = 0;            // wall time of generation plus storage
-  double generate_seconds = 0;   // of which generation
+  double generate_seconds = 0;   // busy time of the generating thread (runs beside storage)
   double frames_per_second = 0;  // frames / seconds
   double cpu_seconds = 0;        // process CPU time spent (all threads), for loaded machines
   double frames_per_cpu_second = 0;
@@ -134,7 +134,8 @@ struct SynthSummary {
 };
 
 // Streams the whole synthetic database into `db` in one transaction, one trial at a time
-// (memory independent of the database size), and records the options as database meta
+// (memory independent of the database size; one worker thread generates while the calling
+// thread stores, and only the calling thread touches `db`), and records the options as database meta
 // ("synth.seed", "synth.options"). `progress` (optional) counts frames.
 SynthSummary write_database(const SynthOptions& options, Database& db, Progress* progress = nullptr);
 

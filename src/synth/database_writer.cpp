@@ -2,11 +2,16 @@
 // so memory stays at one trial whatever the database size, and an interrupted run leaves
 // nothing behind.
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <ctime>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <system_error>
+#include <thread>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/progress.hpp"
@@ -54,24 +59,77 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const std::clock_t c0 = std::clock();
-  double gen = 0;
   SynthSummary sum;
   Database::Transaction tx(db);
   db.set_meta("synth.seed", std::to_string(options.seed));
   db.set_meta("synth.options", options_json(options));
-  for (int horse = 0; horse < options.horses; ++horse)
-    for (Gait gait : options.gaits)
-      for (int take = 1; take <= options.trials; ++take) {
-        const auto g0 = Clock::now();
-        SynthTrial trial = generate_trial(options, horse, gait, take);
-        gen += std::chrono::duration<double>(Clock::now() - g0).count();
-        const int64_t id = db.add_trial(trial.motion, options.markerset);
-        for (auto& a : trial.annotations) a.trial = id;
-        db.add_annotations(trial.annotations);
-        sum.trials += 1;
-        sum.frames += trial.motion.num_frames;
-        if (progress) progress->update(sum.frames);
+
+  // Two-stage pipeline: a worker thread generates the trials in order into a queue of at
+  // most kQueue trials while this thread stores them (the Database is only touched here).
+  // Memory stays at a few trials whatever the database size; output is identical to a
+  // sequential run because every trial has its own random stream.
+  constexpr size_t kQueue = 2;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::deque<SynthTrial> queue;
+  bool produced_all = false, stop = false;
+  std::exception_ptr worker_error;
+  double gen = 0;
+  std::thread worker([&] {
+    try {
+      for (int horse = 0; horse < options.horses; ++horse)
+        for (Gait gait : options.gaits)
+          for (int take = 1; take <= options.trials; ++take) {
+            const auto g0 = Clock::now();
+            SynthTrial trial = generate_trial(options, horse, gait, take);
+            const double dt = std::chrono::duration<double>(Clock::now() - g0).count();
+            std::unique_lock lock(mu);
+            gen += dt;
+            cv.wait(lock, [&] { return queue.size() < kQueue || stop; });
+            if (stop) return;
+            queue.push_back(std::move(trial));
+            cv.notify_all();
+          }
+    } catch (...) {
+      std::lock_guard lock(mu);
+      worker_error = std::current_exception();
+    }
+    std::lock_guard lock(mu);
+    produced_all = true;
+    cv.notify_all();
+  });
+  auto stop_worker = [&] {
+    {
+      std::lock_guard lock(mu);
+      stop = true;
+    }
+    cv.notify_all();
+    if (worker.joinable()) worker.join();
+  };
+  try {
+    for (;;) {
+      SynthTrial trial;
+      {
+        std::unique_lock lock(mu);
+        cv.wait(lock, [&] { return !queue.empty() || produced_all; });
+        if (queue.empty()) break;
+        trial = std::move(queue.front());
+        queue.pop_front();
+        cv.notify_all();
       }
+      const int64_t id = db.add_trial(trial.motion, options.markerset);
+      for (auto& a : trial.annotations) a.trial = id;
+      db.add_annotations(trial.annotations);
+      sum.trials += 1;
+      sum.frames += trial.motion.num_frames;
+      if (progress) progress->update(sum.frames);
+    }
+  } catch (...) {
+    stop_worker();
+    throw;
+  }
+  stop_worker();
+  if (worker_error) std::rethrow_exception(worker_error);
   tx.commit();
   sum.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   sum.generate_seconds = gen;
