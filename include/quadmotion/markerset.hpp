@@ -21,7 +21,7 @@ namespace quadmotion {
 
 enum class Role { kOther, kRoot, kHeading, kHead, kHoofLF, kHoofRF, kHoofLH, kHoofRH };
 
-std::string role_name(Role r);       // "root", "heading", "head", "hoof_lf", ...; "" for kOther
+std::string role_name(Role r);        // "root", "heading", "head", "hoof_lf", ...; "" for kOther
 Role parse_role(const std::string&);  // throws InvalidArgument on an unknown role
 
 // The four hooves in the fixed order used by features and gait code.
@@ -30,7 +30,7 @@ inline constexpr std::array<Role, 4> kHoofRoles = {Role::kHoofLF, Role::kHoofRF,
 
 struct MarkerSet {
   std::string name;
-  char up = 'z';  // up axis of the source data: 'x', 'y' or 'z'
+  char up = 'z';                                      // up axis of the source data: 'x', 'y' or 'z'
   std::vector<std::pair<std::string, Role>> markers;  // in a canonical order
   std::vector<std::pair<std::string, std::string>> edges;
 
@@ -55,10 +55,13 @@ const MarkerSet& builtin_markerset(const std::string& name);
 std::vector<std::string> builtin_markerset_names();
 // A built-in name or a JSON file path.
 MarkerSet resolve_markerset(const std::string& name_or_path);
-// The built-in template whose marker names all appear in `markers`, preferring the one that
-// covers most of them; nullopt if none fits.
+// The built-in template whose role markers all appear in `markers` (markers without a role
+// may be absent), preferring the one that covers most of `markers`; nullopt if none fits.
+// A Vicon "Subject:" prefix on the names is ignored.
 std::optional<MarkerSet> detect_markerset(const std::vector<std::string>& markers);
-// Role indices of `set` in `motion`; throws InvalidArgument naming every missing role.
+// Role indices of `set` in `motion` (the motion's own marker order; names match exactly or
+// after a "Subject:" prefix). Every marker of every role must be present; otherwise throws
+// InvalidArgument naming every missing role and its markers.
 RoleIndices resolve_roles(const MarkerSet& set, const Motion& motion);
 
 }  // namespace quadmotion

@@ -54,21 +54,27 @@ Motion resample(const Motion& motion, const ResampleOptions& options);
 // i.e. every output time j / target_fps that lies within the input's time span.
 int64_t resampled_frame_count(int64_t frames, double fps, double target_fps);
 
+// A stretch of frames in which the labels of two markers are exchanged. Frames are 0-based
+// and inclusive; marker_a is the marker labelled left (HFL of HFL/HFR).
 struct SwapEvent {
   std::string marker_a, marker_b;  // the pair whose labels are exchanged
   int64_t first_frame = 0, last_frame = 0;
-  double confidence = 0.0;  // 0..1
+  double confidence = 0.0;  // 0..1: share of the stretch's decided frames that are mirrored
 };
 
+// Distance statistics of two markers that should stay nearly rigid (head to root, root to
+// heading); marker_a of several head markers is their names joined by '+', the distance is
+// to their centroid. NaN when no frame has both.
 struct RigidPair {
   std::string marker_a, marker_b;
   double mean_mm = 0, sd_mm = 0, min_mm = 0, max_mm = 0;
 };
 
+// A step no body can make: reported at the frame after the step (or at a one-frame outlier).
 struct Spike {
   std::string marker;
-  int64_t frame = 0;
-  double jump_mm = 0;
+  int64_t frame = 0;   // 0-based
+  double jump_mm = 0;  // length of the step into `frame`
 };
 
 struct QualityReport {
@@ -77,16 +83,27 @@ struct QualityReport {
   std::vector<Spike> spikes;
   std::vector<RigidPair> rigid;
   std::vector<SwapEvent> swaps;
+  // JSON object with keys trial, clean, gaps, spikes, rigid, swaps (docs/prepare.md).
   std::string to_json() const;
 };
 
 struct QualityOptions {
   double max_speed_mm_s = 15000.0;  // a marker moving faster than this between frames is a spike
   double min_swap_seconds = 0.05;   // shorter swapped stretches are ignored
+  bool IsValid(std::string* error) const;
 };
 
+// The quality report of one trial. Gaps and spikes are checked for every marker; rigid
+// distances and swaps for the roles of `set` found in the motion (by name, a Vicon
+// "Subject:" prefix allowed), so a partial marker set still gets a report. Swaps are found
+// from the motion itself: left/right pairs (hooves by role, names like HeadL/HeadR or
+// LeftX/RightX) seen in a body frame (origin root, x heading -> root horizontally, z up,
+// y left), in stretches bounded by position exchanges, gaps and the trial ends; see
+// docs/prepare.md for the thresholds.
 QualityReport check_quality(const Motion& motion, const MarkerSet& set, const QualityOptions& options = {});
-// Exchanges the labels of the swapped stretches in place.
+// Exchanges the samples of each event's two markers over its frames, in place. All events
+// are checked first (names exist, frames in range); a bad one throws InvalidArgument and
+// leaves the motion untouched. Applying the same events twice restores the original.
 void fix_swaps(Motion& motion, const std::vector<SwapEvent>& swaps);
 
 }  // namespace quadmotion::prepare

@@ -10,7 +10,8 @@ namespace quadmotion::prepare {
 
 bool GapFillOptions::IsValid(std::string* error) const {
   if (!std::isfinite(max_gap_seconds) || max_gap_seconds < 0.0) {
-    if (error) *error = "max_gap_seconds must be a finite number >= 0, found " + std::to_string(max_gap_seconds);
+    if (error)
+      *error = "max_gap_seconds must be a finite number >= 0, found " + std::to_string(max_gap_seconds);
     return false;
   }
   return true;

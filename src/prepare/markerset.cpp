@@ -19,13 +19,13 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr std::array<std::pair<Role, const char*>, 8> kRoleNames = {{{Role::kOther, ""},
-                                                                      {Role::kRoot, "root"},
-                                                                      {Role::kHeading, "heading"},
-                                                                      {Role::kHead, "head"},
-                                                                      {Role::kHoofLF, "hoof_lf"},
-                                                                      {Role::kHoofRF, "hoof_rf"},
-                                                                      {Role::kHoofLH, "hoof_lh"},
-                                                                      {Role::kHoofRH, "hoof_rh"}}};
+                                                                     {Role::kRoot, "root"},
+                                                                     {Role::kHeading, "heading"},
+                                                                     {Role::kHead, "head"},
+                                                                     {Role::kHoofLF, "hoof_lf"},
+                                                                     {Role::kHoofRF, "hoof_rf"},
+                                                                     {Role::kHoofLH, "hoof_lh"},
+                                                                     {Role::kHoofRH, "hoof_rh"}}};
 
 // The roles a marker set must fill for the feature sets: every one of them needs at least one
 // marker (head may have several, the others exactly one).
@@ -48,14 +48,14 @@ MarkerSet make_horse14() {
   MarkerSet s;
   s.name = "horse14";
   s.up = 'z';
-  s.markers = {{"HeadL", Role::kHead},   {"HeadR", Role::kHead},    {"Neck1", Role::kOther},
-               {"Neck2", Role::kOther},  {"Neck3", Role::kOther},   {"Neck4", Role::kOther},
-               {"Neck5", Role::kOther},  {"Neck6", Role::kOther},   {"Withers", Role::kRoot},
-               {"Sacrum", Role::kHeading}, {"HFL", Role::kHoofLF}, {"HFR", Role::kHoofRF},
-               {"HHL", Role::kHoofLH},   {"HHR", Role::kHoofRH}};
+  s.markers = {{"HeadL", Role::kHead},     {"HeadR", Role::kHead},  {"Neck1", Role::kOther},
+               {"Neck2", Role::kOther},    {"Neck3", Role::kOther}, {"Neck4", Role::kOther},
+               {"Neck5", Role::kOther},    {"Neck6", Role::kOther}, {"Withers", Role::kRoot},
+               {"Sacrum", Role::kHeading}, {"HFL", Role::kHoofLF},  {"HFR", Role::kHoofRF},
+               {"HHL", Role::kHoofLH},     {"HHR", Role::kHoofRH}};
   // Neck1 is nearest the head, Neck6 nearest the withers.
-  s.edges = {{"HeadL", "HeadR"},   {"HeadL", "Neck1"},  {"HeadR", "Neck1"},  {"Neck1", "Neck2"},
-             {"Neck2", "Neck3"},   {"Neck3", "Neck4"},  {"Neck4", "Neck5"},  {"Neck5", "Neck6"},
+  s.edges = {{"HeadL", "HeadR"},   {"HeadL", "Neck1"},    {"HeadR", "Neck1"}, {"Neck1", "Neck2"},
+             {"Neck2", "Neck3"},   {"Neck3", "Neck4"},    {"Neck4", "Neck5"}, {"Neck5", "Neck6"},
              {"Neck6", "Withers"}, {"Withers", "Sacrum"}, {"Withers", "HFL"}, {"Withers", "HFR"},
              {"Sacrum", "HHL"},    {"Sacrum", "HHR"}};
   return s;
@@ -69,32 +69,19 @@ MarkerSet make_dog_mann() {
   // Root is Neck: its position is the front end of the Spine1 bone, beside the shoulder
   // attachments, i.e. the withers; it moves with the thorax, not with the head (see
   // docs/markersets.md).
-  s.markers = {{"Hips", Role::kHeading},
-               {"Spine", Role::kOther},
-               {"Spine1", Role::kOther},
-               {"Neck", Role::kRoot},
-               {"Head", Role::kHead},
-               {"HeadSite", Role::kOther},
-               {"LeftShoulder", Role::kOther},
-               {"LeftArm", Role::kOther},
-               {"LeftForeArm", Role::kOther},
-               {"LeftHand", Role::kOther},
-               {"LeftHandSite", Role::kHoofLF},
-               {"RightShoulder", Role::kOther},
-               {"RightArm", Role::kOther},
-               {"RightForeArm", Role::kOther},
-               {"RightHand", Role::kOther},
-               {"RightHandSite", Role::kHoofRF},
-               {"LeftUpLeg", Role::kOther},
-               {"LeftLeg", Role::kOther},
-               {"LeftFoot", Role::kOther},
-               {"LeftFootSite", Role::kHoofLH},
-               {"RightUpLeg", Role::kOther},
-               {"RightLeg", Role::kOther},
-               {"RightFoot", Role::kOther},
-               {"RightFootSite", Role::kHoofRH},
-               {"Tail", Role::kOther},
-               {"Tail1", Role::kOther},
+  s.markers = {{"Hips", Role::kHeading},        {"Spine", Role::kOther},
+               {"Spine1", Role::kOther},        {"Neck", Role::kRoot},
+               {"Head", Role::kHead},           {"HeadSite", Role::kOther},
+               {"LeftShoulder", Role::kOther},  {"LeftArm", Role::kOther},
+               {"LeftForeArm", Role::kOther},   {"LeftHand", Role::kOther},
+               {"LeftHandSite", Role::kHoofLF}, {"RightShoulder", Role::kOther},
+               {"RightArm", Role::kOther},      {"RightForeArm", Role::kOther},
+               {"RightHand", Role::kOther},     {"RightHandSite", Role::kHoofRF},
+               {"LeftUpLeg", Role::kOther},     {"LeftLeg", Role::kOther},
+               {"LeftFoot", Role::kOther},      {"LeftFootSite", Role::kHoofLH},
+               {"RightUpLeg", Role::kOther},    {"RightLeg", Role::kOther},
+               {"RightFoot", Role::kOther},     {"RightFootSite", Role::kHoofRH},
+               {"Tail", Role::kOther},          {"Tail1", Role::kOther},
                {"Tail1Site", Role::kOther}};
   // Parent -> child along the BVH hierarchy (the shoulders hang from Spine1).
   s.edges = {{"Hips", "Spine"},
@@ -175,8 +162,9 @@ Role parse_role(const std::string& text) {
   if (text.empty() || text == "other") return Role::kOther;
   for (const auto& [role, name] : kRoleNames)
     if (text == name) return role;
-  throw InvalidArgument("unknown marker role \"" + text +
-                        "\" (expected root, heading, head, hoof_lf, hoof_rf, hoof_lh, hoof_rh, other or \"\")");
+  throw InvalidArgument(
+      "unknown marker role \"" + text +
+      "\" (expected root, heading, head, hoof_lf, hoof_rf, hoof_lh, hoof_rh, other or \"\")");
 }
 
 std::vector<std::string> MarkerSet::with_role(Role r) const {
@@ -207,7 +195,8 @@ MarkerSet MarkerSet::from_json(const std::string& text, const std::string& sourc
     // nlohmann reports "... at line L, column C: ..."; keep its byte position.
     throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
   }
-  if (!j.is_object()) throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());
+  if (!j.is_object())
+    throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());
   MarkerSet s;
   if (j.contains("name")) {
     if (!j["name"].is_string())
@@ -224,10 +213,12 @@ MarkerSet MarkerSet::from_json(const std::string& text, const std::string& sourc
       throw FormatError(source, "/up", "expected \"x\", \"y\" or \"z\", found " + u.dump());
     s.up = v[0];
   }
-  if (!j.contains("markers")) throw FormatError(source, "/markers", "missing (expected an object name -> role)");
+  if (!j.contains("markers"))
+    throw FormatError(source, "/markers", "missing (expected an object name -> role)");
   const auto& m = j["markers"];
   if (!m.is_object() || m.empty())
-    throw FormatError(source, "/markers", "expected a non-empty object marker name -> role, found " + m.dump());
+    throw FormatError(source, "/markers",
+                      "expected a non-empty object marker name -> role, found " + m.dump());
   std::map<Role, std::string> single;  // roles that allow one marker only
   for (const auto& [marker, role_json] : m.items()) {
     const std::string place = "/markers/" + marker;
@@ -253,7 +244,8 @@ MarkerSet MarkerSet::from_json(const std::string& text, const std::string& sourc
   }
   if (j.contains("edges")) {
     const auto& e = j["edges"];
-    if (!e.is_array()) throw FormatError(source, "/edges", std::string("expected an array, found ") + e.type_name());
+    if (!e.is_array())
+      throw FormatError(source, "/edges", std::string("expected an array, found ") + e.type_name());
     for (size_t i = 0; i < e.size(); ++i) {
       const std::string place = "/edges/" + std::to_string(i);
       const auto& pair = e[i];
@@ -282,8 +274,8 @@ MarkerSet MarkerSet::load(const std::filesystem::path& path) {
 const MarkerSet& builtin_markerset(const std::string& name) {
   for (const auto& s : builtins())
     if (s.name == name) return s;
-  throw InvalidArgument("unknown built-in marker set \"" + name + "\" (built-in: " +
-                        join(builtin_markerset_names(), ", ") + ")");
+  throw InvalidArgument("unknown built-in marker set \"" + name +
+                        "\" (built-in: " + join(builtin_markerset_names(), ", ") + ")");
 }
 
 std::vector<std::string> builtin_markerset_names() {
@@ -348,14 +340,29 @@ RoleIndices resolve_roles(const MarkerSet& set, const Motion& motion) {
         continue;
       }
       switch (role) {
-        case Role::kRoot: r.root = idx; break;
-        case Role::kHeading: r.heading = idx; break;
-        case Role::kHead: r.head.push_back(idx); break;
-        case Role::kHoofLF: r.hooves[0] = idx; break;
-        case Role::kHoofRF: r.hooves[1] = idx; break;
-        case Role::kHoofLH: r.hooves[2] = idx; break;
-        case Role::kHoofRH: r.hooves[3] = idx; break;
-        case Role::kOther: break;
+        case Role::kRoot:
+          r.root = idx;
+          break;
+        case Role::kHeading:
+          r.heading = idx;
+          break;
+        case Role::kHead:
+          r.head.push_back(idx);
+          break;
+        case Role::kHoofLF:
+          r.hooves[0] = idx;
+          break;
+        case Role::kHoofRF:
+          r.hooves[1] = idx;
+          break;
+        case Role::kHoofLH:
+          r.hooves[2] = idx;
+          break;
+        case Role::kHoofRH:
+          r.hooves[3] = idx;
+          break;
+        case Role::kOther:
+          break;
       }
     }
     if (!missing.empty()) problems.push_back(role_name(role) + " (" + join(missing, ", ") + ")");
@@ -363,8 +370,8 @@ RoleIndices resolve_roles(const MarkerSet& set, const Motion& motion) {
   if (!problems.empty()) {
     std::string what = "marker set " + set.name;
     if (!motion.meta.name.empty()) what += ", motion " + motion.meta.name;
-    throw InvalidArgument(what + ": missing markers for roles " + join(problems, ", ") +
-                          " (motion has " + quoted_list(motion.markers) + ")");
+    throw InvalidArgument(what + ": missing markers for roles " + join(problems, ", ") + " (motion has " +
+                          quoted_list(motion.markers) + ")");
   }
   for (const auto& [name, role] : set.markers) {
     int idx = find_marker(motion, name);

@@ -83,8 +83,10 @@ std::vector<Pair> lateral_pairs(const MarkerSet& set, const Motion& motion) {
     auto v = set.with_role(role);
     return v.size() == 1 ? v[0] : std::string();
   };
-  if (!only(Role::kHoofLF).empty() && !only(Role::kHoofRF).empty()) add(only(Role::kHoofLF), only(Role::kHoofRF));
-  if (!only(Role::kHoofLH).empty() && !only(Role::kHoofRH).empty()) add(only(Role::kHoofLH), only(Role::kHoofRH));
+  if (!only(Role::kHoofLF).empty() && !only(Role::kHoofRF).empty())
+    add(only(Role::kHoofLF), only(Role::kHoofRF));
+  if (!only(Role::kHoofLH).empty() && !only(Role::kHoofRH).empty())
+    add(only(Role::kHoofLH), only(Role::kHoofRH));
   std::set<std::string> names;
   for (const auto& [name, role] : set.markers) names.insert(name);
   for (const auto& [name, role] : set.markers)
@@ -105,7 +107,9 @@ std::vector<SwapEvent> pair_swaps(const Motion& motion, int root, int heading, P
                                   const QualityOptions& options) {
   const int64_t n = motion.num_frames;
   const int L = pair.left, R = pair.right;
-  auto both = [&](int64_t f) { return detail::sample_present(motion, f, L) && detail::sample_present(motion, f, R); };
+  auto both = [&](int64_t f) {
+    return detail::sample_present(motion, f, L) && detail::sample_present(motion, f, R);
+  };
 
   // Lateral offset per frame (NaN when undefined).
   std::vector<double> d(static_cast<size_t>(n), std::nan(""));
@@ -142,7 +146,8 @@ std::vector<SwapEvent> pair_swaps(const Motion& motion, int root, int heading, P
     Vec3 l1 = point(motion, f, L), r1 = point(motion, f, R);
     const double straight = norm(l1 - pl) + norm(r1 - pr);
     const double crossed = norm(l1 - pr) + norm(r1 - pl);
-    if (norm(l0 - r0) > kMinMarginMm && crossed < kExchangeRatio * straight) starts[static_cast<size_t>(f)] = 1;
+    if (norm(l0 - r0) > kMinMarginMm && crossed < kExchangeRatio * straight)
+      starts[static_cast<size_t>(f)] = 1;
   }
 
   const double min_frames = std::max(1.0, options.min_swap_seconds * motion.fps);
@@ -179,7 +184,8 @@ std::vector<SwapEvent> pair_swaps(const Motion& motion, int root, int heading, P
         }
       }
       if (!merged)
-        events.push_back({motion.markers[static_cast<size_t>(L)], motion.markers[static_cast<size_t>(R)], a, b, conf});
+        events.push_back(
+            {motion.markers[static_cast<size_t>(L)], motion.markers[static_cast<size_t>(R)], a, b, conf});
     }
     f = b + 1;
   }
@@ -205,7 +211,8 @@ std::string QualityReport::to_json() const {
   j["clean"] = !gaps_left && spikes.empty() && swaps.empty();
   j["gaps"] = g;
   Json s = Json::array();
-  for (const auto& sp : spikes) s.push_back({{"marker", sp.marker}, {"frame", sp.frame}, {"jump_mm", num(sp.jump_mm)}});
+  for (const auto& sp : spikes)
+    s.push_back({{"marker", sp.marker}, {"frame", sp.frame}, {"jump_mm", num(sp.jump_mm)}});
   j["spikes"] = s;
   Json r = Json::array();
   for (const auto& p : rigid)
@@ -227,10 +234,22 @@ std::string QualityReport::to_json() const {
   return j.dump(2);
 }
 
+bool QualityOptions::IsValid(std::string* error) const {
+  if (!(max_speed_mm_s > 0) || !std::isfinite(max_speed_mm_s)) {
+    if (error) *error = "max_speed_mm_s must be a positive number, found " + std::to_string(max_speed_mm_s);
+    return false;
+  }
+  if (!(min_swap_seconds >= 0) || !std::isfinite(min_swap_seconds)) {
+    if (error) *error = "min_swap_seconds must be a number >= 0, found " + std::to_string(min_swap_seconds);
+    return false;
+  }
+  return true;
+}
+
 QualityReport check_quality(const Motion& motion, const MarkerSet& set, const QualityOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quality check: " + error);
   motion.validate();
-  if (!(options.max_speed_mm_s > 0) || !(options.min_swap_seconds >= 0))
-    throw InvalidArgument("quality check: max_speed_mm_s must be > 0 and min_swap_seconds >= 0");
   QualityReport report;
   report.trial = motion.meta.name;
   const int64_t n = motion.num_frames;
@@ -300,8 +319,10 @@ QualityReport check_quality(const Motion& motion, const MarkerSet& set, const Qu
       Vec3 c;
       bool ok = true;
       for (int i : a) {
-        if (!detail::sample_present(motion, f, i)) ok = false;
-        else c = c + point(motion, f, i);
+        if (!detail::sample_present(motion, f, i))
+          ok = false;
+        else
+          c = c + point(motion, f, i);
       }
       if (!ok) continue;
       const double dist = norm((1.0 / static_cast<double>(a.size())) * c - point(motion, f, b));
@@ -340,8 +361,8 @@ void fix_swaps(Motion& motion, const std::vector<SwapEvent>& swaps) {
   for (const auto& e : swaps) {
     int a = motion.marker_index(e.marker_a), b = motion.marker_index(e.marker_b);
     if (a < 0 || b < 0 || a == b)
-      throw InvalidArgument("fix swaps: motion " + motion.meta.name + " has no marker pair " + e.marker_a + "/" +
-                            e.marker_b);
+      throw InvalidArgument("fix swaps: motion " + motion.meta.name + " has no marker pair " + e.marker_a +
+                            "/" + e.marker_b);
     if (e.first_frame < 0 || e.last_frame < e.first_frame || e.last_frame >= motion.num_frames)
       throw InvalidArgument("fix swaps: frames " + std::to_string(e.first_frame) + ".." +
                             std::to_string(e.last_frame) + " outside the motion's 0.." +
@@ -350,7 +371,8 @@ void fix_swaps(Motion& motion, const std::vector<SwapEvent>& swaps) {
   }
   for (size_t i = 0; i < swaps.size(); ++i)
     for (int64_t f = swaps[i].first_frame; f <= swaps[i].last_frame; ++f)
-      std::swap_ranges(motion.at(f, idx[i].first), motion.at(f, idx[i].first) + 3, motion.at(f, idx[i].second));
+      std::swap_ranges(motion.at(f, idx[i].first), motion.at(f, idx[i].first) + 3,
+                       motion.at(f, idx[i].second));
 }
 
 }  // namespace quadmotion::prepare

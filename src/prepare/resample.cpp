@@ -116,7 +116,8 @@ Motion resample(const Motion& motion, const ResampleOptions& options) {
       const int64_t len = e - s + 1;
       // Output frames whose time falls inside [s, e].
       const int64_t j0 = static_cast<int64_t>(std::ceil(static_cast<double>(s) / step - 1e-9));
-      const int64_t j1 = std::min(n_out - 1, static_cast<int64_t>(std::floor(static_cast<double>(e) / step + 1e-9)));
+      const int64_t j1 =
+          std::min(n_out - 1, static_cast<int64_t>(std::floor(static_cast<double>(e) / step + 1e-9)));
       for (int ax = 0; ax < 3 && j0 <= j1; ++ax) {
         run.resize(static_cast<size_t>(len));
         for (int64_t f = 0; f < len; ++f) run[static_cast<size_t>(f)] = motion.at(s + f, m)[ax];

@@ -56,7 +56,9 @@ TEST(FillGaps, SineWithinCubicErrorBound) {
     EXPECT_EQ(s.samples_filled, 12);
     // Coordinate x carries the sine itself; y = 2 x + 5 doubles the error.
     double ex = 0;
-    for (int64_t f = start; f < start + 12; ++f) ex = std::max(ex, std::fabs(double(m.at(f, 0)[0]) - truth.at(f, 0)[0]));
+    for (int64_t f = start; f < start + 12; ++f)
+      ex = std::max(ex, std::fabs(double(m.at(f, 0)[0]) - truth.at(f, 0)[0]));
+    testing::report_measured("2 Hz sine, 12-frame gap at " + std::to_string(start) + ": max error (mm)", ex);
     EXPECT_LT(ex, 1.19) << "gap at " << start;
     EXPECT_GT(ex, 0.01);  // interpolated, not copied
   }
@@ -149,6 +151,8 @@ TEST(FillGaps, RealHoofSwingGap) {
   auto s = fill_gaps(m);
   EXPECT_EQ(s.samples_filled, 12);
   const double err = max_error(m, truth, hfl, fastest - 6, fastest + 5);
+  testing::report_measured("HFL swing gap (12 frames, M2_trot1): max error (mm)", err);
+  testing::report_measured("HFL peak speed (mm/s)", std::sqrt(best) * 120);
   EXPECT_LT(err, 25.0) << "measured " << err << " mm at a hoof speed of " << std::sqrt(best) * 120 << " mm/s";
 }
 

@@ -53,8 +53,9 @@ TEST(Builtins, HorseVhdc) {
 
 TEST(Builtins, Horse14) {
   const MarkerSet& s = builtin_markerset("horse14");
-  EXPECT_EQ(names_of(s), (std::vector<std::string>{"HeadL", "HeadR", "Neck1", "Neck2", "Neck3", "Neck4", "Neck5",
-                                                   "Neck6", "Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"}));
+  EXPECT_EQ(names_of(s),
+            (std::vector<std::string>{"HeadL", "HeadR", "Neck1", "Neck2", "Neck3", "Neck4", "Neck5", "Neck6",
+                                      "Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"}));
   EXPECT_EQ(s.with_role(Role::kHead), (std::vector<std::string>{"HeadL", "HeadR"}));
   EXPECT_EQ(s.with_role(Role::kOther).size(), 6u);
   EXPECT_EQ(s.with_role(Role::kRoot), std::vector<std::string>{"Withers"});
@@ -71,10 +72,11 @@ TEST(Builtins, Horse14) {
 TEST(Builtins, DogMann) {
   const MarkerSet& s = builtin_markerset("dog-mann");
   const std::vector<std::string> expected = {
-      "Hips",         "Spine",        "Spine1",       "Neck",          "Head",     "HeadSite",      "LeftShoulder",
-      "LeftArm",      "LeftForeArm",  "LeftHand",     "LeftHandSite",  "RightShoulder", "RightArm",  "RightForeArm",
-      "RightHand",    "RightHandSite", "LeftUpLeg",   "LeftLeg",       "LeftFoot", "LeftFootSite",  "RightUpLeg",
-      "RightLeg",     "RightFoot",    "RightFootSite", "Tail",         "Tail1",    "Tail1Site"};
+      "Hips",         "Spine",        "Spine1",      "Neck",          "Head",         "HeadSite",
+      "LeftShoulder", "LeftArm",      "LeftForeArm", "LeftHand",      "LeftHandSite", "RightShoulder",
+      "RightArm",     "RightForeArm", "RightHand",   "RightHandSite", "LeftUpLeg",    "LeftLeg",
+      "LeftFoot",     "LeftFootSite", "RightUpLeg",  "RightLeg",      "RightFoot",    "RightFootSite",
+      "Tail",         "Tail1",        "Tail1Site"};
   EXPECT_EQ(names_of(s), expected);
   EXPECT_EQ(s.with_role(Role::kRoot), std::vector<std::string>{"Neck"});
   EXPECT_EQ(s.with_role(Role::kHeading), std::vector<std::string>{"Hips"});
@@ -133,19 +135,22 @@ TEST(Json, ParsesTheDocumentedFormat) {
 
 TEST(Json, ErrorsNameSourceAndPath) {
   auto err = [](const std::string& text) { return error_of([&] { MarkerSet::from_json(text, "my.json"); }); };
-  EXPECT_EQ(err(R"({"markers": {"HFL": "hoof"}})"),
-            "quadmotion: my.json: /markers/HFL: expected one of root, heading, head, hoof_lf, hoof_rf, hoof_lh, "
-            "hoof_rh, other, \"\", found \"hoof\"");
+  EXPECT_EQ(
+      err(R"({"markers": {"HFL": "hoof"}})"),
+      "quadmotion: my.json: /markers/HFL: expected one of root, heading, head, hoof_lf, hoof_rf, hoof_lh, "
+      "hoof_rh, other, \"\", found \"hoof\"");
   EXPECT_EQ(err(R"({"markers": {"A": "root"}, "edges": [["A", "A"], ["B", "A"]]})"),
             "quadmotion: my.json: /edges/1/0: expected a marker listed in /markers, found \"B\"");
   EXPECT_EQ(err(R"({"markers": {"A": "root"}, "up": "w"})"),
             "quadmotion: my.json: /up: expected \"x\", \"y\" or \"z\", found \"w\"");
   EXPECT_EQ(err(R"({"markers": {"A": "root", "B": "root"}})"),
             "quadmotion: my.json: /markers/B: role root is already given to marker A");
-  EXPECT_EQ(err(R"({"markers": {"A": 3}})"), "quadmotion: my.json: /markers/A: expected a role name, found number");
-  EXPECT_EQ(err(R"({"name": "x"})"), "quadmotion: my.json: /markers: missing (expected an object name -> role)");
+  EXPECT_EQ(err(R"({"markers": {"A": 3}})"),
+            "quadmotion: my.json: /markers/A: expected a role name, found number");
+  EXPECT_EQ(err(R"({"name": "x"})"),
+            "quadmotion: my.json: /markers: missing (expected an object name -> role)");
   EXPECT_EQ(err("[1, 2]"), "quadmotion: my.json: /: expected an object, found array");
-  EXPECT_EQ(err("{\"markers\": {\"A\": \"root\"},"), "quadmotion: my.json: byte 26: invalid JSON");
+  EXPECT_EQ(err("{\"markers\": {\"A\": \"root\"},"), "quadmotion: my.json: byte 27: invalid JSON");
   EXPECT_EQ(err(R"({"markers": {"A": "root"}, "edges": [["A"]]})"),
             "quadmotion: my.json: /edges/0: expected [\"markerA\", \"markerB\"], found [\"A\"]");
 }
@@ -183,8 +188,8 @@ TEST(Detect, PicksTheTemplateFromNames) {
   EXPECT_EQ(name_of(names_of(builtin_markerset("dog-mann"))), "dog-mann");
   EXPECT_EQ(name_of({"Head", "Withers", "Sacrum", "HFR", "HHL", "HHR"}), "none");
   // Vicon prefixes the subject name.
-  EXPECT_EQ(name_of({"Horse1:Head", "Horse1:Withers", "Horse1:Sacrum", "Horse1:HFL", "Horse1:HFR", "Horse1:HHL",
-                     "Horse1:HHR"}),
+  EXPECT_EQ(name_of({"Horse1:Head", "Horse1:Withers", "Horse1:Sacrum", "Horse1:HFL", "Horse1:HFR",
+                     "Horse1:HHL", "Horse1:HHR"}),
             "horse-vhdc");
   // Both horse templates fit: the one covering more markers wins.
   EXPECT_EQ(name_of({"Head", "HeadL", "HeadR", "Neck1", "Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"}),
@@ -216,9 +221,11 @@ TEST(Resolve, ErrorNamesEveryMissingRoleAndMarker) {
   Motion h(1, {"HeadL", "Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"}, 120.0);
   h.meta.name = "t1";
   const std::string msg = error_of([&] { resolve_roles(builtin_markerset("horse14"), h); });
-  EXPECT_EQ(msg.rfind("quadmotion: marker set horse14, motion t1: missing markers for roles head (HeadR) (", 0), 0u)
+  EXPECT_EQ(
+      msg.rfind("quadmotion: marker set horse14, motion t1: missing markers for roles head (HeadR) (", 0), 0u)
       << msg;
-  MarkerSet partial = MarkerSet::from_json(R"({"name": "p", "markers": {"Head": "head", "Withers": "root"}})");
+  MarkerSet partial =
+      MarkerSet::from_json(R"({"name": "p", "markers": {"Head": "head", "Withers": "root"}})");
   const std::string p = error_of([&] { resolve_roles(partial, m); });
   EXPECT_NE(p.find("heading (no marker of the set has this role)"), std::string::npos) << p;
   EXPECT_NE(p.find("hoof_rh (no marker of the set has this role)"), std::string::npos) << p;

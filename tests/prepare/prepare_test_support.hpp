@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -13,20 +14,25 @@
 namespace quadmotion::testing {
 
 inline const std::vector<std::string>& vhdc_trials() {
-  static const std::vector<std::string> names = {
-      "Horse1_M1_trot1", "Horse1_M1_trot2", "Horse1_M1_trot3", "Horse1_M1_walk1", "Horse1_M1_walk2",
-      "Horse1_M1_walk3", "Horse1_M2_trot1", "Horse1_M2_trot2", "Horse1_M2_trot3", "Horse1_M2_walk1",
-      "Horse1_M2_walk2", "Horse1_M2_walk3"};
+  static const std::vector<std::string> names = {"Horse1_M1_trot1", "Horse1_M1_trot2", "Horse1_M1_trot3",
+                                                 "Horse1_M1_walk1", "Horse1_M1_walk2", "Horse1_M1_walk3",
+                                                 "Horse1_M2_trot1", "Horse1_M2_trot2", "Horse1_M2_trot3",
+                                                 "Horse1_M2_walk1", "Horse1_M2_walk2", "Horse1_M2_walk3"};
   return names;
 }
 
 inline std::string vhdc_rel(const std::string& trial) { return "horse-vhdc/" + trial + "_kinematics.csv"; }
 
-// Reads one VHDC trial through the library's marker CSV reader.
+// Reads one VHDC trial through the library's marker CSV reader (trial name = file stem).
 inline Motion read_vhdc(const std::filesystem::path& path) {
   Motion m = io::read_marker_csv(path);
   m.meta.name = path.stem().string();
   return m;
+}
+
+// Prints a measured number so that test logs show what the bounds were checked against.
+inline void report_measured(const std::string& what, double value) {
+  std::printf("[ measured ] %s = %.4g\n", what.c_str(), value);
 }
 
 // A motion with one marker "P" whose coordinates are (f(t), 2 f(t) + 5, -f(t)) at t = frame / fps.

@@ -18,7 +18,8 @@ void swap_labels(Motion& m, const std::string& a, const std::string& b, int64_t 
 }
 
 bool same_bytes(const Motion& a, const Motion& b) {
-  return a.xyz.size() == b.xyz.size() && std::memcmp(a.xyz.data(), b.xyz.data(), a.xyz.size() * sizeof(float)) == 0;
+  return a.xyz.size() == b.xyz.size() &&
+         std::memcmp(a.xyz.data(), b.xyz.data(), a.xyz.size() * sizeof(float)) == 0;
 }
 
 // The swapped trial of the shared data: the fore hoof labels HFL/HFR are exchanged over the
@@ -31,9 +32,10 @@ TEST(RealData, VhdcSwapIsFoundAndNothingElse) {
     QM_SHARED_OR_SKIP(path, testing::vhdc_rel(trial));
     Motion m = testing::read_vhdc(path);
     auto r = check_quality(m, vhdc_set());
-    EXPECT_EQ(r.trial, trial);
+    EXPECT_EQ(r.trial, trial + "_kinematics");
     EXPECT_TRUE(r.gaps.markers.empty()) << trial;
-    EXPECT_TRUE(r.spikes.empty()) << trial << ": first spike " << (r.spikes.empty() ? "" : r.spikes[0].marker);
+    EXPECT_TRUE(r.spikes.empty()) << trial << ": first spike "
+                                  << (r.spikes.empty() ? "" : r.spikes[0].marker);
     if (trial == kSwappedTrial) {
       ASSERT_EQ(r.swaps.size(), 1u);
       EXPECT_EQ(r.swaps[0].marker_a, "HFL");
@@ -93,9 +95,10 @@ TEST(RealData, InjectedSwapsAreFoundWithTheirFramesAndFixedBack) {
     const char* b;
     int64_t first, last;
   };
-  for (const Case& c : {Case{"Horse1_M2_walk1", "HHL", "HHR", 300, 599}, Case{"Horse1_M2_walk2", "HFL", "HFR", 0, 239},
-                        Case{"Horse1_M1_walk3", "HFL", "HFR", 420, 599}, Case{"Horse1_M1_trot1", "HHL", "HHR", 100, 130},
-                        Case{"Horse1_M2_trot3", "HFL", "HFR", 517, 1046}}) {
+  for (const Case& c :
+       {Case{"Horse1_M2_walk1", "HHL", "HHR", 300, 599}, Case{"Horse1_M2_walk2", "HFL", "HFR", 0, 239},
+        Case{"Horse1_M1_walk3", "HFL", "HFR", 420, 599}, Case{"Horse1_M1_trot1", "HHL", "HHR", 100, 130},
+        Case{"Horse1_M2_trot3", "HFL", "HFR", 517, 1046}}) {
     QM_SHARED_OR_SKIP(path, testing::vhdc_rel(c.trial));
     const Motion clean = testing::read_vhdc(path);
     Motion m = clean;
@@ -137,8 +140,9 @@ TEST(RealData, SwapAfterADropoutStartsAtTheGap) {
 // A horse14 motion built from a VHDC trial: HeadL/HeadR 80 mm either side of the head
 // (across the body), six neck markers evenly from the head to the withers.
 Motion horse14_from(const Motion& v) {
-  Motion m(v.num_frames, {"HeadL", "HeadR", "Neck1", "Neck2", "Neck3", "Neck4", "Neck5", "Neck6", "Withers",
-                          "Sacrum", "HFL", "HFR", "HHL", "HHR"},
+  Motion m(v.num_frames,
+           {"HeadL", "HeadR", "Neck1", "Neck2", "Neck3", "Neck4", "Neck5", "Neck6", "Withers", "Sacrum",
+            "HFL", "HFR", "HHL", "HHR"},
            v.fps);
   m.meta = v.meta;
   for (int64_t f = 0; f < v.num_frames; ++f) {
@@ -151,7 +155,8 @@ Motion horse14_from(const Motion& v) {
       const double side = a < 2 ? 80.0 * ly[a] : 0.0;
       m.at(f, 0)[a] = static_cast<float>(head[a] + side);
       m.at(f, 1)[a] = static_cast<float>(head[a] - side);
-      for (int k = 1; k <= 6; ++k) m.at(f, 1 + k)[a] = static_cast<float>(head[a] + (w[a] - head[a]) * k / 7.0);
+      for (int k = 1; k <= 6; ++k)
+        m.at(f, 1 + k)[a] = static_cast<float>(head[a] + (w[a] - head[a]) * k / 7.0);
     }
     for (const char* name : {"Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"})
       std::memcpy(m.at(f, m.marker_index(name)), v.at(f, v.marker_index(name)), 3 * sizeof(float));
@@ -213,7 +218,8 @@ TEST(RealData, SpikesAndGapsAreReported) {
   EXPECT_EQ(j["spikes"][1]["marker"], "Sacrum");
   EXPECT_TRUE(j["spikes"][1]["jump_mm"].is_number());
   EXPECT_EQ(j["rigid"][1]["marker_a"], "Withers");
-  for (const char* key : {"mean_mm", "sd_mm", "min_mm", "max_mm"}) EXPECT_TRUE(j["rigid"][1][key].is_number()) << key;
+  for (const char* key : {"mean_mm", "sd_mm", "min_mm", "max_mm"})
+    EXPECT_TRUE(j["rigid"][1][key].is_number()) << key;
   EXPECT_TRUE(j["swaps"].is_array());
   EXPECT_EQ(j["swaps"].size(), 0u);
 }
@@ -259,6 +265,53 @@ TEST(Quality, MotionWithoutRolesStillGetsGapsAndSpikes) {
   EXPECT_EQ(r.spikes[0].frame, 40);
   EXPECT_TRUE(r.rigid.empty());
   EXPECT_TRUE(r.swaps.empty());
+}
+
+}  // namespace
+}  // namespace quadmotion::prepare
+
+namespace quadmotion::prepare {
+namespace {
+
+TEST(RealData, DogClipsHaveNoSwaps) {
+  // The MANN dog crosses its paws laterally in turns and in walk (down to 26 cm mirrored in
+  // dog_turn00), which must not read as label swaps: the capture has none.
+  QM_SHARED_OR_SKIP(dir, "dog-mann/joints");
+  const auto& set = builtin_markerset("dog-mann");
+  int clips = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".txt" ||
+        entry.path().filename().string().find("_joint_pos") == std::string::npos)
+      continue;
+    Motion m = io::read_dog_joints(entry.path());
+    m.meta.name = entry.path().stem().string();
+    auto r = check_quality(m, set);
+    testing::report_measured(m.meta.name + " swaps", double(r.swaps.size()));
+    testing::report_measured(m.meta.name + " spikes", double(r.spikes.size()));
+    EXPECT_TRUE(r.swaps.empty()) << r.to_json();
+    ++clips;
+  }
+  EXPECT_EQ(clips, 15);
+}
+
+}  // namespace
+}  // namespace quadmotion::prepare
+
+namespace quadmotion::prepare {
+namespace {
+
+TEST(Quality, OptionsAreValidated) {
+  QualityOptions o;
+  std::string err;
+  EXPECT_TRUE(o.IsValid(&err));
+  o.max_speed_mm_s = 0;
+  EXPECT_FALSE(o.IsValid(&err));
+  EXPECT_NE(err.find("max_speed_mm_s"), std::string::npos);
+  Motion m(3, {"A"}, 60.0);
+  EXPECT_THROW(check_quality(m, builtin_markerset("horse-vhdc"), o), InvalidArgument);
+  o = {};
+  o.min_swap_seconds = -1;
+  EXPECT_FALSE(o.IsValid(&err));
 }
 
 }  // namespace
