@@ -9,7 +9,9 @@ add_executable(quadmotion_cli
   cycles.cpp
   eval.cpp
   eval_recognition.cpp
-  recognize.cpp)
+  recognize.cpp
+  demo_recognition.cpp
+  demo_retrieval.cpp)
 set_target_properties(quadmotion_cli PROPERTIES OUTPUT_NAME quadmotion RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(quadmotion_cli PRIVATE quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(quadmotion_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -29,6 +29,7 @@ const DemoStep kDemoSteps[] = {
     {"synthetic database", demo_step_database},
     {"gaits", demo_step_gaits},
     {"synthetic versus VHDC", demo_step_vhdc},
+    {"retrieval", demo_step_retrieval},
     {"recognition", demo_step_recognition},
 };
 

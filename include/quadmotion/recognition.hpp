@@ -276,9 +276,11 @@ void write_figures(EvalResult& result, const std::filesystem::path& dir);
 
 // The demo's step: builds the feature database of `db` at 30 Hz (pos features), evaluates
 // with options.exclude (the demo uses kSameSubject), writes recognition.json and the
-// figures into `out_dir` / "recognition", and adds a heading, the headline table and the
-// figures to `report` (figure paths relative to out_dir). Returns the result.
-EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& out_dir,
-                               report::HtmlReport& report, const EvalOptions& options = {});
+// figures into `dir`, and adds a heading, the headline and per-group tables and the
+// figures to `report` (figure references are `figure_prefix` + file name, e.g.
+// "figures/recognition/"). Returns the result.
+EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
+                               const std::string& figure_prefix, report::HtmlReport& report,
+                               const EvalOptions& options = {});
 
 }  // namespace quadmotion::recognition

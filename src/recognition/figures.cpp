@@ -78,15 +78,15 @@ void write_figures(EvalResult& result, const std::filesystem::path& dir) {
   }
 }
 
-EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& out_dir,
-                               report::HtmlReport& report, const EvalOptions& options) {
+EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
+                               const std::string& figure_prefix, report::HtmlReport& report,
+                               const EvalOptions& options) {
   features::FeatureOptions fo;
   fo.set = features::FeatureSet::kPos;
   fo.fps = 30.0;
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
   const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
   EvalResult result = evaluate(fdb, index, nullptr, options, 0);
-  const std::filesystem::path dir = out_dir / "recognition";
   write_figures(result, dir);
   {
     std::ofstream json(dir / "recognition.json");
@@ -104,7 +104,7 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
   if (tables.size() > 1) report.add_table(tables[1]);
   for (const std::string& f : result.figures)
     report.add_figure(
-        "recognition/" + f,
+        figure_prefix + f,
         f.rfind("fig4", 0) == 0
             ? "kNN voting per frame (white = no vote, black = k votes), like the paper's figure 4"
             : "LNG voting per frame, like the paper's figure 5; the line is the number of voting paths");

@@ -44,24 +44,61 @@ const FeatureDatabase& six_gaits() {
   return db;
 }
 
-TEST(Headline, VhdcSessionAgainstSession) {
-  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
-  const FeatureDatabase db = testing::vhdc_features(dir);
-  ASSERT_EQ(db.trials.size(), 12u);
+// VHDC, one session as the database and the other as queries, both directions. The two
+// sessions differ by a constant offset of the markers relative to the withers (M2: head
+// about 100 mm lower, fore hooves 60 mm nearer, hind hooves 80 mm further back), which
+// positions see and velocities do not: with F_M15vel both targets hold at k = 256, w = 10.
+EvalResult vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set, bool fix_swaps = true) {
+  const FeatureDatabase db = testing::vhdc_features(dir, 30.0, set, fix_swaps);
+  EXPECT_EQ(db.trials.size(), 12u);
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
   EvalOptions o;
   o.exclude = retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
-  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  EvalResult r = evaluate(db, index, nullptr, o, kThreads);
   print(r);
+  return r;
+}
+
+TEST(Headline, VhdcSessionAgainstSessionVelocity) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kVel);
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
-  EXPECT_EQ(lng->known.frames, 3600);  // 12 trials x 10 s at 30 Hz, every frame counted
-  EXPECT_GE(lng->known.accuracy(), 0.98);
-  EXPECT_GE(knn->known.accuracy(), 0.93);
-  ASSERT_EQ(lng->groups.size(), 2u);  // M1 -> M2 and M2 -> M1
+  EXPECT_EQ(lng->known.frames, 3600);      // 12 trials x 10 s at 30 Hz, every frame counted
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.08%
+  EXPECT_GE(knn->known.accuracy(), 0.93);  // measured 94.81%
+  ASSERT_EQ(lng->groups.size(), 2u);       // M1 -> M2 and M2 -> M1
   for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
   for (const auto& [g, s] : knn->groups) EXPECT_GE(s.accuracy(), 0.93) << g;
+  // Where it falls short of the paper's "no mislabelled frame": M2 walk against M1.
+  const int walk = 1;  // classes: trot, walk
+  EXPECT_LT(lng->group_class.at("M2 -> M1")[walk].accuracy(), 0.98);
+  EXPECT_GE(lng->group_class.at("M2 -> M1")[walk].accuracy(), 0.95);
+}
+
+TEST(Headline, VhdcSessionAgainstSessionPosition) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPos);
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  ASSERT_TRUE(lng && knn);
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.39%
+  // kNN on positions misses the 93% (measured 91.42%: M2 walk against M1 walk's
+  // offset poses); LNG voting removes most of those votes, as the paper says.
+  EXPECT_LT(knn->known.accuracy(), 0.93);
+  EXPECT_GT(lng->known.accuracy(), knn->known.accuracy() + 0.05);
+}
+
+TEST(Headline, VhdcWithoutSwapRepair) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  // Horse1_M2_trot2 has LF and RF exchanged; without the import's repair its frames find
+  // no connected paths in M1 (unknown rather than wrong, as LNG voting should behave).
+  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPos, /*fix_swaps=*/false);
+  const MethodEval* lng = r.find(Method::kLng);
+  EXPECT_LT(lng->known.accuracy(), 0.95);
+  EXPECT_LT(static_cast<double>(lng->known.wrong) / lng->known.frames, 0.01);
+  EXPECT_GT(lng->known.unknown_rate(), 0.05);
 }
 
 TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
@@ -86,6 +123,26 @@ TEST(Headline, SixGaitsLeaveOneHorseOut) {
   print(r);
   EXPECT_EQ(r.classes.size(), 6u);
   EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);
+}
+
+// Open set: walk left out of the six-gait database; every horse's walk is queried against
+// the other horses' five remaining gaits (and their known gaits as usual).
+TEST(Headline, OpenSetWalkLeftOut) {
+  const FeatureDatabase& db = six_gaits();
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  EvalOptions o;
+  o.exclude = retrieval::Exclude::kSameSubject;
+  o.drop_classes = {"walk"};
+  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  print(r);
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  ASSERT_EQ(r.classes.size(), 5u);
+  EXPECT_EQ(lng->novel.frames, 15 * 300);
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.64%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.95%
+  // kNN voting always has k votes: it calls nearly every walk frame a known gait.
+  EXPECT_LT(knn->novel.unknown_rate(), 0.05);  // measured 0.13%
 }
 
 }  // namespace

@@ -1,14 +1,13 @@
 // Databases for the recognition tests: synthetic ones built in memory (no SQLite) and the
-// VHDC sessions read from the shared CSVs.
+// VHDC sessions read from the shared CSVs through the import pipeline.
 #pragma once
 
 #include <filesystem>
-#include <regex>
 #include <string>
 #include <vector>
 
 #include "quadmotion/features.hpp"
-#include "quadmotion/io.hpp"
+#include "quadmotion/import.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/synth.hpp"
 
@@ -29,28 +28,25 @@ inline features::FeatureDatabase synthetic_features(const synth::SynthOptions& o
   return features::build_feature_database(motions, builtin_markerset(options.markerset), fo);
 }
 
-// The twelve VHDC trials (Horse1_<session>_<gait><take>_kinematics.csv) with subject,
-// session, label and take from the file name; empty when the folder has none.
+// The twelve VHDC trials (Horse1_<session>_<gait><take>_kinematics.csv) prepared as
+// `quadmotion db import --markerset horse-vhdc --meta-from-name
+// {subject}_{session}_{label}{take}_kinematics [--fix-swaps]` would store them, turned
+// into features at `fps`. Horse1_M2_trot2 has its fore hooves labelled left for right;
+// fix_swaps repairs that.
 inline features::FeatureDatabase vhdc_features(const std::filesystem::path& dir, double fps = 30.0,
-                                               features::FeatureSet set = features::FeatureSet::kPos) {
+                                               features::FeatureSet set = features::FeatureSet::kPos,
+                                               bool fix_swaps = true) {
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
-    if (e.path().extension() == ".csv") files.push_back(e.path());
+    if (e.path().extension() == ".csv" && e.path().stem().string().find("_kinematics") != std::string::npos)
+      files.push_back(e.path());
   std::sort(files.begin(), files.end());
-  const std::regex pattern("([^_]+)_([^_]+)_([a-z]+)([0-9]+)_kinematics");
+  db::ImportOptions io;
+  io.markerset = "horse-vhdc";
+  io.meta_from_name = "{subject}_{session}_{label}{take}_kinematics";
+  io.fix_swaps = fix_swaps;
   std::vector<Motion> motions;
-  for (const auto& f : files) {
-    std::smatch m;
-    const std::string stem = f.stem().string();
-    if (!std::regex_match(stem, m, pattern)) continue;
-    Motion motion = io::read_marker_csv(f);
-    motion.meta.name = stem;
-    motion.meta.subject = m[1];
-    motion.meta.session = m[2];
-    motion.meta.label = m[3];
-    motion.meta.take = m[4];
-    motions.push_back(std::move(motion));
-  }
+  for (const auto& f : files) motions.push_back(db::prepare_file(f, io).motion);
   features::FeatureOptions fo;
   fo.set = set;
   fo.fps = fps;
