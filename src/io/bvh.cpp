@@ -12,6 +12,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include "io/text_util.hpp"
@@ -182,8 +183,7 @@ class HierarchyParser {
   const std::string& file() const { return file_name_; }
 
   int add(std::string name, int parent, int64_t line) {
-    for (const auto& j : joints_)
-      if (j.name == name) tok_.fail("joint name " + detail::shown(name) + " appears twice");
+    if (!names_.insert(name).second) tok_.fail("joint name " + detail::shown(name) + " appears twice");
     if (joints_.size() >= 100000) tok_.fail("more than 100000 joints");
     Joint j;
     j.name = std::move(name);
@@ -249,11 +249,7 @@ class HierarchyParser {
                         "End Site of " + detail::shown(joints_[parent].name) + " has no OFFSET");
   }
 
-  bool has(const std::string& name) const {
-    for (const auto& j : joints_)
-      if (j.name == name) return true;
-    return false;
-  }
+  bool has(const std::string& name) const { return names_.count(name) > 0; }
 
  public:
   std::string file_name_;
@@ -261,6 +257,7 @@ class HierarchyParser {
  private:
   Tokenizer& tok_;
   std::vector<Joint>& joints_;
+  std::unordered_set<std::string> names_;
   int columns_ = 0;
 };
 

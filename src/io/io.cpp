@@ -50,16 +50,21 @@ Format sniff_csv(std::string_view text) {
   std::vector<std::string_view> cells;
   detail::split_cells(line, line.find(',') != std::string_view::npos ? ',' : ';', &cells);
   if (!cells.empty() && cells[0] == "scorer") return Format::kDlc;
-  bool has_z = false, has_2d = false;
+  // Axis columns: "<Name>X" (upper case) or "<name>_x" / ".x" / " x" (any case).
+  auto axis_of = [](std::string_view c) -> char {
+    if (c.size() < 2) return 0;
+    const char b = c.back(), sep = c[c.size() - 2];
+    if (b == 'X' || b == 'Y' || b == 'Z') return static_cast<char>(b - 'A' + 'a');
+    if ((b == 'x' || b == 'y' || b == 'z') && (sep == '_' || sep == '.' || sep == ' ')) return b;
+    return 0;
+  };
+  bool has_z = false, has_x = false;
   for (auto c : cells) {
-    if (c.size() < 2) continue;
-    const char b = c.back();
-    if (b == 'Z' || b == 'z') has_z = true;
-    if (c.size() > 2 &&
-        (detail::iequals(c.substr(c.size() - 2), "_x") || detail::iequals(c.substr(c.size() - 2), "_y")))
-      has_2d = true;
+    const char a = axis_of(c);
+    has_z |= a == 'z';
+    has_x |= a == 'x';
   }
-  if (has_2d && !has_z) return Format::kCsv2d;
+  if (has_x && !has_z) return Format::kCsv2d;
   return Format::kCsv;
 }
 

@@ -51,6 +51,9 @@ TEST_F(IoFiles, DetectByExtensionAndContent) {
   EXPECT_EQ(detect_format(file("a.trc", "PathFileType\t4\n")), Format::kTrc);
   EXPECT_EQ(detect_format(file("pts.csv", "frame,nose_x,nose_y\n0,1,2\n")), Format::kCsv2d);
   EXPECT_EQ(detect_format(file("m.csv", "Time,nose_x,nose_y,nose_z\n0,1,2,3\n")), Format::kCsv);
+  EXPECT_EQ(detect_format(file("pts2.csv", "Time,NoseX,NoseY\n0,1,2\n")), Format::kCsv2d);
+  EXPECT_EQ(detect_format(file("m2.csv", "\"Frame#\",\"Time\",\"HeadX\",\"HeadY\",\"HeadZ\"\n1,0,1,2,3\n")),
+            Format::kCsv);
   EXPECT_EQ(detect_format(file("noext", "HIERARCHY\nROOT A\n")), Format::kBvh);
   EXPECT_EQ(detect_format(file("motion.data", "PathFileType\t4\n")), Format::kTrc);
   EXPECT_THROW(detect_format(file("notes.txt", "hello\n")), FormatError);
