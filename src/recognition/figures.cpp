@@ -32,7 +32,7 @@ std::string vote_figure_script(const QueryTrace& trace, const std::vector<std::s
   const std::string what =
       m == Method::kKnn ? "kNN voting (k = " + std::to_string(k) + ")"
                         : "LNG voting (k = " + std::to_string(k) + ", w = " + std::to_string(window) + ")";
-  s += "set title " + quoted(what + ": " + trace.label + " query " + trace.trial) + "\n";
+  s += "set title " + quoted(what + ": " + trace.label + " query " + trace.trial) + " noenhanced\n";
   s += "set xlabel \"frame\"\nset ylabel \"class\"\nset cblabel \"votes\"\n";
   std::snprintf(buf, sizeof buf, "set xrange [-0.5:%g]\nset yrange [-0.5:%g]\nset cbrange [0:%d]\n", n - 0.5,
                 c - 0.5, k);
