@@ -19,6 +19,14 @@ if(QUADMOTION_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Fuzzing: the whole library gets coverage and sanitizer instrumentation, so libFuzzer has
+# feedback from the readers and out-of-bounds reads are caught; the fuzz executables add
+# the libFuzzer main (fuzz/CMakeLists.txt).
+if(QUADMOTION_BUILD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
