@@ -145,7 +145,8 @@ bool match_name_template(const std::string& templ, const std::string& name, Name
   return true;
 }
 
-PreparedTrial prepare_motion(Motion motion, const ImportOptions& options, const std::string& file) {
+namespace {
+PreparedTrial prepare_motion_impl(Motion motion, const ImportOptions& options, const std::string& file) {
   std::string why;
   if (!options.IsValid(&why)) throw InvalidArgument("import options: " + why);
   PreparedTrial out;
@@ -238,6 +239,18 @@ PreparedTrial prepare_motion(Motion motion, const ImportOptions& options, const 
   sum.missing_fraction = motion.missing_fraction();
   out.motion = std::move(motion);
   return out;
+}
+}  // namespace
+
+PreparedTrial prepare_motion(Motion motion, const ImportOptions& options, const std::string& file) {
+  const std::string where =
+      file.empty() ? (motion.meta.source.empty() ? motion.meta.name : motion.meta.source) : file;
+  try {
+    return prepare_motion_impl(std::move(motion), options, file);
+  } catch (...) {
+    if (where.empty()) throw;
+    rethrow_naming(where);
+  }
 }
 
 PreparedTrial prepare_file(const std::filesystem::path& file, const ImportOptions& options) {
