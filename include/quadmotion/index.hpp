@@ -1,8 +1,9 @@
 // Exact Euclidean k-nearest-neighbour search over row-major float32 data (the paper's
-// pose kNN, section 4.2). The index works on the caller's data in place (it keeps a
-// pointer, never a copy): the data must outlive the index and must not change. Two
-// methods give identical answers: a kd-tree (nanoflann) and a brute-force scan, which is
-// faster for small databases; IndexMethod::kAuto chooses by the number of rows.
+// pose kNN, section 4.2). The index works on the caller's data in place (the kd-tree keeps
+// a pointer): the data must outlive the index and must not change. Two methods give
+// identical answers: a kd-tree (nanoflann) and a SIMD brute-force scan over a blocked copy
+// of the rows, which is faster for small databases (k = 256 of 9,000 rows in 15-D visits
+// most of the tree anyway); IndexMethod::kAuto chooses by the number of rows.
 //
 // Results are sorted by (distance, row): equal distances come out in row order, and when
 // several rows tie for the k-th place the smaller rows are kept, so an answer never depends
@@ -86,6 +87,7 @@ class KnnIndex {
   IndexMethod method_ = IndexMethod::kBruteForce;
   IndexOptions options_;
   std::unique_ptr<Tree> tree_;
+  std::vector<float> blocks_;  // brute force: the rows copied in 8-row dimension-major blocks
 };
 
 }  // namespace quadmotion::index

@@ -147,38 +147,50 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<Metric, DataAdaptor, -1, uint32
 
 constexpr int kBlock = 8;  // rows per brute-force block (one AVX register of lanes)
 
-// Squared distances of rows [first, last) to the query into d2[0 .. last-first). Lanes are
-// rows, the dimension loop is outermost inside a block, so each lane accumulates in
-// dimension order exactly like squared_distance(). Compiled for AVX2 and baseline SSE2.
-__attribute__((target_clones("avx2", "default"))) void block_distances(const float* data, int dim,
-                                                                       int64_t first, int64_t last,
-                                                                       const float* q, float* d2) {
-  int64_t r = first;
-  for (; r + kBlock <= last; r += kBlock) {
+// Copies rows into blocks of kBlock rows stored dimension-major (block b, dimension d,
+// lane l at ((b * dim) + d) * kBlock + l), so that one vector holds one dimension of eight
+// rows; the last block is padded with zeros (its extra lanes are never offered).
+std::vector<float> to_blocks(const float* data, int64_t rows, int dim) {
+  const int64_t nb = (rows + kBlock - 1) / kBlock;
+  std::vector<float> blocks(static_cast<size_t>(nb * dim * kBlock), 0.0f);
+  for (int64_t r = 0; r < rows; ++r)
+    for (int d = 0; d < dim; ++d)
+      blocks[static_cast<size_t>(((r / kBlock) * dim + d) * kBlock + r % kBlock)] = data[r * dim + d];
+  return blocks;
+}
+
+// Squared distances of the rows of blocks [b0, b1) into d2. Lanes are rows and each lane
+// accumulates in dimension order exactly like squared_distance(), so the sums are
+// bit-identical; compiled for AVX2 and for baseline SSE2 (no FMA: it would round differently).
+__attribute__((target_clones("avx2", "default"))) void block_distances(const float* blocks, int dim,
+                                                                       int64_t b0, int64_t b1, const float* q,
+                                                                       float* d2) {
+  for (int64_t b = b0; b < b1; ++b) {
+    const float* base = blocks + b * dim * kBlock;
     float acc[kBlock] = {};
-    const float* base = data + r * dim;
     for (int d = 0; d < dim; ++d) {
       const float qd = q[d];
       for (int l = 0; l < kBlock; ++l) {
-        const float diff = qd - base[l * dim + d];
+        const float diff = qd - base[d * kBlock + l];
         acc[l] += diff * diff;
       }
     }
-    for (int l = 0; l < kBlock; ++l) d2[r - first + l] = acc[l];
+    for (int l = 0; l < kBlock; ++l) d2[(b - b0) * kBlock + l] = acc[l];
   }
-  for (; r < last; ++r) d2[r - first] = squared_distance(q, data + r * dim, dim);
 }
 
-// The scan proper: distances a chunk at a time (stays in L1), then the top-k filter.
-void scan(const float* data, int64_t first, int64_t last, int dim, const float* q, TopK& top) {
-  constexpr int64_t kChunk = 1024;
-  float d2[kChunk];
-  for (int64_t c = first; c < last; c += kChunk) {
-    const int64_t e = std::min(last, c + kChunk);
-    block_distances(data, dim, c, e, q, d2);
-    float worst = top.worst();
-    for (int64_t r = c; r < e; ++r) {
-      const float v = d2[r - c];
+// The scan proper over rows [first, last): distances a chunk of blocks at a time (stays in
+// L1), then the top-k filter against the current k-th distance.
+void scan(const float* blocks, int64_t first, int64_t last, int dim, const float* q, TopK& top) {
+  constexpr int64_t kChunkBlocks = 128;
+  float d2[kChunkBlocks * kBlock];
+  float worst = top.worst();
+  for (int64_t b = first / kBlock; b * kBlock < last; b += kChunkBlocks) {
+    const int64_t be = std::min((last + kBlock - 1) / kBlock, b + kChunkBlocks);
+    block_distances(blocks, dim, b, be, q, d2);
+    const int64_t r0 = std::max(first, b * kBlock), r1 = std::min(last, be * kBlock);
+    for (int64_t r = r0; r < r1; ++r) {
+      const float v = d2[r - b * kBlock];
       if (v <= worst) {
         top.offer(v, r);
         worst = top.worst();
@@ -187,19 +199,19 @@ void scan(const float* data, int64_t first, int64_t last, int dim, const float* 
   }
 }
 
-void scan_all(const float* data, int64_t rows, int dim, const float* q, TopK& top,
+void scan_all(const float* blocks, int64_t rows, int dim, const float* q, TopK& top,
               const RowRanges* excluded) {
   if (!excluded || excluded->empty()) {
-    scan(data, 0, rows, dim, q, top);
+    scan(blocks, 0, rows, dim, q, top);
     return;
   }
   int64_t at = 0;
   for (const auto& [a, b] : excluded->ranges) {
-    if (a > at) scan(data, at, std::min(a, rows), dim, q, top);
+    if (a > at) scan(blocks, at, std::min(a, rows), dim, q, top);
     at = std::max(at, b);
     if (at >= rows) return;
   }
-  if (at < rows) scan(data, at, rows, dim, q, top);
+  if (at < rows) scan(blocks, at, rows, dim, q, top);
 }
 
 thread_local std::vector<Candidate> tl_heap;
@@ -250,6 +262,7 @@ KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions&
     method_ = rows <= options.brute_force_max_rows ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
   if (method_ == IndexMethod::kKdTree && rows > 0)
     tree_ = std::make_unique<Tree>(data, rows, dim, options.leaf_size);
+  if (method_ == IndexMethod::kBruteForce) blocks_ = to_blocks(data, rows, dim);
 }
 
 KnnIndex::KnnIndex(KnnIndex&&) noexcept = default;
@@ -259,6 +272,7 @@ KnnIndex::~KnnIndex() = default;
 size_t KnnIndex::memory_bytes() const {
   size_t bytes = sizeof(KnnIndex);
   if (tree_) bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree);
+  bytes += blocks_.size() * sizeof(float);
   return bytes;
 }
 
@@ -270,7 +284,7 @@ void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const
       TreeResultSet result(top, excluded);
       tree_->tree.findNeighbors(result, query, nanoflann::SearchParams());
     } else {
-      scan_all(data_, rows_, dim_, query, top, excluded);
+      scan_all(blocks_.data(), rows_, dim_, query, top, excluded);
     }
   }
   top.finish(out);
