@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
 #include "quadmotion/cycles.hpp"
@@ -84,7 +85,8 @@ bool forbidden(Exclude exclude, const CycleRef& q, bool same_db, const features:
 // Everything one feature set needs: features, index, cycles mapped to the feature trials.
 struct SearchSpace {
   FeatureDatabase fdb;
-  index::KnnIndex index;
+  // Built in place over fdb.values (never moved: the index keeps a pointer to the data).
+  std::optional<index::KnnIndex> index;
   const CycleTable* cycles = nullptr;
 };
 
@@ -118,7 +120,7 @@ Query prepare_query(const SearchSpace& s, const FeatureDatabase& qdb, const Cycl
   const index::RowRanges excluded = excluded_rows(s.fdb, exclude, who);
   q.knn.resize(rows.size());
   for (size_t i = 0; i < rows.size(); ++i)
-    s.index.knn(qdb.row(rows[i]), k, q.knn[i], excluded.empty() ? nullptr : &excluded);
+    s.index->knn(qdb.row(rows[i]), k, q.knn[i], excluded.empty() ? nullptr : &excluded);
   q.allowed.resize(s.fdb.trials.size());
   for (size_t ti = 0; ti < s.fdb.trials.size(); ++ti) {
     q.allowed[ti] = !forbidden(exclude, c, same_db, s.fdb.trials[ti]);
@@ -336,7 +338,7 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
     fo.markerset = options.markerset;
     SearchSpace s;
     s.fdb = features::build_feature_database(db, fo);
-    s.index = index::KnnIndex(s.fdb.values.data(), s.fdb.rows(), s.fdb.dim());
+    s.index.emplace(s.fdb.values.data(), s.fdb.rows(), s.fdb.dim());
     s.cycles = &dbc;
     FeatureDatabase test_fdb;
     if (!same_db) test_fdb = features::build_feature_database(*test, fo);
