@@ -58,6 +58,11 @@ endforeach()
 # ---- the CLI ----
 add_subdirectory(apps/quadmotion)
 
+option(QUADMOTION_BUILD_EXAMPLES "Build the example programs" ON)
+if(QUADMOTION_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
 if(QUADMOTION_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
