@@ -208,3 +208,24 @@ TEST(KnnIndex, RealVhdcFeaturesMatchBruteForce) {
     }
   }
 }
+
+// A KnnIndex is moved into containers and structs (evaluation, recognition): the moved-to
+// index must answer exactly like the original, for both methods.
+TEST(KnnIndex, MoveConstructionAndAssignmentKeepResults) {
+  const auto data = make_random(6000, 15, 41);
+  const auto queries = make_random(5, 15, 42);
+  for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+    qi::IndexOptions o;
+    o.method = method;
+    qi::KnnIndex original(data.data(), 6000, 15, o);
+    std::vector<std::vector<qi::Neighbour>> want;
+    for (int q = 0; q < 5; ++q) want.push_back(original.knn(queries.data() + q * 15, 64));
+    qi::KnnIndex moved(std::move(original));
+    qi::KnnIndex assigned;
+    assigned = std::move(moved);
+    std::vector<qi::KnnIndex> many;
+    many.push_back(std::move(assigned));
+    many.emplace_back(data.data(), 100, 15, o);  // reallocation moves the first one again
+    for (int q = 0; q < 5; ++q) expect_same(many[0].knn(queries.data() + q * 15, 64), want[q], "moved");
+  }
+}

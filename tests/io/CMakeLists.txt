@@ -1,6 +1,8 @@
-# Reader/writer tests; each entry is added once its source exists.
-foreach(t c3d_test c3d_mutation_test bvh_test bvh_mutation_test text_test keypoints2d_test io_test)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
-    quadmotion_test(test_io_${t} ${t}.cpp)
-  endif()
-endforeach()
+# Reader/writer tests: real files, round trips and mutated input.
+quadmotion_test(test_io_c3d_test c3d_test.cpp)
+quadmotion_test(test_io_c3d_mutation_test c3d_mutation_test.cpp)
+quadmotion_test(test_io_bvh_test bvh_test.cpp)
+quadmotion_test(test_io_bvh_mutation_test bvh_mutation_test.cpp)
+quadmotion_test(test_io_text_test text_test.cpp)
+quadmotion_test(test_io_keypoints2d_test keypoints2d_test.cpp)
+quadmotion_test(test_io_io_test io_test.cpp)
