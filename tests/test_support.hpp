@@ -2,7 +2,6 @@
 #pragma once
 
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,7 +22,8 @@ inline std::filesystem::path shared_path(const std::string& rel) {
 
 // A fresh, empty temporary directory for one test.
 inline std::filesystem::path temp_dir(const std::string& name) {
-  auto p = std::filesystem::temp_directory_path() / ("quadmotion-test-" + name + "-" + std::to_string(::getpid()));
+  auto p =
+      std::filesystem::temp_directory_path() / ("quadmotion-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p;
@@ -65,6 +65,6 @@ inline CommandResult run_cli(const std::string& args, const std::string& stdin_f
 
 }  // namespace quadmotion::testing
 
-#define QM_SHARED_OR_SKIP(var, rel)                                                  \
-  const auto var = ::quadmotion::testing::shared_path(rel);                          \
+#define QM_SHARED_OR_SKIP(var, rel)                         \
+  const auto var = ::quadmotion::testing::shared_path(rel); \
   if (var.empty()) GTEST_SKIP() << "shared data not found: " << (::quadmotion::testing::shared_data() / rel)

@@ -57,20 +57,20 @@ Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name,
 // Header and parameter facts of a C3D file, as read_c3d interprets them (see
 // docs/formats-c3d.md). Frame numbers are the file's own (1-based in most files).
 struct C3dInfo {
-  std::string processor;        // "intel", "dec" or "mips"
-  bool float_storage = false;   // POINT:SCALE < 0
-  double scale = 0.0;           // POINT:SCALE (header word 7 when the parameter is absent)
-  int points = 0;               // 3D points per frame (header word 2)
-  int analog_per_frame = 0;     // analog samples per 3D frame, all channels together
-  int analog_channels = 0;      // ANALOG:USED
-  double rate = 0.0;            // POINT:RATE, Hz
-  double analog_rate = 0.0;     // ANALOG:RATE, Hz (0 when absent)
-  std::string units;            // POINT:UNITS as written, trimmed
-  double unit_mm = 1.0;         // millimetres per unit of the file
-  int64_t first_frame = 1;      // number of the first frame stored
-  int64_t frames_declared = 0;  // frame count the header/parameters promise
-  int64_t frames = 0;           // whole frames the data section holds (what read_c3d returns)
-  int64_t data_start = 0;       // byte offset of the data section
+  std::string processor;            // "intel", "dec" or "mips"
+  bool float_storage = false;       // POINT:SCALE < 0
+  double scale = 0.0;               // POINT:SCALE (header word 7 when the parameter is absent)
+  int points = 0;                   // 3D points per frame (header word 2)
+  int analog_per_frame = 0;         // analog samples per 3D frame, all channels together
+  int analog_channels = 0;          // ANALOG:USED
+  double rate = 0.0;                // POINT:RATE, Hz
+  double analog_rate = 0.0;         // ANALOG:RATE, Hz (0 when absent)
+  std::string units;                // POINT:UNITS as written, trimmed
+  double unit_mm = 1.0;             // millimetres per unit of the file
+  int64_t first_frame = 1;          // number of the first frame stored
+  int64_t frames_declared = 0;      // frame count the header/parameters promise
+  int64_t frames = 0;               // whole frames the data section holds (what read_c3d returns)
+  int64_t data_start = 0;           // byte offset of the data section
   std::vector<std::string> labels;  // point labels as read_c3d names the markers
 };
 // Parses the header and parameter section; does not require point data (an analog-only
@@ -98,7 +98,7 @@ void write_marker_csv(const Motion& motion, const std::filesystem::path& path);
 void write_motion(const Motion& motion, const std::filesystem::path& path);
 
 struct Read2DOptions {
-  Format format = Format::kAuto;  // kDlc or kCsv2d
+  Format format = Format::kAuto;      // kDlc or kCsv2d
   double likelihood_threshold = 0.0;  // DLC predictions below it become missing
   double fps = 0.0;
 };

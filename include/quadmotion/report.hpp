@@ -17,8 +17,7 @@ namespace quadmotion::report {
 // Runs gnuplot on `script` (which must not set a terminal or output; both are set here)
 // and writes `<stem>.svg` and `<stem>.png` at width x height pixels. Throws Error with
 // gnuplot's message if it fails or is not installed.
-void gnuplot(const std::string& script, const std::filesystem::path& stem, int width = 900,
-             int height = 600);
+void gnuplot(const std::string& script, const std::filesystem::path& stem, int width = 900, int height = 600);
 
 struct Table {
   std::string title;
