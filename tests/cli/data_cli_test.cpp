@@ -294,3 +294,46 @@ TEST_F(DataCli, CheckDatabaseGivesOneReportPerTrial) {
   ASSERT_EQ(f.exit_code, 0) << f.err;
   EXPECT_NE(f.out.find("Horse1_M1_walk1_kinematics"), std::string::npos) << f.out;
 }
+
+// Horse1_M2_trot2 has HFL and HFR swapped over the whole trial: the plain import keeps the
+// swap (check finds it), --fix-swaps repairs it, records a swap-fix annotation, and the
+// repaired trial's fore hooves equal the original ones with the labels exchanged.
+TEST_F(DataCli, ImportFixSwapsRepairsAndRecords) {
+  if (vhdc_.empty()) GTEST_SKIP() << "shared data not found: horse-vhdc";
+  const auto file = vhdc_ / "Horse1_M2_trot2_kinematics.csv";
+  const auto fixed_db = dir_ / "fixed.qmdb";
+  ASSERT_EQ(run_cli("db create '" + fixed_db.string() + "' --force").exit_code, 0);
+  auto imp = run_cli("db import '" + fixed_db.string() + "' '" + file.string() + "' --meta-from-name " +
+                     kTemplate + " --fix-swaps --json");
+  ASSERT_EQ(imp.exit_code, 0) << imp.err;
+  json summary = json::parse(imp.out);
+  ASSERT_EQ(summary.size(), 1u);
+  EXPECT_EQ(summary[0]["swaps_fixed"], 1);
+
+  auto show = run_cli("db show '" + fixed_db.string() + "' Horse1_M2_trot2_kinematics --json");
+  ASSERT_EQ(show.exit_code, 0) << show.err;
+  EXPECT_EQ(json::parse(show.out)["annotations"]["swap-fix"], 1);
+
+  auto check_fixed = run_cli("check '" + fixed_db.string() + "' --json");
+  ASSERT_EQ(check_fixed.exit_code, 0) << check_fixed.err;
+  EXPECT_TRUE(json::parse(check_fixed.out)[0]["swaps"].empty()) << check_fixed.out;
+
+  auto check_plain = run_cli("check '" + db_.string() + "' --json");
+  ASSERT_EQ(check_plain.exit_code, 0) << check_plain.err;
+  bool found = false;
+  for (const auto& rep : json::parse(check_plain.out))
+    if (rep["trial"] == "Horse1_M2_trot2_kinematics") found = !rep["swaps"].empty();
+  EXPECT_TRUE(found) << "the unrepaired import must still show the swap";
+
+  const auto original = qm::io::read_marker_csv(file);
+  auto db = qm::Database::open(fixed_db, true);
+  const auto repaired = db.load(db.find_trial("Horse1_M2_trot2_kinematics")->id);
+  const int lf = original.marker_index("HFL"), rf = original.marker_index("HFR");
+  ASSERT_EQ(repaired.num_frames, original.num_frames);
+  for (int64_t f = 0; f < original.num_frames; f += 97) {
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_FLOAT_EQ(repaired.at(f, lf)[a], original.at(f, rf)[a]) << "frame " << f;
+      EXPECT_FLOAT_EQ(repaired.at(f, rf)[a], original.at(f, lf)[a]) << "frame " << f;
+    }
+  }
+}
