@@ -444,6 +444,27 @@ void append_csv_name(std::string* out, const std::string& name) {
   out->push_back('"');
 }
 
+// Data rows shared by the CSV and TRC writers: 1-based frame number, time in seconds from
+// frame 0, then x, y, z per marker; a missing marker writes `missing` in its three cells.
+void append_data_rows(std::string* out, const Motion& motion, char sep, const char* missing) {
+  for (int64_t f = 0; f < motion.num_frames; ++f) {
+    *out += std::to_string(f + 1);
+    out->push_back(sep);
+    detail::append_double(out, static_cast<double>(f) / motion.fps);
+    for (int m = 0; m < motion.num_markers(); ++m) {
+      const float* p = motion.at(f, m);
+      for (int a = 0; a < 3; ++a) {
+        out->push_back(sep);
+        if (std::isnan(p[0]))
+          *out += missing;
+        else
+          detail::append_float(out, p[a]);
+      }
+    }
+    out->push_back('\n');
+  }
+}
+
 }  // namespace
 
 void write_marker_csv(const Motion& motion, const std::filesystem::path& path) {
@@ -459,19 +480,7 @@ void write_marker_csv(const Motion& motion, const std::filesystem::path& path) {
     }
   }
   out.push_back('\n');
-  for (int64_t f = 0; f < motion.num_frames; ++f) {
-    out += std::to_string(f + 1);
-    out.push_back(',');
-    detail::append_double(&out, static_cast<double>(f) / motion.fps);
-    for (int m = 0; m < motion.num_markers(); ++m) {
-      const float* p = motion.at(f, m);
-      for (int a = 0; a < 3; ++a) {
-        out.push_back(',');
-        if (!std::isnan(p[0])) detail::append_float(&out, p[a]);  // missing = empty cells
-      }
-    }
-    out.push_back('\n');
-  }
+  append_data_rows(&out, motion, ',', "");  // missing = empty cells
   detail::write_atomically(path, out);
 }
 
@@ -503,22 +512,7 @@ void write_trc(const Motion& motion, const std::filesystem::path& path) {
     out += "\tX" + k + "\tY" + k + "\tZ" + k;
   }
   out += "\n\n";
-  for (int64_t f = 0; f < motion.num_frames; ++f) {
-    out += std::to_string(f + 1);
-    out.push_back('\t');
-    detail::append_double(&out, static_cast<double>(f) / motion.fps);
-    for (int m = 0; m < motion.num_markers(); ++m) {
-      const float* p = motion.at(f, m);
-      for (int a = 0; a < 3; ++a) {
-        out.push_back('\t');
-        if (std::isnan(p[0]))
-          out += "NaN";
-        else
-          detail::append_float(&out, p[a]);
-      }
-    }
-    out.push_back('\n');
-  }
+  append_data_rows(&out, motion, '\t', "NaN");
   detail::write_atomically(path, out);
 }
 
