@@ -49,7 +49,7 @@ target_link_libraries(quadmotion
   PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt nanoflann::nanoflann Threads::Threads)
 target_compile_options(quadmotion PRIVATE -Wall -Wextra)
 
-foreach(module core util io prepare db features index retrieval recognition reconstruction video synth report)
+foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
   endif()

@@ -1,0 +1,377 @@
+// Reconstruction of 3D quadruped motion from 2D input, and recognition from 2D (the paper's
+// sections 4.3, 6 and 7.2-7.3; DESIGN.md "Reconstruction from 2D").
+//
+// Views. A view (azimuth a, elevation e, degrees) is an orthographic camera on a sphere around
+// the normalised animal (root at the origin, facing +X, Z up; features.hpp). The camera sits
+// in direction d = (cos e cos a, cos e sin a, sin e) and looks along -d: a = 0 is the front
+// view, a = 90 the animal's left side (+Y), a = 180 the back, e = 90 the top. The image basis
+// is right = (-sin a, cos a, 0), up = (-sin e cos a, -sin e sin a, cos e): image x to the
+// right, image y up, mm. F_2D10 of a frame at a view = the five feature points (head, LF, RF,
+// LH, RH) projected to (x, y) and centred at their 2D centroid: 10 floats, mm.
+//
+// Multi-view index. Every valid database frame (at the index rate, 30 Hz by default) at every
+// view of a grid (default azimuth 0-350 step 10 x elevation 0-90 step 10 = 360 views) is one
+// entry; all entries live in one KnnIndex (10 dimensions). The entries are laid out as a
+// FeatureDatabase (dim 10) whose "trials" are (database trial, view) pairs, trial-major: all
+// views of one trial are contiguous, and each pseudo-trial keeps the database trial's id,
+// name, subject, session and label. So the LNG, retrieval::excluded_rows and the Recognizer
+// work on it unchanged: LNG paths stay inside one trial and one view (a camera does not
+// jump), and excluding a trial removes all its views. Next to it: the full normalised 3D pose
+// (all markers of the marker set) of every database frame, for the reconstruction prior.
+//
+// 2D input. Points are given in an image plane with x right and y up: in mm for orthographic
+// (synthetic) input, or in normalised camera coordinates (pixels through the intrinsics, y
+// flipped) times a per-sequence weak-perspective scale for pinhole input. Missing points are
+// NaN; the energy uses only the points present.
+//
+// Reconstruction, per frame t (online; frame t uses frames <= t only): kNN (k entries) of
+// the frame's F_2D10 in the multi-view index -> the neighbours' full 3D poses -> a local PCA
+// prior (mean M_t, basis U_t, variances) -> the pose minimising
+//   alpha E_p + beta E_c + gamma E_s
+//   E_p = Mahalanobis distance of the pose to M_t in the PCA space, / number of components;
+//   E_c = || centre(project_view(P_t)) - p_t ||^2 over the 2D points present, / their count*2;
+//   E_s = || P_t - 2 P_{t-1} + P_{t-2} ||^2, / (markers*3) (frames 0 and 1: gamma treated as 0).
+// For a fixed orthographic view the problem is linear least squares in the PCA coefficients
+// (solved in closed form); the view comes from the neighbours (a weighted mean of their
+// views) and is then refined with Ceres, which makes it non-linear. Baselines on the same
+// input: the nearest neighbour's pose and the plain mean of the k neighbours' poses.
+// Errors are mean Euclidean distances in cm between reconstructed and true normalised
+// markers, over head and hooves ("head+hooves": the head markers and the four hoof markers)
+// and over all markers.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "quadmotion/camera.hpp"
+#include "quadmotion/features.hpp"
+#include "quadmotion/index.hpp"
+#include "quadmotion/lng.hpp"
+#include "quadmotion/markerset.hpp"
+#include "quadmotion/motion.hpp"
+#include "quadmotion/recognition.hpp"
+
+namespace quadmotion {
+class Database;
+class Progress;
+namespace report {
+class HtmlReport;
+struct Table;
+}  // namespace report
+}  // namespace quadmotion
+
+namespace quadmotion::reconstruction {
+
+inline constexpr int kDim2D = 10;  // F_2D10
+
+// ---- views ----
+
+struct View {
+  double azimuth = 0;    // degrees
+  double elevation = 0;  // degrees
+};
+
+// A rectangular grid of views: every azimuth x every elevation (azimuth-major: view index =
+// ia * elevations.size() + ie).
+struct ViewGrid {
+  std::vector<double> azimuths = {0,   10,  20,  30,  40,  50,  60,  70,  80,  90,  100, 110,
+                                  120, 130, 140, 150, 160, 170, 180, 190, 200, 210, 220, 230,
+                                  240, 250, 260, 270, 280, 290, 300, 310, 320, 330, 340, 350};
+  std::vector<double> elevations = {0, 10, 20, 30, 40, 50, 60, 70, 80, 90};
+
+  int size() const { return static_cast<int>(azimuths.size() * elevations.size()); }
+  View view(int index) const;
+  // Parses "first:step:last" (inclusive, e.g. "0:10:350"), a single value "90" or a comma list
+  // "0,45,90" for each axis. Throws InvalidArgument for an empty grid, a zero or negative step
+  // or a non-number, naming the text.
+  static ViewGrid parse(const std::string& azimuths, const std::string& elevations);
+  bool IsValid(std::string* error) const;  // non-empty, finite, elevations within [-90, 90]
+};
+
+struct ViewBasis {
+  std::array<double, 3> right, up, toward_camera;  // unit vectors, world (normalised animal) frame
+};
+ViewBasis view_basis(const View& view);
+
+// F_2D10 of five normalised 3D points (15 floats: head, LF, RF, LH, RH) at `view`: out[10].
+// NaN in, NaN out.
+void project_f2d10(const float* points15, const View& view, float* out10);
+// Orthographic projection of any 3D point at `view` (not centred): (x, y) in mm.
+std::array<double, 2> project_point(const std::array<double, 3>& p, const View& view);
+
+// ---- multi-view index ----
+
+struct MultiViewOptions {
+  ViewGrid grid;
+  double fps = 30.0;      // index rate (database trials are resampled); 0 = own rate
+  std::string markerset;  // empty = each trial's own (all trials must share one marker set)
+  index::IndexOptions index;
+  bool IsValid(std::string* error) const;
+};
+
+// The full normalised 3D poses of a database: one row per valid frame (the same frames and
+// row order as `points`), markers x 3 floats, mm, normalised like features::normalised_points
+// (root at the origin, facing +X). Frames whose feature markers are missing are left out (as
+// in the FeatureDatabase); other missing markers are NaN in the row.
+struct PoseDatabase {
+  MarkerSet markerset;
+  std::vector<std::string> markers;    // marker names, row layout order
+  std::vector<int> head_hoof_markers;  // indices into markers: head markers and the four hooves
+  features::FeatureDatabase points;    // pos features (the five normalised points), mm
+  std::vector<float> poses;            // rows x markers.size() x 3
+  int num_markers() const { return static_cast<int>(markers.size()); }
+  int pose_dim() const { return num_markers() * 3; }
+  const float* pose(int64_t row) const { return poses.data() + row * pose_dim(); }
+};
+
+// Normalised full pose of every frame of one motion (frames x markers x 3; NaN rows where the
+// feature markers are missing), markers in `set` order.
+std::vector<float> normalised_pose(const Motion& motion, const MarkerSet& set);
+
+class MultiViewIndex {
+ public:
+  MultiViewIndex();
+  MultiViewIndex(MultiViewIndex&&) noexcept;
+  MultiViewIndex& operator=(MultiViewIndex&&) noexcept;
+  ~MultiViewIndex();
+
+  // Every trial of `db` (or the in-memory motions, trial ids 1..n). Throws InvalidArgument
+  // on invalid options, trials with different marker sets or a database without frames.
+  static MultiViewIndex build(const Database& db, const MultiViewOptions& options,
+                              Progress* progress = nullptr);
+  static MultiViewIndex build(std::span<const Motion> motions, const MarkerSet& markerset,
+                              const MultiViewOptions& options, Progress* progress = nullptr);
+
+  const MultiViewOptions& options() const { return options_; }
+  const ViewGrid& grid() const { return options_.grid; }
+  const PoseDatabase& poses() const { return poses_; }
+  // The entries (dim 10, one pseudo-trial per (trial, view)) and the kd-tree over them.
+  const features::FeatureDatabase& entries() const { return entries_; }
+  const index::KnnIndex& index() const { return index_; }
+  int64_t size() const { return entries_.rows(); }
+  // Pose row (into poses()) and view index (into grid()) of an entry.
+  int64_t pose_row(int64_t entry) const;
+  int view_of(int64_t entry) const;
+  // Bytes of the entries, the per-entry maps and the index (what the 3D data does not count).
+  size_t memory_bytes() const;
+  double build_seconds() const { return build_seconds_; }
+
+ private:
+  MultiViewOptions options_;
+  PoseDatabase poses_;
+  features::FeatureDatabase entries_;
+  std::vector<int32_t> entry_view_;        // per pseudo-trial: view index
+  std::vector<int32_t> entry_pose_trial_;  // per pseudo-trial: index into poses_.points.trials
+  index::KnnIndex index_;
+  double build_seconds_ = 0;
+};
+
+// ---- 2D input ----
+
+struct Input2D {
+  std::string source;  // file or "trial T @ az A el E"
+  double fps = 30.0;
+  int64_t frames = 0;
+  std::vector<float> points;  // frames x 10 (head, LF, RF, LH, RH; x right, y up), NaN = missing
+  std::string units = "mm";   // "mm" or "normalised" (pinhole; reconstruct estimates the scale)
+  // Optional ground truth (synthetic input): frames x truth_markers x 3, normalised, mm.
+  std::vector<std::string> truth_markers;
+  std::vector<float> truth;
+  std::optional<View> true_view;
+  std::vector<std::string> warnings;  // e.g. "frame 12: 2 of 5 points, not reconstructed"
+  const float* frame(int64_t f) const { return points.data() + f * kDim2D; }
+};
+
+struct SyntheticInputOptions {
+  View view;
+  double fps = 30.0;     // the trial is resampled to this rate first; 0 = its own
+  double noise_mm = 0;   // Gaussian noise per image coordinate (mm in the image plane)
+  double drop_rate = 0;  // probability that a point is missing in a frame
+  uint64_t seed = 1;
+  bool IsValid(std::string* error) const;
+};
+// A motion (database trial) seen from `view`: the five points of every frame projected
+// orthographically (not centred; the index centres), with the true normalised pose attached.
+Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
+                        const SyntheticInputOptions& options);
+
+// Keypoint names -> roles ("head", "root", "heading", "hoof_lf", ...; several names may map
+// to one role: the first present one is used per frame, e.g. nose, else poll). JSON:
+//   {"name": "horse-dlc", "roles": {"nose": "head", "poll": "head", "withers": "root", ...}}
+struct KeypointMap {
+  std::string name;
+  std::vector<std::pair<std::string, Role>> keypoints;  // in priority order per role
+  static KeypointMap from_json(const std::string& text, const std::string& source = "<json>");
+  static KeypointMap load(const std::filesystem::path& path);
+};
+// Built-in maps by name ("horse-dlc" for ../shared/data/horse-dlc) or a JSON path.
+KeypointMap resolve_keypoint_map(const std::string& name_or_path);
+
+struct CameraModel {
+  enum class Kind { kOrthographic, kPinhole };
+  Kind kind = Kind::kOrthographic;
+  camera::Intrinsics intrinsics;  // pinhole only
+  // Orthographic: image units per mm of the input (pixels of an orthographic rendering);
+  // the input is divided by it. 1 = the input is in mm.
+  double pixels_per_mm = 1.0;
+};
+
+// 2D input from a track (io::read_track2d): the mapped keypoints per frame; image y is
+// flipped to point up. Throws InvalidArgument when no keypoint name matches the map, naming
+// the track's names and the map's. Frames with fewer than `min_points` of the five points
+// get a warning and are left NaN (not reconstructed).
+Input2D input_from_track(const Track2D& track, const KeypointMap& map, const CameraModel& camera,
+                         int min_points = 3);
+
+// The F_2D10 rows of an input (centred per frame over the points present; frames with a
+// missing point or fewer than 5 points are invalid), scaled by `scale` (mm per input unit),
+// as a FeatureMatrix that recognition::recognize takes against MultiViewIndex::entries().
+features::FeatureMatrix features_2d(const Input2D& input, double scale = 1.0);
+
+// ---- reconstruction ----
+
+struct ReconstructionOptions {
+  int k = 64;          // neighbours from the multi-view index
+  double alpha = 1.0;  // prior weight (defaults chosen by cross-validation, docs/reconstruction.md)
+  double beta = 1.0;   // 2D control weight
+  double gamma = 0.0;  // smoothness weight
+  int components = 0;  // PCA components; 0 = explain `variance` of the neighbours
+  double variance = 0.95;
+  double regularisation = 1e-6;  // added to the PCA variances (relative), so none is singular
+  bool refine_view = true;       // Ceres refinement of the view (and the weak-perspective scale)
+  double scale = 0;              // mm per input unit; 0 = estimate (1 for "mm" input)
+  bool IsValid(std::string* error) const;
+};
+
+struct FrameReconstruction {
+  int64_t frame = 0;
+  bool valid = false;            // false: too few 2D points; pose is NaN and a warning was recorded
+  std::vector<float> pose;       // markers x 3, normalised, mm
+  std::vector<float> nn_pose;    // baseline: the nearest neighbour's pose
+  std::vector<float> mean_pose;  // baseline: plain mean of the k neighbours
+  View view;                     // estimated view
+  double scale = 1.0;            // mm per input unit used
+  double e_prior = 0, e_control = 0, e_smooth = 0;  // the terms (each divided by its count)
+  int points = 0;                                   // 2D points present
+  int neighbours = 0;
+};
+
+class Reconstructor {
+ public:
+  // `mv` must outlive the reconstructor; `excluded` entries are never used (a query's own
+  // trial, session or subject: retrieval::excluded_rows(mv.entries(), ...)).
+  Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
+                index::RowRanges excluded = {});
+  // Reconstructs the next frame from its 10 input values (x, y per point; NaN = missing).
+  const FrameReconstruction& push(const float* points2d);
+  void reset();
+  const ReconstructionOptions& options() const { return options_; }
+
+ private:
+  struct State;
+  const MultiViewIndex* mv_;
+  ReconstructionOptions options_;
+  index::RowRanges excluded_;
+  std::shared_ptr<State> state_;
+};
+
+struct ReconstructionResult {
+  std::vector<std::string> markers;
+  double fps = 30.0;
+  std::vector<FrameReconstruction> frames;
+  std::vector<std::string> warnings;
+  double seconds = 0;
+  // Mean error (cm) against input.truth over the valid frames: {"full", "nn", "mean"} x
+  // {"head+hooves", "all"}; empty when there is no truth.
+  std::map<std::string, std::map<std::string, double>> errors;
+  // The reconstruction as a Motion (markers in mm, normalised frame, Z up); invalid frames NaN.
+  Motion to_motion() const;
+  // CSV: frame, <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
+  // e_smooth, points, neighbours (keys documented in docs/reconstruction.md). .c3d: markers only.
+  void write(const std::filesystem::path& path) const;
+  std::string summary_json() const;
+};
+
+// Every frame of `input` through one Reconstructor; errors filled when input has truth.
+ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
+                                 const ReconstructionOptions& options, const index::RowRanges& excluded = {});
+
+// ---- evaluation (the paper's figure 6) ----
+
+struct EvalOptions {
+  // The input views: paper grid azimuth 0-180 step 5 x elevation 0-60 step 10.
+  ViewGrid views = ViewGrid::parse("0:5:180", "0:10:60");
+  MultiViewOptions index;  // the index's own grid (360 views by default)
+  ReconstructionOptions reconstruction;
+  retrieval::Exclude exclude = retrieval::Exclude::kSameTrial;
+  double noise_mm = 0;
+  // Per query trial and view, at most this many consecutive frames from the trial's middle
+  // (0 = all); keeps a full grid affordable.
+  int frames_per_query = 0;
+  int max_queries_per_class = 0;  // 0 = every labelled trial
+  int threads = 0;                // 0 = hardware concurrency; results do not depend on it
+  bool IsValid(std::string* error) const;
+};
+
+struct EvalResult {
+  std::string split;  // "trial", "session", "subject" or "test"
+  ViewGrid views;
+  std::vector<std::string> classes;  // query gaits
+  ReconstructionOptions reconstruction;
+  // error_cm[method][class][view index]: mean error over head+hooves (cm); methods "full",
+  // "nn", "mean"; class "all" included. error_all_cm the same over all markers.
+  std::map<std::string, std::map<std::string, std::vector<double>>> error_cm, error_all_cm;
+  int64_t query_trials = 0, frames = 0;
+  std::vector<std::string> figures;
+  double seconds = 0;
+  std::string to_json() const;  // reconstruction.json, keys in docs/reconstruction.md
+  std::vector<report::Table> tables() const;
+  // Mean over the cells with azimuth in [az0, az1] and elevation in [el0, el1].
+  double mean_error(const std::string& method, const std::string& cls, double az0, double az1, double el0,
+                    double el1) const;
+};
+
+// Reconstructs every labelled query trial (of `test`, else of `db` with options.exclude) at
+// every view of options.views from its synthetic 2D projection, with the full method and both
+// baselines on the same input.
+EvalResult evaluate(const Database& db, const Database* test, const EvalOptions& options,
+                    Progress* progress = nullptr);
+// Heat maps (azimuth x elevation, blue low to red high), one per gait and method, SVG + PNG.
+void write_figures(EvalResult& result, const std::filesystem::path& dir);
+// The demo's step: a coarse grid on the synthetic default (leave-one-horse-out), the JSON,
+// the figures and a table in `report`.
+EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
+                               const std::string& figure_prefix, report::HtmlReport& report,
+                               const EvalOptions& options = {});
+
+// ---- recognition from 2D ----
+
+struct Recognition2DEvalOptions {
+  recognition::EvalOptions recognition;                      // methods, k, window, exclude
+  ViewGrid views = ViewGrid::parse("60:10:120", "0:10:40");  // input views (the side half)
+  MultiViewOptions index;
+  double noise_mm = 0;
+  bool IsValid(std::string* error) const;
+};
+struct Recognition2DEvalResult {
+  ViewGrid views;
+  // accuracy[method][view index] over all query frames of that view; per class in per_class.
+  std::map<std::string, std::vector<double>> accuracy;
+  std::map<std::string, std::map<std::string, recognition::Score>> per_class;  // method -> class
+  std::map<std::string, recognition::Score> overall;                           // method
+  std::string to_json() const;
+  std::vector<report::Table> tables() const;
+};
+// Every labelled query trial at every view through recognition::recognize over mv.entries().
+Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Database* test,
+                                                const Recognition2DEvalOptions& options,
+                                                Progress* progress = nullptr);
+
+}  // namespace quadmotion::reconstruction
