@@ -11,7 +11,14 @@ add_executable(quadmotion_cli
   eval_recognition.cpp
   recognize.cpp
   demo_recognition.cpp
-  demo_retrieval.cpp)
+  demo_retrieval.cpp
+  reconstruct.cpp
+  eval_recognition2d.cpp
+  eval_reconstruction.cpp
+  demo_reconstruction.cpp
+  calibrate.cpp
+  track.cpp
+  demo_video.cpp)
 set_target_properties(quadmotion_cli PROPERTIES OUTPUT_NAME quadmotion RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(quadmotion_cli PRIVATE quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(quadmotion_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -18,5 +18,10 @@ void add_eval_command(CLI::App& app);
 void add_recognize_command(CLI::App& app);
 // Subcommands of `eval` (called by add_eval_command on the `eval` parent).
 void add_eval_recognition_command(CLI::App& eval);
+void add_eval_recognition2d_command(CLI::App& eval);
+void add_eval_reconstruction_command(CLI::App& eval);
+void add_reconstruct_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
+void add_track_command(CLI::App& app);
 
 }  // namespace quadmotion::cli

@@ -29,6 +29,8 @@ const DemoStep kDemoSteps[] = {
     {"synthetic database", demo_step_database}, {"gaits", demo_step_gaits},
     {"synthetic versus VHDC", demo_step_vhdc},  {"retrieval", demo_step_retrieval},
     {"recognition", demo_step_recognition},
+    {"reconstruction", demo_step_reconstruction},
+    {"video", demo_step_video},
 };
 
 std::string f2(double v) { return fmt::format("{:.2f}", v); }

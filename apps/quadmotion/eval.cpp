@@ -110,6 +110,8 @@ void add_eval_command(CLI::App& app) {
   eval->require_subcommand(1);
   add_eval_retrieval_command(*eval);
   add_eval_recognition_command(*eval);
+  add_eval_recognition2d_command(*eval);
+  add_eval_reconstruction_command(*eval);
 }
 
 }  // namespace quadmotion::cli

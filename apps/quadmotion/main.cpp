@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_cycles_command(app);
   quadmotion::cli::add_eval_command(app);
   quadmotion::cli::add_recognize_command(app);
+  quadmotion::cli::add_reconstruct_command(app);
+  quadmotion::cli::add_calibrate_command(app);
+  quadmotion::cli::add_track_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
