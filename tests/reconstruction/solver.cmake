@@ -1,0 +1,1 @@
+# Tests of the reconstructor and its evaluation (owner: recon-solver).
