@@ -1,0 +1,1 @@
+quadmotion_test(test_camera pinhole_test.cpp)
