@@ -1,14 +1,181 @@
-// PLACEHOLDER (owner: recon-index): registers the command; replace completely.
-#include <stdexcept>
+// `quadmotion reconstruct DB --input2d FILE|--from-trial T ...`: 3D markers per frame from
+// 2D input (paper section 6): kNN in the multi-view index of DB, local PCA prior, energy
+// minimisation (reconstruction.hpp). Writes OUT.csv (markers, estimated view, scale and the
+// per-term residuals per frame; docs/reconstruction.md) or OUT.c3d; with --from-trial the
+// trial itself is excluded by default and the errors against its true pose are printed;
+// --figure draws the reconstructed stick figure of a few frames next to the 2D input.
+// --json prints ReconstructionResult::summary_json() (plus "input" and "index" objects).
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
+#include "input2d_args.hpp"
+#include "quadmotion/database.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/progress.hpp"
+#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/report.hpp"
+#include "quadmotion/synth.hpp"
 
 namespace quadmotion::cli {
+namespace {
+
+struct ReconstructArgs {
+  std::string db, out, figure;
+  Input2DArgs in;
+  int k = 64;
+  double alpha = -1, beta = -1, gamma = -1, scale = 0;
+  bool no_refine = false, json = false;
+};
+
+// The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
+Motion input_motion(const reconstruction::Input2D& in, double scale) {
+  Motion m(in.frames, {"Head", "HFL", "HFR", "HHL", "HHR"}, in.fps);
+  for (int64_t f = 0; f < in.frames; ++f)
+    for (int p = 0; p < 5; ++p) {
+      float* x = m.at(f, p);
+      x[0] = static_cast<float>(in.frame(f)[p * 2] * scale);
+      x[1] = 0;
+      x[2] = static_cast<float>(in.frame(f)[p * 2 + 1] * scale);
+      if (std::isnan(x[0]) || std::isnan(x[2])) x[0] = x[1] = x[2] = kMissing;
+    }
+  return m;
+}
+
+void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex& mv, const Input2DQuery& q,
+                  const reconstruction::ReconstructionResult& r) {
+  std::vector<int64_t> valid;
+  for (const auto& f : r.frames)
+    if (f.valid) valid.push_back(f.frame);
+  if (valid.empty()) throw InvalidArgument("reconstruct: --figure: no frame was reconstructed");
+  std::vector<int64_t> frames;
+  for (int i = 0; i < 5 && i < static_cast<int>(valid.size()); ++i)
+    frames.push_back(valid[static_cast<size_t>(i) * valid.size() / std::min<size_t>(5, valid.size())]);
+  const Motion rec = r.to_motion();
+  const double scale = r.frames[static_cast<size_t>(frames[0])].scale;
+  const Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0);
+  std::vector<report::StickPanel> panels;
+  panels.push_back({"2D input (image x right, y up)", &flat, frames, 0});
+  panels.push_back({"reconstruction, side view (X right, Z up)", &rec, frames, 0});
+  auto edges = mv.poses().markerset.edges;
+  if (edges.empty()) edges = synth::stick_edges(mv.poses().markerset.name);
+  // The 2D input's edges: head to each fore hoof, fore to hind hoof per side.
+  const std::vector<std::pair<std::string, std::string>> flat_edges = {
+      {"Head", "HFL"}, {"Head", "HFR"}, {"HFL", "HHL"}, {"HFR", "HHR"}};
+  // Two scripts drawn one under the other would need two files; draw both panels with the
+  // union of the edges (names that a motion lacks are skipped by the script).
+  auto all = edges;
+  all.insert(all.end(), flat_edges.begin(), flat_edges.end());
+  std::string root;
+  for (const auto& [name, role] : mv.poses().markerset.markers)
+    if (role == Role::kRoot) root = name;
+  std::filesystem::path stem(a.figure);
+  stem.replace_extension();
+  report::gnuplot(report::stick_figure_script(panels, all, root), stem, 1200, 700);
+}
+
+void run_reconstruct(const ReconstructArgs& a) {
+  if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.c3d is required");
+  const std::string ext = std::filesystem::path(a.out).extension().string();
+  if (ext != ".csv" && ext != ".c3d")
+    throw InvalidArgument("reconstruct: -o: expected a .csv or .c3d file, found '" + a.out + "'");
+  reconstruction::ReconstructionOptions ro;
+  ro.k = a.k;
+  if (a.alpha >= 0) ro.alpha = a.alpha;
+  if (a.beta >= 0) ro.beta = a.beta;
+  if (a.gamma >= 0) ro.gamma = a.gamma;
+  ro.refine_view = !a.no_refine;
+  std::string error;
+  if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+  const reconstruction::MultiViewOptions mo = multiview_options(a.in);
+  const Database db = Database::open(a.db, /*read_only=*/true);
+  if (db.trials().empty()) throw InvalidArgument("reconstruct: database " + a.db + " has no trials");
+  Progress build_progress("multi-view index", static_cast<int64_t>(db.trials().size()));
+  const reconstruction::MultiViewIndex mv = reconstruction::MultiViewIndex::build(db, mo, &build_progress);
+  const Input2DQuery q = load_input2d(a.in, db, mv, "reconstruct");
+  const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
+  ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
+  if (ro.scale == 0) ro.scale = reconstruction::estimate_scale(mv, q.input, 3, &excluded);
+  reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
+  r.warnings.insert(r.warnings.begin(), q.input.warnings.begin(), q.input.warnings.end());
+  std::filesystem::create_directories(std::filesystem::absolute(a.out).parent_path());
+  r.write(a.out);
+  if (!a.figure.empty()) write_figure(a, mv, q, r);
+  int64_t valid = 0;
+  for (const auto& f : r.frames) valid += f.valid ? 1 : 0;
+  if (a.json) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(r.summary_json());
+    j["input"] = {{"source", q.input.source},
+                  {"frames", q.input.frames},
+                  {"units", q.input.units},
+                  {"scale_mm_per_unit", ro.scale},
+                  {"exclude", retrieval::exclude_name(q.exclude)}};
+    j["index"] = {{"entries", mv.size()}, {"views", mv.grid().size()}, {"build_seconds", mv.build_seconds()}};
+    fmt::print("{}\n", j.dump(2));
+    return;
+  }
+  for (const auto& w : r.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  fmt::print(
+      "{}: {} frames, {} reconstructed (k = {}, alpha {:g}, beta {:g}, gamma {:g}) in {:.2f} s; index {} "
+      "entries ({} views) built in {:.2f} s\n",
+      q.input.source, r.frames.size(), valid, ro.k, ro.alpha, ro.beta, ro.gamma, r.seconds, mv.size(),
+      mv.grid().size(), mv.build_seconds());
+  // The estimated view: the mean over the valid frames (azimuth as a circular mean).
+  double sx = 0, sy = 0, el = 0;
+  for (const auto& f : r.frames)
+    if (f.valid) {
+      sx += std::cos(f.view.azimuth * M_PI / 180);
+      sy += std::sin(f.view.azimuth * M_PI / 180);
+      el += f.view.elevation;
+    }
+  if (valid > 0) {
+    double az = std::atan2(sy, sx) * 180 / M_PI;
+    if (az < 0) az += 360;
+    fmt::print("estimated view: azimuth {:.1f}, elevation {:.1f} (mean over frames)", az, el / valid);
+    if (q.input.true_view)
+      fmt::print("; true {:g}, {:g}", q.input.true_view->azimuth, q.input.true_view->elevation);
+    fmt::print("\n");
+  }
+  if (!r.errors.empty()) {
+    fmt::print("{:<10} {:>14} {:>10}\n", "method", "head+hooves cm", "all cm");
+    for (const char* m : {"full", "mean", "nn"}) {
+      auto it = r.errors.find(m);
+      if (it == r.errors.end()) continue;
+      auto get = [&](const char* key) {
+        auto e = it->second.find(key);
+        return e == it->second.end() ? std::nan("") : e->second;
+      };
+      fmt::print("{:<10} {:>14.2f} {:>10.2f}\n", m, get("head+hooves"), get("all"));
+    }
+  }
+  fmt::print("wrote {}{}\n", a.out, a.figure.empty() ? "" : " and " + a.figure);
+}
+
+}  // namespace
 
 void add_reconstruct_command(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand("reconstruct", "Reconstruct 3D motion from 2D input (paper section 6) (not implemented yet)");
-  cmd->allow_extras();
-  cmd->callback([] { throw std::runtime_error("quadmotion reconstruct: not implemented yet"); });
+  auto args = std::make_shared<ReconstructArgs>();
+  CLI::App* cmd = app.add_subcommand("reconstruct", "Reconstruct 3D motion from 2D input (paper section 6)");
+  cmd->add_option("db", args->db, "database of 3D motions (the prior)")->required();
+  add_input2d_options(cmd, args->in);
+  cmd->add_option("--k", args->k, "neighbours from the multi-view index")->capture_default_str();
+  cmd->add_option("--alpha", args->alpha, "prior weight (default: the library's)");
+  cmd->add_option("--beta", args->beta, "2D control weight (default: the library's)");
+  cmd->add_option("--gamma", args->gamma, "smoothness weight (default: the library's)");
+  cmd->add_option("--scale", args->scale, "mm per input unit (default: 1 for mm input, else estimated)");
+  cmd->add_flag("--no-refine", args->no_refine, "keep the view from the neighbours (no Ceres refinement)");
+  cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame) or .c3d")
+      ->required();
+  cmd->add_option("--figure", args->figure,
+                  "stick figure of a few frames next to the 2D input (.svg, and .png)");
+  cmd->add_flag("--json", args->json, "print the summary as JSON");
+  cmd->callback([args] { run_reconstruct(*args); });
 }
 
 }  // namespace quadmotion::cli

@@ -235,6 +235,14 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
 // as a FeatureMatrix that recognition::recognize takes against MultiViewIndex::entries().
 features::FeatureMatrix features_2d(const Input2D& input, double scale = 1.0);
 
+// mm per input unit for input of unknown scale (pixels, normalised pinhole coordinates):
+// starts from the ratio of the mean F_2D10 size (RMS distance of the points to their
+// centroid) of the index entries to the input's, then `iterations` times replaces it by the
+// median over the complete input frames of size(nearest entry) / size(frame). Throws
+// InvalidArgument when the input has no complete frame.
+double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations = 3,
+                      const index::RowRanges* excluded = nullptr);
+
 // ---- reconstruction ----
 
 struct ReconstructionOptions {
@@ -358,10 +366,18 @@ struct Recognition2DEvalOptions {
   ViewGrid views = ViewGrid::parse("60:10:120", "0:10:40");  // input views (the side half)
   MultiViewOptions index;
   double noise_mm = 0;
+  // Per query trial and view, at most this many consecutive frames from the trial's middle
+  // (0 = all); keeps a large grid affordable.
+  int frames_per_query = 0;
+  int threads = 0;  // 0 = hardware concurrency; results do not depend on it
   bool IsValid(std::string* error) const;
 };
 struct Recognition2DEvalResult {
+  std::string split;  // "trial", "session", "subject" or "test"
   ViewGrid views;
+  std::vector<std::string> classes;  // database classes
+  int64_t entries = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
+  double index_seconds = 0, seconds = 0;
   // accuracy[method][view index] over all query frames of that view; per class in per_class.
   std::map<std::string, std::vector<double>> accuracy;
   std::map<std::string, std::map<std::string, recognition::Score>> per_class;  // method -> class

@@ -1,0 +1,149 @@
+// The 2D-input options shared by `reconstruct` and `recognize --input2d|--from-trial`:
+// a 2D file (DeepLabCut or generic CSV, a keypoint map, a camera model) or a database trial
+// projected synthetically at a view; and the multi-view index options.
+#pragma once
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "quadmotion/database.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/io.hpp"
+#include "quadmotion/lng.hpp"
+#include "quadmotion/reconstruction.hpp"
+
+namespace quadmotion::cli {
+
+struct Input2DArgs {
+  std::string input2d, from_trial, map, camera = "ortho", views_az = "0:10:350", views_el = "0:10:90",
+                                        exclude;
+  std::string markerset;
+  double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
+         pixels_per_mm = 0, fps = 30;
+  uint64_t seed = 1;
+};
+
+inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a) {
+  cmd->add_option("--input2d", a.input2d,
+                  "2D keypoint file: DeepLabCut CSV (labelled or predicted) or 2D CSV");
+  cmd->add_option("--from-trial", a.from_trial,
+                  "synthetic 2D input: this database trial (name or id) projected at --az/--el");
+  cmd->add_option("--az", a.az, "azimuth of the synthetic view, degrees (90 = the animal's left side)")
+      ->capture_default_str();
+  cmd->add_option("--el", a.el, "elevation of the synthetic view, degrees (90 = from above)")
+      ->capture_default_str();
+  cmd->add_option("--noise", a.noise, "synthetic input: Gaussian noise per image coordinate, mm")
+      ->capture_default_str();
+  cmd->add_option("--drop", a.drop, "synthetic input: probability that a point is missing")
+      ->capture_default_str();
+  cmd->add_option("--seed", a.seed, "synthetic input: random seed")->capture_default_str();
+  cmd->add_option(
+      "--map", a.map,
+      "keypoint map: horse-dlc, roles or a JSON file (default: roles if the file uses role names, "
+      "else horse-dlc)");
+  cmd->add_option("--likelihood", a.likelihood, "DeepLabCut predictions below this likelihood are missing")
+      ->capture_default_str();
+  cmd->add_option("--camera", a.camera, "ortho or pinhole")->capture_default_str();
+  cmd->add_option("--fx", a.fx, "pinhole focal length x, pixels");
+  cmd->add_option("--fy", a.fy, "pinhole focal length y, pixels");
+  cmd->add_option("--cx", a.cx, "pinhole principal point x, pixels");
+  cmd->add_option("--cy", a.cy, "pinhole principal point y, pixels");
+  cmd->add_option("--pixels-per-mm", a.pixels_per_mm,
+                  "orthographic input: pixels per mm (default: unknown, estimated from the data)");
+  cmd->add_option("--views-az", a.views_az, "index azimuths first:step:last or a list, degrees")
+      ->capture_default_str();
+  cmd->add_option("--views-el", a.views_el, "index elevations, degrees")->capture_default_str();
+  cmd->add_option("--fps", a.fps, "index rate, Hz (database trials and synthetic input are resampled)")
+      ->capture_default_str();
+  cmd->add_option("--markerset", a.markerset, "marker set for all database trials (default: each trial's)");
+  cmd->add_option("--exclude", a.exclude,
+                  "what the input must not find: none, same-trial, same-session, same-subject (default: "
+                  "same-trial with --from-trial, none for a file)");
+}
+
+inline reconstruction::MultiViewOptions multiview_options(const Input2DArgs& a) {
+  reconstruction::MultiViewOptions o;
+  o.grid = reconstruction::ViewGrid::parse(a.views_az, a.views_el);
+  if (!(a.fps > 0)) throw InvalidArgument(fmt::format("--fps must be > 0, found {:g}", a.fps));
+  o.fps = a.fps;
+  o.markerset = a.markerset;
+  return o;
+}
+
+struct Input2DQuery {
+  reconstruction::Input2D input;
+  retrieval::QueryIdentity who;
+  retrieval::Exclude exclude = retrieval::Exclude::kNone;
+  // mm per input unit: 1 for synthetic input or a known pixel scale; 0 = unknown (estimate).
+  double scale = 1.0;
+};
+
+// The input the options describe, against the index built from `db`.
+inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
+                                 const reconstruction::MultiViewIndex& mv, const std::string& command) {
+  if (a.input2d.empty() == a.from_trial.empty())
+    throw InvalidArgument(command + ": give exactly one of --input2d FILE and --from-trial TRIAL");
+  Input2DQuery q;
+  if (!a.from_trial.empty()) {
+    const auto& pts = mv.poses().points;
+    const int ti = pts.find_trial(a.from_trial);
+    if (ti < 0)
+      throw InvalidArgument(command + ": --from-trial '" + a.from_trial + "' is not a trial of the database");
+    const auto& t = pts.trials[static_cast<size_t>(ti)];
+    Motion motion = db.load(t.id);
+    motion.meta.name = t.name;
+    reconstruction::SyntheticInputOptions so;
+    so.view = {a.az, a.el};
+    so.fps = mv.options().fps;
+    so.noise_mm = a.noise;
+    so.drop_rate = a.drop;
+    so.seed = a.seed;
+    q.input = reconstruction::synthetic_input(motion, mv.poses().markerset, so);
+    q.who = retrieval::identity_of(pts, ti);
+    q.exclude = retrieval::Exclude::kSameTrial;  // the trial never finds itself
+  } else {
+    if (!std::filesystem::exists(a.input2d))
+      throw InvalidArgument(command + ": --input2d '" + a.input2d + "' does not exist");
+    io::Read2DOptions ro;
+    ro.likelihood_threshold = a.likelihood;
+    io::Warnings warnings;
+    Track2D track = io::read_track2d(a.input2d, ro, &warnings);
+    if (track.meta.source.empty()) track.meta.source = a.input2d;
+    reconstruction::KeypointMap map;
+    if (!a.map.empty()) {
+      map = reconstruction::resolve_keypoint_map(a.map);
+    } else {
+      map = reconstruction::resolve_keypoint_map("roles");
+      bool any = false;
+      for (const auto& kp : map.keypoints) any = any || track.point_index(kp.first) >= 0;
+      if (!any) map = reconstruction::resolve_keypoint_map("horse-dlc");
+    }
+    reconstruction::CameraModel cam;
+    if (a.camera == "pinhole") {
+      cam.kind = reconstruction::CameraModel::Kind::kPinhole;
+      cam.intrinsics.fx = a.fx;
+      cam.intrinsics.fy = a.fy;
+      cam.intrinsics.cx = a.cx;
+      cam.intrinsics.cy = a.cy;
+      q.scale = 0;
+    } else if (a.camera == "ortho") {
+      cam.pixels_per_mm = a.pixels_per_mm > 0 ? a.pixels_per_mm : 1.0;
+      q.scale = a.pixels_per_mm > 0 ? 1.0 : 0.0;
+    } else {
+      throw InvalidArgument(command + ": --camera: expected ortho or pinhole, found '" + a.camera + "'");
+    }
+    q.input = reconstruction::input_from_track(track, map, cam);
+    for (const auto& w : warnings) q.input.warnings.insert(q.input.warnings.begin(), w);
+    // Pixels without a known scale: the reconstructor (and recognition) estimate one.
+    if (q.scale == 0) q.input.units = "normalised";
+    q.who = {-1, track.meta.session, track.meta.subject};
+  }
+  if (!a.exclude.empty()) q.exclude = retrieval::parse_exclude(a.exclude);
+  return q;
+}
+
+}  // namespace quadmotion::cli

@@ -1,0 +1,362 @@
+// 2D input for reconstruction and recognition: synthetic projections of database trials,
+// keypoint tracks (DeepLabCut, generic 2D CSV) mapped to the five feature roles, and the
+// centred F_2D10 rows the index is searched with.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "index_internal.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/prepare.hpp"
+#include "quadmotion/reconstruction.hpp"
+
+namespace quadmotion::reconstruction {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// The five F_2D10 roles in point order.
+constexpr std::array<Role, 5> kPointRoles = {Role::kHead, Role::kHoofLF, Role::kHoofRF, Role::kHoofLH,
+                                             Role::kHoofRH};
+
+std::string fmt_number(double v) {
+  std::ostringstream ss;
+  ss << v;
+  return ss.str();
+}
+
+std::string join(const std::vector<std::string>& v, size_t max_items = 20) {
+  std::string out;
+  for (size_t i = 0; i < v.size() && i < max_items; ++i) out += (i ? ", " : "") + v[i];
+  if (v.size() > max_items) out += ", ... (" + std::to_string(v.size()) + " in all)";
+  return out;
+}
+
+KeypointMap builtin_horse_dlc() {
+  // ../shared/data/horse-dlc/config.yaml body parts: nose (else poll) is the head, withers
+  // the root, croup the heading marker, the hoof tips the hooves. Carpi, hocks and fetlocks
+  // have no feature role.
+  KeypointMap m;
+  m.name = "horse-dlc";
+  m.keypoints = {{"nose", Role::kHead},          {"poll", Role::kHead},
+                 {"withers", Role::kRoot},       {"croup", Role::kHeading},
+                 {"LF_hoof_tip", Role::kHoofLF}, {"RF_hoof_tip", Role::kHoofRF},
+                 {"LH_hoof_tip", Role::kHoofLH}, {"RH_hoof_tip", Role::kHoofRH}};
+  return m;
+}
+
+KeypointMap builtin_roles() {
+  // The video tracker writes its DeepLabCut CSV with the role names as part names.
+  KeypointMap m;
+  m.name = "roles";
+  for (Role r :
+       {Role::kHead, Role::kRoot, Role::kHeading, Role::kHoofLF, Role::kHoofRF, Role::kHoofLH, Role::kHoofRH})
+    m.keypoints.emplace_back(role_name(r), r);
+  return m;
+}
+
+}  // namespace
+
+bool SyntheticInputOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& e) {
+    if (error) *error = e;
+    return false;
+  };
+  if (!std::isfinite(view.azimuth) || !std::isfinite(view.elevation) || view.elevation < -90 ||
+      view.elevation > 90)
+    return fail("the view needs a finite azimuth and an elevation within [-90, 90]");
+  if (fps < 0 || !std::isfinite(fps))
+    return fail("fps must be 0 (own rate) or > 0, found " + fmt_number(fps));
+  if (noise_mm < 0 || !std::isfinite(noise_mm))
+    return fail("noise must be >= 0 mm, found " + fmt_number(noise_mm));
+  if (!(drop_rate >= 0 && drop_rate < 1))
+    return fail("the drop rate must lie in [0, 1), found " + fmt_number(drop_rate));
+  return true;
+}
+
+Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
+                        const SyntheticInputOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: synthetic 2D input: " + error);
+  std::optional<Motion> resampled;
+  if (options.fps > 0 && std::abs(options.fps - motion.fps) > 1e-9) {
+    prepare::ResampleOptions ro;
+    ro.target_fps = options.fps;
+    resampled = prepare::resample(motion, ro);
+  }
+  const Motion& m = resampled ? *resampled : motion;
+  const RoleIndices roles = resolve_roles(markerset, m);
+  const std::vector<float> pts = features::normalised_points(m, roles);
+  Input2D in;
+  in.source = "trial " + (motion.meta.name.empty() ? std::string("motion") : motion.meta.name) + " @ az " +
+              fmt_number(options.view.azimuth) + " el " + fmt_number(options.view.elevation);
+  in.fps = m.fps;
+  in.frames = m.num_frames;
+  in.units = "mm";
+  in.true_view = options.view;
+  in.points.assign(static_cast<size_t>(in.frames) * kDim2D, kMissing);
+  std::mt19937_64 rng(options.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const ViewBasis b = view_basis(options.view);
+  int64_t invalid = 0;
+  for (int64_t f = 0; f < in.frames; ++f) {
+    const float* p = pts.data() + f * features::kFeatureDim;
+    if (std::isnan(p[0])) {
+      ++invalid;
+      continue;
+    }
+    float* out = in.points.data() + f * kDim2D;
+    for (int k = 0; k < 5; ++k) {
+      const double X = p[k * 3], Y = p[k * 3 + 1], Z = p[k * 3 + 2];
+      double x = b.right[0] * X + b.right[1] * Y + b.right[2] * Z;
+      double y = b.up[0] * X + b.up[1] * Y + b.up[2] * Z;
+      // Draw the random numbers whatever the options, so a seed gives the same noise with
+      // and without dropping.
+      const double nx = gauss(rng), ny = gauss(rng), u = uniform(rng);
+      x += options.noise_mm * nx;
+      y += options.noise_mm * ny;
+      if (u < options.drop_rate) continue;
+      out[k * 2] = static_cast<float>(x);
+      out[k * 2 + 1] = static_cast<float>(y);
+    }
+  }
+  if (invalid > 0)
+    in.warnings.push_back(std::to_string(invalid) + " of " + std::to_string(in.frames) +
+                          " frames lack the feature markers (no 2D points)");
+  for (const auto& [name, role] : markerset.markers) in.truth_markers.push_back(name);
+  in.truth = normalised_pose(m, markerset);
+  return in;
+}
+
+KeypointMap KeypointMap::from_json(const std::string& text, const std::string& source) {
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
+  }
+  if (!j.is_object())
+    throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());
+  KeypointMap m;
+  if (j.contains("name")) {
+    if (!j["name"].is_string())
+      throw FormatError(source, "/name", std::string("expected a string, found ") + j["name"].type_name());
+    m.name = j["name"].get<std::string>();
+  } else {
+    m.name = std::filesystem::path(source).stem().string();
+  }
+  if (!j.contains("roles"))
+    throw FormatError(source, "/roles", "missing (expected an object keypoint -> role)");
+  const auto& r = j["roles"];
+  if (!r.is_object() || r.empty())
+    throw FormatError(source, "/roles", "expected a non-empty object keypoint -> role, found " + r.dump());
+  for (auto it = r.begin(); it != r.end(); ++it) {
+    if (!it.value().is_string())
+      throw FormatError(source, "/roles/" + it.key(),
+                        std::string("expected a role name, found ") + it.value().dump());
+    const std::string role = it.value().get<std::string>();
+    if (role.empty() || role == "other") continue;
+    Role parsed;
+    try {
+      parsed = parse_role(role);
+    } catch (const Error&) {
+      throw FormatError(
+          source, "/roles/" + it.key(),
+          "expected head, root, heading, hoof_lf, hoof_rf, hoof_lh or hoof_rh, found \"" + role + "\"");
+    }
+    m.keypoints.emplace_back(it.key(), parsed);
+  }
+  if (m.keypoints.empty()) throw FormatError(source, "/roles", "no keypoint has a role");
+  return m;
+}
+
+KeypointMap KeypointMap::load(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InvalidArgument("quadmotion: keypoint map: cannot open '" + path.string() + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return from_json(ss.str(), path.string());
+}
+
+KeypointMap resolve_keypoint_map(const std::string& name_or_path) {
+  if (name_or_path == "horse-dlc") return builtin_horse_dlc();
+  if (name_or_path == "roles") return builtin_roles();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(name_or_path, ec))
+    throw InvalidArgument("quadmotion: keypoint map '" + name_or_path +
+                          "' is neither a built-in (horse-dlc, roles) nor a JSON file");
+  return KeypointMap::load(name_or_path);
+}
+
+Input2D input_from_track(const Track2D& track, const KeypointMap& map, const CameraModel& camera,
+                         int min_points) {
+  if (min_points < 1 || min_points > 5)
+    throw InvalidArgument("quadmotion: 2D input: min_points must lie in 1..5, found " +
+                          std::to_string(min_points));
+  if (camera.kind == CameraModel::Kind::kPinhole) {
+    std::string error;
+    if (!camera.intrinsics.IsValid(&error)) throw InvalidArgument("quadmotion: 2D input: camera: " + error);
+  } else if (!(camera.pixels_per_mm > 0) || !std::isfinite(camera.pixels_per_mm)) {
+    throw InvalidArgument("quadmotion: 2D input: pixels per mm must be > 0, found " +
+                          fmt_number(camera.pixels_per_mm));
+  }
+  const std::string source = track.meta.source.empty() ? track.meta.name : track.meta.source;
+  // Per F_2D10 point, the track's points for that role in the map's priority order.
+  std::array<std::vector<int>, 5> candidates;
+  int matched = 0;
+  for (const auto& [name, role] : map.keypoints) {
+    const int p = track.point_index(name);
+    if (p < 0) continue;
+    ++matched;
+    for (int k = 0; k < 5; ++k)
+      if (kPointRoles[static_cast<size_t>(k)] == role) candidates[static_cast<size_t>(k)].push_back(p);
+  }
+  if (matched == 0) {
+    std::vector<std::string> names;
+    for (const auto& kp : map.keypoints) names.push_back(kp.first);
+    throw InvalidArgument("quadmotion: 2D input '" + source + "': no keypoint name matches the map '" +
+                          map.name + "' (the file has " + join(track.points) + "; the map names " +
+                          join(names) + ")");
+  }
+  Input2D in;
+  in.source = source;
+  in.fps = track.fps > 0 ? track.fps : 30.0;
+  if (!(track.fps > 0)) in.warnings.push_back("the 2D input has no frame rate; 30 fps assumed");
+  in.frames = track.num_frames;
+  in.units = camera.kind == CameraModel::Kind::kPinhole ? "normalised" : "mm";
+  in.points.assign(static_cast<size_t>(in.frames) * kDim2D, kMissing);
+  for (int k = 0; k < 5; ++k)
+    if (candidates[static_cast<size_t>(k)].empty())
+      in.warnings.push_back("no keypoint of the file maps to " +
+                            role_name(kPointRoles[static_cast<size_t>(k)]) +
+                            " (that point is missing in every frame)");
+  int64_t too_few = 0;
+  for (int64_t f = 0; f < in.frames; ++f) {
+    float* out = in.points.data() + f * kDim2D;
+    int present = 0;
+    for (int k = 0; k < 5; ++k) {
+      for (int p : candidates[static_cast<size_t>(k)]) {
+        if (!track.present(f, p)) continue;
+        const float* uv = track.at(f, p);
+        if (!std::isfinite(uv[0]) || !std::isfinite(uv[1])) continue;
+        double x, y;
+        if (camera.kind == CameraModel::Kind::kPinhole) {
+          const auto n = camera.intrinsics.normalise(uv[0], uv[1]);
+          x = n[0];
+          y = -n[1];  // camera y is down; the input's y is up
+        } else {
+          x = uv[0] / camera.pixels_per_mm;
+          y = -uv[1] / camera.pixels_per_mm;
+        }
+        out[k * 2] = static_cast<float>(x);
+        out[k * 2 + 1] = static_cast<float>(y);
+        ++present;
+        break;
+      }
+    }
+    if (present < min_points) {
+      std::fill(out, out + kDim2D, kMissing);
+      if (++too_few <= 20)
+        in.warnings.push_back("frame " + std::to_string(f) + ": " + std::to_string(present) +
+                              " of 5 points, not reconstructed");
+    }
+  }
+  if (too_few > 20)
+    in.warnings.push_back("... " + std::to_string(too_few - 20) + " more frames with fewer than " +
+                          std::to_string(min_points) + " points (" + std::to_string(too_few) + " in all)");
+  return in;
+}
+
+features::FeatureMatrix features_2d(const Input2D& input, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale))
+    throw InvalidArgument("quadmotion: 2D features: the scale must be > 0, found " + fmt_number(scale));
+  if (input.points.size() != static_cast<size_t>(input.frames) * kDim2D)
+    throw InvalidArgument("quadmotion: 2D features: the input has " + std::to_string(input.points.size()) +
+                          " values for " + std::to_string(input.frames) + " frames of 10");
+  features::FeatureMatrix fm;
+  fm.layout = detail::layout_2d();
+  fm.fps = input.fps;
+  fm.frames = input.frames;
+  fm.values.assign(input.points.size(), kMissing);
+  fm.valid.assign(static_cast<size_t>(input.frames), 0);
+  for (int64_t f = 0; f < input.frames; ++f) {
+    const float* p = input.frame(f);
+    bool ok = true;
+    double cx = 0, cy = 0;
+    for (int k = 0; k < 5; ++k) {
+      ok = ok && std::isfinite(p[k * 2]) && std::isfinite(p[k * 2 + 1]);
+      cx += p[k * 2];
+      cy += p[k * 2 + 1];
+    }
+    if (!ok) continue;
+    cx /= 5.0;
+    cy /= 5.0;
+    float* out = fm.values.data() + f * kDim2D;
+    for (int k = 0; k < 5; ++k) {
+      out[k * 2] = static_cast<float>((p[k * 2] - cx) * scale);
+      out[k * 2 + 1] = static_cast<float>((p[k * 2 + 1] - cy) * scale);
+    }
+    fm.valid[static_cast<size_t>(f)] = 1;
+  }
+  return fm;
+}
+
+}  // namespace quadmotion::reconstruction
+
+namespace quadmotion::reconstruction {
+
+namespace {
+double f2d_size(const float* row) {
+  double s = 0;
+  for (int d = 0; d < kDim2D; ++d) s += static_cast<double>(row[d]) * row[d];
+  return std::sqrt(s / 5.0);
+}
+}  // namespace
+
+double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations,
+                      const index::RowRanges* excluded) {
+  const features::FeatureMatrix fm = features_2d(input, 1.0);
+  std::vector<int64_t> frames;
+  for (int64_t f = 0; f < fm.frames; ++f)
+    if (fm.valid[static_cast<size_t>(f)] && f2d_size(fm.row(f)) > 0) frames.push_back(f);
+  if (frames.empty())
+    throw InvalidArgument("quadmotion: 2D input '" + input.source +
+                          "': no frame has all five points, so its scale cannot be estimated (give it)");
+  if (mv.size() == 0) throw InvalidArgument("quadmotion: estimate scale: the index is empty");
+  // Mean sizes: a sample of the entries (every n-th) against every complete input frame.
+  double db = 0, in = 0;
+  int64_t n = 0;
+  const int64_t step = std::max<int64_t>(1, mv.size() / 20000);
+  for (int64_t r = 0; r < mv.size(); r += step, ++n) db += f2d_size(mv.entries().row(r));
+  db /= static_cast<double>(n);
+  for (int64_t f : frames) in += f2d_size(fm.row(f));
+  in /= static_cast<double>(frames.size());
+  double scale = db / in;
+  // At most 200 frames, evenly spread, for the refinement.
+  std::vector<int64_t> sample;
+  const size_t every = std::max<size_t>(1, frames.size() / 200);
+  for (size_t i = 0; i < frames.size(); i += every) sample.push_back(frames[i]);
+  std::vector<float> q(kDim2D);
+  std::vector<index::Neighbour> nn;
+  for (int it = 0; it < iterations; ++it) {
+    std::vector<double> ratios;
+    for (int64_t f : sample) {
+      for (int d = 0; d < kDim2D; ++d) q[static_cast<size_t>(d)] = static_cast<float>(fm.row(f)[d] * scale);
+      mv.index().knn(q.data(), 1, nn, excluded);
+      if (nn.empty()) continue;
+      ratios.push_back(f2d_size(mv.entries().row(nn[0].row)) / f2d_size(fm.row(f)));
+    }
+    if (ratios.empty()) break;
+    std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2),
+                     ratios.end());
+    scale = ratios[ratios.size() / 2];
+  }
+  return scale;
+}
+
+}  // namespace quadmotion::reconstruction

@@ -1,0 +1,4 @@
+# Multi-view index, 2D input and recognition from 2D (recon-index).
+quadmotion_test(test_views ${CMAKE_CURRENT_LIST_DIR}/test_views.cpp)
+quadmotion_test(test_multiview_index ${CMAKE_CURRENT_LIST_DIR}/test_multiview_index.cpp)
+quadmotion_test(test_input2d ${CMAKE_CURRENT_LIST_DIR}/test_input2d.cpp)
