@@ -1,1 +1,1 @@
-quadmotion_test(test_camera pinhole_test.cpp)
+quadmotion_test(test_camera pinhole_test.cpp calibrate_test.cpp)
