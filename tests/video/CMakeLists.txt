@@ -1,0 +1,1 @@
+quadmotion_test(test_video test_video.cpp)
