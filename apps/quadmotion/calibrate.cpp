@@ -1,14 +1,90 @@
-// PLACEHOLDER (owner: camera): registers the command; replace completely.
-#include <stdexcept>
+// `quadmotion calibrate --points2d F --points3d F [--frames 0,10,20] [--square-pixels]
+// [--json]`: pinhole intrinsics and pose from synchronous 2D-3D correspondences (a 2D track
+// file and a 3D motion file recorded together; points matched by name, frames by index).
+// Prints the intrinsics, the pose and the RMS/max reprojection error; --json prints
+// CalibrationResult::to_json (keys in docs/camera.md).
+#include <fmt/format.h>
+
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
+#include "quadmotion/camera.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/report.hpp"
 
 namespace quadmotion::cli {
+namespace {
+
+struct CalibrateArgs {
+  std::string points2d, points3d;
+  std::vector<int64_t> frames;
+  bool square_pixels = false, free_skew = false, no_refine = false, json = false;
+  int max_iterations = 100;
+};
+
+std::string num(double v, int decimals = 2) { return fmt::format("{:.{}f}", v, decimals); }
+
+void run_calibrate(const CalibrateArgs& a) {
+  camera::CalibrationOptions o;
+  o.square_pixels = a.square_pixels;
+  o.zero_skew = !a.free_skew;
+  o.refine = !a.no_refine;
+  o.max_iterations = a.max_iterations;
+  std::string error;
+  if (!o.IsValid(&error)) throw InvalidArgument("calibrate: " + error);
+  const auto cs = camera::read_correspondences(a.points2d, a.points3d, a.frames);
+  const camera::CalibrationResult r = camera::calibrate(cs, o);
+  if (a.json) {
+    fmt::print("{}\n", r.to_json());
+    return;
+  }
+  const auto& k = r.camera.intrinsics;
+  const auto& d = r.dlt.intrinsics;
+  report::Table t;
+  t.title = fmt::format("Intrinsics from {} correspondences", r.correspondences);
+  t.header = {"", "fx (px)", "fy (px)", "cx (px)", "cy (px)", "skew", "RMS error (px)"};
+  t.rows.push_back({"refined", num(k.fx), num(k.fy), num(k.cx), num(k.cy), num(k.skew, 3), num(r.rms_px, 3)});
+  t.rows.push_back({"DLT", num(d.fx), num(d.fy), num(d.cx), num(d.cy), num(d.skew, 3), num(r.dlt_rms_px, 3)});
+  fmt::print("{}\n", t.to_text());
+  report::Table p;
+  p.title = "Pose (world -> camera: Xc = R X + t; mm)";
+  p.header = {"", "x", "y", "z"};
+  const auto& R = r.camera.R;
+  for (int i = 0; i < 3; ++i)
+    p.rows.push_back({fmt::format("R row {}", i + 1), num(R[static_cast<size_t>(3 * i)], 6),
+                      num(R[static_cast<size_t>(3 * i + 1)], 6), num(R[static_cast<size_t>(3 * i + 2)], 6)});
+  p.rows.push_back({"t", num(r.camera.t[0], 1), num(r.camera.t[1], 1), num(r.camera.t[2], 1)});
+  const auto c = r.camera.centre();
+  p.rows.push_back({"camera centre", num(c[0], 1), num(c[1], 1), num(c[2], 1)});
+  fmt::print("{}\n", p.to_text());
+  fmt::print("reprojection error: RMS {:.3f} px, max {:.3f} px over {} correspondences\n", r.rms_px, r.max_px,
+             r.correspondences);
+}
+
+}  // namespace
 
 void add_calibrate_command(CLI::App& app) {
-  CLI::App* cmd = app.add_subcommand("calibrate", "Camera intrinsics from 2D-3D correspondences (not implemented yet)");
-  cmd->allow_extras();
-  cmd->callback([] { throw std::runtime_error("quadmotion calibrate: not implemented yet"); });
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate", "Camera intrinsics and pose from 2D-3D correspondences (DLT, then refinement)");
+  cmd->add_option("--points2d", args->points2d, "2D points: DeepLabCut CSV or generic 2D CSV (pixels)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--points3d", args->points3d,
+                  "3D points recorded in sync: C3D, TRC, marker CSV, ... (mm); names matched to the 2D "
+                  "points case-insensitively, a 'Subject:' prefix ignored")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--frames", args->frames, "0-based frame indices to use, e.g. 0,10,20 (default: all)")
+      ->delimiter(',');
+  cmd->add_flag("--square-pixels", args->square_pixels, "estimate one focal length (fx = fy)");
+  cmd->add_flag("--free-skew", args->free_skew, "estimate the skew too (default: fixed at 0)");
+  cmd->add_flag("--no-refine", args->no_refine, "stop after the linear DLT estimate");
+  cmd->add_option("--max-iterations", args->max_iterations, "refinement iterations")->capture_default_str();
+  cmd->add_flag("--json", args->json, "print the result as JSON (keys in docs/camera.md)");
+  cmd->callback([args] { run_calibrate(*args); });
 }
 
 }  // namespace quadmotion::cli

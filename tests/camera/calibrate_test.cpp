@@ -4,7 +4,9 @@
 // input must give a clear message; read_correspondences on files written by the io writers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -331,6 +333,67 @@ TEST(ReadCorrespondences, NoCommonNamesIsAClearError) {
   }
 }
 
+}  // namespace
+}  // namespace quadmotion::camera
+
+namespace quadmotion::camera {
+namespace {
+TEST(CalibrateCli, RecoversTheIntrinsicsFromFiles) {
+  const CameraSetup& s = setups()[1];
+  const PinholeCamera cam = camera_for(s);
+  const Files f = write_files(cam, "cli");
+  std::string frames;
+  for (int64_t fr : frames_in_view(cam, s, 10)) frames += (frames.empty() ? "" : ",") + std::to_string(fr);
+  for (const auto& p3 : {f.csv, f.trc, f.c3d}) {
+    SCOPED_TRACE(p3.string());
+    const auto r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + p3.string() +
+                                    " --frames " + frames + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_NEAR(j["fx"].get<double>() / s.k.fx, 1.0, 0.01);
+    EXPECT_NEAR(j["fy"].get<double>() / s.k.fy, 1.0, 0.01);
+    EXPECT_NEAR(j["cx"].get<double>(), s.k.cx, 8.0);
+    EXPECT_NEAR(j["cy"].get<double>(), s.k.cy, 8.0);
+    EXPECT_EQ(j["skew"].get<double>(), 0.0);
+    EXPECT_LT(j["rms_px"].get<double>(), 0.8);
+    EXPECT_GT(j["correspondences"].get<int>(), 100);
+  }
+  // All frames of the recording in view: more points, a tighter estimate.
+  auto all = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.c3d.string() +
+                              " --square-pixels --json");
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  auto j = nlohmann::json::parse(all.out);
+  EXPECT_EQ(j["fx"].get<double>(), j["fy"].get<double>());
+  // Tables for people.
+  auto text = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.csv.string() +
+                               " --frames " + frames);
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  for (const char* want : {"fx (px)", "refined", "DLT", "camera centre", "reprojection error: RMS"})
+    EXPECT_NE(text.out.find(want), std::string::npos) << want << "\n" << text.out;
+}
+
+TEST(CalibrateCli, BadInputIsOneLineAndExitOne) {
+  const Files f = write_files(camera_for(setups()[0]), "cli-bad");
+  auto r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.csv.string() +
+                            " --frames 999999");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("frame 999999 is not in both files"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // Too few correspondences.
+  Track2D t(1, {"a", "b", "c"}, 30);  // one frame: 3 correspondences
+  for (auto& v : t.xy) v = 10;
+  t.likelihood.assign(3, 1.0f);
+  io::write_dlc_csv(t, f.dir / "few2d.csv");
+  Motion m(2, {"A", "B", "C"}, 30);
+  for (size_t i = 0; i < m.xyz.size(); ++i) m.xyz[i] = static_cast<float>(i * 37 % 11);
+  io::write_marker_csv(m, f.dir / "few3d.csv");
+  r = testing::run_cli("calibrate --points2d " + (f.dir / "few2d.csv").string() + " --points3d " +
+                       (f.dir / "few3d.csv").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("need at least 6 2D-3D correspondences"), std::string::npos) << r.err;
+  r = testing::run_cli("calibrate --points2d /nonexistent.csv --points3d " + f.csv.string());
+  EXPECT_NE(r.exit_code, 0);
+}
 }  // namespace
 }  // namespace quadmotion::camera
 
