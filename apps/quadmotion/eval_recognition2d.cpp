@@ -1,14 +1,129 @@
-// PLACEHOLDER (owner: recon-index): registers the command; replace completely.
-#include <stdexcept>
+// `quadmotion eval recognition-2d DB [--test DB2 | --split trial|session|subject]
+// [--views-az 60:10:120 --views-el 0:10:40] [--method knn,lng] [--out DIR] [--json]`:
+// frame accuracy of kNN and LNG voting from synthetic 2D views of every labelled query trial
+// over the multi-view 2D index of DB (paper 7.2). recognition2d.json in --out; keys in
+// docs/multiview.md.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
 
 #include "commands.hpp"
+#include "quadmotion/database.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/progress.hpp"
+#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/report.hpp"
 
 namespace quadmotion::cli {
+namespace {
+
+struct EvalRecognition2DArgs {
+  std::string db, test, split = "trial", method = "knn,lng", out, views_az = "60:10:120",
+                        views_el = "0:10:40", index_az = "0:10:350", index_el = "0:10:90", markerset;
+  int k = 256, window = 10, s_max = 3, min_votes = 1, frames = 0, threads = 0;
+  double fps = 30.0, margin = 0.0, noise = 0.0;
+  bool json = false;
+};
+
+void run(const EvalRecognition2DArgs& a) {
+  reconstruction::Recognition2DEvalOptions o;
+  o.recognition.methods = recognition::parse_methods(a.method);
+  o.recognition.recognizer.k = a.k;
+  o.recognition.recognizer.window = a.window;
+  o.recognition.recognizer.s_max = a.s_max;
+  o.recognition.recognizer.min_votes = a.min_votes;
+  o.recognition.recognizer.margin = a.margin;
+  if (a.split == "trial")
+    o.recognition.exclude = a.test.empty() ? retrieval::Exclude::kSameTrial : retrieval::Exclude::kNone;
+  else if (a.split == "session")
+    o.recognition.exclude = retrieval::Exclude::kSameSession;
+  else if (a.split == "subject")
+    o.recognition.exclude = retrieval::Exclude::kSameSubject;
+  else
+    throw InvalidArgument("eval recognition-2d: --split: expected trial, session or subject, found '" +
+                          a.split + "'");
+  o.views = reconstruction::ViewGrid::parse(a.views_az, a.views_el);
+  o.index.grid = reconstruction::ViewGrid::parse(a.index_az, a.index_el);
+  o.index.fps = a.fps;
+  o.index.markerset = a.markerset;
+  o.noise_mm = a.noise;
+  o.frames_per_query = a.frames;
+  o.threads = a.threads;
+  std::string error;
+  if (!o.IsValid(&error)) throw InvalidArgument("eval recognition-2d: " + error);
+  const Database db = Database::open(a.db, /*read_only=*/true);
+  std::unique_ptr<Database> test;
+  if (!a.test.empty()) test = std::make_unique<Database>(Database::open(a.test, /*read_only=*/true));
+  int64_t queries = 0;
+  for (const auto& t : (test ? *test : db).trials()) queries += t.label.empty() ? 0 : 1;
+  Progress progress("recognition-2d", queries * o.views.size());
+  const reconstruction::Recognition2DEvalResult r =
+      reconstruction::evaluate_recognition_2d(db, test.get(), o, &progress);
+  progress.finish();
+  if (!a.out.empty()) {
+    std::filesystem::create_directories(a.out);
+    const auto path = std::filesystem::path(a.out) / "recognition2d.json";
+    const auto tmp = path.string() + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << r.to_json() << "\n";
+      if (!f) throw Error("eval recognition-2d: cannot write " + tmp);
+    }
+    std::filesystem::rename(tmp, path);
+    std::ofstream t(std::filesystem::path(a.out) / "recognition2d.txt");
+    for (const auto& table : r.tables()) t << table.to_text() << "\n";
+  }
+  if (a.json) {
+    fmt::print("{}\n", r.to_json());
+    return;
+  }
+  for (const auto& table : r.tables()) fmt::print("{}\n", table.to_text());
+  fmt::print(
+      "{} query trials x {} views, {} frames ({} without 2D features); index {} entries in {:.2f} s; {:.1f} "
+      "s "
+      "in all",
+      r.query_trials, r.views.size(), r.query_frames, r.invalid_frames, r.entries, r.index_seconds,
+      r.seconds);
+  if (!a.out.empty()) fmt::print("; wrote {}/recognition2d.json", a.out);
+  fmt::print("\n");
+}
+
+}  // namespace
 
 void add_eval_recognition2d_command(CLI::App& eval) {
-  CLI::App* cmd = eval.add_subcommand("recognition-2d", "Recognition from synthetic 2D views (paper 7.2) (not implemented yet)");
-  cmd->allow_extras();
-  cmd->callback([] { throw std::runtime_error("quadmotion recognition-2d: not implemented yet"); });
+  auto args = std::make_shared<EvalRecognition2DArgs>();
+  CLI::App* cmd = eval.add_subcommand(
+      "recognition-2d", "Recognition from synthetic 2D views over the multi-view index (paper 7.2)");
+  cmd->add_option("db", args->db, "labelled database (the prior and the classes)")->required();
+  cmd->add_option("--test", args->test, "separate database of query trials (default: the database's own)");
+  cmd->add_option("--split", args->split, "what a query must not find: trial, session or subject")
+      ->capture_default_str();
+  cmd->add_option("--views-az", args->views_az, "input view azimuths (first:step:last or a list), degrees")
+      ->capture_default_str();
+  cmd->add_option("--views-el", args->views_el, "input view elevations, degrees")->capture_default_str();
+  cmd->add_option("--index-az", args->index_az, "azimuths of the index's views")->capture_default_str();
+  cmd->add_option("--index-el", args->index_el, "elevations of the index's views")->capture_default_str();
+  cmd->add_option("--method", args->method, "comma-separated methods: knn, lng")->capture_default_str();
+  cmd->add_option("--k", args->k, "neighbours per frame")->capture_default_str();
+  cmd->add_option("--window", args->window, "LNG window w in frames")->capture_default_str();
+  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
+      ->capture_default_str();
+  cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
+  cmd->add_option("--margin", args->margin, "unknown when the lead is below this fraction of the votes")
+      ->capture_default_str();
+  cmd->add_option("--noise", args->noise, "Gaussian noise per image coordinate, mm")->capture_default_str();
+  cmd->add_option("--frames", args->frames, "at most this many frames per query and view (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--fps", args->fps, "index and query rate, Hz")->capture_default_str();
+  cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
+  cmd->add_option("--threads", args->threads, "(query, view) jobs in parallel (0 = all cores)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "folder for recognition2d.json and recognition2d.txt");
+  cmd->add_flag("--json", args->json, "print recognition2d.json instead of tables");
+  cmd->callback([args] { run(*args); });
 }
 
 }  // namespace quadmotion::cli

@@ -27,7 +27,8 @@ struct Input2DArgs {
   uint64_t seed = 1;
 };
 
-inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a) {
+// `common` = false leaves out --fps, --markerset and --exclude (for a command that has its own).
+inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a, bool common = true) {
   cmd->add_option("--input2d", a.input2d,
                   "2D keypoint file: DeepLabCut CSV (labelled or predicted) or 2D CSV");
   cmd->add_option("--from-trial", a.from_trial,
@@ -57,6 +58,7 @@ inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a) {
   cmd->add_option("--views-az", a.views_az, "index azimuths first:step:last or a list, degrees")
       ->capture_default_str();
   cmd->add_option("--views-el", a.views_el, "index elevations, degrees")->capture_default_str();
+  if (!common) return;
   cmd->add_option("--fps", a.fps, "index rate, Hz (database trials and synthetic input are resampled)")
       ->capture_default_str();
   cmd->add_option("--markerset", a.markerset, "marker set for all database trials (default: each trial's)");

@@ -4,6 +4,8 @@
 // paths}], "summary": {class: fraction of frames}}. The stream writes one JSON line per
 // input line, flushed at once: {line, input_frame, frame, label, votes, paths}, or
 // {line, error} for a bad line (the stream goes on). See docs/recognition.md.
+// From 2D (`--input2d FILE | --from-trial T --az A --el E`, docs/multiview.md): the same voting
+// over the multi-view 2D index of DB; the same JSON.
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -15,9 +17,11 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "input2d_args.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
 
 namespace quadmotion::cli {
@@ -28,6 +32,7 @@ struct RecognizeArgs {
   bool stream = false, json = false;
   int k = 256, window = 10, s_max = 3, min_votes = 1;
   double fps = 30.0, stream_fps = 120.0, margin = 0.0;
+  Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
 };
 
 recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
@@ -128,9 +133,50 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
   }
 }
 
+// Recognition from 2D: kNN / LNG voting over the multi-view index's entries.
+void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
+                      const recognition::RecognizerOptions& ro) {
+  if (a.stream || !a.input.empty())
+    throw InvalidArgument("recognize: --input2d/--from-trial cannot be combined with --input or --stream");
+  Input2DArgs in = a.in2d;
+  in.fps = a.fps;
+  in.markerset = a.markerset;
+  in.exclude = a.exclude;
+  const Database db = Database::open(a.db, /*read_only=*/true);
+  if (db.trials().empty()) throw InvalidArgument("recognize: database " + a.db + " has no trials");
+  Progress progress("multi-view index", static_cast<int64_t>(db.trials().size()));
+  const reconstruction::MultiViewIndex mv =
+      reconstruction::MultiViewIndex::build(db, multiview_options(in), &progress);
+  const Input2DQuery q = load_input2d(in, db, mv, "recognize");
+  const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
+  const double scale = q.scale > 0 ? q.scale : reconstruction::estimate_scale(mv, q.input, 3, &excluded);
+  const features::FeatureMatrix query = reconstruction::features_2d(q.input, scale);
+  const recognition::ClassMap classes = recognition::class_map(mv.entries());
+  const recognition::RecognitionResult result =
+      recognition::recognize(mv.entries(), mv.index(), classes, query, ro, excluded);
+  if (a.json) {
+    fmt::print("{}\n", result.to_json(method));
+    return;
+  }
+  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  fmt::print(
+      "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz, scale {:.4g} mm per unit): {} "
+      "frames "
+      "of {} ({} with all five points)\n",
+      method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
+      mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid());
+  print_segments(result, method);
+}
+
 void run_recognize(const RecognizeArgs& a) {
   const recognition::Method method = recognition::parse_method(a.method);
   const recognition::RecognizerOptions ro = recognizer_options(a);
+  if (!a.in2d.input2d.empty() || !a.in2d.from_trial.empty()) {
+    if (!(a.fps > 0))
+      throw InvalidArgument("recognize: --fps must be > 0, found " + fmt::format("{:g}", a.fps));
+    run_recognize_2d(a, method, ro);
+    return;
+  }
   if (a.stream == !a.input.empty())
     throw InvalidArgument("recognize: give exactly one of --input FILE|TRIAL and --stream");
   if (!(a.fps > 0))
@@ -219,6 +265,7 @@ void add_recognize_command(CLI::App& app) {
       "--exclude", args->exclude,
       "rows the query must not find: none, same-trial, same-session, same-subject (default: same-trial "
       "for a database trial, none for a file)");
+  add_input2d_options(cmd, args->in2d, /*common=*/false);
   cmd->add_flag("--json", args->json, "JSON output (frames with votes, and the summary)");
   cmd->callback([args] { run_recognize(*args); });
 }
