@@ -30,8 +30,11 @@ enum class IndexMethod { kAuto, kKdTree, kBruteForce };
 struct IndexOptions {
   IndexMethod method = IndexMethod::kAuto;
   int leaf_size = 16;  // kd-tree: maximum points per leaf (nanoflann's leaf_max_size)
-  // kAuto uses the brute-force scan up to this many rows, the kd-tree above.
-  int64_t brute_force_max_rows = 4096;
+  // kAuto uses the brute-force scan up to this many rows, the kd-tree above. Measured
+  // (bench/bench_index, docs/retrieval.md): at 9,000 rows of pos features the scan answers a
+  // 256-NN query in about half the kd-tree's time and builds 50x faster; the two meet near
+  // 50,000-100,000 rows on real features, and on less structured data the tree loses more.
+  int64_t brute_force_max_rows = 65536;
   bool IsValid(std::string* error) const;
 };
 

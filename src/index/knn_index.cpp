@@ -1,9 +1,12 @@
 // Exact kNN: a nanoflann kd-tree for large databases, a blocked brute-force scan for small
 // ones. Both rank candidates with the same squared_distance() and the same (distance, row)
 // order, so they return identical answers (tests/index/knn_index_test.cpp checks this).
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <nanoflann.hpp>
 
@@ -99,10 +102,13 @@ class TopK {
 // hair above it) are still offered; TopK then decides exactly.
 class TreeResultSet {
  public:
-  TreeResultSet(TopK& top, const RowRanges* excluded) : top_(top), excluded_(excluded) {}
+  TreeResultSet(TopK& top, const RowRanges* excluded, const uint32_t* row_of)
+      : top_(top), excluded_(excluded), row_of_(row_of) {}
   size_t size() const { return top_.size(); }
   bool full() const { return top_.full(); }
-  bool addPoint(float d2, uint32_t row) {
+  // `position` is a point's place in the leaf-ordered copy; row_of_ maps it to its row.
+  bool addPoint(float d2, uint32_t position) {
+    const int64_t row = row_of_[position];
     if (excluded_ && excluded_->contains(row)) return true;
     top_.offer(d2, row);
     return true;
@@ -115,6 +121,7 @@ class TreeResultSet {
  private:
   TopK& top_;
   const RowRanges* excluded_;
+  const uint32_t* row_of_;
 };
 
 struct DataAdaptor {
@@ -145,26 +152,31 @@ struct Metric {
 
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<Metric, DataAdaptor, -1, uint32_t>;
 
-constexpr int kBlock = 8;  // rows per brute-force block (one AVX register of lanes)
+constexpr int kBlock = 16;  // rows per brute-force block (one AVX-512 or two AVX2 registers)
 
 // Copies rows into blocks of kBlock rows stored dimension-major (block b, dimension d,
-// lane l at ((b * dim) + d) * kBlock + l), so that one vector holds one dimension of eight
+// lane l at ((b * dim) + d) * kBlock + l), so that one vector holds one dimension of 16 (8)
 // rows; the last block is padded with zeros (its extra lanes are never offered).
 std::vector<float> to_blocks(const float* data, int64_t rows, int dim) {
   const int64_t nb = (rows + kBlock - 1) / kBlock;
-  std::vector<float> blocks(static_cast<size_t>(nb * dim * kBlock), 0.0f);
-  for (int64_t r = 0; r < rows; ++r)
-    for (int d = 0; d < dim; ++d)
-      blocks[static_cast<size_t>(((r / kBlock) * dim + d) * kBlock + r % kBlock)] = data[r * dim + d];
+  std::vector<float> blocks(static_cast<size_t>(nb * dim * kBlock));
+  float* out = blocks.data();
+  for (int64_t b = 0; b < nb; ++b) {
+    const int64_t r0 = b * kBlock;
+    const int lanes = static_cast<int>(std::min<int64_t>(kBlock, rows - r0));
+    for (int d = 0; d < dim; ++d, out += kBlock) {
+      for (int l = 0; l < lanes; ++l) out[l] = data[(r0 + l) * dim + d];
+      for (int l = lanes; l < kBlock; ++l) out[l] = 0.0f;
+    }
+  }
   return blocks;
 }
 
 // Squared distances of the rows of blocks [b0, b1) into d2. Lanes are rows and each lane
 // accumulates in dimension order exactly like squared_distance(), so the sums are
-// bit-identical; compiled for AVX2 and for baseline SSE2 (no FMA: it would round differently).
-__attribute__((target_clones("avx2", "default"))) void block_distances(const float* blocks, int dim,
-                                                                       int64_t b0, int64_t b1, const float* q,
-                                                                       float* d2) {
+// bit-identical (no FMA: it would round differently). The AVX2 version keeps four blocks in
+// flight, so the adds of one block do not wait for the previous one.
+void block_distances_scalar(const float* blocks, int dim, int64_t b0, int64_t b1, const float* q, float* d2) {
   for (int64_t b = b0; b < b1; ++b) {
     const float* base = blocks + b * dim * kBlock;
     float acc[kBlock] = {};
@@ -179,39 +191,192 @@ __attribute__((target_clones("avx2", "default"))) void block_distances(const flo
   }
 }
 
-// The scan proper over rows [first, last): distances a chunk of blocks at a time (stays in
-// L1), then the top-k filter against the current k-th distance.
-void scan(const float* blocks, int64_t first, int64_t last, int dim, const float* q, TopK& top) {
-  constexpr int64_t kChunkBlocks = 128;
-  float d2[kChunkBlocks * kBlock];
-  float worst = top.worst();
-  for (int64_t b = first / kBlock; b * kBlock < last; b += kChunkBlocks) {
-    const int64_t be = std::min((last + kBlock - 1) / kBlock, b + kChunkBlocks);
-    block_distances(blocks, dim, b, be, q, d2);
-    const int64_t r0 = std::max(first, b * kBlock), r1 = std::min(last, be * kBlock);
-    for (int64_t r = r0; r < r1; ++r) {
-      const float v = d2[r - b * kBlock];
-      if (v <= worst) {
-        top.offer(v, r);
-        worst = top.worst();
-      }
+// AVX2: a 16-row block is two registers; two blocks in flight.
+__attribute__((target("avx2"))) void block_distances_avx2(const float* blocks, int dim, int64_t b0,
+                                                          int64_t b1, const float* q, float* d2) {
+  const int64_t stride = static_cast<int64_t>(dim) * kBlock;
+  int64_t b = b0;
+  for (; b + 2 <= b1; b += 2) {
+    const float* base = blocks + b * stride;
+    __m256 a0 = _mm256_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+    for (int d = 0; d < dim; ++d) {
+      const __m256 qd = _mm256_set1_ps(q[d]);
+      const float* p = base + d * kBlock;
+      const __m256 x0 = _mm256_sub_ps(qd, _mm256_loadu_ps(p));
+      const __m256 x1 = _mm256_sub_ps(qd, _mm256_loadu_ps(p + 8));
+      const __m256 x2 = _mm256_sub_ps(qd, _mm256_loadu_ps(p + stride));
+      const __m256 x3 = _mm256_sub_ps(qd, _mm256_loadu_ps(p + stride + 8));
+      a0 = _mm256_add_ps(a0, _mm256_mul_ps(x0, x0));
+      a1 = _mm256_add_ps(a1, _mm256_mul_ps(x1, x1));
+      a2 = _mm256_add_ps(a2, _mm256_mul_ps(x2, x2));
+      a3 = _mm256_add_ps(a3, _mm256_mul_ps(x3, x3));
     }
+    float* out = d2 + (b - b0) * kBlock;
+    _mm256_storeu_ps(out, a0);
+    _mm256_storeu_ps(out + 8, a1);
+    _mm256_storeu_ps(out + 16, a2);
+    _mm256_storeu_ps(out + 24, a3);
+  }
+  for (; b < b1; ++b) {
+    const float* base = blocks + b * stride;
+    __m256 a0 = _mm256_setzero_ps(), a1 = a0;
+    for (int d = 0; d < dim; ++d) {
+      const __m256 qd = _mm256_set1_ps(q[d]);
+      const __m256 x0 = _mm256_sub_ps(qd, _mm256_loadu_ps(base + d * kBlock));
+      const __m256 x1 = _mm256_sub_ps(qd, _mm256_loadu_ps(base + d * kBlock + 8));
+      a0 = _mm256_add_ps(a0, _mm256_mul_ps(x0, x0));
+      a1 = _mm256_add_ps(a1, _mm256_mul_ps(x1, x1));
+    }
+    _mm256_storeu_ps(d2 + (b - b0) * kBlock, a0);
+    _mm256_storeu_ps(d2 + (b - b0) * kBlock + 8, a1);
   }
 }
 
-void scan_all(const float* blocks, int64_t rows, int dim, const float* q, TopK& top,
-              const RowRanges* excluded) {
-  if (!excluded || excluded->empty()) {
-    scan(blocks, 0, rows, dim, q, top);
-    return;
+// AVX-512: a block is one register; four blocks in flight.
+__attribute__((target("avx512f"))) void block_distances_avx512(const float* blocks, int dim, int64_t b0,
+                                                               int64_t b1, const float* q, float* d2) {
+  const int64_t stride = static_cast<int64_t>(dim) * kBlock;
+  int64_t b = b0;
+  for (; b + 4 <= b1; b += 4) {
+    const float* base = blocks + b * stride;
+    __m512 a0 = _mm512_setzero_ps(), a1 = a0, a2 = a0, a3 = a0;
+    for (int d = 0; d < dim; ++d) {
+      const __m512 qd = _mm512_set1_ps(q[d]);
+      const float* p = base + d * kBlock;
+      const __m512 x0 = _mm512_sub_ps(qd, _mm512_loadu_ps(p));
+      const __m512 x1 = _mm512_sub_ps(qd, _mm512_loadu_ps(p + stride));
+      const __m512 x2 = _mm512_sub_ps(qd, _mm512_loadu_ps(p + 2 * stride));
+      const __m512 x3 = _mm512_sub_ps(qd, _mm512_loadu_ps(p + 3 * stride));
+      a0 = _mm512_add_ps(a0, _mm512_mul_ps(x0, x0));
+      a1 = _mm512_add_ps(a1, _mm512_mul_ps(x1, x1));
+      a2 = _mm512_add_ps(a2, _mm512_mul_ps(x2, x2));
+      a3 = _mm512_add_ps(a3, _mm512_mul_ps(x3, x3));
+    }
+    float* out = d2 + (b - b0) * kBlock;
+    _mm512_storeu_ps(out, a0);
+    _mm512_storeu_ps(out + 16, a1);
+    _mm512_storeu_ps(out + 32, a2);
+    _mm512_storeu_ps(out + 48, a3);
   }
-  int64_t at = 0;
-  for (const auto& [a, b] : excluded->ranges) {
-    if (a > at) scan(blocks, at, std::min(a, rows), dim, q, top);
-    at = std::max(at, b);
-    if (at >= rows) return;
+  for (; b < b1; ++b) {
+    const float* base = blocks + b * stride;
+    __m512 a = _mm512_setzero_ps();
+    for (int d = 0; d < dim; ++d) {
+      const __m512 x = _mm512_sub_ps(_mm512_set1_ps(q[d]), _mm512_loadu_ps(base + d * kBlock));
+      a = _mm512_add_ps(a, _mm512_mul_ps(x, x));
+    }
+    _mm512_storeu_ps(d2 + (b - b0) * kBlock, a);
   }
-  if (at < rows) scan(blocks, at, rows, dim, q, top);
+}
+
+// Appends key_of(d2[r], r) for every r in [0, rows) with d2[r] <= threshold (d2 holds a
+// multiple of kBlock values; NaN never passes).
+template <class Push>
+void collect_scalar(const float* d2, int64_t rows, float threshold, Push push) {
+  for (int64_t r = 0; r < rows; ++r)
+    if (d2[r] <= threshold) push(d2[r], r);
+}
+
+__attribute__((target("avx2"))) void collect_avx2(const float* d2, int64_t rows, float threshold,
+                                                  std::vector<uint64_t>& keys);
+
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+const bool kHaveAvx512 = __builtin_cpu_supports("avx512f");
+
+void block_distances(const float* blocks, int dim, int64_t b0, int64_t b1, const float* q, float* d2) {
+  if (kHaveAvx512)
+    block_distances_avx512(blocks, dim, b0, b1, q, d2);
+  else if (kHaveAvx2)
+    block_distances_avx2(blocks, dim, b0, b1, q, d2);
+  else
+    block_distances_scalar(blocks, dim, b0, b1, q, d2);
+}
+
+// A (squared distance, row) pair as one 64-bit key: non-negative floats order like their
+// bit patterns, so comparing keys is comparing (distance, row) lexicographically.
+inline uint64_t key_of(float d2, int64_t row) {
+  uint32_t bits;
+  std::memcpy(&bits, &d2, sizeof bits);
+  return (static_cast<uint64_t>(bits) << 32) | static_cast<uint64_t>(row);
+}
+inline Neighbour neighbour_of(uint64_t key) {
+  const auto bits = static_cast<uint32_t>(key >> 32);
+  float d2;
+  std::memcpy(&d2, &bits, sizeof d2);
+  return {static_cast<int64_t>(key & 0xffffffffu), std::sqrt(d2)};
+}
+
+__attribute__((target("avx2"))) void collect_avx2(const float* d2, int64_t rows, float threshold,
+                                                  std::vector<uint64_t>& keys) {
+  const __m256 t = _mm256_set1_ps(threshold);
+  int64_t r = 0;
+  for (; r + 8 <= rows; r += 8) {
+    auto mask =
+        static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(d2 + r), t, _CMP_LE_OQ)));
+    while (mask) {
+      const int l = __builtin_ctz(mask);
+      keys.push_back(key_of(d2[r + l], r + l));
+      mask &= mask - 1;
+    }
+  }
+  for (; r < rows; ++r)
+    if (d2[r] <= threshold) keys.push_back(key_of(d2[r], r));
+}
+
+struct ScanBuffers {
+  std::vector<float> d2;       // every row's squared distance (+inf: excluded or padding)
+  std::vector<float> sample;   // a strided sample of d2, for the threshold
+  std::vector<uint64_t> keys;  // candidates
+};
+thread_local ScanBuffers tl_scan;
+
+// The brute-force kNN: all squared distances in one SIMD pass, then a threshold T from a
+// strided sample of them such that (almost always) at least k rows lie at or below it; only
+// those rows become candidates, and the k smallest (distance, row) keys among them are the
+// answer. Exact whatever the sample says: when fewer than k rows pass, T is raised to the
+// largest finite distance (every row becomes a candidate). NaN distances never qualify.
+void brute_select(const float* blocks, int64_t rows, int dim, const float* q, int k,
+                  const RowRanges* excluded, std::vector<Neighbour>& out) {
+  auto& b = tl_scan;
+  const int64_t nb = (rows + kBlock - 1) / kBlock;
+  b.d2.resize(static_cast<size_t>(nb * kBlock));
+  block_distances(blocks, dim, 0, nb, q, b.d2.data());
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::fill(b.d2.begin() + rows, b.d2.end(), kInf);
+  if (excluded)
+    for (const auto& [first, last] : excluded->ranges) {
+      if (first >= rows) break;
+      std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
+    }
+  // Threshold from every stride-th distance: the j-th smallest of the sample, with j about
+  // 1.25x the expected share of the k nearest plus a margin, so about 1.6 k rows pass and
+  // the fallback (every row a candidate) is rare.
+  float threshold = std::numeric_limits<float>::max();
+  const int64_t stride = rows / std::max<int64_t>(2 * k, 512);
+  if (stride >= 2) {
+    b.sample.clear();
+    for (int64_t r = 0; r < rows; r += stride) b.sample.push_back(b.d2[static_cast<size_t>(r)]);
+    const auto m = static_cast<int64_t>(b.sample.size());
+    const int64_t j = std::min<int64_t>(m - 1, (5 * k * m) / (4 * rows) + 6);
+    std::nth_element(b.sample.begin(), b.sample.begin() + j, b.sample.end());
+    if (std::isfinite(b.sample[static_cast<size_t>(j)])) threshold = b.sample[static_cast<size_t>(j)];
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    b.keys.clear();
+    if (kHaveAvx2)
+      collect_avx2(b.d2.data(), rows, threshold, b.keys);
+    else
+      collect_scalar(b.d2.data(), rows, threshold,
+                     [&](float v, int64_t r) { b.keys.push_back(key_of(v, r)); });
+    if (b.keys.size() >= static_cast<size_t>(k) || threshold == std::numeric_limits<float>::max()) break;
+    threshold = std::numeric_limits<float>::max();  // the sample was unlucky: take every row
+  }
+  const size_t n = std::min(b.keys.size(), static_cast<size_t>(k));
+  if (b.keys.size() > n)
+    std::nth_element(b.keys.begin(), b.keys.begin() + static_cast<long>(n), b.keys.end());
+  std::sort(b.keys.begin(), b.keys.begin() + static_cast<long>(n));
+  out.resize(n);
+  for (size_t i = 0; i < n; ++i) out[i] = neighbour_of(b.keys[i]);
 }
 
 thread_local std::vector<Candidate> tl_heap;
@@ -234,13 +399,29 @@ std::vector<Neighbour> brute_force_knn(const float* data, int64_t rows, int dim,
   return out;
 }
 
+// The kd-tree keeps its own copy of the rows in leaf order (as FLANN does): nanoflann
+// builds over the caller's data, then the rows are copied in the order of its index array
+// and that array becomes the identity, so a leaf's points are contiguous in memory and a
+// search streams through them instead of gathering rows from all over the database.
+// row_of maps a copy position back to the caller's row.
 struct KnnIndex::Tree {
   DataAdaptor adaptor;
   index::Tree tree;
+  std::vector<float> ordered;    // rows * dim, leaf order
+  std::vector<uint32_t> row_of;  // position in `ordered` -> row
   Tree(const float* data, int64_t rows, int dim, int leaf)
       : adaptor{data, rows, dim},
         tree(static_cast<size_t>(dim), adaptor,
-             nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<size_t>(leaf))) {}
+             nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<size_t>(leaf))) {
+    auto& order = tree.vAcc;
+    row_of.assign(order.begin(), order.end());
+    ordered.resize(static_cast<size_t>(rows) * static_cast<size_t>(dim));
+    for (size_t i = 0; i < order.size(); ++i) {
+      std::copy_n(data + static_cast<size_t>(order[i]) * dim, dim, ordered.data() + i * dim);
+      order[i] = static_cast<uint32_t>(i);
+    }
+    adaptor.data = ordered.data();
+  }
 };
 
 KnnIndex::KnnIndex() = default;
@@ -271,7 +452,9 @@ KnnIndex::~KnnIndex() = default;
 
 size_t KnnIndex::memory_bytes() const {
   size_t bytes = sizeof(KnnIndex);
-  if (tree_) bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree);
+  if (tree_)
+    bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree) + tree_->ordered.size() * sizeof(float) +
+             tree_->row_of.size() * sizeof(uint32_t);
   bytes += blocks_.size() * sizeof(float);
   return bytes;
 }
@@ -281,10 +464,11 @@ void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const
   TopK top(k, tl_heap);
   if (rows_ > 0) {
     if (tree_) {
-      TreeResultSet result(top, excluded);
+      TreeResultSet result(top, excluded, tree_->row_of.data());
       tree_->tree.findNeighbors(result, query, nanoflann::SearchParams());
     } else {
-      scan_all(blocks_.data(), rows_, dim_, query, top, excluded);
+      brute_select(blocks_.data(), rows_, dim_, query, k, excluded, out);
+      return;
     }
   }
   top.finish(out);

@@ -150,6 +150,51 @@ TEST(KnnIndex, AutoChoosesBruteForceForSmallDatabases) {
             qi::IndexMethod::kBruteForce);
 }
 
+TEST(KnnIndex, AutoDefaultScansThePapersDatabaseSizes) {
+  // DB_quad at 30 Hz (9,000 frames) and at 120 Hz (36,000) go to the scan by default.
+  const auto data = make_random(36000, 15, 9);
+  EXPECT_EQ(qi::KnnIndex(data.data(), 36000, 15).method(), qi::IndexMethod::kBruteForce);
+  EXPECT_EQ(qi::KnnIndex(data.data(), 9000, 15).method(), qi::IndexMethod::kBruteForce);
+}
+
+// The scan takes its candidate threshold from a strided sample of the distances. Rows where
+// the sample is close to the query and everything else far make the sample's threshold pass
+// far fewer than k rows: the scan must notice and fall back to taking every row, and still
+// give the exact answer; with the sampled rows far and the rest close it passes many.
+TEST(KnnIndex, ScanThresholdFromAnUnluckySampleIsStillExact) {
+  const int64_t rows = 10000;
+  const int dim = 3;
+  const int k = 256;
+  const int64_t stride = rows / 512;  // the scan's sampling stride for k = 256
+  for (bool sampled_close : {true, false}) {
+    std::vector<float> data(static_cast<size_t>(rows * dim));
+    for (int64_t r = 0; r < rows; ++r) {
+      const bool sampled = r % stride == 0;
+      const float x =
+          sampled == sampled_close ? static_cast<float>(r / stride) : 1e5f + static_cast<float>(r);
+      data[static_cast<size_t>(r * dim)] = x;
+    }
+    const std::vector<float> q = {0.0f, 0.0f, 0.0f};
+    qi::IndexOptions o;
+    o.method = qi::IndexMethod::kBruteForce;
+    qi::KnnIndex index(data.data(), rows, dim, o);
+    for (int kk : {1, 64, k, 1000})
+      expect_same(index.knn(q.data(), kk), qi::brute_force_knn(data.data(), rows, dim, q.data(), kk),
+                  std::string(sampled_close ? "sample close" : "sample far") + " k " + std::to_string(kk));
+  }
+}
+
+TEST(KnnIndex, NanQueryFindsNothing) {
+  const auto data = make_random(3000, 15, 10);
+  std::vector<float> q(15, 0.0f);
+  q[3] = std::nanf("");
+  for (qi::IndexMethod m : {qi::IndexMethod::kBruteForce, qi::IndexMethod::kKdTree}) {
+    qi::IndexOptions o;
+    o.method = m;
+    EXPECT_TRUE(qi::KnnIndex(data.data(), 3000, 15, o).knn(q.data(), 10).empty());
+  }
+}
+
 TEST(KnnIndex, ExcludedRowsNeverReturnedAndKStillFilled) {
   const int64_t rows = 4000;
   const auto data = make_random(rows, 15, 21);
