@@ -1,29 +1,363 @@
-// Stub (recon-solver): replaced by the figure-6 evaluation.
-#include <stdexcept>
+// The reconstruction evaluation (the paper's figure 6): every labelled query trial seen
+// from every view of a grid, reconstructed with the full method and both baselines on the
+// same synthetic 2D input; mean errors per (view, gait).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
 
+#include "quadmotion/database.hpp"
+#include "quadmotion/error.hpp"
+#include "quadmotion/lng.hpp"
+#include "quadmotion/progress.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
 namespace quadmotion::reconstruction {
 
-bool EvalOptions::IsValid(std::string* /*error*/) const {
-  throw std::runtime_error("EvalOptions::IsValid: not implemented yet");
+namespace {
+const char* const kMethods[3] = {"full", "nn", "mean"};
+
+std::string fixed(double v, int digits = 2) {
+  if (!std::isfinite(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
 }
-std::string EvalResult::to_json() const { throw std::runtime_error("EvalResult::to_json: not implemented yet"); }
+
+// Frames [first, first + n) of an input (points and truth).
+Input2D slice(const Input2D& in, int64_t first, int64_t n) {
+  Input2D out;
+  out.source = in.source;
+  out.fps = in.fps;
+  out.units = in.units;
+  out.true_view = in.true_view;
+  out.truth_markers = in.truth_markers;
+  out.frames = n;
+  out.points.assign(in.points.begin() + first * kDim2D, in.points.begin() + (first + n) * kDim2D);
+  const int64_t ts = static_cast<int64_t>(in.truth_markers.size()) * 3;
+  if (!in.truth.empty()) out.truth.assign(in.truth.begin() + first * ts, in.truth.begin() + (first + n) * ts);
+  return out;
+}
+
+struct Job {
+  int query = 0;  // index into the query list
+  int view = 0;   // index into options.views
+  // results: [method][0 = head+hooves, 1 = all] mean error (cm) and the frames it covers
+  double error[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
+  int64_t frames = 0;
+};
+}  // namespace
+
+bool EvalOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  std::string e;
+  if (!views.IsValid(&e)) return fail("views: " + e);
+  if (!index.IsValid(&e)) return fail("index: " + e);
+  if (!reconstruction.IsValid(&e)) return fail("reconstruction: " + e);
+  if (!(noise_mm >= 0) || !std::isfinite(noise_mm)) return fail("noise must be >= 0 mm");
+  if (frames_per_query < 0) return fail("frames per query must be >= 0");
+  if (max_queries_per_class < 0) return fail("max queries per class must be >= 0");
+  if (threads < 0) return fail("threads must be >= 0");
+  return true;
+}
+
+EvalResult evaluate(const Database& db, const Database* test, const EvalOptions& options,
+                    Progress* progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: eval reconstruction: " + error);
+  const MultiViewIndex mv = MultiViewIndex::build(db, options.index);
+  const MarkerSet& set = mv.poses().markerset;
+  const Database& qdb = test ? *test : db;
+
+  EvalResult result;
+  result.split = test                                                  ? "test"
+                 : options.exclude == retrieval::Exclude::kSameSubject ? "subject"
+                 : options.exclude == retrieval::Exclude::kSameSession ? "session"
+                 : options.exclude == retrieval::Exclude::kNone        ? "none"
+                                                                       : "trial";
+  result.views = options.views;
+  result.reconstruction = options.reconstruction;
+
+  // The query trials (labelled), at most max_queries_per_class per gait.
+  std::vector<TrialInfo> queries;
+  std::map<std::string, int> per_class;
+  for (const TrialInfo& t : qdb.trials()) {
+    if (t.label.empty()) continue;
+    if (options.max_queries_per_class > 0 && per_class[t.label] >= options.max_queries_per_class) continue;
+    ++per_class[t.label];
+    queries.push_back(t);
+  }
+  if (queries.empty()) throw InvalidArgument("quadmotion: eval reconstruction: no labelled query trials");
+  for (const auto& [label, n] : per_class) result.classes.push_back(label);
+  std::vector<Input2D> base;  // per query: the motion at the index rate with its truth, view 0
+  std::vector<Motion> motions;
+  std::vector<index::RowRanges> excluded(queries.size());
+  for (size_t q = 0; q < queries.size(); ++q) {
+    motions.push_back(qdb.load(queries[q].id));
+    if (!test) {
+      retrieval::QueryIdentity who;
+      who.trial = queries[q].id;
+      who.session = queries[q].session;
+      who.subject = queries[q].subject;
+      excluded[q] = retrieval::excluded_rows(mv.entries(), options.exclude, who);
+    }
+  }
+  std::vector<Job> jobs;
+  for (int q = 0; q < static_cast<int>(queries.size()); ++q)
+    for (int v = 0; v < options.views.size(); ++v) jobs.push_back(Job{q, v});
+
+  std::atomic<size_t> next{0}, done{0};
+  std::mutex mutex;
+  std::string failure;
+  auto worker = [&] {
+    for (;;) {
+      const size_t i = next.fetch_add(1);
+      if (i >= jobs.size()) return;
+      Job& job = jobs[i];
+      try {
+        SyntheticInputOptions so;
+        so.view = options.views.view(job.view);
+        so.fps = options.index.fps;
+        so.noise_mm = options.noise_mm;
+        so.seed = 1 + static_cast<uint64_t>(i);
+        Input2D in = synthetic_input(motions[static_cast<size_t>(job.query)], set, so);
+        if (options.frames_per_query > 0 && in.frames > options.frames_per_query)
+          in = slice(in, (in.frames - options.frames_per_query) / 2, options.frames_per_query);
+        const ReconstructionResult r =
+            reconstruct(mv, in, options.reconstruction, excluded[static_cast<size_t>(job.query)]);
+        for (int m = 0; m < 3; ++m) {
+          auto it = r.errors.find(kMethods[m]);
+          if (it == r.errors.end()) continue;
+          job.error[m][0] = it->second.count("head+hooves") ? it->second.at("head+hooves") : NAN;
+          job.error[m][1] = it->second.count("all") ? it->second.at("all") : NAN;
+        }
+        for (const FrameReconstruction& f : r.frames) job.frames += f.valid ? 1 : 0;
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (failure.empty()) failure = e.what();
+        next = jobs.size();
+      }
+      const size_t d = done.fetch_add(1) + 1;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(mutex);
+        progress->update(static_cast<int64_t>(d * 1000 / jobs.size()));
+      }
+    }
+  };
+  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
+  if (threads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
+  if (!failure.empty()) throw Error(failure);
+
+  // Frame-weighted means per (method, class, view), in job order (independent of threads).
+  const int nv = options.views.size();
+  std::vector<std::string> classes = result.classes;
+  classes.push_back("all");
+  for (int m = 0; m < 3; ++m)
+    for (int w = 0; w < 2; ++w)
+      for (const std::string& c : classes) {
+        std::vector<double> sum(static_cast<size_t>(nv), 0.0), cnt(static_cast<size_t>(nv), 0.0);
+        for (const Job& job : jobs) {
+          if (c != "all" && queries[static_cast<size_t>(job.query)].label != c) continue;
+          if (!std::isfinite(job.error[m][w]) || job.frames == 0) continue;
+          sum[static_cast<size_t>(job.view)] += job.error[m][w] * static_cast<double>(job.frames);
+          cnt[static_cast<size_t>(job.view)] += static_cast<double>(job.frames);
+        }
+        std::vector<double>& out = (w == 0 ? result.error_cm : result.error_all_cm)[kMethods[m]][c];
+        out.resize(static_cast<size_t>(nv));
+        for (int v = 0; v < nv; ++v)
+          out[static_cast<size_t>(v)] = cnt[static_cast<size_t>(v)] > 0
+                                            ? sum[static_cast<size_t>(v)] / cnt[static_cast<size_t>(v)]
+                                            : std::numeric_limits<double>::quiet_NaN();
+      }
+  result.query_trials = static_cast<int64_t>(queries.size());
+  for (const Job& job : jobs) result.frames += job.frames;
+  if (progress) progress->finish();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+double EvalResult::mean_error(const std::string& method, const std::string& cls, double az0, double az1,
+                              double el0, double el1) const {
+  auto mit = error_cm.find(method);
+  if (mit == error_cm.end()) return std::numeric_limits<double>::quiet_NaN();
+  auto cit = mit->second.find(cls);
+  if (cit == mit->second.end()) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  int n = 0;
+  for (int v = 0; v < views.size() && v < static_cast<int>(cit->second.size()); ++v) {
+    const View view = views.view(v);
+    if (view.azimuth < az0 - 1e-9 || view.azimuth > az1 + 1e-9 || view.elevation < el0 - 1e-9 ||
+        view.elevation > el1 + 1e-9)
+      continue;
+    const double e = cit->second[static_cast<size_t>(v)];
+    if (!std::isfinite(e)) continue;
+    sum += e;
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string EvalResult::to_json() const {
+  using nlohmann::json;
+  json j;
+  j["split"] = split;
+  j["azimuths"] = views.azimuths;
+  j["elevations"] = views.elevations;
+  j["classes"] = classes;
+  j["options"] = {{"k", reconstruction.k},
+                  {"alpha", reconstruction.alpha},
+                  {"beta", reconstruction.beta},
+                  {"gamma", reconstruction.gamma},
+                  {"components", reconstruction.components},
+                  {"variance", reconstruction.variance},
+                  {"regularisation", reconstruction.regularisation},
+                  {"refine_view", reconstruction.refine_view}};
+  auto grid = [&](const std::map<std::string, std::map<std::string, std::vector<double>>>& e) {
+    json g = json::object();
+    for (const auto& [m, per] : e)
+      for (const auto& [c, vals] : per) {
+        // error[method][class][azimuth index][elevation index]; null = no frames
+        json rows = json::array();
+        const size_t ne = views.elevations.size();
+        for (size_t a = 0; a < views.azimuths.size(); ++a) {
+          json row = json::array();
+          for (size_t el = 0; el < ne; ++el) {
+            const double v = vals[a * ne + el];
+            row.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+          }
+          rows.push_back(row);
+        }
+        g[m][c] = rows;
+      }
+    return g;
+  };
+  j["error_cm"] = grid(error_cm);
+  j["error_all_cm"] = grid(error_all_cm);
+  json summary = json::object();
+  std::vector<std::string> cls = classes;
+  cls.push_back("all");
+  for (const std::string& c : cls) {
+    json s;
+    for (const char* m : kMethods) {
+      const double side = mean_error(m, c, 60, 120, 0, 20), all = mean_error(m, c, -1e9, 1e9, -90, 90);
+      s[m] = {{"side", std::isfinite(side) ? json(side) : json(nullptr)},
+              {"grid", std::isfinite(all) ? json(all) : json(nullptr)}};
+    }
+    // Cells where the full method is worse than the k-neighbour mean.
+    int worse = 0;
+    auto fit = error_cm.find("full");
+    auto mit = error_cm.find("mean");
+    if (fit != error_cm.end() && mit != error_cm.end() && fit->second.count(c) && mit->second.count(c)) {
+      const auto& f = fit->second.at(c);
+      const auto& mm = mit->second.at(c);
+      for (size_t v = 0; v < f.size(); ++v)
+        if (std::isfinite(f[v]) && std::isfinite(mm[v]) && f[v] > mm[v]) ++worse;
+    }
+    s["cells_full_worse_than_mean"] = worse;
+    summary[c] = s;
+  }
+  j["summary"] = summary;
+  j["query_trials"] = query_trials;
+  j["frames"] = frames;
+  j["figures"] = figures;
+  j["seconds"] = seconds;
+  return j.dump(2);
+}
+
 std::vector<report::Table> EvalResult::tables() const {
-  throw std::runtime_error("EvalResult::tables: not implemented yet");
+  std::vector<report::Table> out;
+  report::Table t;
+  t.title =
+      "Reconstruction error (cm, head and hooves): side views (azimuth 60-120, elevation 0-20) and the grid";
+  t.header = {"gait",      "full side", "mean side",    "nn side",    "full grid",
+              "mean grid", "nn grid",   "full vs mean", "cells worse"};
+  std::vector<std::string> cls = classes;
+  cls.push_back("all");
+  for (const std::string& c : cls) {
+    const double fs = mean_error("full", c, 60, 120, 0, 20), ms = mean_error("mean", c, 60, 120, 0, 20),
+                 ns = mean_error("nn", c, 60, 120, 0, 20);
+    const double fg = mean_error("full", c, -1e9, 1e9, -90, 90),
+                 mg = mean_error("mean", c, -1e9, 1e9, -90, 90), ng = mean_error("nn", c, -1e9, 1e9, -90, 90);
+    int worse = 0;
+    if (error_cm.count("full") && error_cm.count("mean") && error_cm.at("full").count(c)) {
+      const auto& f = error_cm.at("full").at(c);
+      const auto& m = error_cm.at("mean").at(c);
+      for (size_t v = 0; v < f.size(); ++v)
+        if (std::isfinite(f[v]) && std::isfinite(m[v]) && f[v] > m[v]) ++worse;
+    }
+    t.rows.push_back({c, fixed(fs), fixed(ms), fixed(ns), fixed(fg), fixed(mg), fixed(ng),
+                      mg > 0 ? fixed(100.0 * (fg - mg) / mg, 1) + "%" : "-",
+                      std::to_string(worse) + "/" + std::to_string(views.size())});
+  }
+  out.push_back(t);
+  // Per-cell table of the full method (all gaits): rows azimuth, columns elevation.
+  report::Table g;
+  g.title = "Full method, all gaits: error (cm) per azimuth (rows) and elevation (columns)";
+  g.header = {"azimuth"};
+  for (double e : views.elevations) g.header.push_back(fixed(e, 0));
+  if (error_cm.count("full") && error_cm.at("full").count("all")) {
+    const auto& v = error_cm.at("full").at("all");
+    const size_t ne = views.elevations.size();
+    for (size_t a = 0; a < views.azimuths.size(); ++a) {
+      std::vector<std::string> row = {fixed(views.azimuths[a], 0)};
+      for (size_t e = 0; e < ne; ++e) row.push_back(fixed(v[a * ne + e]));
+      g.rows.push_back(row);
+    }
+  }
+  out.push_back(g);
+  return out;
 }
-double EvalResult::mean_error(const std::string&, const std::string&, double, double, double, double) const {
-  throw std::runtime_error("EvalResult::mean_error: not implemented yet");
-}
-EvalResult evaluate(const Database& /*db*/, const Database* /*test*/, const EvalOptions& /*options*/,
-                    Progress* /*progress*/) {
-  throw std::runtime_error("reconstruction::evaluate: not implemented yet");
-}
-EvalResult run_demo_evaluation(const Database& /*db*/, const std::filesystem::path& /*dir*/,
-                               const std::string& /*figure_prefix*/, report::HtmlReport& /*report*/,
-                               const EvalOptions& /*options*/) {
-  throw std::runtime_error("reconstruction::run_demo_evaluation: not implemented yet");
+
+EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
+                               const std::string& figure_prefix, report::HtmlReport& report,
+                               const EvalOptions& options) {
+  EvalOptions o = options;
+  // A coarse grid and a short stretch of every trial keep the step within seconds.
+  o.views = ViewGrid::parse("0:30:180", "0:30:60");
+  o.index.grid = ViewGrid::parse("0:20:340", "0:20:80");
+  o.exclude = retrieval::Exclude::kSameSubject;
+  if (o.frames_per_query == 0) o.frames_per_query = 30;
+  if (o.max_queries_per_class == 0) o.max_queries_per_class = 5;
+  EvalResult result = evaluate(db, nullptr, o);
+  std::filesystem::create_directories(dir);
+  write_figures(result, dir);
+  {
+    std::ofstream json(dir / "reconstruction.json");
+    json << result.to_json() << "\n";
+    if (!json) throw Error("quadmotion: cannot write " + (dir / "reconstruction.json").string());
+  }
+  report.add_heading("Reconstruction from 2D");
+  report.add_paragraph(
+      "3D poses reconstructed from 2D projections of every trial (the paper's section 6 and figure 6): the k "
+      "nearest (frame, view) entries of the multi-view 2D index give a local PCA prior; the pose minimises "
+      "prior, 2D control and smoothness energies, the view is taken from the neighbours and refined. Errors "
+      "are mean distances (cm) of head and hooves; the baselines are the nearest neighbour's pose and the "
+      "plain mean of the k neighbours. Queries never see their own horse.");
+  const auto tables = result.tables();
+  for (const auto& t : tables) report.add_table(t);
+  for (const std::string& f : result.figures)
+    if (f.find("_full") != std::string::npos)
+      report.add_figure(figure_prefix + f,
+                        "Reconstruction error per view (blue low, red high), like the paper's figure 6");
+  return result;
 }
 
 }  // namespace quadmotion::reconstruction

@@ -1,26 +1,510 @@
-// Stub (recon-solver): replaced by the reconstructor.
-#include <stdexcept>
+// The online reconstructor (DESIGN.md "Reconstruction from 2D"; the paper's section 6).
+//
+// Per frame: kNN of the centred F_2D10 in the multi-view index -> the neighbours' full 3D
+// poses -> a local PCA prior (mean M, orthonormal basis U, variances s2) -> the PCA
+// coefficients c of the pose P = M + U c minimising
+//   alpha E_p + beta E_c + gamma E_s,
+//   E_p = sum_i c_i^2 / s2_i / n_c,
+//   E_c = || centre(project(P)) - scale * centre(p) ||^2 / (2 n_p)   (n_p points present),
+//   E_s = || P - 2 P_{t-1} + P_{t-2} ||^2 / D                          (D = markers * 3).
+// For a fixed view and scale every term is quadratic in c, so c comes from the n_c x n_c
+// normal equations (closed form). The view starts at the weighted circular mean of the
+// neighbours' views (those near the nearest neighbour's view: front/back and left/right
+// mirror views are not averaged together) and is refined with Ceres over (azimuth,
+// elevation[, scale]) with c eliminated (variable projection: every residual evaluation
+// solves the linear problem), so the refinement moves only 2-3 parameters.
+#include <ceres/ceres.h>
 
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "quadmotion/error.hpp"
 #include "quadmotion/reconstruction.hpp"
 
 namespace quadmotion::reconstruction {
 
-bool ReconstructionOptions::IsValid(std::string* /*error*/) const {
-  throw std::runtime_error("ReconstructionOptions::IsValid: not implemented yet");
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kMinPoints = 3;            // fewer 2D points: the frame is not reconstructed
+constexpr double kViewCluster = 45.0;    // degrees: neighbours' views averaged around the nearest's
+constexpr double kRefineRange = 20.0;    // degrees the refinement may move the view
+constexpr double kVarianceFloor = 1e-9;  // mm^2, absolute floor under the PCA variances
+
+// Angle between two view directions, degrees.
+double view_angle(const View& a, const View& b) {
+  const double ca = std::cos(a.elevation * kDeg), cb = std::cos(b.elevation * kDeg);
+  const double d = ca * cb * std::cos((a.azimuth - b.azimuth) * kDeg) +
+                   std::sin(a.elevation * kDeg) * std::sin(b.elevation * kDeg);
+  return std::acos(std::clamp(d, -1.0, 1.0)) / kDeg;
+}
+}  // namespace
+
+bool ReconstructionOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (k < 1) return fail("k must be at least 1, found " + std::to_string(k));
+  if (!std::isfinite(alpha) || !std::isfinite(beta) || !std::isfinite(gamma) || alpha < 0 || beta < 0 ||
+      gamma < 0)
+    return fail("alpha, beta and gamma must be finite and >= 0");
+  if (alpha <= 0) return fail("alpha must be > 0 (the prior keeps the solve well posed)");
+  if (components < 0) return fail("components must be >= 0, found " + std::to_string(components));
+  if (!(variance > 0 && variance <= 1)) return fail("variance must be in (0, 1]");
+  if (!(regularisation >= 0) || !std::isfinite(regularisation)) return fail("regularisation must be >= 0");
+  if (!(scale >= 0) || !std::isfinite(scale)) return fail("scale must be >= 0 (0 = estimate)");
+  return true;
 }
 
-struct Reconstructor::State {};
+struct Reconstructor::State {
+  int D = 0;  // pose dimension
+  std::vector<int> head;
+  std::array<int, 4> hooves{};
+  Eigen::VectorXd global_mean;  // fills markers no neighbour has
+  double db_rms = 0;            // RMS radius of the index's F_2D10 (mm), for the scale estimate
+
+  // per frame
+  std::vector<index::Neighbour> knn;
+  Eigen::MatrixXd X;  // k x D, centred neighbour poses
+  Eigen::VectorXd M;  // D
+  Eigen::MatrixXd C;  // D x D covariance
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+  Eigen::MatrixXd U;   // D x nc
+  Eigen::VectorXd s2;  // nc
+  Eigen::MatrixXd FU;  // 15 x nc: the five feature points of U's columns
+  Eigen::Matrix<double, 15, 1> FM;
+  int nc = 0;
+  double p[10];  // centred input (input units)
+  bool present[5];
+  int np = 0;
+  Eigen::VectorXd rs;  // 2 P_{t-1} - P_{t-2} - M
+  bool smooth = false;
+  // the linear solve's buffers
+  Eigen::MatrixXd A, H;
+  Eigen::VectorXd b, g, c;
+  Eigen::LLT<Eigen::MatrixXd> llt;
+
+  // history
+  Eigen::VectorXd prev1, prev2;
+  int history = 0;  // valid consecutive reconstructed frames
+  int64_t next_frame = 0;
+  View prev_view;
+  double scale_sum = 0;
+  int scale_count = 0;
+
+  FrameReconstruction out;
+
+  // Feature points (15) of a pose vector.
+  template <class Vec>
+  void feature_points(const Vec& P, double* f15) const {
+    for (int d = 0; d < 3; ++d) {
+      double h = 0;
+      for (int m : head) h += P(m * 3 + d);
+      f15[d] = head.empty() ? 0.0 : h / static_cast<double>(head.size());
+      for (int j = 0; j < 4; ++j) f15[(j + 1) * 3 + d] = P(hooves[static_cast<size_t>(j)] * 3 + d);
+    }
+  }
+
+  // Builds A (2 np x nc) and b for the view and scale; returns nothing.
+  void build_control(const View& v, double scale) {
+    const double a = v.azimuth * kDeg, e = v.elevation * kDeg;
+    const double ca = std::cos(a), sa = std::sin(a), ce = std::cos(e), se = std::sin(e);
+    const double r[3] = {-sa, ca, 0.0}, u[3] = {-se * ca, -se * sa, ce};
+    A.resize(2 * np, nc);
+    b.resize(2 * np);
+    // Projections of the mean and basis feature points, then centred over the present points.
+    double mx = 0, my = 0;
+    Eigen::RowVectorXd ax = Eigen::RowVectorXd::Zero(nc), ay = Eigen::RowVectorXd::Zero(nc);
+    int row = 0;
+    for (int j = 0; j < 5; ++j) {
+      if (!present[j]) continue;
+      const double x = r[0] * FM(j * 3) + r[1] * FM(j * 3 + 1) + r[2] * FM(j * 3 + 2);
+      const double y = u[0] * FM(j * 3) + u[1] * FM(j * 3 + 1) + u[2] * FM(j * 3 + 2);
+      A.row(row) = r[0] * FU.row(j * 3) + r[1] * FU.row(j * 3 + 1) + r[2] * FU.row(j * 3 + 2);
+      A.row(row + 1) = u[0] * FU.row(j * 3) + u[1] * FU.row(j * 3 + 1) + u[2] * FU.row(j * 3 + 2);
+      b(row) = scale * p[j * 2] - x;
+      b(row + 1) = scale * p[j * 2 + 1] - y;
+      mx += x;
+      my += y;
+      ax += A.row(row);
+      ay += A.row(row + 1);
+      row += 2;
+    }
+    mx /= np;
+    my /= np;
+    ax /= np;
+    ay /= np;
+    for (int i = 0; i < np; ++i) {
+      A.row(2 * i) -= ax;
+      A.row(2 * i + 1) -= ay;
+      b(2 * i) += mx;
+      b(2 * i + 1) += my;
+    }
+  }
+
+  // The closed-form coefficients for the view and scale; returns the total energy and
+  // stores the terms.
+  double solve(const View& v, double scale, const ReconstructionOptions& o, double* ep, double* ec,
+               double* es) {
+    build_control(v, scale);
+    const double wp = o.alpha / nc, wc = o.beta / (2.0 * np), ws = smooth ? o.gamma / D : 0.0;
+    H.noalias() = wc * A.transpose() * A;
+    for (int i = 0; i < nc; ++i) H(i, i) += wp / s2(i) + ws;
+    g.noalias() = wc * A.transpose() * b;
+    if (ws > 0) g.noalias() += ws * U.transpose() * rs;
+    llt.compute(H);
+    c = llt.solve(g);
+    const double e_p = (c.array().square() / s2.array()).sum() / nc;
+    const double e_c = (A * c - b).squaredNorm() / (2.0 * np);
+    double e_s = 0;
+    if (smooth) e_s = (U * c - rs).squaredNorm() / D;
+    if (ep) *ep = e_p;
+    if (ec) *ec = e_c;
+    if (es) *es = e_s;
+    return o.alpha * e_p + o.beta * e_c + (smooth ? o.gamma * e_s : 0.0);
+  }
+
+  // The weighted residual vector of the variable-projection problem.
+  int num_residuals() const { return nc + 2 * np + (smooth ? D : 0); }
+  void residuals(const View& v, double scale, const ReconstructionOptions& o, double* out) {
+    solve(v, scale, o, nullptr, nullptr, nullptr);
+    const double wp = std::sqrt(o.alpha / nc), wc = std::sqrt(o.beta / (2.0 * np));
+    int i = 0;
+    for (int j = 0; j < nc; ++j) out[i++] = wp * c(j) / std::sqrt(s2(j));
+    const Eigen::VectorXd rc = A * c - b;
+    for (int j = 0; j < 2 * np; ++j) out[i++] = wc * rc(j);
+    if (smooth) {
+      const double ws = std::sqrt(o.gamma / D);
+      const Eigen::VectorXd r = U * c - rs;
+      for (int j = 0; j < D; ++j) out[i++] = ws * r(j);
+    }
+  }
+
+  // Ceres functor over (azimuth, elevation) and the scale.
+  struct ViewCost {
+    State* s;
+    const ReconstructionOptions* o;
+    bool operator()(const double* view, const double* scale, double* residuals) const {
+      s->residuals(View{view[0], view[1]}, scale[0], *o, residuals);
+      return true;
+    }
+  };
+};
 
 Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
                              index::RowRanges excluded)
-    : mv_(&mv), options_(options), excluded_(std::move(excluded)) {
-  throw std::runtime_error("Reconstructor: not implemented yet");
+    : mv_(&mv), options_(options), excluded_(std::move(excluded)), state_(std::make_shared<State>()) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw InvalidArgument("quadmotion: reconstruction: " + error);
+  const PoseDatabase& pdb = mv.poses();
+  State& s = *state_;
+  s.D = pdb.pose_dim();
+  if (s.D == 0 || mv.size() == 0)
+    throw InvalidArgument("quadmotion: reconstruction: the multi-view index is empty");
+  bool hoof_found[4] = {false, false, false, false};
+  for (int m = 0; m < pdb.num_markers(); ++m) {
+    Role r = Role::kOther;
+    for (const auto& [name, role] : pdb.markerset.markers)
+      if (name == pdb.markers[static_cast<size_t>(m)]) r = role;
+    if (r == Role::kHead) s.head.push_back(m);
+    for (int j = 0; j < 4; ++j)
+      if (r == kHoofRoles[static_cast<size_t>(j)]) {
+        s.hooves[static_cast<size_t>(j)] = m;
+        hoof_found[j] = true;
+      }
+  }
+  if (s.head.empty() || !hoof_found[0] || !hoof_found[1] || !hoof_found[2] || !hoof_found[3])
+    throw InvalidArgument("quadmotion: reconstruction: marker set " + pdb.markerset.name +
+                          " lacks the head or a hoof role");
+  // Global per-coordinate mean (over present values) fills markers none of the k neighbours has.
+  s.global_mean = Eigen::VectorXd::Zero(s.D);
+  Eigen::VectorXd count = Eigen::VectorXd::Zero(s.D);
+  const int64_t rows = pdb.points.rows();
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* q = pdb.pose(r);
+    for (int d = 0; d < s.D; ++d)
+      if (std::isfinite(q[d])) {
+        s.global_mean(d) += q[d];
+        count(d) += 1;
+      }
+  }
+  for (int d = 0; d < s.D; ++d) s.global_mean(d) = count(d) > 0 ? s.global_mean(d) / count(d) : 0.0;
+  // RMS radius of the entries (a sample), for the weak-perspective scale's first guess.
+  const features::FeatureDatabase& e = mv.entries();
+  const int64_t step = std::max<int64_t>(1, e.rows() / 4096);
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t r = 0; r < e.rows(); r += step) {
+    const float* q = e.row(r);
+    double ss = 0;
+    for (int d = 0; d < kDim2D; ++d) ss += static_cast<double>(q[d]) * q[d];
+    sum += std::sqrt(ss / 5.0);
+    ++n;
+  }
+  s.db_rms = n > 0 ? sum / static_cast<double>(n) : 1.0;
+  s.knn.reserve(static_cast<size_t>(options_.k));
+  s.X.resize(options_.k, s.D);
+  s.M.resize(s.D);
+  s.C.resize(s.D, s.D);
+  s.rs = Eigen::VectorXd::Zero(s.D);
+  s.prev1 = s.prev2 = Eigen::VectorXd::Zero(s.D);
+  s.out.pose.assign(static_cast<size_t>(s.D), 0.0f);
+  s.out.nn_pose.assign(static_cast<size_t>(s.D), 0.0f);
+  s.out.mean_pose.assign(static_cast<size_t>(s.D), 0.0f);
 }
 
-const FrameReconstruction& Reconstructor::push(const float* /*points2d*/) {
-  throw std::runtime_error("Reconstructor::push: not implemented yet");
+void Reconstructor::reset() {
+  State& s = *state_;
+  s.history = 0;
+  s.next_frame = 0;
+  s.scale_sum = 0;
+  s.scale_count = 0;
 }
 
-void Reconstructor::reset() { throw std::runtime_error("Reconstructor::reset: not implemented yet"); }
+const FrameReconstruction& Reconstructor::push(const float* points2d) {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  const MultiViewIndex& mv = *mv_;
+  FrameReconstruction& out = s.out;
+  out.frame = s.next_frame++;
+  out.warning.clear();
+  auto invalid = [&](const std::string& why) -> const FrameReconstruction& {
+    out.valid = false;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::fill(out.pose.begin(), out.pose.end(), nan);
+    std::fill(out.nn_pose.begin(), out.nn_pose.end(), nan);
+    std::fill(out.mean_pose.begin(), out.mean_pose.end(), nan);
+    out.e_prior = out.e_control = out.e_smooth = std::numeric_limits<double>::quiet_NaN();
+    out.warning = "frame " + std::to_string(out.frame) + ": " + why;
+    s.history = 0;  // the smoothness term needs two consecutive reconstructed frames
+    return out;
+  };
+
+  // 1. The input, centred over the points present.
+  s.np = 0;
+  double cx = 0, cy = 0;
+  for (int j = 0; j < 5; ++j) {
+    s.present[j] = std::isfinite(points2d[j * 2]) && std::isfinite(points2d[j * 2 + 1]);
+    if (s.present[j]) {
+      cx += points2d[j * 2];
+      cy += points2d[j * 2 + 1];
+      ++s.np;
+    }
+  }
+  out.points = s.np;
+  out.neighbours = 0;
+  if (s.np < kMinPoints) {
+    return invalid(std::to_string(s.np) + " of 5 points, not reconstructed (at least " +
+                   std::to_string(kMinPoints) + " needed)");
+  }
+  cx /= s.np;
+  cy /= s.np;
+  double ss = 0;
+  for (int j = 0; j < 5; ++j) {
+    s.p[j * 2] = s.present[j] ? points2d[j * 2] - cx : 0.0;
+    s.p[j * 2 + 1] = s.present[j] ? points2d[j * 2 + 1] - cy : 0.0;
+    ss += s.p[j * 2] * s.p[j * 2] + s.p[j * 2 + 1] * s.p[j * 2 + 1];
+  }
+  const double rms = std::sqrt(ss / s.np);
+  const bool estimate_scale = o.scale <= 0;
+  double scale = o.scale;
+  if (estimate_scale) {
+    if (s.scale_count > 0)
+      scale = s.scale_sum / s.scale_count;
+    else
+      scale = rms > 0 ? s.db_rms / rms : 1.0;
+  }
+
+  // 2. The query: F_2D10 in mm; missing points from the previous reconstruction's projection
+  // (placed relative to the present points), else at the centroid of the present ones.
+  float query[kDim2D];
+  {
+    double q[10];
+    for (int j = 0; j < 10; ++j) q[j] = s.p[j] * scale;
+    if (s.np < 5) {
+      if (s.history > 0) {
+        double f15[15];
+        s.feature_points(s.prev1, f15);
+        double xy[10], ox = 0, oy = 0;
+        const ViewBasis vb = view_basis(s.prev_view);
+        for (int j = 0; j < 5; ++j) {
+          xy[j * 2] = vb.right[0] * f15[j * 3] + vb.right[1] * f15[j * 3 + 1] + vb.right[2] * f15[j * 3 + 2];
+          xy[j * 2 + 1] = vb.up[0] * f15[j * 3] + vb.up[1] * f15[j * 3 + 1] + vb.up[2] * f15[j * 3 + 2];
+          if (s.present[j]) {
+            ox += xy[j * 2];
+            oy += xy[j * 2 + 1];
+          }
+        }
+        ox /= s.np;
+        oy /= s.np;
+        for (int j = 0; j < 5; ++j)
+          if (!s.present[j]) {
+            q[j * 2] = xy[j * 2] - ox;
+            q[j * 2 + 1] = xy[j * 2 + 1] - oy;
+          }
+      }
+      double mx = 0, my = 0;
+      for (int j = 0; j < 5; ++j) {
+        mx += q[j * 2];
+        my += q[j * 2 + 1];
+      }
+      for (int j = 0; j < 5; ++j) {
+        q[j * 2] -= mx / 5;
+        q[j * 2 + 1] -= my / 5;
+      }
+    }
+    for (int j = 0; j < 10; ++j) query[j] = static_cast<float>(q[j]);
+  }
+
+  // 3. kNN and the neighbours' poses.
+  mv.index().knn(query, o.k, s.knn, excluded_.empty() ? nullptr : &excluded_);
+  const int k = static_cast<int>(s.knn.size());
+  out.neighbours = k;
+  if (k == 0) {
+    return invalid("no neighbours (every entry excluded)");
+  }
+  const PoseDatabase& pdb = mv.poses();
+  const int D = s.D;
+  s.M.setZero();
+  Eigen::VectorXd& cnt = s.b;  // reuse as a counter
+  cnt = Eigen::VectorXd::Zero(D);
+  for (int i = 0; i < k; ++i) {
+    const float* q = pdb.pose(mv.pose_row(s.knn[static_cast<size_t>(i)].row));
+    for (int d = 0; d < D; ++d)
+      if (std::isfinite(q[d])) {
+        s.M(d) += q[d];
+        cnt(d) += 1;
+      }
+  }
+  for (int d = 0; d < D; ++d) s.M(d) = cnt(d) > 0 ? s.M(d) / cnt(d) : s.global_mean(d);
+  for (int i = 0; i < k; ++i) {
+    const float* q = pdb.pose(mv.pose_row(s.knn[static_cast<size_t>(i)].row));
+    for (int d = 0; d < D; ++d) s.X(i, d) = std::isfinite(q[d]) ? q[d] - s.M(d) : 0.0;
+  }
+  {
+    const float* q = pdb.pose(mv.pose_row(s.knn[0].row));
+    for (int d = 0; d < D; ++d) {
+      out.nn_pose[static_cast<size_t>(d)] = std::isfinite(q[d]) ? q[d] : static_cast<float>(s.M(d));
+      out.mean_pose[static_cast<size_t>(d)] = static_cast<float>(s.M(d));
+    }
+  }
+
+  // 4. The local PCA prior.
+  s.C.noalias() = s.X.topRows(k).transpose() * s.X.topRows(k);
+  s.C /= std::max(1, k - 1);
+  s.eig.compute(s.C);  // ascending eigenvalues
+  const Eigen::VectorXd& ev = s.eig.eigenvalues();
+  double total = 0;
+  for (int d = 0; d < D; ++d) total += std::max(0.0, ev(d));
+  int nc = o.components > 0 ? std::min(o.components, D) : 0;
+  if (nc == 0) {
+    double acc = 0;
+    for (int i = D - 1; i >= 0; --i) {
+      acc += std::max(0.0, ev(i));
+      ++nc;
+      if (acc >= o.variance * total) break;
+    }
+  }
+  nc = std::max(1, std::min(nc, D));
+  s.nc = nc;
+  s.U = s.eig.eigenvectors().rightCols(nc);
+  s.s2.resize(nc);
+  const double floor = o.regularisation * (total / D) + kVarianceFloor;
+  for (int i = 0; i < nc; ++i) s.s2(i) = std::max(0.0, ev(D - nc + i)) + floor;
+  s.FU.resize(15, nc);
+  {
+    double f15[15];
+    s.feature_points(s.M, f15);
+    for (int j = 0; j < 15; ++j) s.FM(j) = f15[j];
+    for (int i = 0; i < nc; ++i) {
+      s.feature_points(s.U.col(i), f15);
+      for (int j = 0; j < 15; ++j) s.FU(j, i) = f15[j];
+    }
+  }
+  s.smooth = o.gamma > 0 && s.history >= 2;
+  if (s.smooth) s.rs = 2.0 * s.prev1 - s.prev2 - s.M;
+
+  // 5. The view from the neighbours: weighted circular mean around the nearest's view.
+  View view = mv.grid().view(mv.view_of(s.knn[0].row));
+  {
+    const View ref = view;
+    double sx = 0, sy = 0, se = 0, sw = 0;
+    for (int i = 0; i < k; ++i) {
+      const View v = mv.grid().view(mv.view_of(s.knn[static_cast<size_t>(i)].row));
+      if (view_angle(v, ref) > kViewCluster) continue;
+      const double w = 1.0 / (s.knn[static_cast<size_t>(i)].distance + 1.0);
+      sx += w * std::cos(v.azimuth * kDeg);
+      sy += w * std::sin(v.azimuth * kDeg);
+      se += w * v.elevation;
+      sw += w;
+    }
+    if (sw > 0) {
+      view.azimuth = std::atan2(sy, sx) / kDeg;
+      if (view.azimuth < 0) view.azimuth += 360.0;
+      view.elevation = se / sw;
+    }
+  }
+
+  // 6. Refinement of the view (and scale) with the coefficients eliminated.
+  if (o.refine_view) {
+    double vp[2] = {view.azimuth, view.elevation};
+    double sp[1] = {scale};
+    ceres::Problem::Options po;
+    ceres::Problem problem(po);
+    auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
+        new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
+    problem.AddResidualBlock(cost, nullptr, vp, sp);
+    problem.SetParameterLowerBound(vp, 0, view.azimuth - kRefineRange);
+    problem.SetParameterUpperBound(vp, 0, view.azimuth + kRefineRange);
+    problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view.elevation - kRefineRange));
+    problem.SetParameterUpperBound(vp, 1, std::min(90.0, view.elevation + kRefineRange));
+    if (estimate_scale) {
+      problem.SetParameterLowerBound(sp, 0, scale * 0.5);
+      problem.SetParameterUpperBound(sp, 0, scale * 2.0);
+    } else {
+      problem.SetParameterBlockConstant(sp);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = 10;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (std::isfinite(vp[0]) && std::isfinite(vp[1]) && std::isfinite(sp[0])) {
+      view = View{vp[0], vp[1]};
+      scale = sp[0];
+    }
+  }
+  if (estimate_scale) {
+    s.scale_sum += scale;
+    s.scale_count += 1;
+  }
+  double ep = 0, ec = 0, es = 0;
+  s.solve(view, scale, o, &ep, &ec, &es);
+  Eigen::VectorXd P = s.M + s.U * s.c;
+  if (!P.allFinite()) {
+    return invalid("the solve gave a non-finite pose (singular prior)");
+  }
+  view.azimuth = std::fmod(view.azimuth, 360.0);
+  if (view.azimuth < 0) view.azimuth += 360.0;
+  out.valid = true;
+  for (int d = 0; d < D; ++d) out.pose[static_cast<size_t>(d)] = static_cast<float>(P(d));
+  out.view = view;
+  out.scale = scale;
+  out.e_prior = ep;
+  out.e_control = ec;
+  out.e_smooth = es;
+  s.prev2 = s.prev1;
+  s.prev1 = P;
+  s.prev_view = view;
+  s.history = std::min(s.history + 1, 2);
+  return out;
+}
 
 }  // namespace quadmotion::reconstruction

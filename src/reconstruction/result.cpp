@@ -1,22 +1,199 @@
-// Stub (recon-solver): replaced by reconstruct() and ReconstructionResult.
-#include <stdexcept>
+// reconstruct(): one Reconstructor over an input, and the result's errors and writers.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <numbers>
 
+#include "quadmotion/error.hpp"
+#include "quadmotion/io.hpp"
 #include "quadmotion/reconstruction.hpp"
 
 namespace quadmotion::reconstruction {
 
+namespace {
+
+// Mean Euclidean distance (mm) over `markers` (indices into the pose) between a pose and the
+// truth (truth_index maps pose markers to truth markers, -1 = not in the truth); NaN when no
+// marker is present in both.
+double pose_error(const float* pose, const float* truth, const std::vector<int>& truth_index,
+                  const std::vector<int>& markers) {
+  double sum = 0;
+  int n = 0;
+  for (int m : markers) {
+    const int t = truth_index[static_cast<size_t>(m)];
+    if (t < 0) continue;
+    const float* a = pose + m * 3;
+    const float* b = truth + t * 3;
+    if (!std::isfinite(a[0]) || !std::isfinite(b[0]) || !std::isfinite(a[1]) || !std::isfinite(b[1]) ||
+        !std::isfinite(a[2]) || !std::isfinite(b[2]))
+      continue;
+    sum += std::sqrt(double(a[0] - b[0]) * (a[0] - b[0]) + double(a[1] - b[1]) * (a[1] - b[1]) +
+                     double(a[2] - b[2]) * (a[2] - b[2]));
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string fmt_num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+}  // namespace
+
+ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
+                                 const ReconstructionOptions& options, const index::RowRanges& excluded) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (input.points.size() != static_cast<size_t>(input.frames) * kDim2D)
+    throw InvalidArgument("quadmotion: reconstruct: input " + input.source + " has " +
+                          std::to_string(input.points.size()) + " values for " +
+                          std::to_string(input.frames) + " frames of 10");
+  ReconstructionOptions o = options;
+  if (o.scale <= 0 && input.units == "mm") o.scale = 1.0;
+  Reconstructor rec(mv, o, excluded);
+  ReconstructionResult result;
+  result.markers = mv.poses().markers;
+  result.fps = input.fps;
+  result.warnings = input.warnings;
+  result.frames.reserve(static_cast<size_t>(input.frames));
+  for (int64_t f = 0; f < input.frames; ++f) {
+    const FrameReconstruction& fr = rec.push(input.frame(f));
+    result.frames.push_back(fr);
+    if (!fr.valid && !fr.warning.empty()) {
+      // The input's own warnings already name frames it dropped; add the reconstructor's.
+      result.warnings.push_back(fr.warning);
+    }
+  }
+  // Errors against the truth.
+  const int nm = static_cast<int>(result.markers.size());
+  if (!input.truth.empty() && !input.truth_markers.empty() &&
+      input.truth.size() == static_cast<size_t>(input.frames) * input.truth_markers.size() * 3) {
+    std::vector<int> truth_index(static_cast<size_t>(nm), -1);
+    for (int m = 0; m < nm; ++m)
+      for (size_t t = 0; t < input.truth_markers.size(); ++t)
+        if (input.truth_markers[t] == result.markers[static_cast<size_t>(m)])
+          truth_index[static_cast<size_t>(m)] = static_cast<int>(t);
+    std::vector<int> all(static_cast<size_t>(nm));
+    for (int m = 0; m < nm; ++m) all[static_cast<size_t>(m)] = m;
+    const std::vector<int>& hh = mv.poses().head_hoof_markers;
+    const int64_t tstride = static_cast<int64_t>(input.truth_markers.size()) * 3;
+    double sums[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    int64_t counts[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    for (const FrameReconstruction& fr : result.frames) {
+      if (!fr.valid) continue;
+      const float* truth = input.truth.data() + fr.frame * tstride;
+      const float* poses[3] = {fr.pose.data(), fr.nn_pose.data(), fr.mean_pose.data()};
+      for (int m = 0; m < 3; ++m)
+        for (int w = 0; w < 2; ++w) {
+          const double e = pose_error(poses[m], truth, truth_index, w == 0 ? hh : all);
+          if (std::isfinite(e)) {
+            sums[m][w] += e;
+            ++counts[m][w];
+          }
+        }
+    }
+    const char* methods[3] = {"full", "nn", "mean"};
+    const char* which[2] = {"head+hooves", "all"};
+    for (int m = 0; m < 3; ++m)
+      for (int w = 0; w < 2; ++w)
+        if (counts[m][w] > 0) result.errors[methods[m]][which[w]] = sums[m][w] / counts[m][w] / 10.0;  // cm
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
 Motion ReconstructionResult::to_motion() const {
-  throw std::runtime_error("ReconstructionResult::to_motion: not implemented yet");
+  Motion m(static_cast<int64_t>(frames.size()), markers, fps > 0 ? fps : 30.0);
+  m.meta.name = "reconstruction";
+  const size_t stride = markers.size() * 3;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    if (!frames[f].valid || frames[f].pose.size() != stride) continue;
+    std::copy(frames[f].pose.begin(), frames[f].pose.end(),
+              m.xyz.begin() + static_cast<std::ptrdiff_t>(f * stride));
+  }
+  return m;
 }
-void ReconstructionResult::write(const std::filesystem::path& /*path*/) const {
-  throw std::runtime_error("ReconstructionResult::write: not implemented yet");
+
+void ReconstructionResult::write(const std::filesystem::path& path) const {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".c3d") {
+    io::write_c3d(to_motion(), path);
+    return;
+  }
+  if (ext != ".csv")
+    throw InvalidArgument("quadmotion: reconstruct: output " + path.string() +
+                          ": expected .csv or .c3d, found " +
+                          (ext.empty() ? std::string("no extension") : ext));
+  // Written to a temporary file and renamed, so a failure leaves no half-written output.
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw Error("quadmotion: reconstruct: cannot write " + path.string());
+    out << "frame";
+    for (const std::string& m : markers) out << ',' << m << "_x," << m << "_y," << m << "_z";
+    out << ",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours\n";
+    for (const FrameReconstruction& fr : frames) {
+      out << fr.frame;
+      if (!fr.valid) {
+        // Invalid frames: empty cells (never NaN); the warning names the frame.
+        for (size_t i = 0; i < markers.size() * 3 + 6; ++i) out << ',';
+        out << ',' << fr.points << ',' << fr.neighbours << '\n';
+        continue;
+      }
+      for (float v : fr.pose) out << ',' << (std::isfinite(v) ? fmt_num(v) : std::string());
+      out << ',' << fmt_num(fr.view.azimuth) << ',' << fmt_num(fr.view.elevation) << ',' << fmt_num(fr.scale)
+          << ',' << fmt_num(fr.e_prior) << ',' << fmt_num(fr.e_control) << ',' << fmt_num(fr.e_smooth) << ','
+          << fr.points << ',' << fr.neighbours << '\n';
+    }
+    out.flush();
+    if (!out) {
+      out.close();
+      std::filesystem::remove(tmp);
+      throw Error("quadmotion: reconstruct: cannot write " + path.string());
+    }
+  }
+  std::filesystem::rename(tmp, path);
 }
+
 std::string ReconstructionResult::summary_json() const {
-  throw std::runtime_error("ReconstructionResult::summary_json: not implemented yet");
-}
-ReconstructionResult reconstruct(const MultiViewIndex& /*mv*/, const Input2D& /*input*/,
-                                 const ReconstructionOptions& /*options*/, const index::RowRanges& /*excluded*/) {
-  throw std::runtime_error("reconstruct: not implemented yet");
+  nlohmann::json j;
+  int64_t valid = 0;
+  double sx = 0, sy = 0, el = 0, scale = 0, ep = 0, ec = 0, es = 0;
+  for (const FrameReconstruction& fr : frames) {
+    if (!fr.valid) continue;
+    ++valid;
+    sx += std::cos(fr.view.azimuth * std::numbers::pi / 180);
+    sy += std::sin(fr.view.azimuth * std::numbers::pi / 180);
+    el += fr.view.elevation;
+    scale += fr.scale;
+    ep += fr.e_prior;
+    ec += fr.e_control;
+    es += fr.e_smooth;
+  }
+  j["frames"] = frames.size();
+  j["valid_frames"] = valid;
+  j["fps"] = fps;
+  j["seconds"] = seconds;
+  j["frames_per_second"] = seconds > 0 ? static_cast<double>(frames.size()) / seconds : 0.0;
+  j["markers"] = markers;
+  if (valid > 0) {
+    double az = std::atan2(sy, sx) * 180 / std::numbers::pi;
+    if (az < 0) az += 360;
+    j["mean_view"] = {{"azimuth", az}, {"elevation", el / valid}};
+    j["mean_scale"] = scale / valid;
+    j["mean_energy"] = {{"prior", ep / valid}, {"control", ec / valid}, {"smooth", es / valid}};
+  } else {
+    j["mean_view"] = nullptr;
+  }
+  j["errors_cm"] = errors;
+  j["warnings"] = warnings;
+  return j.dump(2);
 }
 
 }  // namespace quadmotion::reconstruction

@@ -1,0 +1,350 @@
+// The online reconstructor: the closed-form solve against an independent optimiser, exact
+// reconstruction of a trial that is in the index, missing points, degenerate neighbour sets
+// and option checks.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/lng.hpp"
+#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/synth.hpp"
+
+namespace quadmotion::reconstruction {
+namespace {
+
+std::vector<Motion> small_motions() {
+  synth::SynthOptions o;
+  o.horses = 2;
+  o.trials = 1;
+  o.seconds = 2.0;
+  o.markerset = "horse14";
+  std::vector<Motion> out;
+  for (int h = 0; h < o.horses; ++h)
+    for (synth::Gait g : o.gaits) out.push_back(synth::generate_trial(o, h, g, 1).motion);
+  return out;  // H1 walk, H1 trot, H2 walk, H2 trot; 2 s at 120 Hz
+}
+
+const std::vector<Motion>& motions() {
+  static const std::vector<Motion> m = small_motions();
+  return m;
+}
+
+const MultiViewIndex& small_index() {
+  static const MultiViewIndex mv = [] {
+    MultiViewOptions o;
+    o.grid = ViewGrid::parse("0:10:350", "0:10:30");
+    return MultiViewIndex::build(motions(), builtin_markerset("horse14"), o);
+  }();
+  return mv;
+}
+
+Input2D input_at(int trial, double az, double el, double drop = 0) {
+  SyntheticInputOptions so;
+  so.view = View{az, el};
+  so.drop_rate = drop;
+  so.seed = 7;
+  return synthetic_input(motions()[static_cast<size_t>(trial)], builtin_markerset("horse14"), so);
+}
+
+index::RowRanges own_trial(const MultiViewIndex& mv, int trial) {
+  retrieval::QueryIdentity who;
+  who.trial = mv.poses().points.trials[static_cast<size_t>(trial)].id;
+  return retrieval::excluded_rows(mv.entries(), retrieval::Exclude::kSameTrial, who);
+}
+
+bool all_finite(const std::vector<float>& v) {
+  for (float x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+TEST(Reconstruction, OptionsValidate) {
+  std::string error;
+  ReconstructionOptions o;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
+  o.k = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("k must be"), std::string::npos);
+  o = {};
+  o.alpha = 0;
+  EXPECT_FALSE(o.IsValid(&error));
+  o = {};
+  o.variance = 1.5;
+  EXPECT_FALSE(o.IsValid(&error));
+  o = {};
+  o.gamma = std::nan("");
+  EXPECT_FALSE(o.IsValid(&error));
+  o = {};
+  o.k = -3;
+  EXPECT_THROW(Reconstructor(small_index(), o), InvalidArgument);
+}
+
+// With the true trial in the index and its exact projection at a grid view, the nearest
+// entry is the true pose itself: with k = 1 every method returns it exactly.
+TEST(Reconstruction, TrueTrialInIndexGivesZeroError) {
+  const MultiViewIndex& mv = small_index();
+  const Input2D in = input_at(0, 90, 10);
+  ReconstructionOptions o;
+  o.k = 1;
+  const ReconstructionResult r = reconstruct(mv, in, o);
+  ASSERT_EQ(r.frames.size(), static_cast<size_t>(in.frames));
+  EXPECT_LT(r.errors.at("nn").at("all"), 1e-3);
+  EXPECT_LT(r.errors.at("mean").at("all"), 1e-3);
+  EXPECT_LT(r.errors.at("full").at("all"), 1e-3);
+  EXPECT_LT(r.errors.at("full").at("head+hooves"), 1e-3);
+  for (const FrameReconstruction& f : r.frames) {
+    ASSERT_TRUE(f.valid);
+    EXPECT_NEAR(f.view.azimuth, 90, 1e-3);
+    EXPECT_NEAR(f.view.elevation, 10, 1e-3);
+    EXPECT_LT(f.e_control, 1e-6);
+  }
+  // With more neighbours the energy still fits the 2D input almost exactly and the full
+  // method stays well below the plain mean of the neighbours.
+  o.k = 16;
+  o.alpha = 1e-3;
+  const ReconstructionResult r16 = reconstruct(mv, in, o);
+  EXPECT_LT(r16.errors.at("full").at("head+hooves"), 0.5 * r16.errors.at("mean").at("head+hooves"));
+  double mean_ec = 0;
+  for (const FrameReconstruction& f : r16.frames)
+    mean_ec += f.e_control / static_cast<double>(r16.frames.size());
+  EXPECT_LT(mean_ec, 1.0);  // mm^2 per coordinate
+}
+
+// The closed-form solve against conjugate gradients with numeric gradients on the energy
+// written directly in terms of the pose (an independent PCA of the same neighbours).
+TEST(Reconstruction, LinearSolveMatchesGenericOptimiser) {
+  const MultiViewIndex& mv = small_index();
+  const int trial = 2;
+  const Input2D in = input_at(trial, 70, 20);
+  const index::RowRanges excluded = own_trial(mv, trial);
+  ReconstructionOptions o;
+  o.k = 24;
+  o.alpha = 0.5;
+  o.beta = 1.0;
+  o.gamma = 0.3;
+  o.refine_view = false;
+  o.scale = 1.0;
+  Reconstructor rec(mv, o, excluded);
+  const PoseDatabase& pdb = mv.poses();
+  const int D = pdb.pose_dim();
+  Eigen::VectorXd p1, p2;  // the previous two reconstructed poses
+  for (int f = 0; f < 6; ++f) {
+    const float* pts = in.frame(f * 3);
+    const FrameReconstruction fr = rec.push(pts);
+    ASSERT_TRUE(fr.valid);
+    // Independent reference: the same query, the neighbours, their PCA.
+    float q[10];
+    double cx = 0, cy = 0;
+    for (int j = 0; j < 5; ++j) {
+      cx += pts[j * 2] / 5.0;
+      cy += pts[j * 2 + 1] / 5.0;
+    }
+    for (int j = 0; j < 5; ++j) {
+      q[j * 2] = static_cast<float>(pts[j * 2] - cx);
+      q[j * 2 + 1] = static_cast<float>(pts[j * 2 + 1] - cy);
+    }
+    const auto nn = mv.index().knn(q, o.k, &excluded);
+    Eigen::MatrixXd Y(o.k, D);
+    for (int i = 0; i < o.k; ++i)
+      for (int d = 0; d < D; ++d) Y(i, d) = pdb.pose(mv.pose_row(nn[static_cast<size_t>(i)].row))[d];
+    const Eigen::VectorXd M = Y.colwise().mean().transpose();
+    const Eigen::MatrixXd Xc = Y.rowwise() - M.transpose();
+    const Eigen::MatrixXd C = Xc.transpose() * Xc / (o.k - 1);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(C);
+    const Eigen::VectorXd ev = es.eigenvalues();
+    const double total = ev.cwiseMax(0).sum();
+    int nc = 0;
+    double acc = 0;
+    for (int i = D - 1; i >= 0; --i) {
+      acc += std::max(0.0, ev(i));
+      ++nc;
+      if (acc >= o.variance * total) break;
+    }
+    const Eigen::MatrixXd U = es.eigenvectors().rightCols(nc);
+    Eigen::VectorXd s2(nc);
+    for (int i = 0; i < nc; ++i) s2(i) = std::max(0.0, ev(D - nc + i)) + o.regularisation * total / D + 1e-9;
+    // The energy of a pose P (all D coordinates), with the reconstructor's view.
+    const View view = fr.view;
+    const bool smooth = f >= 2;
+    auto energy = [&](const Eigen::VectorXd& c) {
+      const Eigen::VectorXd P = M + U * c;
+      const double ep = (c.array().square() / s2.array()).sum() / nc;
+      float pts15[15];
+      std::fill(pts15, pts15 + 15, 0.0f);
+      int nh = 0;
+      for (int m = 0; m < pdb.num_markers(); ++m) {
+        const Role r = pdb.markerset.markers[static_cast<size_t>(m)].second;
+        int slot = -1;
+        if (r == Role::kHead) {
+          for (int d = 0; d < 3; ++d) pts15[d] += static_cast<float>(P(m * 3 + d));
+          ++nh;
+        }
+        for (int j = 0; j < 4; ++j)
+          if (r == kHoofRoles[static_cast<size_t>(j)]) slot = j + 1;
+        if (slot > 0)
+          for (int d = 0; d < 3; ++d) pts15[slot * 3 + d] = static_cast<float>(P(m * 3 + d));
+      }
+      for (int d = 0; d < 3; ++d) pts15[d] /= static_cast<float>(nh);
+      float f10[10];
+      project_f2d10(pts15, view, f10);
+      double ec = 0;
+      for (int j = 0; j < 10; ++j) ec += (f10[j] - q[j]) * (f10[j] - q[j]);
+      ec /= 10.0;
+      double esm = 0;
+      if (smooth) esm = (P - 2 * p1 + p2).squaredNorm() / D;
+      return o.alpha * ep + o.beta * ec + (smooth ? o.gamma * esm : 0.0);
+    };
+    // Conjugate gradients (Fletcher-Reeves) with central-difference gradients and an exact
+    // line search along each direction from three energy samples (the energy is quadratic).
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(nc);
+    auto grad = [&](const Eigen::VectorXd& x) {
+      Eigen::VectorXd g(nc);
+      for (int i = 0; i < nc; ++i) {
+        const double h = 1e-3 * std::sqrt(s2(i));
+        Eigen::VectorXd a = x, b = x;
+        a(i) += h;
+        b(i) -= h;
+        g(i) = (energy(a) - energy(b)) / (2 * h);
+      }
+      return g;
+    };
+    Eigen::VectorXd g = grad(c), dir = -g;
+    for (int it = 0; it < 4 * nc && g.norm() > 1e-12; ++it) {
+      const double t = 1e-2 / (dir.norm() + 1e-30) * std::sqrt(s2.maxCoeff());
+      const double e0 = energy(c), ep = energy(c + t * dir), em = energy(c - t * dir);
+      const double curv = (ep - 2 * e0 + em) / (t * t);
+      if (!(curv > 0)) break;
+      const double step = -(ep - em) / (2 * t) / curv;
+      c += step * dir;
+      const Eigen::VectorXd gn = grad(c);
+      dir = -gn + (gn.squaredNorm() / g.squaredNorm()) * dir;
+      g = gn;
+    }
+    const Eigen::VectorXd P = M + U * c;
+    double max_gap = 0;
+    for (int d = 0; d < D; ++d) max_gap = std::max(max_gap, std::abs(P(d) - fr.pose[static_cast<size_t>(d)]));
+    EXPECT_LT(max_gap, 0.5) << "frame " << f;  // mm (float features and numeric gradients)
+    const double reported =
+        o.alpha * fr.e_prior + o.beta * fr.e_control + (smooth ? o.gamma * fr.e_smooth : 0.0);
+    EXPECT_NEAR(reported, energy(c), 1e-3 * std::max(1.0, energy(c))) << "frame " << f;
+    // The optimum is no worse than the plain mean (c = 0).
+    EXPECT_LE(energy(c), energy(Eigen::VectorXd::Zero(nc)) + 1e-9);
+    p2 = p1;
+    p1 = Eigen::Map<const Eigen::VectorXf>(fr.pose.data(), D).cast<double>();
+    // The reconstructor consumed frames 0, 3, 6, ... as consecutive frames; the reference
+    // uses the same history.
+  }
+}
+
+TEST(Reconstruction, MissingPointsUseOnlyThePointsPresent) {
+  const MultiViewIndex& mv = small_index();
+  const int trial = 3;
+  const index::RowRanges excluded = own_trial(mv, trial);
+  ReconstructionOptions o;
+  const ReconstructionResult full = reconstruct(mv, input_at(trial, 90, 0), o, excluded);
+  const Input2D dropped = input_at(trial, 90, 0, 0.2);
+  const ReconstructionResult r = reconstruct(mv, dropped, o, excluded);
+  int64_t missing_frames = 0, invalid = 0;
+  for (int64_t f = 0; f < dropped.frames; ++f) {
+    int n = 0;
+    for (int j = 0; j < 5; ++j) n += std::isfinite(dropped.frame(f)[j * 2]) ? 1 : 0;
+    const FrameReconstruction& fr = r.frames[static_cast<size_t>(f)];
+    EXPECT_EQ(fr.points, n);
+    if (n < 5) ++missing_frames;
+    if (n < 3) {
+      EXPECT_FALSE(fr.valid);
+      EXPECT_NE(fr.warning.find("of 5 points"), std::string::npos);
+      ++invalid;
+    } else {
+      EXPECT_TRUE(fr.valid) << f;
+      EXPECT_TRUE(all_finite(fr.pose)) << f;
+    }
+  }
+  EXPECT_GT(missing_frames, 20);  // the test exercises missing points
+  EXPECT_EQ(static_cast<int64_t>(r.warnings.size()) >= invalid, true);
+  const double e_full = full.errors.at("full").at("head+hooves");
+
+  const double e_drop = r.errors.at("full").at("head+hooves");
+  EXPECT_LT(e_drop, 1.5 * e_full + 1.0) << "full " << e_full << " dropped " << e_drop;
+  // Still better than the neighbour mean on the same (dropped) input.
+  EXPECT_LT(e_drop, r.errors.at("mean").at("head+hooves"));
+}
+
+// A database of one standing pose: all k neighbours are the same pose, the covariance is zero.
+TEST(Reconstruction, IdenticalNeighboursGiveAFinitePose) {
+  Motion m = motions()[0];
+  for (int64_t f = 1; f < m.num_frames; ++f)
+    std::copy(m.frame(0).begin(), m.frame(0).end(), m.frame(f).begin());
+  std::vector<Motion> one = {m};
+  MultiViewOptions mo;
+  mo.grid = ViewGrid::parse("90", "0");
+  const MultiViewIndex mv = MultiViewIndex::build(one, builtin_markerset("horse14"), mo);
+  ReconstructionOptions o;
+  o.k = 16;
+  o.gamma = 1.0;
+  const Input2D in = input_at(1, 90, 0);  // a different (trot) trial as input
+  const ReconstructionResult r = reconstruct(mv, in, o);
+  ASSERT_FALSE(r.frames.empty());
+  for (const FrameReconstruction& fr : r.frames) {
+    ASSERT_TRUE(fr.valid);
+    ASSERT_TRUE(all_finite(fr.pose));
+    // Nothing to vary: the pose is the standing pose (= the mean) up to rounding.
+    for (size_t d = 0; d < fr.pose.size(); ++d) ASSERT_NEAR(fr.pose[d], fr.mean_pose[d], 1e-2);
+    EXPECT_TRUE(std::isfinite(fr.e_prior) && std::isfinite(fr.e_control) && std::isfinite(fr.e_smooth));
+  }
+}
+
+TEST(Reconstruction, WeakPerspectiveScaleIsEstimated) {
+  const MultiViewIndex& mv = small_index();
+  const int trial = 2;
+  Input2D in = input_at(trial, 90, 0);
+  for (float& v : in.points) v *= 0.01f;  // "normalised" units: 100 mm per unit
+  in.units = "normalised";
+  ReconstructionOptions o;
+  const ReconstructionResult r = reconstruct(mv, in, o, own_trial(mv, trial));
+  double scale = 0;
+  for (const FrameReconstruction& f : r.frames) scale += f.scale / static_cast<double>(r.frames.size());
+  EXPECT_NEAR(scale, 100.0, 15.0);  // another horse's size in the index
+  EXPECT_LT(r.errors.at("full").at("head+hooves"), 1.2 * r.errors.at("mean").at("head+hooves"));
+}
+
+TEST(Reconstruction, ResultWritesCsvAndSummary) {
+  const MultiViewIndex& mv = small_index();
+  Input2D in = input_at(1, 90, 0);
+  in.points[5 * 10 + 0] = in.points[5 * 10 + 2] = in.points[5 * 10 + 4] = std::nanf("");  // frame 5: 2 points
+  const ReconstructionResult r = reconstruct(mv, in, {}, own_trial(mv, 1));
+  const auto dir = std::filesystem::temp_directory_path() / "qm_recon_result";
+  std::filesystem::create_directories(dir);
+  r.write(dir / "out.csv");
+  std::ifstream f(dir / "out.csv");
+  std::string header, line;
+  std::getline(f, header);
+  EXPECT_EQ(header.rfind("frame,", 0), 0u);
+  EXPECT_NE(header.find(",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours"),
+            std::string::npos);
+  int lines = 0;
+  bool saw_invalid = false;
+  while (std::getline(f, line)) {
+    ++lines;
+    EXPECT_EQ(line.find("nan"), std::string::npos) << line;
+    if (line.rfind("5,", 0) == 0) saw_invalid = line.find(",,,") != std::string::npos;
+  }
+  EXPECT_EQ(lines, in.frames);
+  EXPECT_TRUE(saw_invalid);
+  EXPECT_FALSE(r.warnings.empty());
+  const std::string js = r.summary_json();
+  EXPECT_NE(js.find("\"mean_view\""), std::string::npos);
+  EXPECT_NE(js.find("\"head+hooves\""), std::string::npos);
+  EXPECT_THROW(r.write(dir / "out.txt"), InvalidArgument);
+  const Motion m = r.to_motion();
+  EXPECT_EQ(m.num_frames, in.frames);
+  EXPECT_FALSE(m.present(5, 0));
+  EXPECT_TRUE(m.present(6, 0));
+}
+
+}  // namespace
+}  // namespace quadmotion::reconstruction
