@@ -2,3 +2,5 @@
 quadmotion_test(test_views ${CMAKE_CURRENT_LIST_DIR}/test_views.cpp)
 quadmotion_test(test_multiview_index ${CMAKE_CURRENT_LIST_DIR}/test_multiview_index.cpp)
 quadmotion_test(test_input2d ${CMAKE_CURRENT_LIST_DIR}/test_input2d.cpp)
+quadmotion_test(test_recognition2d ${CMAKE_CURRENT_LIST_DIR}/test_recognition2d.cpp)
+quadmotion_test(test_reconstruction_cli ${CMAKE_CURRENT_LIST_DIR}/test_reconstruction_cli.cpp)
