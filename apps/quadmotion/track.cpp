@@ -8,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "quadmotion/error.hpp"
@@ -25,7 +26,7 @@ struct TrackArgs {
   video::TrackOptions options;
   // --render
   std::string render, gait = "walk", markerset = "horse-vhdc", size = "640x360";
-  int horse = 0, take = 1;
+  int horse = 0, take = 1, keyframe_every = 0;
   uint64_t seed = 1;
   double seconds = 4.0;
   video::RenderOptions render_options;
@@ -73,8 +74,10 @@ void run_render(TrackArgs& a) {
   };
   io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"));
   io::write_marker_csv(gt.to_motion(), beside(".truth3d.csv"));
-  const int64_t frame0[] = {0};
-  write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.keyframes(frame0)));
+  std::vector<int64_t> key_frames = {0};
+  for (int64_t f = a.keyframe_every; a.keyframe_every > 0 && f < gt.frames; f += a.keyframe_every)
+    key_frames.push_back(f);
+  write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.keyframes(key_frames)));
   write_text(beside(".camera.json"), camera_json(gt.camera));
   if (a.json) {
     nlohmann::json j;
@@ -187,6 +190,10 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "--render: synthetic seed")->capture_default_str()->needs(r);
   cmd->add_option("--seconds", a->seconds, "--render: duration (s)")->capture_default_str()->needs(r);
   cmd->add_option("--size", a->size, "--render: WIDTHxHEIGHT")->capture_default_str()->needs(r);
+  cmd->add_option("--keyframe-every", a->keyframe_every,
+                  "--render: key frames from the truth every this many frames (0 = frame 0 only)")
+      ->capture_default_str()
+      ->needs(r);
   cmd->add_option("--fps", a->render_options.fps, "--render: frame rate")->capture_default_str()->needs(r);
   cmd->add_option("--markerset", a->markerset, "--render: horse-vhdc or horse14")
       ->capture_default_str()

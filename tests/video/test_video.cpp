@@ -417,3 +417,27 @@ TEST(TrackCli, BadInputGivesOneLineAndNonZeroExit) {
 }
 
 }  // namespace
+
+namespace {
+
+// The paper's calibration: intrinsics from a few frames with known 3D marker positions. The
+// renderer's ground truth (2D visible samples, 3D exposure means) goes through the CLI.
+TEST(TrackCli, CalibrateRecoversTheRenderersIntrinsics) {
+  const auto dir = temp_dir("video-calib");
+  const auto v = dir / "walk.mp4";
+  auto r = run_cli("track --render " + v.string() + " --seconds 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_cli("calibrate --points2d " + (dir / "walk.truth2d.csv").string() + " --points3d " +
+              (dir / "walk.truth3d.csv").string() + " --frames 0,10,20 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["correspondences"], 21);
+  EXPECT_NEAR(j["fx"].get<double>(), 640.0, 640.0 * 0.005);
+  EXPECT_NEAR(j["fy"].get<double>(), 640.0, 640.0 * 0.005);
+  EXPECT_NEAR(j["cx"].get<double>(), 319.5, 1.0);
+  EXPECT_NEAR(j["cy"].get<double>(), 179.5, 1.0);
+  std::printf("calibrate: fx %.3f fy %.3f cx %.3f cy %.3f rms %.4f px\n", j["fx"].get<double>(),
+              j["fy"].get<double>(), j["cx"].get<double>(), j["cy"].get<double>(), j.value("rms_px", -1.0));
+}
+
+}  // namespace
