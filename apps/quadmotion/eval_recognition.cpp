@@ -24,7 +24,9 @@ struct EvalRecognitionArgs {
   std::string db, test, split = "trial", method = "knn,lng", out, features = "pos", markerset;
   std::vector<std::string> drop;
   int k = 256, window = 10, s_max = 3, min_votes = 1, figure_frames = 90, threads = 0;
-  double fps = 30.0, margin = 0.0;
+  double fps = 30.0, margin = 0.0, gate_quantile = recognition::RecognizerOptions{}.gate_quantile,
+         radius = 0.0;
+  int gate_stride = recognition::EvalOptions{}.gate_stride;
   bool json = false, no_figures = false;
 };
 
@@ -36,6 +38,9 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
   eo.recognizer.s_max = a.s_max;
   eo.recognizer.min_votes = a.min_votes;
   eo.recognizer.margin = a.margin;
+  eo.recognizer.gate_quantile = a.gate_quantile;
+  eo.recognizer.radius = a.radius;
+  eo.gate_stride = a.gate_stride;
   eo.figure_frames = a.figure_frames;
   eo.drop_classes = a.drop;
   if (a.split == "trial")
@@ -87,6 +92,14 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
     return;
   }
   for (const auto& table : result.tables()) fmt::print("{}\n", table.to_text());
+  if (!result.radius.empty()) {
+    fmt::print("distance gate (quantile {:g} of the database's own nearest-neighbour distances):",
+               result.recognizer.gate_quantile);
+    for (const auto& [group, r] : result.radius) fmt::print(" {} {:.1f};", group, r);
+    fmt::print("\n");
+  } else if (result.recognizer.radius > 0) {
+    fmt::print("distance gate: fixed radius {:g}\n", result.recognizer.radius);
+  }
   fmt::print("{} query trials, {} frames ({} without features) in {:.2f} s", result.query_trials,
              result.query_frames, result.invalid_frames, result.seconds);
   if (!a.out.empty()) fmt::print("; wrote {}/recognition.json and {} figures", a.out, result.figures.size());
@@ -118,6 +131,14 @@ void add_eval_recognition_command(CLI::App& eval) {
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--margin", args->margin,
                   "unknown when the best class leads by less than this fraction of the votes")
+      ->capture_default_str();
+  cmd->add_option("--gate-quantile", args->gate_quantile,
+                  "distance gate: quantile of the database's own leave-one-subject/session/trial-out "
+                  "nearest-neighbour distances beyond which neighbours and LNG paths do not vote (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--radius", args->radius, "fixed gate radius in feature units instead (0 = calibrate)")
+      ->capture_default_str();
+  cmd->add_option("--gate-stride", args->gate_stride, "calibrate the gate on every n-th database frame")
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "feature rate in Hz")->capture_default_str();
   cmd->add_option("--features", args->features, "pos, vel or acc")->capture_default_str();

@@ -12,6 +12,13 @@
 // A frame is `unknown` when it has fewer than `min_votes` votes, or when its best class
 // leads the second by less than `margin` (as a fraction of the frame's votes).
 //
+// Distance gate (open set): with a radius r > 0, a kNN neighbour farther than r from the
+// frame does not vote, and an LNG path votes only when its cost (mean node distance) is at
+// most r. r is calibrated on the database alone (calibrate_radius): a high quantile of the
+// distances from the database's own frames to their nearest frame of another subject
+// (session, trial), i.e. how far a new recording of a known class lies from the database.
+// A motion unlike every class then finds no neighbours within r and comes out unknown.
+//
 // The Recognizer is the online form: it takes one feature frame at a time and keeps only
 // the last w kNN sets (an LngGraph with a window), so a frame costs one kNN search plus
 // O(w k log k). recognize() (offline) runs the same Recognizer over a whole query, and
@@ -70,8 +77,29 @@ struct RecognizerOptions {
   int min_votes = 1;  // fewer votes than this: unknown
   double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
   bool lng = true;    // run the LNG (kNN votes are always counted; they are free)
+  // Distance gate in feature units (mm, mm/s, ...; the index's Euclidean distance): kNN
+  // neighbours farther than `radius` do not vote, LNG paths with cost above it do not vote.
+  // 0 = no gate. Set it from calibrate_radius(); evaluate() and the CLI do that when
+  // gate_quantile > 0.
+  double radius = 0;
+  // Quantile of the database's leave-one-subject-out (session, trial) nearest-neighbour
+  // distances used as the radius by evaluate() and the CLI; 0 = no gate. Default 0.99: the
+  // gate should reject almost no frame of a known class recorded anew (1% of the database's
+  // own frames are beyond it), and it never looks at queries or at unknown classes.
+  double gate_quantile = 0.99;
   bool IsValid(std::string* error) const;
 };
+
+// The distance gate's radius from the database alone: for every `stride`-th database row
+// not in `hidden` (rows the queries will not see either), the distance to its nearest row
+// that is neither hidden nor shares its subject (`by` = kSameSubject), session
+// (kSameSession) or trial (kSameTrial, kNone). Returns the `quantile` of these distances.
+// Returns 0 (no gate) when the rows left visible hold fewer than two subjects (sessions)
+// for kSameSubject (kSameSession): a database of one session cannot tell how far a new
+// session lies. Runs the rows over `threads` (0 = all cores).
+double calibrate_radius(const features::FeatureDatabase& db, const index::KnnIndex& index,
+                        retrieval::Exclude by, double quantile, const index::RowRanges& hidden = {},
+                        int stride = 1, int threads = 1);
 
 // One method's votes at one frame.
 struct Votes {
@@ -208,6 +236,11 @@ struct EvalOptions {
   // `unknown` is their right answer).
   std::vector<std::string> drop_classes;
   int figure_frames = 90;  // frames shown in the per-frame vote figures (0 = whole query)
+  // With recognizer.gate_quantile > 0 (and recognizer.radius 0), the radius is calibrated
+  // per group of queries on the search database without the rows those queries may not
+  // see, leaving out the calibration row's own subject (subject split), session (session
+  // split) or trial, every `gate_stride`-th row.
+  int gate_stride = 2;
   bool IsValid(std::string* error) const;
 };
 
@@ -250,8 +283,9 @@ struct EvalResult {
   double fps = 0;
   int64_t database_rows = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
   std::vector<MethodEval> methods;
-  std::vector<QueryTrace> traces;    // first walk and trot query (or the first two classes)
-  std::vector<std::string> figures;  // files written by write_figures (relative to its dir)
+  std::vector<QueryTrace> traces;        // first walk and trot query (or the first two classes)
+  std::vector<std::string> figures;      // files written by write_figures (relative to its dir)
+  std::map<std::string, double> radius;  // gate radius per query group (empty: no gate)
   double seconds = 0;
 
   const MethodEval* find(Method m) const;

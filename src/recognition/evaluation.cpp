@@ -26,6 +26,10 @@ bool EvalOptions::IsValid(std::string* error) const {
     if (error) *error = "no recognition method given (expected knn, lng or both)";
     return false;
   }
+  if (gate_stride < 1) {
+    if (error) *error = "gate_stride must be >= 1, found " + std::to_string(gate_stride);
+    return false;
+  }
   if (figure_frames < 0) {
     if (error) *error = "figure_frames must be >= 0, found " + std::to_string(figure_frames);
     return false;
@@ -162,6 +166,41 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
   RecognizerOptions ropt = options.recognizer;
   ropt.lng = std::find(options.methods.begin(), options.methods.end(), Method::kLng) != options.methods.end();
 
+  // The distance gate: one radius per set of rows the queries may not see (per held-out
+  // subject or session), calibrated on the search database without those rows.
+  auto query_excluded = [&](int ti) {
+    const auto& t = qdb.trials[static_cast<size_t>(ti)];
+    // Trial ids of `db` survive subset(), so a query from `db` is excluded by id too.
+    retrieval::QueryIdentity who =
+        test ? retrieval::QueryIdentity{-1, t.session, t.subject} : retrieval::identity_of(db, ti);
+    return retrieval::excluded_rows(*sdb, options.exclude, who);
+  };
+  auto group_of = [&](int ti, const index::RowRanges& excluded) -> std::string {
+    const auto& t = qdb.trials[static_cast<size_t>(ti)];
+    switch (test ? retrieval::Exclude::kSameSession : options.exclude) {
+      case retrieval::Exclude::kSameSession:
+        return (t.session.empty() ? "?" : t.session) + " -> " + visible_sessions(*sdb, excluded);
+      case retrieval::Exclude::kSameSubject:
+        return t.subject.empty() ? "?" : t.subject;
+      default:
+        return "all";
+    }
+  };
+  const bool gated = ropt.radius == 0 && ropt.gate_quantile > 0;
+  std::map<std::vector<std::pair<int64_t, int64_t>>, double> radius_of;
+  if (gated) {
+    // Calibration leaves out what the split leaves out: the row's own subject, session or trial.
+    const retrieval::Exclude by = test ? retrieval::Exclude::kSameSession : options.exclude;
+    for (int ti : queries) {
+      const index::RowRanges ex = query_excluded(ti);
+      if (radius_of.count(ex.ranges)) continue;
+      const double r =
+          calibrate_radius(*sdb, *sindex, by, ropt.gate_quantile, ex, options.gate_stride, threads);
+      radius_of[ex.ranges] = r;
+      result.radius[group_of(ti, ex)] = r;
+    }
+  }
+
   std::vector<TrialOutcome> outcomes(queries.size());
   std::atomic<size_t> next{0};
   std::atomic<int64_t> done_frames{0};
@@ -173,24 +212,14 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
       for (size_t q = next++; q < queries.size(); q = next++) {
         const int ti = queries[q];
         const auto& t = qdb.trials[static_cast<size_t>(ti)];
-        // Trial ids of `db` survive subset(), so a query from `db` is excluded by id too.
-        retrieval::QueryIdentity who =
-            test ? retrieval::QueryIdentity{-1, t.session, t.subject} : retrieval::identity_of(db, ti);
-        index::RowRanges excluded = retrieval::excluded_rows(*sdb, options.exclude, who);
+        index::RowRanges excluded = query_excluded(ti);
         TrialOutcome& out = outcomes[q];
         out.truth = query_class(t.label);
-        switch (test ? retrieval::Exclude::kSameSession : options.exclude) {
-          case retrieval::Exclude::kSameSession:
-            out.group = (t.session.empty() ? "?" : t.session) + " -> " + visible_sessions(*sdb, excluded);
-            break;
-          case retrieval::Exclude::kSameSubject:
-            out.group = t.subject.empty() ? "?" : t.subject;
-            break;
-          default:
-            out.group = "all";
-        }
+        out.group = group_of(ti, excluded);
         const bool traced = std::find(trace_trials.begin(), trace_trials.end(), ti) != trace_trials.end();
-        Recognizer rec(*sdb, *sindex, classes, ropt, std::move(excluded));
+        RecognizerOptions qopt = ropt;
+        if (gated) qopt.radius = radius_of.at(excluded.ranges);
+        Recognizer rec(*sdb, *sindex, classes, qopt, std::move(excluded));
         out.labels.assign(nm, std::vector<int8_t>(static_cast<size_t>(t.frames), -1));
         out.voters.assign(nm, 0);
         for (int64_t f = 0; f < t.frames; ++f) {
@@ -291,6 +320,9 @@ std::string EvalResult::to_json() const {
   j["s_max"] = recognizer.s_max;
   j["min_votes"] = recognizer.min_votes;
   j["margin"] = recognizer.margin;
+  j["gate_quantile"] = radius.empty() ? 0.0 : recognizer.gate_quantile;
+  j["radius"] = radius;  // per query group; {} = no gate (or a fixed recognizer.radius)
+  if (recognizer.radius > 0) j["fixed_radius"] = recognizer.radius;
   j["classes"] = classes;
   j["dropped_classes"] = dropped;
   j["query_classes"] = query_classes;

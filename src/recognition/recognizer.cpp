@@ -1,9 +1,13 @@
 // Per-frame kNN voting and LNG-path voting, online (Recognizer) and offline (recognize);
 // see include/quadmotion/recognition.hpp for the methods and the decision rule.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/recognition.hpp"
@@ -69,6 +73,10 @@ bool RecognizerOptions::IsValid(std::string* error) const {
   if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
   if (min_votes < 1) return fail("min_votes must be >= 1, found " + std::to_string(min_votes));
   if (!(margin >= 0 && margin < 1)) return fail("margin must be in [0, 1), found " + std::to_string(margin));
+  if (!(radius >= 0) || !std::isfinite(radius))
+    return fail("radius must be finite and >= 0 (0 = no gate), found " + std::to_string(radius));
+  if (!(gate_quantile >= 0 && gate_quantile <= 1))
+    return fail("gate_quantile must be in [0, 1] (0 = no gate), found " + std::to_string(gate_quantile));
   return true;
 }
 
@@ -149,15 +157,20 @@ const FrameResult& Recognizer::push(const float* feature) {
   }
   index_->knn(feature, options_.k, knn_, excluded_.empty() ? nullptr : &excluded_);
   const int32_t* row_class = classes_->row_class.data();
-  for (const Neighbour& n : knn_) ++r.knn.counts[static_cast<size_t>(row_class[n.row])];
-  r.knn.voters = static_cast<int32_t>(knn_.size());
+  // The gate: neighbours beyond the radius do not vote (they are sorted by distance).
+  const double radius = options_.radius > 0 ? options_.radius : std::numeric_limits<double>::infinity();
+  for (const Neighbour& n : knn_) {
+    if (n.distance > radius) break;
+    ++r.knn.counts[static_cast<size_t>(row_class[n.row])];
+    ++r.knn.voters;
+  }
   r.knn.label = decide(r.knn.counts, r.knn.voters, options_);
   if (options_.lng) {
     graph_.push(knn_);
     // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset.
     const int need = graph_.layers();
     for (const retrieval::LngPath& p : graph_.paths())
-      if (p.length >= need) {
+      if (p.length >= need && p.cost() <= radius) {
         ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
         ++r.lng.voters;
       }
@@ -225,6 +238,67 @@ RecognitionResult recognize(const FeatureDatabase& db, const index::KnnIndex& in
   for (int64_t f = 0; f < query.frames; ++f) out.frames.push_back(rec.push(query.row(f)));
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index, retrieval::Exclude by,
+                        double quantile, const index::RowRanges& hidden, int stride, int threads) {
+  if (!(quantile >= 0 && quantile <= 1))
+    throw InvalidArgument("quadmotion: recognition: gate quantile must be in [0, 1], found " +
+                          std::to_string(quantile));
+  if (stride < 1) throw InvalidArgument("quadmotion: recognition: gate stride must be >= 1");
+  const retrieval::Exclude mode =
+      by == retrieval::Exclude::kSameSubject || by == retrieval::Exclude::kSameSession
+          ? by
+          : retrieval::Exclude::kSameTrial;
+  // Leaving out a subject (session) measures how far a new one lies only when the visible
+  // database has at least two; otherwise the distances between trials of one session
+  // would be taken for the distance of a new session, which they underestimate (VHDC:
+  // session M2 lies beyond every leave-one-trial-out distance of M1). No gate then.
+  if (mode != retrieval::Exclude::kSameTrial) {
+    std::set<std::string> groups;
+    for (const auto& t : db.trials)
+      if (t.num_rows > 0 && !hidden.contains(t.first_row))
+        groups.insert(mode == retrieval::Exclude::kSameSubject ? t.subject : t.session);
+    if (groups.size() < 2) return 0;
+  }
+  // The exclusion of each trial: its subject, session or trial, plus the hidden rows.
+  const size_t nt = db.trials.size();
+  std::vector<index::RowRanges> trial_excluded(nt);
+  for (size_t ti = 0; ti < nt; ++ti) {
+    index::RowRanges ex =
+        retrieval::excluded_rows(db, mode, retrieval::identity_of(db, static_cast<int>(ti)));
+    for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
+    trial_excluded[ti] = std::move(ex);
+  }
+  std::vector<int64_t> rows;
+  for (int64_t r = 0; r < db.rows(); r += stride)
+    if (!hidden.contains(r)) rows.push_back(r);
+  std::vector<float> distance(rows.size(), std::numeric_limits<float>::quiet_NaN());
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    std::vector<Neighbour> nb;
+    for (size_t i = next++; i < rows.size(); i = next++) {
+      const int64_t r = rows[i];
+      const auto& ex = trial_excluded[static_cast<size_t>(db.row_trial[static_cast<size_t>(r)])];
+      index.knn(db.row(r), 1, nb, ex.empty() ? nullptr : &ex);
+      if (!nb.empty()) distance[i] = nb.front().distance;
+    }
+  };
+  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n = std::max(1, std::min<int>(n, static_cast<int>(rows.size() / 256 + 1)));
+  if (n == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 0; i < n; ++i) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
+  distance.erase(std::remove_if(distance.begin(), distance.end(), [](float d) { return std::isnan(d); }),
+                 distance.end());
+  if (distance.empty()) return 0;
+  const size_t at = static_cast<size_t>(std::llround(quantile * static_cast<double>(distance.size() - 1)));
+  std::nth_element(distance.begin(), distance.begin() + static_cast<std::ptrdiff_t>(at), distance.end());
+  return distance[at];
 }
 
 FeatureDatabase subset(const FeatureDatabase& db,

@@ -139,10 +139,35 @@ TEST(Headline, OpenSetWalkLeftOut) {
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.64%
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.73% (93.64% without the gate)
   EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.95%
+  EXPECT_EQ(r.radius.size(), 5u);              // the gate, calibrated per held-out horse
   // kNN voting always has k votes: it calls nearly every walk frame a known gait.
   EXPECT_LT(knn->novel.unknown_rate(), 0.05);  // measured 0.13%
+}
+
+// Open set, gallop left out: without the distance gate LNG called 62.9% of gallop frames
+// unknown (the rest canter); with the gate (radius = 99% quantile of the database's
+// leave-one-horse-out nearest-neighbour distances, calibrated without the query horse and
+// without gallop) 99.8%, while the known gaits stay above 95% (measured 96.82%).
+TEST(Headline, OpenSetGallopLeftOutWithTheGate) {
+  const FeatureDatabase& db = six_gaits();
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  EvalOptions o;
+  o.exclude = retrieval::Exclude::kSameSubject;
+  o.drop_classes = {"gallop"};
+  ASSERT_EQ(o.recognizer.gate_quantile, 0.99);  // the default
+  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  print(r);
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 99.80%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 96.82%
+  EXPECT_GE(knn->novel.unknown_rate(), 0.75);  // measured 80.38%: kNN now abstains too
+  for (const auto& [group, radius] : r.radius) {
+    EXPECT_GT(radius, 300) << group;  // mm, the feature distance of pos features
+    EXPECT_LT(radius, 700) << group;
+  }
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // count, LNG votes against an exhaustive reachability programme over the window.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -231,6 +232,111 @@ TEST(Subset, DropsTrialsAndKeepsRowsConsistent) {
     }
   }
   EXPECT_EQ(walk.rows(), rows);
+}
+
+}  // namespace
+}  // namespace quadmotion::recognition
+
+namespace quadmotion::recognition {
+namespace {
+
+// The gate's radius against the obvious computation: every row's nearest row of another
+// subject (brute force), sorted, the quantile's element.
+TEST(Gate, CalibrateRadiusMatchesBruteForce) {
+  const FeatureDatabase& db = small_db();
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  auto reference = [&](retrieval::Exclude by, const index::RowRanges& hidden, double q) {
+    std::vector<float> d;
+    for (int64_t r = 0; r < db.rows(); ++r) {
+      if (hidden.contains(r)) continue;
+      const int ti = db.row_trial[static_cast<size_t>(r)];
+      index::RowRanges ex = retrieval::excluded_rows(db, by, retrieval::identity_of(db, ti));
+      for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
+      const auto nb = index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), 1, &ex);
+      d.push_back(nb.at(0).distance);
+    }
+    std::sort(d.begin(), d.end());
+    return static_cast<double>(d[static_cast<size_t>(std::llround(q * static_cast<double>(d.size() - 1)))]);
+  };
+  for (double q : {0.0, 0.5, 0.99, 1.0}) {
+    EXPECT_EQ(calibrate_radius(db, index, retrieval::Exclude::kSameSubject, q),
+              reference(retrieval::Exclude::kSameSubject, {}, q))
+        << q;
+    EXPECT_EQ(calibrate_radius(db, index, retrieval::Exclude::kSameTrial, q, {}, 1, 2),
+              reference(retrieval::Exclude::kSameTrial, {}, q))
+        << q;
+  }
+  // With one of the two subjects hidden, leave-one-subject-out is impossible: no gate (0);
+  // leave-one-trial-out over the visible subject still works.
+  const index::RowRanges h1 =
+      retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
+  EXPECT_EQ(calibrate_radius(db, index, retrieval::Exclude::kSameSubject, 0.9, h1), 0.0);
+  EXPECT_EQ(calibrate_radius(db, index, retrieval::Exclude::kSameTrial, 0.9, h1),
+            reference(retrieval::Exclude::kSameTrial, h1, 0.9));
+  // Other subjects are farther than other trials of the same subject.
+  EXPECT_GT(calibrate_radius(db, index, retrieval::Exclude::kSameSubject, 0.5),
+            calibrate_radius(db, index, retrieval::Exclude::kSameTrial, 0.5));
+  EXPECT_THROW(calibrate_radius(db, index, retrieval::Exclude::kSameTrial, 1.5), InvalidArgument);
+  RecognizerOptions o;
+  o.radius = -1;
+  EXPECT_FALSE(o.IsValid(nullptr));
+  o.radius = 0;
+  o.gate_quantile = 2;
+  EXPECT_FALSE(o.IsValid(nullptr));
+}
+
+// With the gate, a known motion of another horse is still recognised (neighbours within the
+// radius vote; the kNN counts are the brute-force neighbours within it), and a motion unlike
+// anything in the database (the same poses shifted by 0.5 m) gets no votes: unknown.
+TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const auto who = retrieval::identity_of(db, 0);
+  const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, who);
+  RecognizerOptions o;
+  o.k = 32;
+  o.window = 6;
+  // Two horses: with H1 hidden only leave-one-trial-out is possible, so the radius is
+  // calibrated on both horses leaving out the other subject (H1 never sees its own rows).
+  o.radius = calibrate_radius(db, index, retrieval::Exclude::kSameSubject, 0.99);
+  ASSERT_GT(o.radius, 0);
+  const auto& t = db.trials[0];
+  const int truth = classes.trial_class[0];
+  Recognizer rec(db, index, classes, o, excluded);
+  int knn_correct = 0, lng_correct = 0;
+  for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+    const FrameResult& fr = rec.push(db.row(r));
+    const auto nb = index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded);
+    std::vector<int32_t> counts(static_cast<size_t>(classes.size()), 0);
+    int32_t within = 0;
+    for (const auto& n : nb)
+      if (n.distance <= o.radius)
+        ++counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])], ++within;
+    ASSERT_EQ(fr.knn.counts, counts);
+    ASSERT_EQ(fr.knn.voters, within);
+    knn_correct += fr.knn.label == truth;
+    lng_correct += fr.lng.label == truth;
+  }
+  EXPECT_GE(lng_correct, 0.9 * static_cast<double>(t.num_rows));
+  EXPECT_GE(knn_correct, 0.9 * static_cast<double>(t.num_rows));
+  rec.reset();
+  int unknown = 0;
+  for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+    std::vector<float> far(db.row(r), db.row(r) + db.dim());
+    for (auto& v : far) v += 500.0f;
+    const FrameResult& fr = rec.push(far.data());
+    EXPECT_EQ(fr.knn.voters, 0);
+    EXPECT_EQ(fr.lng.voters, 0);
+    unknown += fr.knn.label < 0 && fr.lng.label < 0;
+  }
+  EXPECT_EQ(unknown, t.num_rows);
+  // Without the gate the same far motion gets a confident label from every neighbour.
+  o.radius = 0;
+  Recognizer plain(db, index, classes, o, excluded);
+  std::vector<float> far(db.row(t.first_row), db.row(t.first_row) + db.dim());
+  for (auto& v : far) v += 500.0f;
+  EXPECT_EQ(plain.push(far.data()).knn.voters, o.k);
 }
 
 }  // namespace
