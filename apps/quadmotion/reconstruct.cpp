@@ -35,9 +35,24 @@ struct ReconstructArgs {
 };
 
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
-Motion input_motion(const reconstruction::Input2D& in, double scale) {
-  Motion m(in.frames, {"Head", "HFL", "HFR", "HHL", "HHR"}, in.fps);
-  for (int64_t f = 0; f < in.frames; ++f)
+// A sixth marker named `root` sits at the points' centroid (the figure centres each frame on it).
+Motion input_motion(const reconstruction::Input2D& in, double scale, const std::string& root) {
+  Motion m(in.frames, {"Head", "HFL", "HFR", "HHL", "HHR", root}, in.fps);
+  for (int64_t f = 0; f < in.frames; ++f) {
+    double cx = 0, cz = 0;
+    int n = 0;
+    for (int p = 0; p < 5; ++p)
+      if (!std::isnan(in.frame(f)[p * 2]) && !std::isnan(in.frame(f)[p * 2 + 1])) {
+        cx += in.frame(f)[p * 2] * scale;
+        cz += in.frame(f)[p * 2 + 1] * scale;
+        ++n;
+      }
+    if (n > 0) {
+      float* c = m.at(f, 5);
+      c[0] = static_cast<float>(cx / n);
+      c[1] = 0;
+      c[2] = static_cast<float>(cz / n);
+    }
     for (int p = 0; p < 5; ++p) {
       float* x = m.at(f, p);
       x[0] = static_cast<float>(in.frame(f)[p * 2] * scale);
@@ -45,6 +60,7 @@ Motion input_motion(const reconstruction::Input2D& in, double scale) {
       x[2] = static_cast<float>(in.frame(f)[p * 2 + 1] * scale);
       if (std::isnan(x[0]) || std::isnan(x[2])) x[0] = x[1] = x[2] = kMissing;
     }
+  }
   return m;
 }
 
@@ -59,7 +75,10 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
     frames.push_back(valid[static_cast<size_t>(i) * valid.size() / std::min<size_t>(5, valid.size())]);
   const Motion rec = r.to_motion();
   const double scale = r.frames[static_cast<size_t>(frames[0])].scale;
-  const Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0);
+  std::string root = "Withers";
+  for (const auto& [name, role] : mv.poses().markerset.markers)
+    if (role == Role::kRoot) root = name;
+  const Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0, root);
   std::vector<report::StickPanel> panels;
   panels.push_back({"2D input (image x right, y up)", &flat, frames, 0});
   panels.push_back({"reconstruction, side view (X right, Z up)", &rec, frames, 0});
@@ -72,12 +91,21 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   // union of the edges (names that a motion lacks are skipped by the script).
   auto all = edges;
   all.insert(all.end(), flat_edges.begin(), flat_edges.end());
-  std::string root;
-  for (const auto& [name, role] : mv.poses().markerset.markers)
-    if (role == Role::kRoot) root = name;
   std::filesystem::path stem(a.figure);
   stem.replace_extension();
   report::gnuplot(report::stick_figure_script(panels, all, root), stem, 1200, 700);
+}
+
+// Mean scale (mm per input unit) over the reconstructed frames.
+double mean_scale(const reconstruction::ReconstructionResult& r) {
+  double sum = 0;
+  int n = 0;
+  for (const auto& f : r.frames)
+    if (f.valid) {
+      sum += f.scale;
+      ++n;
+    }
+  return n ? sum / n : 0.0;
 }
 
 void run_reconstruct(const ReconstructArgs& a) {
@@ -100,10 +128,11 @@ void run_reconstruct(const ReconstructArgs& a) {
   const reconstruction::MultiViewIndex mv = reconstruction::MultiViewIndex::build(db, mo, &build_progress);
   const Input2DQuery q = load_input2d(a.in, db, mv, "reconstruct");
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
+  // A known scale is fixed; an unknown one (pixels, pinhole) is estimated and refined per
+  // frame by the reconstructor (docs/reconstruction.md, step 7).
   ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
-  if (ro.scale == 0) ro.scale = reconstruction::estimate_scale(mv, q.input, 3, &excluded);
   reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
-  r.warnings.insert(r.warnings.begin(), q.input.warnings.begin(), q.input.warnings.end());
+  // reconstruct() carries the input's warnings into r.warnings.
   std::filesystem::create_directories(std::filesystem::absolute(a.out).parent_path());
   r.write(a.out);
   if (!a.figure.empty()) write_figure(a, mv, q, r);
@@ -114,7 +143,7 @@ void run_reconstruct(const ReconstructArgs& a) {
     j["input"] = {{"source", q.input.source},
                   {"frames", q.input.frames},
                   {"units", q.input.units},
-                  {"scale_mm_per_unit", ro.scale},
+                  {"scale_mm_per_unit", mean_scale(r)},
                   {"exclude", retrieval::exclude_name(q.exclude)}};
     j["index"] = {{"entries", mv.size()}, {"views", mv.grid().size()}, {"build_seconds", mv.build_seconds()}};
     fmt::print("{}\n", j.dump(2));
@@ -137,7 +166,9 @@ void run_reconstruct(const ReconstructArgs& a) {
   if (valid > 0) {
     double az = std::atan2(sy, sx) * 180 / M_PI;
     if (az < 0) az += 360;
-    fmt::print("estimated view: azimuth {:.1f}, elevation {:.1f} (mean over frames)", az, el / valid);
+    fmt::print(
+        "estimated view: azimuth {:.1f}, elevation {:.1f} (mean over frames); scale {:.4g} mm per input unit",
+        az, el / valid, mean_scale(r));
     if (q.input.true_view)
       fmt::print("; true {:g}, {:g}", q.input.true_view->azimuth, q.input.true_view->elevation);
     fmt::print("\n");
