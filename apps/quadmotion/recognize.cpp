@@ -32,6 +32,7 @@ struct RecognizeArgs {
   bool stream = false, json = false;
   int k = 256, window = 10, s_max = 3, min_votes = 1;
   double fps = 30.0, stream_fps = 120.0, margin = 0.0;
+  double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0;
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
 };
 
@@ -42,9 +43,28 @@ recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
   o.s_max = a.s_max;
   o.min_votes = a.min_votes;
   o.margin = a.margin;
+  o.gate_quantile = a.gate_quantile;
+  o.radius = a.radius;
   std::string error;
   if (!o.IsValid(&error)) throw InvalidArgument("recognize: " + error);
   return o;
+}
+
+// The distance gate's radius (docs/recognition.md): a fixed --radius, else calibrated on the
+// database without the rows the query may not see, leaving out each row's subject (a new
+// recording is a new animal), or its session when the database has one subject; 0 (no
+// gate) when neither has two.
+double gate_radius(const recognition::RecognizerOptions& o, const features::FeatureDatabase& fdb,
+                   const index::KnnIndex& index, retrieval::Exclude exclude,
+                   const index::RowRanges& excluded) {
+  if (o.radius > 0 || o.gate_quantile == 0) return o.radius;
+  const retrieval::Exclude by =
+      exclude == retrieval::Exclude::kSameSession ? exclude : retrieval::Exclude::kSameSubject;
+  double r = recognition::calibrate_radius(fdb, index, by, o.gate_quantile, excluded, 2, 0);
+  if (r == 0 && by == retrieval::Exclude::kSameSubject)
+    r = recognition::calibrate_radius(fdb, index, retrieval::Exclude::kSameSession, o.gate_quantile, excluded,
+                                      2, 0);
+  return r;
 }
 
 // Consecutive frames with the same decision, for people.
@@ -170,7 +190,7 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
 
 void run_recognize(const RecognizeArgs& a) {
   const recognition::Method method = recognition::parse_method(a.method);
-  const recognition::RecognizerOptions ro = recognizer_options(a);
+  recognition::RecognizerOptions ro = recognizer_options(a);
   if (!a.in2d.input2d.empty() || !a.in2d.from_trial.empty()) {
     if (!(a.fps > 0))
       throw InvalidArgument("recognize: --fps must be > 0, found " + fmt::format("{:g}", a.fps));
@@ -191,6 +211,7 @@ void run_recognize(const RecognizeArgs& a) {
   const recognition::ClassMap classes = recognition::class_map(fdb);
   const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
   if (a.stream) {
+    ro.radius = gate_radius(ro, fdb, index, retrieval::Exclude::kNone, {});
     run_stream(a, db, fdb, index, classes, ro, method);
     return;
   }
@@ -223,6 +244,7 @@ void run_recognize(const RecognizeArgs& a) {
   }
   if (!a.exclude.empty()) exclude = retrieval::parse_exclude(a.exclude);
   const index::RowRanges excluded = retrieval::excluded_rows(fdb, exclude, who);
+  ro.radius = gate_radius(ro, fdb, index, exclude, excluded);
   const recognition::RecognitionResult result =
       recognition::recognize(fdb, index, classes, query, ro, excluded);
   if (a.json) {
@@ -260,6 +282,12 @@ void add_recognize_command(CLI::App& app) {
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--margin", args->margin,
                   "unknown when the best class leads by less than this fraction of the votes")
+      ->capture_default_str();
+  cmd->add_option("--gate-quantile", args->gate_quantile,
+                  "distance gate: quantile of the database's own leave-one-subject-out nearest-neighbour "
+                  "distances beyond which neighbours and LNG paths do not vote (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--radius", args->radius, "fixed gate radius in feature units instead (0 = calibrate)")
       ->capture_default_str();
   cmd->add_option(
       "--exclude", args->exclude,

@@ -83,10 +83,13 @@ struct RecognizerOptions {
   // gate_quantile > 0.
   double radius = 0;
   // Quantile of the database's leave-one-subject-out (session, trial) nearest-neighbour
-  // distances used as the radius by evaluate() and the CLI; 0 = no gate. Default 0.99: the
-  // gate should reject almost no frame of a known class recorded anew (1% of the database's
-  // own frames are beyond it), and it never looks at queries or at unknown classes.
-  double gate_quantile = 0.99;
+  // distances used as the radius by evaluate() and the CLI; 0 = no gate (the default).
+  // 0.99 is the value for open-set use: the gate then rejects about 1% of the database's
+  // own frames. It is off by default because a new horse can lie farther from the database
+  // than the other horses lie from each other: on the synthetic default (walk and trot,
+  // leave-one-horse-out) the gate at 0.99 leaves 20% of the known frames unknown
+  // (docs/recognition.md).
+  double gate_quantile = 0;
   bool IsValid(std::string* error) const;
 };
 

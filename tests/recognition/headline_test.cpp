@@ -139,9 +139,9 @@ TEST(Headline, OpenSetWalkLeftOut) {
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.73% (93.64% without the gate)
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.64% (93.73% with the gate)
   EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.95%
-  EXPECT_EQ(r.radius.size(), 5u);              // the gate, calibrated per held-out horse
+  EXPECT_TRUE(r.radius.empty());               // no gate by default
   // kNN voting always has k votes: it calls nearly every walk frame a known gait.
   EXPECT_LT(knn->novel.unknown_rate(), 0.05);  // measured 0.13%
 }
@@ -156,7 +156,7 @@ TEST(Headline, OpenSetGallopLeftOutWithTheGate) {
   EvalOptions o;
   o.exclude = retrieval::Exclude::kSameSubject;
   o.drop_classes = {"gallop"};
-  ASSERT_EQ(o.recognizer.gate_quantile, 0.99);  // the default
+  o.recognizer.gate_quantile = 0.99;
   const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
   print(r);
   const MethodEval* lng = r.find(Method::kLng);
@@ -164,6 +164,7 @@ TEST(Headline, OpenSetGallopLeftOutWithTheGate) {
   EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 99.80%
   EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 96.82%
   EXPECT_GE(knn->novel.unknown_rate(), 0.75);  // measured 80.38%: kNN now abstains too
+  EXPECT_EQ(r.radius.size(), 5u);              // calibrated per held-out horse
   for (const auto& [group, radius] : r.radius) {
     EXPECT_GT(radius, 300) << group;  // mm, the feature distance of pos features
     EXPECT_LT(radius, 700) << group;
