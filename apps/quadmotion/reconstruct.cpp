@@ -7,8 +7,10 @@
 // --json prints ReconstructionResult::summary_json() (plus "input" and "index" objects).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -37,7 +39,9 @@ struct ReconstructArgs {
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
 // A sixth marker named `root` sits at the points' centroid (the figure centres each frame on it).
 Motion input_motion(const reconstruction::Input2D& in, double scale, const std::string& root) {
-  Motion m(in.frames, {"Head", "HFL", "HFR", "HHL", "HHR", root}, in.fps);
+  // Own names ("2D ..."), so the marker set's edges (Head, HFL, ...) do not draw into this
+  // panel and the input's edges do not draw into the reconstruction.
+  Motion m(in.frames, {"2D Head", "2D HFL", "2D HFR", "2D HHL", "2D HHR", root}, in.fps);
   for (int64_t f = 0; f < in.frames; ++f) {
     double cx = 0, cz = 0;
     int n = 0;
@@ -64,6 +68,19 @@ Motion input_motion(const reconstruction::Input2D& in, double scale, const std::
   return m;
 }
 
+// The stick figure draws the ground at Z = 0 and clips below it, while reconstructed poses
+// are normalised (root at the origin, hooves about a withers height below it) and the 2D
+// input is centred: lift every frame so that its lowest marker touches the ground.
+void lift_to_ground(Motion& m) {
+  for (int64_t f = 0; f < m.num_frames; ++f) {
+    float low = std::numeric_limits<float>::infinity();
+    for (int p = 0; p < m.num_markers(); ++p)
+      if (!std::isnan(m.at(f, p)[2])) low = std::min(low, m.at(f, p)[2]);
+    if (!std::isfinite(low)) continue;
+    for (int p = 0; p < m.num_markers(); ++p) m.at(f, p)[2] -= low;
+  }
+}
+
 void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex& mv, const Input2DQuery& q,
                   const reconstruction::ReconstructionResult& r) {
   std::vector<int64_t> valid;
@@ -73,12 +90,14 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   std::vector<int64_t> frames;
   for (int i = 0; i < 5 && i < static_cast<int>(valid.size()); ++i)
     frames.push_back(valid[static_cast<size_t>(i) * valid.size() / std::min<size_t>(5, valid.size())]);
-  const Motion rec = r.to_motion();
+  Motion rec = r.to_motion();
+  lift_to_ground(rec);
   const double scale = r.frames[static_cast<size_t>(frames[0])].scale;
   std::string root = "Withers";
   for (const auto& [name, role] : mv.poses().markerset.markers)
     if (role == Role::kRoot) root = name;
-  const Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0, root);
+  Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0, root);
+  lift_to_ground(flat);
   std::vector<report::StickPanel> panels;
   panels.push_back({"2D input (image x right, y up)", &flat, frames, 0});
   panels.push_back({"reconstruction, side view (X right, Z up)", &rec, frames, 0});
@@ -86,7 +105,7 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   if (edges.empty()) edges = synth::stick_edges(mv.poses().markerset.name);
   // The 2D input's edges: head to each fore hoof, fore to hind hoof per side.
   const std::vector<std::pair<std::string, std::string>> flat_edges = {
-      {"Head", "HFL"}, {"Head", "HFR"}, {"HFL", "HHL"}, {"HFR", "HHR"}};
+      {"2D Head", "2D HFL"}, {"2D Head", "2D HFR"}, {"2D HFL", "2D HHL"}, {"2D HFR", "2D HHR"}};
   // Two scripts drawn one under the other would need two files; draw both panels with the
   // union of the edges (names that a motion lacks are skipped by the script).
   auto all = edges;
