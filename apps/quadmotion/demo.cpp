@@ -26,8 +26,10 @@ struct DemoStep {
 
 // The experiments, in order. Add a line here for a new step (see demo.hpp).
 const DemoStep kDemoSteps[] = {
-    {"synthetic database", demo_step_database}, {"gaits", demo_step_gaits},
-    {"synthetic versus VHDC", demo_step_vhdc},  {"retrieval", demo_step_retrieval},
+    {"synthetic database", demo_step_database},
+    {"gaits", demo_step_gaits},
+    {"synthetic versus VHDC", demo_step_vhdc},
+    {"retrieval", demo_step_retrieval},
     {"recognition", demo_step_recognition},
     {"reconstruction", demo_step_reconstruction},
     {"video", demo_step_video},

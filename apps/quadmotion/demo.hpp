@@ -32,11 +32,11 @@ struct DemoContext {
 };
 
 // Steps of the demo, in order (demo.cpp).
-void demo_step_database(DemoContext& ctx);     // creates DB_quad
-void demo_step_gaits(DemoContext& ctx);        // six gaits: stick figures, footfalls, patterns
-void demo_step_vhdc(DemoContext& ctx);         // synthetic versus the real VHDC trials
-void demo_step_recognition(DemoContext& ctx);  // kNN and LNG voting (demo_recognition.cpp)
-void demo_step_retrieval(DemoContext& ctx);    // precision-recall and logical search (demo_retrieval.cpp)
+void demo_step_database(DemoContext& ctx);        // creates DB_quad
+void demo_step_gaits(DemoContext& ctx);           // six gaits: stick figures, footfalls, patterns
+void demo_step_vhdc(DemoContext& ctx);            // synthetic versus the real VHDC trials
+void demo_step_recognition(DemoContext& ctx);     // kNN and LNG voting (demo_recognition.cpp)
+void demo_step_retrieval(DemoContext& ctx);       // precision-recall and logical search (demo_retrieval.cpp)
 void demo_step_reconstruction(DemoContext& ctx);  // reconstruction from 2D, Fig. 6 (demo_reconstruction.cpp)
 void demo_step_video(DemoContext& ctx);           // a tracked synthetic video (demo_video.cpp)
 

@@ -249,11 +249,11 @@ struct ReconstructionOptions {
   // Defaults chosen by cross-validation between the VHDC sessions (tuned on M1 -> M2,
   // checked on M2 -> M1; docs/reconstruction.md). E_p is unitless, E_c and E_s are mm^2, so
   // beta = 0.01 weighs a 10 mm 2D residual like one standard deviation of the prior.
-  int k = 64;           // neighbours from the multi-view index
-  double alpha = 1.0;   // prior weight
-  double beta = 0.01;   // 2D control weight (per mm^2)
-  double gamma = 0.0;   // smoothness weight (per mm^2); > 0.003 made trot and front views run away
-  int components = 0;   // PCA components; 0 = explain `variance` of the neighbours
+  int k = 64;          // neighbours from the multi-view index
+  double alpha = 1.0;  // prior weight
+  double beta = 0.01;  // 2D control weight (per mm^2)
+  double gamma = 0.0;  // smoothness weight (per mm^2); > 0.003 made trot and front views run away
+  int components = 0;  // PCA components; 0 = explain `variance` of the neighbours
   double variance = 0.99;
   double regularisation = 1e-6;  // added to the PCA variances (relative), so none is singular
   bool refine_view = true;       // Ceres refinement of the view (and the weak-perspective scale)
