@@ -59,6 +59,11 @@ MarkerSet resolve_markerset(const std::string& name_or_path);
 // may be absent), preferring the one that covers most of `markers`; nullopt if none fits.
 // A Vicon "Subject:" prefix on the names is ignored.
 std::optional<MarkerSet> detect_markerset(const std::vector<std::string>& markers);
+// The marker set of a stored trial: `stored` (its marker-set column) when it names a built-in
+// or a JSON file, else the built-in that detect_markerset() finds for `markers`. Throws
+// InvalidArgument naming `trial` when neither works.
+MarkerSet trial_markerset(const std::string& trial, const std::string& stored,
+                          const std::vector<std::string>& markers);
 // Role indices of `set` in `motion` (the motion's own marker order; names match exactly or
 // after a "Subject:" prefix). Every marker of every role must be present; otherwise throws
 // InvalidArgument naming every missing role and its markers.

@@ -293,6 +293,20 @@ MarkerSet resolve_markerset(const std::string& name_or_path) {
                         join(builtin_markerset_names(), ", ") + ") nor a JSON file");
 }
 
+MarkerSet trial_markerset(const std::string& trial, const std::string& stored,
+                          const std::vector<std::string>& markers) {
+  std::optional<MarkerSet> found;
+  try {
+    found = resolve_markerset(stored);
+  } catch (const Error&) {
+    found = detect_markerset(markers);
+  }
+  if (!found)
+    throw InvalidArgument("quadmotion: trial '" + trial + "': marker set '" + stored +
+                          "' is unknown and no built-in marker set fits its markers");
+  return *found;
+}
+
 std::optional<MarkerSet> detect_markerset(const std::vector<std::string>& markers) {
   std::set<std::string> names(markers.begin(), markers.end()), suffixes;
   for (const auto& m : markers) {

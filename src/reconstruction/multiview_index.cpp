@@ -193,20 +193,10 @@ MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions&
   for (const TrialInfo& info : trials) {
     const Motion motion = db.load(info.id);
     MarkerSet set;
-    if (fixed) {
+    if (fixed)
       set = *fixed;
-    } else {
-      std::optional<MarkerSet> found;
-      try {
-        found = resolve_markerset(info.markerset);
-      } catch (const Error&) {
-        found = detect_markerset(motion.markers);
-      }
-      if (!found)
-        throw InvalidArgument("quadmotion: multi-view index: trial '" + info.name + "': marker set '" +
-                              info.markerset + "' is unknown and no built-in marker set fits its markers");
-      set = *found;
-    }
+    else
+      set = trial_markerset(info.name, info.markerset, motion.markers);
     features::FeatureTrial ft;
     ft.id = info.id;
     ft.name = info.name;
