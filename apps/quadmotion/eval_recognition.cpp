@@ -21,11 +21,11 @@ namespace quadmotion::cli {
 namespace {
 
 struct EvalRecognitionArgs {
-  std::string db, test, split = "trial", method = "knn,lng", out, features = "pos", markerset;
+  std::string db, test, split = "trial", method = "knn,lng", out, features = "vel", markerset;
   std::vector<std::string> drop;
   int k = 256, window = 10, s_max = 3, min_votes = 1, figure_frames = 90, threads = 0;
   double fps = 30.0, margin = 0.0, gate_quantile = recognition::RecognizerOptions{}.gate_quantile,
-         radius = 0.0;
+         radius = 0.0, path_radius = 0.0;
   int gate_stride = recognition::EvalOptions{}.gate_stride;
   bool json = false, no_figures = false;
 };
@@ -40,6 +40,7 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
   eo.recognizer.margin = a.margin;
   eo.recognizer.gate_quantile = a.gate_quantile;
   eo.recognizer.radius = a.radius;
+  eo.recognizer.path_radius = a.path_radius;
   eo.gate_stride = a.gate_stride;
   eo.figure_frames = a.figure_frames;
   eo.drop_classes = a.drop;
@@ -93,12 +94,20 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
   }
   for (const auto& table : result.tables()) fmt::print("{}\n", table.to_text());
   if (!result.radius.empty()) {
-    fmt::print("distance gate (quantile {:g} of the database's own nearest-neighbour distances):",
-               result.recognizer.gate_quantile);
-    for (const auto& [group, r] : result.radius) fmt::print(" {} {:.1f};", group, r);
+    fmt::print(
+        "distance gate (quantile {:g} of the database's own nearest-neighbour distances / cheapest path "
+        "costs), radius / path radius per group:",
+        result.recognizer.gate_quantile);
+    for (const auto& [group, r] : result.radius)
+      fmt::print(" {} {:.1f} / {:.1f};", group, result.knn_radius.at(group), r);
     fmt::print("\n");
-  } else if (result.recognizer.radius > 0) {
-    fmt::print("distance gate: fixed radius {:g}\n", result.recognizer.radius);
+  } else if (result.recognizer.radius > 0 || result.recognizer.path_radius > 0) {
+    fmt::print("distance gate: fixed radius {:g}, path radius {:g}\n", result.recognizer.radius,
+               result.recognizer.path_radius > 0 ? result.recognizer.path_radius : result.recognizer.radius);
+  } else {
+    fmt::print("no distance gate{}\n", result.recognizer.gate_quantile > 0
+                                           ? " (the visible database has one subject and one session)"
+                                           : "");
   }
   fmt::print("{} query trials, {} frames ({} without features) in {:.2f} s", result.query_trials,
              result.query_frames, result.invalid_frames, result.seconds);
@@ -134,11 +143,17 @@ void add_eval_recognition_command(CLI::App& eval) {
       ->capture_default_str();
   cmd->add_option("--gate-quantile", args->gate_quantile,
                   "distance gate: quantile of the database's own leave-one-subject/session/trial-out "
-                  "nearest-neighbour distances beyond which neighbours and LNG paths do not vote (0 = off)")
+                  "nearest-neighbour distances and cheapest LNG path costs beyond which neighbours and paths "
+                  "do not vote (0 = off)")
       ->capture_default_str();
-  cmd->add_option("--radius", args->radius, "fixed gate radius in feature units instead (0 = calibrate)")
+  cmd->add_option("--radius", args->radius,
+                  "fixed gate radius for kNN neighbours (and LNG paths unless --path-radius) in feature "
+                  "units instead (0 = calibrate)")
       ->capture_default_str();
-  cmd->add_option("--gate-stride", args->gate_stride, "calibrate the gate on every n-th database frame")
+  cmd->add_option("--path-radius", args->path_radius, "fixed gate radius for LNG path costs (0 = --radius)")
+      ->capture_default_str();
+  cmd->add_option("--gate-stride", args->gate_stride,
+                  "calibrate the gate on every n-th trial of each subject, session and class")
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "feature rate in Hz")->capture_default_str();
   cmd->add_option("--features", args->features, "pos, vel or acc")->capture_default_str();

@@ -28,11 +28,11 @@ namespace quadmotion::cli {
 namespace {
 
 struct RecognizeArgs {
-  std::string db, input, markerset, method = "lng", features = "pos", exclude;
+  std::string db, input, markerset, method = "lng", features = "vel", exclude;
   bool stream = false, json = false;
   int k = 256, window = 10, s_max = 3, min_votes = 1;
   double fps = 30.0, stream_fps = 120.0, margin = 0.0;
-  double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0;
+  double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0, path_radius = 0.0;
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
 };
 
@@ -45,26 +45,29 @@ recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
   o.margin = a.margin;
   o.gate_quantile = a.gate_quantile;
   o.radius = a.radius;
+  o.path_radius = a.path_radius;
   std::string error;
   if (!o.IsValid(&error)) throw InvalidArgument("recognize: " + error);
   return o;
 }
 
-// The distance gate's radius (docs/recognition.md): a fixed --radius, else calibrated on the
-// database without the rows the query may not see, leaving out each row's subject (a new
-// recording is a new animal), or its session when the database has one subject; 0 (no
-// gate) when neither has two.
-double gate_radius(const recognition::RecognizerOptions& o, const features::FeatureDatabase& fdb,
-                   const index::KnnIndex& index, retrieval::Exclude exclude,
-                   const index::RowRanges& excluded) {
-  if (o.radius > 0 || o.gate_quantile == 0) return o.radius;
+// The distance gate (docs/recognition.md): a fixed --radius / --path-radius, else both radii
+// calibrated on the database without the rows the query may not see, leaving out each
+// calibration trial's subject (a new recording is a new animal), or its session when the
+// database has one subject; no gate when neither has two.
+void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase& fdb,
+              const index::KnnIndex& index, const recognition::ClassMap& classes, retrieval::Exclude exclude,
+              const index::RowRanges& excluded) {
+  if (o.radius > 0 || o.path_radius > 0 || o.gate_quantile == 0) return;
   const retrieval::Exclude by =
       exclude == retrieval::Exclude::kSameSession ? exclude : retrieval::Exclude::kSameSubject;
-  double r = recognition::calibrate_radius(fdb, index, by, o.gate_quantile, excluded, 2, 0);
-  if (r == 0 && by == retrieval::Exclude::kSameSubject)
-    r = recognition::calibrate_radius(fdb, index, retrieval::Exclude::kSameSession, o.gate_quantile, excluded,
-                                      2, 0);
-  return r;
+  recognition::GateRadii g =
+      recognition::calibrate_gate(fdb, index, classes, o, by, o.gate_quantile, excluded, 2, 0);
+  if (g.empty() && by == retrieval::Exclude::kSameSubject)
+    g = recognition::calibrate_gate(fdb, index, classes, o, retrieval::Exclude::kSameSession, o.gate_quantile,
+                                    excluded, 2, 0);
+  o.radius = g.radius;
+  o.path_radius = g.path_radius;
 }
 
 // Consecutive frames with the same decision, for people.
@@ -211,7 +214,7 @@ void run_recognize(const RecognizeArgs& a) {
   const recognition::ClassMap classes = recognition::class_map(fdb);
   const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
   if (a.stream) {
-    ro.radius = gate_radius(ro, fdb, index, retrieval::Exclude::kNone, {});
+    set_gate(ro, fdb, index, classes, retrieval::Exclude::kNone, {});
     run_stream(a, db, fdb, index, classes, ro, method);
     return;
   }
@@ -244,15 +247,19 @@ void run_recognize(const RecognizeArgs& a) {
   }
   if (!a.exclude.empty()) exclude = retrieval::parse_exclude(a.exclude);
   const index::RowRanges excluded = retrieval::excluded_rows(fdb, exclude, who);
-  ro.radius = gate_radius(ro, fdb, index, exclude, excluded);
+  set_gate(ro, fdb, index, classes, exclude, excluded);
   const recognition::RecognitionResult result =
       recognition::recognize(fdb, index, classes, query, ro, excluded);
   if (a.json) {
     fmt::print("{}\n", result.to_json(method));
     return;
   }
-  fmt::print("{} voting (k = {}, w = {}, {} features at {:g} Hz): {} frames of {}\n",
+  fmt::print("{} voting (k = {}, w = {}, {} features at {:g} Hz, {}): {} frames of {}\n",
              method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, a.features, a.fps,
+             ro.radius > 0 || ro.path_radius > 0
+                 ? fmt::format("gate radius {:.4g}, path radius {:.4g}", ro.radius,
+                               ro.path_radius > 0 ? ro.path_radius : ro.radius)
+                 : std::string("no distance gate"),
              result.frames.size(), a.input);
   print_segments(result, method);
 }
@@ -278,16 +285,22 @@ void add_recognize_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stream-fps", args->stream_fps, "rate of the lines on stdin with --stream, Hz")
       ->capture_default_str();
-  cmd->add_option("--features", args->features, "pos, vel or acc")->capture_default_str();
+  cmd->add_option("--features", args->features, "pos, vel or acc (vel: see docs/recognition.md)")
+      ->capture_default_str();
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--margin", args->margin,
                   "unknown when the best class leads by less than this fraction of the votes")
       ->capture_default_str();
   cmd->add_option("--gate-quantile", args->gate_quantile,
                   "distance gate: quantile of the database's own leave-one-subject-out nearest-neighbour "
-                  "distances beyond which neighbours and LNG paths do not vote (0 = off)")
+                  "distances and cheapest LNG path costs beyond which neighbours and paths do not vote (0 = "
+                  "off; no gate either when the database has one subject and one session)")
       ->capture_default_str();
-  cmd->add_option("--radius", args->radius, "fixed gate radius in feature units instead (0 = calibrate)")
+  cmd->add_option("--radius", args->radius,
+                  "fixed gate radius for kNN neighbours (and LNG paths unless --path-radius) in feature "
+                  "units instead (0 = calibrate)")
+      ->capture_default_str();
+  cmd->add_option("--path-radius", args->path_radius, "fixed gate radius for LNG path costs (0 = --radius)")
       ->capture_default_str();
   cmd->add_option(
       "--exclude", args->exclude,

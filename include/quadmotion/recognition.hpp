@@ -12,12 +12,16 @@
 // A frame is `unknown` when it has fewer than `min_votes` votes, or when its best class
 // leads the second by less than `margin` (as a fraction of the frame's votes).
 //
-// Distance gate (open set): with a radius r > 0, a kNN neighbour farther than r from the
-// frame does not vote, and an LNG path votes only when its cost (mean node distance) is at
-// most r. r is calibrated on the database alone (calibrate_radius): a high quantile of the
-// distances from the database's own frames to their nearest frame of another subject
-// (session, trial), i.e. how far a new recording of a known class lies from the database.
-// A motion unlike every class then finds no neighbours within r and comes out unknown.
+// Distance gate (open set): a kNN neighbour farther than `radius` from the frame does not
+// vote, and an LNG path votes only when its cost (mean node distance) is at most
+// `path_radius`. Both are calibrated on the database alone (calibrate_gate): the recogniser
+// runs over the database's own trials with each trial's subject (session, trial) left out,
+// and the radii are a high quantile (0.99) of the same two numbers a query is judged by:
+// each frame's nearest-neighbour distance and its cheapest voting path's cost, i.e. how far
+// a new recording of a known class lies from the database. A motion unlike every class then
+// finds no neighbours and no paths within the radii and comes out unknown. The gate is on by
+// default in evaluate() and the CLI (gate_quantile 0.99); it needs two subjects (sessions)
+// in the visible database, else there is none.
 //
 // The Recognizer is the online form: it takes one feature frame at a time and keeps only
 // the last w kNN sets (an LngGraph with a window), so a frame costs one kNN search plus
@@ -78,22 +82,23 @@ struct RecognizerOptions {
   double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
   bool lng = true;    // run the LNG (kNN votes are always counted; they are free)
   // Distance gate in feature units (mm, mm/s, ...; the index's Euclidean distance): kNN
-  // neighbours farther than `radius` do not vote, LNG paths with cost above it do not vote.
-  // 0 = no gate. Set it from calibrate_radius(); evaluate() and the CLI do that when
-  // gate_quantile > 0.
+  // neighbours farther than `radius` do not vote; LNG paths whose cost exceeds
+  // `path_radius` do not vote (path_radius 0 = use `radius` for the paths too). 0 and 0 = no
+  // gate. Set them from calibrate_gate(); evaluate() and the CLI do that when
+  // gate_quantile > 0 and radius == 0.
   double radius = 0;
-  // Quantile of the database's leave-one-subject-out (session, trial) nearest-neighbour
-  // distances used as the radius by evaluate() and the CLI; 0 = no gate (the default).
-  // 0.99 is the value for open-set use: the gate then rejects about 1% of the database's
-  // own frames. It is off by default because a new horse can lie farther from the database
-  // than the other horses lie from each other: on the synthetic default (walk and trot,
-  // leave-one-horse-out) the gate at 0.99 leaves 20% of the known frames unknown
-  // (docs/recognition.md).
-  double gate_quantile = 0;
+  double path_radius = 0;
+  // Quantile of the calibration frames' nearest-neighbour distances (-> radius) and cheapest
+  // voting-path costs (-> path_radius) used by evaluate() and the CLI; 0 = no gate. The
+  // default 0.99 was fixed before any open-set run (the gate then turns away about 1% of
+  // the database's own frames of a left-out horse) and not tuned on the queries. The
+  // Recognizer itself only uses radius and path_radius.
+  double gate_quantile = 0.99;
   bool IsValid(std::string* error) const;
 };
 
-// The distance gate's radius from the database alone: for every `stride`-th database row
+// The first gate's radius (kept for comparison; evaluate() and the CLI use calibrate_gate):
+// the nearest-neighbour distance alone, for every `stride`-th database row
 // not in `hidden` (rows the queries will not see either), the distance to its nearest row
 // that is neither hidden nor shares its subject (`by` = kSameSubject), session
 // (kSameSession) or trial (kSameTrial, kNone). Returns the `quantile` of these distances.
@@ -103,6 +108,28 @@ struct RecognizerOptions {
 double calibrate_radius(const features::FeatureDatabase& db, const index::KnnIndex& index,
                         retrieval::Exclude by, double quantile, const index::RowRanges& hidden = {},
                         int stride = 1, int threads = 1);
+
+// The distance gate's radii from the database alone, calibrated on exactly the numbers a
+// query frame is judged by. The Recognizer (options' k, window, s_max; no gate) runs over
+// every `stride`-th visible trial of each (subject, session, class) (the first always), each
+// trial with its own subject (`by` = kSameSubject), session (kSameSession) or trial
+// (kSameTrial, kNone) left out, and without the `hidden` rows (rows the queries will not
+// see either). Over its valid frames: `radius` = the `quantile` of the nearest-neighbour
+// distances, `path_radius` = the `quantile` of the cheapest voting path's cost (paths of
+// length min(t, w), as they vote; a frame without any counts as infinitely far; when the
+// quantile lands there, the largest finite cost is taken). Both 0 (no gate) when the
+// visible rows hold fewer than two subjects (sessions) for kSameSubject (kSameSession).
+// Trials run over `threads` (0 = all cores); the result does not depend on it.
+struct GateRadii {
+  double radius = 0;       // kNN neighbours (RecognizerOptions::radius)
+  double path_radius = 0;  // LNG paths (RecognizerOptions::path_radius)
+  int64_t frames = 0;      // calibration frames used
+  bool empty() const { return radius <= 0 && path_radius <= 0; }
+};
+GateRadii calibrate_gate(const features::FeatureDatabase& db, const index::KnnIndex& index,
+                         const ClassMap& classes, const RecognizerOptions& options, retrieval::Exclude by,
+                         double quantile, const index::RowRanges& hidden = {}, int stride = 1,
+                         int threads = 1);
 
 // One method's votes at one frame.
 struct Votes {
@@ -115,6 +142,9 @@ struct FrameResult {
   int64_t frame = 0;  // 0-based feature frame of the query (or stream)
   bool valid = true;  // false: the frame had no feature vector; no votes, both unknown
   Votes knn, lng;     // lng is empty (no counts) when options.lng is false
+  // Before the gate: distance of the nearest neighbour found (infinity: none), and the cost
+  // of the cheapest LNG path of the voting length (infinity: none or options.lng false).
+  double nearest = 0, best_path = 0;
   const Votes& votes(Method m) const { return m == Method::kKnn ? knn : lng; }
 };
 
@@ -239,10 +269,11 @@ struct EvalOptions {
   // `unknown` is their right answer).
   std::vector<std::string> drop_classes;
   int figure_frames = 90;  // frames shown in the per-frame vote figures (0 = whole query)
-  // With recognizer.gate_quantile > 0 (and recognizer.radius 0), the radius is calibrated
-  // per group of queries on the search database without the rows those queries may not
-  // see, leaving out the calibration row's own subject (subject split), session (session
-  // split) or trial, every `gate_stride`-th row.
+  // With recognizer.gate_quantile > 0 (and recognizer.radius 0), the gate's radii are
+  // calibrated (calibrate_gate) per group of queries on the search database without the
+  // rows those queries may not see, leaving out the calibration trial's own subject
+  // (subject split), session (session split or test database) or trial, on every
+  // `gate_stride`-th trial of each subject, session and class.
   int gate_stride = 2;
   bool IsValid(std::string* error) const;
 };
@@ -286,9 +317,10 @@ struct EvalResult {
   double fps = 0;
   int64_t database_rows = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
   std::vector<MethodEval> methods;
-  std::vector<QueryTrace> traces;        // first walk and trot query (or the first two classes)
-  std::vector<std::string> figures;      // files written by write_figures (relative to its dir)
-  std::map<std::string, double> radius;  // gate radius per query group (empty: no gate)
+  std::vector<QueryTrace> traces;            // first walk and trot query (or the first two classes)
+  std::vector<std::string> figures;          // files written by write_figures (relative to its dir)
+  std::map<std::string, double> radius;      // gate: LNG path radius per query group (empty: no gate)
+  std::map<std::string, double> knn_radius;  // gate: kNN neighbour radius per query group
   double seconds = 0;
 
   const MethodEval* find(Method m) const;
@@ -311,11 +343,10 @@ EvalResult evaluate(const features::FeatureDatabase& db, const index::KnnIndex& 
 // figures 4 and 5) as SVG and PNG into `dir` and records them in result.figures.
 void write_figures(EvalResult& result, const std::filesystem::path& dir);
 
-// The demo's step: builds the feature database of `db` at 30 Hz (pos features), evaluates
-// with options.exclude (the demo uses kSameSubject), writes recognition.json and the
-// figures into `dir`, and adds a heading, the headline and per-group tables and the
-// figures to `report` (figure references are `figure_prefix` + file name, e.g.
-// "figures/recognition/"). Returns the result.
+// The demo's step: builds the feature database of `db` at 30 Hz (vel features, the recognition default),
+// evaluates with options.exclude (the demo uses kSameSubject), writes recognition.json and the figures into
+// `dir`, and adds a heading, the headline and per-group tables and the figures to `report` (figure references
+// are `figure_prefix` + file name, e.g. "figures/recognition/"). Returns the result.
 EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
                                const std::string& figure_prefix, report::HtmlReport& report,
                                const EvalOptions& options = {});

@@ -186,18 +186,22 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
         return "all";
     }
   };
-  const bool gated = ropt.radius == 0 && ropt.gate_quantile > 0;
-  std::map<std::vector<std::pair<int64_t, int64_t>>, double> radius_of;
+  const bool gated = ropt.radius == 0 && ropt.path_radius == 0 && ropt.gate_quantile > 0;
+  std::map<std::vector<std::pair<int64_t, int64_t>>, GateRadii> radius_of;
   if (gated) {
-    // Calibration leaves out what the split leaves out: the row's own subject, session or trial.
+    // Calibration leaves out what the split leaves out: the trial's own subject, session or
+    // trial (a test database's queries are new sessions).
     const retrieval::Exclude by = test ? retrieval::Exclude::kSameSession : options.exclude;
     for (int ti : queries) {
       const index::RowRanges ex = query_excluded(ti);
       if (radius_of.count(ex.ranges)) continue;
-      const double r =
-          calibrate_radius(*sdb, *sindex, by, ropt.gate_quantile, ex, options.gate_stride, threads);
-      radius_of[ex.ranges] = r;
-      result.radius[group_of(ti, ex)] = r;
+      const GateRadii g = calibrate_gate(*sdb, *sindex, classes, ropt, by, ropt.gate_quantile, ex,
+                                         options.gate_stride, threads);
+      radius_of[ex.ranges] = g;
+      if (!g.empty()) {
+        result.radius[group_of(ti, ex)] = g.path_radius;
+        result.knn_radius[group_of(ti, ex)] = g.radius;
+      }
     }
   }
 
@@ -218,7 +222,11 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
         out.group = group_of(ti, excluded);
         const bool traced = std::find(trace_trials.begin(), trace_trials.end(), ti) != trace_trials.end();
         RecognizerOptions qopt = ropt;
-        if (gated) qopt.radius = radius_of.at(excluded.ranges);
+        if (gated) {
+          const GateRadii& g = radius_of.at(excluded.ranges);
+          qopt.radius = g.radius;
+          qopt.path_radius = g.path_radius;
+        }
         Recognizer rec(*sdb, *sindex, classes, qopt, std::move(excluded));
         out.labels.assign(nm, std::vector<int8_t>(static_cast<size_t>(t.frames), -1));
         out.voters.assign(nm, 0);
@@ -321,8 +329,10 @@ std::string EvalResult::to_json() const {
   j["min_votes"] = recognizer.min_votes;
   j["margin"] = recognizer.margin;
   j["gate_quantile"] = radius.empty() ? 0.0 : recognizer.gate_quantile;
-  j["radius"] = radius;  // per query group; {} = no gate (or a fixed recognizer.radius)
+  j["radius"] = radius;          // LNG path radius per query group; {} = no gate (or a fixed one)
+  j["knn_radius"] = knn_radius;  // kNN neighbour radius per query group
   if (recognizer.radius > 0) j["fixed_radius"] = recognizer.radius;
+  if (recognizer.path_radius > 0) j["fixed_path_radius"] = recognizer.path_radius;
   j["classes"] = classes;
   j["dropped_classes"] = dropped;
   j["query_classes"] = query_classes;

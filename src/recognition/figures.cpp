@@ -82,7 +82,7 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
                                const std::string& figure_prefix, report::HtmlReport& report,
                                const EvalOptions& options) {
   features::FeatureOptions fo;
-  fo.set = features::FeatureSet::kPos;
+  fo.set = features::FeatureSet::kVel;  // the recognition default (docs/recognition.md)
   fo.fps = 30.0;
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
   const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());

@@ -5,9 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/recognition.hpp"
@@ -75,6 +78,8 @@ bool RecognizerOptions::IsValid(std::string* error) const {
   if (!(margin >= 0 && margin < 1)) return fail("margin must be in [0, 1), found " + std::to_string(margin));
   if (!(radius >= 0) || !std::isfinite(radius))
     return fail("radius must be finite and >= 0 (0 = no gate), found " + std::to_string(radius));
+  if (!(path_radius >= 0) || !std::isfinite(path_radius))
+    return fail("path_radius must be finite and >= 0 (0 = radius), found " + std::to_string(path_radius));
   if (!(gate_quantile >= 0 && gate_quantile <= 1))
     return fail("gate_quantile must be in [0, 1] (0 = no gate), found " + std::to_string(gate_quantile));
   return true;
@@ -145,6 +150,7 @@ const FrameResult& Recognizer::push(const float* feature) {
   std::fill(r.lng.counts.begin(), r.lng.counts.end(), 0);
   r.knn.voters = r.lng.voters = 0;
   r.knn.label = r.lng.label = -1;
+  r.nearest = r.best_path = std::numeric_limits<double>::infinity();
   const int dim = db_->dim();
   r.valid = true;
   for (int d = 0; d < dim; ++d)
@@ -158,7 +164,10 @@ const FrameResult& Recognizer::push(const float* feature) {
   index_->knn(feature, options_.k, knn_, excluded_.empty() ? nullptr : &excluded_);
   const int32_t* row_class = classes_->row_class.data();
   // The gate: neighbours beyond the radius do not vote (they are sorted by distance).
-  const double radius = options_.radius > 0 ? options_.radius : std::numeric_limits<double>::infinity();
+  const double kInf = std::numeric_limits<double>::infinity();
+  const double radius = options_.radius > 0 ? options_.radius : kInf;
+  const double path_radius = options_.path_radius > 0 ? options_.path_radius : radius;
+  if (!knn_.empty()) r.nearest = knn_.front().distance;
   for (const Neighbour& n : knn_) {
     if (n.distance > radius) break;
     ++r.knn.counts[static_cast<size_t>(row_class[n.row])];
@@ -169,11 +178,15 @@ const FrameResult& Recognizer::push(const float* feature) {
     graph_.push(knn_);
     // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset.
     const int need = graph_.layers();
-    for (const retrieval::LngPath& p : graph_.paths())
-      if (p.length >= need && p.cost() <= radius) {
+    for (const retrieval::LngPath& p : graph_.paths()) {
+      if (p.length < need) continue;
+      const double cost = p.cost();
+      r.best_path = std::min(r.best_path, cost);
+      if (cost <= path_radius) {
         ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
         ++r.lng.voters;
       }
+    }
     r.lng.label = decide(r.lng.counts, r.lng.voters, options_);
   }
   return r;
@@ -299,6 +312,107 @@ double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index,
   const size_t at = static_cast<size_t>(std::llround(quantile * static_cast<double>(distance.size() - 1)));
   std::nth_element(distance.begin(), distance.begin() + static_cast<std::ptrdiff_t>(at), distance.end());
   return distance[at];
+}
+
+namespace {
+// The q-quantile (nearest rank, as calibrate_radius) of `v`; infinite entries count as
+// farther than everything, and when the quantile lands on one the largest finite value is
+// returned (0 when there is none).
+double quantile_of(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t at = static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(at), v.end());
+  if (std::isfinite(v[at])) return v[at];
+  double best = 0;
+  for (double x : v)
+    if (std::isfinite(x)) best = std::max(best, x);
+  return best;
+}
+}  // namespace
+
+GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+                         const RecognizerOptions& options, retrieval::Exclude by, double quantile,
+                         const index::RowRanges& hidden, int stride, int threads) {
+  if (!(quantile >= 0 && quantile <= 1))
+    throw InvalidArgument("quadmotion: recognition: gate quantile must be in [0, 1], found " +
+                          std::to_string(quantile));
+  if (stride < 1) throw InvalidArgument("quadmotion: recognition: gate stride must be >= 1");
+  RecognizerOptions ro = checked(options);
+  ro.radius = ro.path_radius = 0;
+  ro.lng = true;
+  const retrieval::Exclude mode =
+      by == retrieval::Exclude::kSameSubject || by == retrieval::Exclude::kSameSession
+          ? by
+          : retrieval::Exclude::kSameTrial;
+  auto visible = [&](const features::FeatureTrial& t) {
+    return t.num_rows > 0 && !hidden.contains(t.first_row);
+  };
+  // As in calibrate_radius: leaving out a subject (session) says how far a new one lies only
+  // when at least two are visible; trials of one session underestimate it (VHDC).
+  if (mode != retrieval::Exclude::kSameTrial) {
+    std::set<std::string> groups;
+    for (const auto& t : db.trials)
+      if (visible(t)) groups.insert(mode == retrieval::Exclude::kSameSubject ? t.subject : t.session);
+    if (groups.size() < 2) return {};
+  }
+  // Every stride-th trial of each (subject, session, class), in database order.
+  std::vector<int> trials;
+  {
+    std::map<std::tuple<std::string, std::string, std::string>, int> seen;
+    for (size_t ti = 0; ti < db.trials.size(); ++ti) {
+      const auto& t = db.trials[ti];
+      if (!visible(t)) continue;
+      if (seen[{t.subject, t.session, t.label}]++ % stride == 0) trials.push_back(static_cast<int>(ti));
+    }
+  }
+  std::vector<std::vector<double>> nearest(trials.size()), path(trials.size());
+  std::atomic<size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto worker = [&] {
+    try {
+      const std::vector<float> nan_row(static_cast<size_t>(db.dim()),
+                                       std::numeric_limits<float>::quiet_NaN());
+      for (size_t i = next++; i < trials.size(); i = next++) {
+        const int ti = trials[i];
+        index::RowRanges ex = retrieval::excluded_rows(db, mode, retrieval::identity_of(db, ti));
+        for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
+        Recognizer rec(db, index, classes, ro, std::move(ex));
+        const auto& t = db.trials[static_cast<size_t>(ti)];
+        for (int64_t f = 0; f < t.frames; ++f) {
+          const int64_t row = db.row_of(ti, f);
+          const FrameResult& r = rec.push(row >= 0 ? db.row(row) : nan_row.data());
+          if (!r.valid) continue;
+          nearest[i].push_back(r.nearest);
+          path[i].push_back(r.best_path);
+        }
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = trials.size();
+    }
+  };
+  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n = std::max(1, std::min<int>(n, static_cast<int>(trials.size())));
+  if (n == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int i = 0; i < n; ++i) pool.emplace_back(worker);
+    for (auto& th : pool) th.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+  std::vector<double> all_nearest, all_path;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    all_nearest.insert(all_nearest.end(), nearest[i].begin(), nearest[i].end());
+    all_path.insert(all_path.end(), path[i].begin(), path[i].end());
+  }
+  GateRadii g;
+  g.frames = static_cast<int64_t>(all_nearest.size());
+  g.radius = quantile_of(std::move(all_nearest), quantile);
+  g.path_radius = quantile_of(std::move(all_path), quantile);
+  return g;
 }
 
 FeatureDatabase subset(const FeatureDatabase& db,

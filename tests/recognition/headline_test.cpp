@@ -35,13 +35,27 @@ void print(const EvalResult& r) {
   std::printf("(%lld query frames in %.2f s)\n", static_cast<long long>(r.query_frames), r.seconds);
 }
 
+// The six-gait database with velocity features (the recognition default).
 const FeatureDatabase& six_gaits() {
   static const FeatureDatabase db = [] {
     synth::SynthOptions o;  // 5 horses x 3 trials x 10 s at 120 Hz, seed 1
     o.gaits = synth::all_gaits();
-    return testing::synthetic_features(o);
+    return testing::synthetic_features(o, 30.0, features::FeatureSet::kVel);
   }();
   return db;
+}
+
+// Leave-one-horse-out with the default options (the gate on at 0.99), optionally with
+// classes left out of the database.
+EvalResult loho(const FeatureDatabase& db, std::vector<std::string> drop = {}, double gate_quantile = 0.99) {
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  EvalOptions o;
+  o.exclude = retrieval::Exclude::kSameSubject;
+  o.drop_classes = std::move(drop);
+  o.recognizer.gate_quantile = gate_quantile;
+  EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  print(r);
+  return r;
 }
 
 // VHDC, one session as the database and the other as queries, both directions. The two
@@ -56,6 +70,8 @@ EvalResult vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set,
   o.exclude = retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
   EvalResult r = evaluate(db, index, nullptr, o, kThreads);
   print(r);
+  // The gate is on by default, but a query sees one session of one horse: nothing to calibrate on.
+  EXPECT_TRUE(r.radius.empty());
   return r;
 }
 
@@ -101,74 +117,73 @@ TEST(Headline, VhdcWithoutSwapRepair) {
   EXPECT_GT(lng->known.unknown_rate(), 0.05);
 }
 
+// The synthetic default (two gaits) leave-one-horse-out with the default configuration:
+// velocity features and the gate. The gate costs a few per cent of one horse's frames (H3,
+// the horse farthest from the other four: 92.7% correct) where the first gate (radius from
+// nearest-neighbour distances, position features) cost 20% of all known frames.
 TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
-  const FeatureDatabase db = testing::synthetic_features(synth::SynthOptions{});
+  const FeatureDatabase db =
+      testing::synthetic_features(synth::SynthOptions{}, 30.0, features::FeatureSet::kVel);
   ASSERT_EQ(db.trials.size(), 30u);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
-  o.exclude = retrieval::Exclude::kSameSubject;
-  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
-  print(r);
+  const EvalResult r = loho(db);
   EXPECT_EQ(r.query_frames, 30 * 300);
-  EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);
+  const MethodEval* lng = r.find(Method::kLng);
+  EXPECT_GE(lng->known.accuracy(), 0.95);  // measured 98.29%
+  EXPECT_EQ(r.radius.size(), 5u);          // one calibration per held-out horse
+  EXPECT_EQ(r.knn_radius.size(), 5u);
+  for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.90) << group;
+  for (const auto& [group, radius] : r.radius) {
+    EXPECT_GT(radius, 200) << group;  // mm/s, the feature distance of vel features
+    EXPECT_LT(radius, 2000) << group;
+  }
+  // Without the gate nothing is unknown: the gate's whole cost is the unknown share.
+  const EvalResult plain = loho(db, {}, 0.0);
+  EXPECT_TRUE(plain.radius.empty());
+  EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), 0.995);  // measured 99.93%
+  EXPECT_GT(plain.find(Method::kLng)->known.accuracy(), lng->known.accuracy());
 }
 
 TEST(Headline, SixGaitsLeaveOneHorseOut) {
   const FeatureDatabase& db = six_gaits();
   ASSERT_EQ(db.trials.size(), 90u);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
-  o.exclude = retrieval::Exclude::kSameSubject;
-  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
-  print(r);
+  const EvalResult r = loho(db);
   EXPECT_EQ(r.classes.size(), 6u);
   EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);
 }
 
-// Open set: walk left out of the six-gait database; every horse's walk is queried against
-// the other horses' five remaining gaits (and their known gaits as usual).
-TEST(Headline, OpenSetWalkLeftOut) {
-  const FeatureDatabase& db = six_gaits();
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
-  o.exclude = retrieval::Exclude::kSameSubject;
-  o.drop_classes = {"walk"};
-  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
-  print(r);
+// Open set with the one configuration (velocity features, gate at 0.99 calibrated on LNG
+// path costs): the hardest cases. Tölt was called walk from positions (1.4% unknown), and
+// gallop cost the known gaits 5.8% with the first gate on velocities (94.16% correct).
+TEST(Headline, OpenSetToltLeftOut) {
+  const EvalResult r = loho(six_gaits(), {"tolt"});
   const MethodEval* lng = r.find(Method::kLng);
-  const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 93.64% (93.73% with the gate)
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.95%
-  EXPECT_TRUE(r.radius.empty());               // no gate by default
-  // kNN voting always has k votes: it calls nearly every walk frame a known gait.
-  EXPECT_LT(knn->novel.unknown_rate(), 0.05);  // measured 0.13%
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 87.4%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.26%
 }
 
-// Open set, gallop left out: without the distance gate LNG called 62.9% of gallop frames
-// unknown (the rest canter); with the gate (radius = 99% quantile of the database's
-// leave-one-horse-out nearest-neighbour distances, calibrated without the query horse and
-// without gallop) 99.8%, while the known gaits stay above 95% (measured 96.82%).
-TEST(Headline, OpenSetGallopLeftOutWithTheGate) {
-  const FeatureDatabase& db = six_gaits();
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
-  o.exclude = retrieval::Exclude::kSameSubject;
-  o.drop_classes = {"gallop"};
-  o.recognizer.gate_quantile = 0.99;
-  const EvalResult r = evaluate(db, index, nullptr, o, kThreads);
-  print(r);
+TEST(Headline, OpenSetGallopLeftOut) {
+  const EvalResult r = loho(six_gaits(), {"gallop"});
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 99.80%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 96.82%
-  EXPECT_GE(knn->novel.unknown_rate(), 0.75);  // measured 80.38%: kNN now abstains too
-  EXPECT_EQ(r.radius.size(), 5u);              // calibrated per held-out horse
-  for (const auto& [group, radius] : r.radius) {
-    EXPECT_GT(radius, 300) << group;  // mm, the feature distance of pos features
-    EXPECT_LT(radius, 700) << group;
-  }
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 100%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.56%
+  EXPECT_GE(knn->novel.unknown_rate(), 0.80);  // kNN abstains too: its neighbours are all beyond the radius
+  EXPECT_EQ(r.radius.size(), 5u);
+  // Without the gate LNG calls much of gallop canter (connected, but far, paths).
+  const EvalResult plain = loho(six_gaits(), {"gallop"}, 0.0);
+  EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 77.2%
+}
+
+TEST(Headline, OpenSetWalkLeftOut) {
+  const EvalResult r = loho(six_gaits(), {"walk"});
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 99.1%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.27%
+  // kNN voting keeps most of its votes inside the radius: it calls much of walk a known gait.
+  EXPECT_LT(knn->novel.unknown_rate(), 0.80);
 }
 
 }  // namespace

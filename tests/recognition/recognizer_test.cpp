@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/recognition.hpp"
@@ -337,6 +338,97 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
   std::vector<float> far(db.row(t.first_row), db.row(t.first_row) + db.dim());
   for (auto& v : far) v += 500.0f;
   EXPECT_EQ(plain.push(far.data()).knn.voters, o.k);
+}
+
+// calibrate_gate against its definition: the Recognizer run over every stride-th trial of
+// each (subject, session, class) with the trial's subject left out, the quantile of the
+// frames' nearest-neighbour distances and cheapest voting-path costs.
+TEST(Gate, CalibrateGateMatchesItsDefinition) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  RecognizerOptions o;
+  o.k = 32;
+  o.window = 6;
+  auto quantile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1)))];
+  };
+  for (int stride : {1, 2}) {
+    std::vector<double> nearest, path;
+    std::map<std::string, int> seen;
+    for (size_t ti = 0; ti < db.trials.size(); ++ti) {
+      const auto& t = db.trials[ti];
+      if (seen[t.subject + "/" + t.label]++ % stride != 0) continue;
+      Recognizer rec(db, index, classes, o,
+                     retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject,
+                                              retrieval::identity_of(db, static_cast<int>(ti))));
+      for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+        const FrameResult& fr = rec.push(db.row(r));
+        nearest.push_back(fr.nearest);
+        path.push_back(fr.best_path);
+        ASSERT_TRUE(std::isfinite(fr.best_path));  // a known gait of another horse: connected paths
+      }
+    }
+    for (double q : {0.5, 0.99}) {
+      const GateRadii g =
+          calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, q, {}, stride);
+      EXPECT_EQ(g.frames, static_cast<int64_t>(nearest.size())) << stride;
+      EXPECT_DOUBLE_EQ(g.radius, quantile(nearest, q)) << stride << " " << q;
+      EXPECT_DOUBLE_EQ(g.path_radius, quantile(path, q)) << stride << " " << q;
+      const GateRadii g2 =
+          calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, q, {}, stride, 2);
+      EXPECT_EQ(g2.radius, g.radius);
+      EXPECT_EQ(g2.path_radius, g.path_radius);
+      // A path's cost is a mean over its nodes, each at least its frame's nearest distance.
+      EXPECT_GE(g.path_radius, g.radius);
+    }
+  }
+  // One subject hidden: leave-one-subject-out is impossible, no gate.
+  const index::RowRanges h1 =
+      retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
+  EXPECT_TRUE(calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, 0.99, h1).empty());
+  EXPECT_FALSE(calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameTrial, 0.99, h1).empty());
+  EXPECT_THROW(calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, 1.5), InvalidArgument);
+  EXPECT_THROW(calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, 0.9, {}, 0),
+               InvalidArgument);
+  o.path_radius = -1;
+  EXPECT_FALSE(o.IsValid(nullptr));
+}
+
+// The path radius gates LNG paths by their cost alone: a frame whose cheapest voting path
+// costs more than path_radius has no LNG votes, and the kNN votes follow `radius` only.
+TEST(Gate, PathRadiusGatesPathsByCost) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::RowRanges excluded =
+      retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
+  RecognizerOptions o;
+  o.k = 32;
+  o.window = 6;
+  const auto& t = db.trials[0];
+  std::vector<double> best;
+  {
+    Recognizer plain(db, index, classes, o, excluded);
+    for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r)
+      best.push_back(plain.push(db.row(r)).best_path);
+  }
+  std::vector<double> sorted = best;
+  std::sort(sorted.begin(), sorted.end());
+  o.path_radius = sorted[sorted.size() / 2];  // about half the frames keep a path
+  Recognizer gated(db, index, classes, o, excluded);
+  int with_votes = 0;
+  for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+    const FrameResult& fr = gated.push(db.row(r));
+    const double b = best[static_cast<size_t>(r - t.first_row)];
+    EXPECT_EQ(fr.best_path, b);  // the gate does not change the paths, only who votes
+    EXPECT_EQ(fr.lng.voters > 0, b <= o.path_radius) << r;
+    EXPECT_EQ(fr.knn.voters, o.k);  // radius 0: no kNN gate
+    with_votes += fr.lng.voters > 0;
+  }
+  EXPECT_GE(with_votes, static_cast<int>(t.num_rows / 2));
+  EXPECT_LT(with_votes, static_cast<int>(t.num_rows));
 }
 
 }  // namespace
