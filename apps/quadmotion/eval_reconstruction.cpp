@@ -23,11 +23,12 @@ namespace {
 
 struct EvalReconstructionArgs {
   std::string db, test, split = "trial", az = "0:5:180", el = "0:10:60", index_az = "0:10:350",
-                        index_el = "0:10:90", out;
+                        index_el = "0:10:90", out, align = "root";
   reconstruction::ReconstructionOptions r;
   int frames = 0, max_queries = 0, threads = 0;
   double noise = 0, fps = 30.0;
-  bool json = false, no_figures = false, no_refine = false;
+  bool json = false, no_figures = false, no_refine = false, include_root = false, oracle_view = false,
+       oracle = false;
 };
 
 void run(const EvalReconstructionArgs& a) {
@@ -42,6 +43,10 @@ void run(const EvalReconstructionArgs& a) {
   eo.max_queries_per_class = a.max_queries;
   eo.threads = a.threads;
   eo.noise_mm = a.noise;
+  eo.metric.align = parse_align(a.align);
+  eo.metric.include_root = a.include_root;
+  eo.oracle_view = a.oracle_view;
+  eo.oracle = a.oracle;
   if (a.split == "trial")
     eo.exclude = a.test.empty() ? retrieval::Exclude::kSameTrial : retrieval::Exclude::kNone;
   else if (a.split == "session")
@@ -108,6 +113,20 @@ void add_eval_reconstruction_command(CLI::App& eval) {
   cmd->add_option("--variance", a->r.variance, "explained variance that picks the components")
       ->capture_default_str();
   cmd->add_flag("--no-refine", a->no_refine, "keep the view from the neighbours (no Ceres refinement)");
+  cmd->add_flag("--distinct,!--no-distinct", a->r.distinct_frames,
+                "neighbours are k distinct database frames (each at its nearest view)");
+  cmd->add_option("--refine-range", a->r.refine_range, "degrees the view refinement may move")
+      ->capture_default_str();
+  cmd->add_option("--candidates", a->r.candidates, "with --distinct: search up to N x k entries")
+      ->capture_default_str();
+  cmd->add_option("--align", a->align,
+                  "error alignment: root (root-relative poses) or centroid (translated onto the truth's "
+                  "head+hooves centroid)")
+      ->capture_default_str();
+  cmd->add_flag("--include-root", a->include_root, "count the root marker in the error too");
+  cmd->add_flag("--oracle-view", a->oracle_view, "diagnostic: give the reconstructor the true view");
+  cmd->add_flag("--oracle", a->oracle,
+                "diagnostic: add the method 'oracle' (the database frame nearest to the truth)");
   cmd->add_option("--frames", a->frames,
                   "at most N frames from the middle of each query trial per view (0 = all)")
       ->capture_default_str();

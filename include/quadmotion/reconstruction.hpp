@@ -257,7 +257,18 @@ struct ReconstructionOptions {
   double variance = 0.99;
   double regularisation = 1e-6;  // added to the PCA variances (relative), so none is singular
   bool refine_view = true;       // Ceres refinement of the view (and the weak-perspective scale)
+  double refine_range = 20.0;    // degrees the refinement may move azimuth and elevation
   double scale = 0;              // mm per input unit; 0 = estimate (1 for "mm" input)
+  // Neighbours are k distinct database frames (each by its nearest view): the index holds
+  // every frame at ~360 views, so the k nearest entries are otherwise a few frames seen from
+  // neighbouring views, and the prior's mean and covariance describe far fewer poses than k.
+  // Up to `candidates` x k entries are searched to find them. On by default (VHDC M1 -> M2,
+  // the tuning direction: side views 9.08 -> 8.96 cm; docs/reconstruction.md).
+  bool distinct_frames = true;
+  int candidates = 8;
+  // A known view (an oracle in the evaluation, a calibrated camera): replaces the estimate
+  // from the neighbours; refine_view still refines around it.
+  std::optional<View> known_view;
   bool IsValid(std::string* error) const;
 };
 
@@ -317,6 +328,21 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
 
 // ---- evaluation (the paper's figure 6) ----
 
+// How a reconstructed (or baseline) pose is compared with the truth. Both are normalised
+// (root at the origin, facing +X, mm); the error is the mean Euclidean distance (cm) over the
+// head markers and the four hooves (plus the root marker with include_root).
+struct ErrorMetric {
+  enum class Align {
+    kRoot,      // as they are: root-relative (a rigid offset of the markers against the root counts)
+    kCentroid,  // the pose translated so that the centroid of the compared markers matches the truth's
+                // (centred 2D input carries no translation, so this offset is unobservable)
+  };
+  Align align = Align::kRoot;
+  bool include_root = false;  // count the root marker (Withers) too: 0 under kRoot
+};
+std::string align_name(ErrorMetric::Align align);         // "root", "centroid"
+ErrorMetric::Align parse_align(const std::string& name);  // throws InvalidArgument
+
 struct EvalOptions {
   // The input views: paper grid azimuth 0-180 step 5 x elevation 0-60 step 10.
   ViewGrid views = ViewGrid::parse("0:5:180", "0:10:60");
@@ -329,6 +355,13 @@ struct EvalOptions {
   int frames_per_query = 0;
   int max_queries_per_class = 0;  // 0 = every labelled trial
   int threads = 0;                // 0 = hardware concurrency; results do not depend on it
+  ErrorMetric metric;
+  // Diagnostics (oracles, not methods): oracle_view gives the reconstructor each input's true
+  // view (ReconstructionOptions::known_view); oracle adds the method "oracle", the database
+  // frame nearest to the truth under the metric (among the frames the query may use): the
+  // lower bound of any method that returns a database pose.
+  bool oracle_view = false;
+  bool oracle = false;
   bool IsValid(std::string* error) const;
 };
 
@@ -337,9 +370,14 @@ struct EvalResult {
   ViewGrid views;
   std::vector<std::string> classes;  // query gaits
   ReconstructionOptions reconstruction;
-  // error_cm[method][class][view index]: mean error over head+hooves (cm); methods "full",
-  // "nn", "mean"; class "all" included. error_all_cm the same over all markers.
+  ErrorMetric metric;
+  bool oracle_view = false;
+  std::vector<std::string> methods;  // "full", "nn", "mean" (and "oracle")
+  // error_cm[method][class][view index]: mean error over head+hooves (cm, options.metric);
+  // methods as listed; class "all" included. error_all_cm the same over all markers.
   std::map<std::string, std::map<std::string, std::vector<double>>> error_cm, error_all_cm;
+  // view_error_deg[class][view index]: mean angle (degrees) between the estimated and the true view.
+  std::map<std::string, std::vector<double>> view_error_deg;
   int64_t query_trials = 0, frames = 0;
   std::vector<std::string> figures;
   double seconds = 0;
@@ -348,6 +386,7 @@ struct EvalResult {
   // Mean over the cells with azimuth in [az0, az1] and elevation in [el0, el1].
   double mean_error(const std::string& method, const std::string& cls, double az0, double az1, double el0,
                     double el1) const;
+  double mean_view_error(const std::string& cls, double az0, double az1, double el0, double el1) const;
 };
 
 // Reconstructs every labelled query trial (of `test`, else of `db` with options.exclude) at

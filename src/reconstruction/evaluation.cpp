@@ -10,6 +10,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <thread>
 
 #include "quadmotion/database.hpp"
@@ -22,7 +23,44 @@
 namespace quadmotion::reconstruction {
 
 namespace {
-const char* const kMethods[3] = {"full", "nn", "mean"};
+const char* const kMethods[4] = {"full", "nn", "mean", "oracle"};
+constexpr int kMaxMethods = 4;
+
+// Mean distance (mm) over `markers` between a pose and the truth (the same marker layout),
+// after the alignment; NaN when no marker is present in both.
+double metric_error(const float* pose, const float* truth, const std::vector<int>& markers,
+                    ErrorMetric::Align align) {
+  double off[3] = {0, 0, 0};
+  int n = 0;
+  auto ok = [&](int m) {
+    const float* a = pose + m * 3;
+    const float* b = truth + m * 3;
+    return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]) && std::isfinite(b[0]) &&
+           std::isfinite(b[1]) && std::isfinite(b[2]);
+  };
+  if (align == ErrorMetric::Align::kCentroid) {
+    for (int m : markers) {
+      if (!ok(m)) continue;
+      for (int d = 0; d < 3; ++d) off[d] += static_cast<double>(truth[m * 3 + d]) - pose[m * 3 + d];
+      ++n;
+    }
+    if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+    for (double& o : off) o /= n;
+  }
+  double sum = 0;
+  n = 0;
+  for (int m : markers) {
+    if (!ok(m)) continue;
+    double ss = 0;
+    for (int d = 0; d < 3; ++d) {
+      const double e = static_cast<double>(pose[m * 3 + d]) + off[d] - truth[m * 3 + d];
+      ss += e * e;
+    }
+    sum += std::sqrt(ss);
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
 
 std::string fixed(double v, int digits = 2) {
   if (!std::isfinite(v)) return "-";
@@ -50,10 +88,29 @@ struct Job {
   int query = 0;  // index into the query list
   int view = 0;   // index into options.views
   // results: [method][0 = head+hooves, 1 = all] mean error (cm) and the frames it covers
-  double error[3][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
+  double error[kMaxMethods][2] = {{NAN, NAN}, {NAN, NAN}, {NAN, NAN}, {NAN, NAN}};
   int64_t frames = 0;
+  double view_error = NAN;  // mean angle between the estimated and the true view, degrees
 };
+
+double view_angle_deg(const View& a, const View& b) {
+  const double k = std::numbers::pi / 180.0;
+  const double d =
+      std::cos(a.elevation * k) * std::cos(b.elevation * k) * std::cos((a.azimuth - b.azimuth) * k) +
+      std::sin(a.elevation * k) * std::sin(b.elevation * k);
+  return std::acos(std::clamp(d, -1.0, 1.0)) / k;
+}
 }  // namespace
+
+std::string align_name(ErrorMetric::Align align) {
+  return align == ErrorMetric::Align::kCentroid ? "centroid" : "root";
+}
+
+ErrorMetric::Align parse_align(const std::string& name) {
+  if (name == "root") return ErrorMetric::Align::kRoot;
+  if (name == "centroid") return ErrorMetric::Align::kCentroid;
+  throw InvalidArgument("quadmotion: error alignment: expected root or centroid, found '" + name + "'");
+}
 
 bool EvalOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
@@ -88,6 +145,18 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
                                                                        : "trial";
   result.views = options.views;
   result.reconstruction = options.reconstruction;
+  result.metric = options.metric;
+  result.oracle_view = options.oracle_view;
+  const int num_methods = options.oracle ? 4 : 3;
+  for (int m = 0; m < num_methods; ++m) result.methods.push_back(kMethods[m]);
+  // The markers the metric compares (indices into the pose = truth layout).
+  const PoseDatabase& pdb = mv.poses();
+  std::vector<int> metric_markers = pdb.head_hoof_markers, all_markers;
+  for (int m = 0; m < pdb.num_markers(); ++m) {
+    all_markers.push_back(m);
+    if (options.metric.include_root && pdb.markerset.markers[static_cast<size_t>(m)].second == Role::kRoot)
+      metric_markers.push_back(m);
+  }
 
   // The query trials (labelled), at most max_queries_per_class per gait.
   std::vector<TrialInfo> queries;
@@ -102,7 +171,7 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
   for (const auto& [label, n] : per_class) result.classes.push_back(label);
   std::vector<Input2D> base;  // per query: the motion at the index rate with its truth, view 0
   std::vector<Motion> motions;
-  std::vector<index::RowRanges> excluded(queries.size());
+  std::vector<index::RowRanges> excluded(queries.size()), excluded_poses(queries.size());
   for (size_t q = 0; q < queries.size(); ++q) {
     motions.push_back(qdb.load(queries[q].id));
     if (!test) {
@@ -111,6 +180,7 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
       who.session = queries[q].session;
       who.subject = queries[q].subject;
       excluded[q] = retrieval::excluded_rows(mv.entries(), options.exclude, who);
+      excluded_poses[q] = retrieval::excluded_rows(pdb.points, options.exclude, who);
     }
   }
   std::vector<Job> jobs;
@@ -134,15 +204,53 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
         Input2D in = synthetic_input(motions[static_cast<size_t>(job.query)], set, so);
         if (options.frames_per_query > 0 && in.frames > options.frames_per_query)
           in = slice(in, (in.frames - options.frames_per_query) / 2, options.frames_per_query);
-        const ReconstructionResult r =
-            reconstruct(mv, in, options.reconstruction, excluded[static_cast<size_t>(job.query)]);
-        for (int m = 0; m < 3; ++m) {
-          auto it = r.errors.find(kMethods[m]);
-          if (it == r.errors.end()) continue;
-          job.error[m][0] = it->second.count("head+hooves") ? it->second.at("head+hooves") : NAN;
-          job.error[m][1] = it->second.count("all") ? it->second.at("all") : NAN;
+        ReconstructionOptions ro = options.reconstruction;
+        if (options.oracle_view) ro.known_view = in.true_view;
+        const ReconstructionResult r = reconstruct(mv, in, ro, excluded[static_cast<size_t>(job.query)]);
+        if (in.truth.size() != static_cast<size_t>(in.frames) * static_cast<size_t>(pdb.pose_dim()))
+          throw Error("quadmotion: eval reconstruction: the truth of " + in.source +
+                      " does not match the database's marker set");
+        const index::RowRanges& banned = excluded_poses[static_cast<size_t>(job.query)];
+        double sums[kMaxMethods][2] = {}, counts[kMaxMethods][2] = {}, view_sum = 0;
+        for (const FrameReconstruction& f : r.frames) {
+          if (!f.valid) continue;
+          ++job.frames;
+          if (in.true_view) view_sum += view_angle_deg(f.view, *in.true_view);
+          const float* truth = in.truth.data() + f.frame * pdb.pose_dim();
+          const float* poses[3] = {f.pose.data(), f.nn_pose.data(), f.mean_pose.data()};
+          double e[kMaxMethods][2];
+          for (int m = 0; m < 3; ++m) {
+            e[m][0] = metric_error(poses[m], truth, metric_markers, options.metric.align);
+            e[m][1] = metric_error(poses[m], truth, all_markers, options.metric.align);
+          }
+          if (options.oracle) {
+            // The database frame nearest to the truth under the metric.
+            double best = std::numeric_limits<double>::infinity();
+            int64_t best_row = -1;
+            for (int64_t row = 0; row < pdb.points.rows(); ++row) {
+              if (!banned.empty() && banned.contains(row)) continue;
+              const double d = metric_error(pdb.pose(row), truth, metric_markers, options.metric.align);
+              if (d < best) {
+                best = d;
+                best_row = row;
+              }
+            }
+            e[3][0] = best_row >= 0 ? best : NAN;
+            e[3][1] = best_row >= 0
+                          ? metric_error(pdb.pose(best_row), truth, all_markers, options.metric.align)
+                          : NAN;
+          }
+          for (int m = 0; m < num_methods; ++m)
+            for (int w = 0; w < 2; ++w)
+              if (std::isfinite(e[m][w])) {
+                sums[m][w] += e[m][w];
+                counts[m][w] += 1;
+              }
         }
-        for (const FrameReconstruction& f : r.frames) job.frames += f.valid ? 1 : 0;
+        for (int m = 0; m < num_methods; ++m)
+          for (int w = 0; w < 2; ++w)
+            job.error[m][w] = counts[m][w] > 0 ? sums[m][w] / counts[m][w] / 10.0 : NAN;  // cm
+        if (in.true_view && job.frames > 0) job.view_error = view_sum / static_cast<double>(job.frames);
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex);
         if (failure.empty()) failure = e.what();
@@ -170,7 +278,7 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
   const int nv = options.views.size();
   std::vector<std::string> classes = result.classes;
   classes.push_back("all");
-  for (int m = 0; m < 3; ++m)
+  for (int m = 0; m < num_methods; ++m)
     for (int w = 0; w < 2; ++w)
       for (const std::string& c : classes) {
         std::vector<double> sum(static_cast<size_t>(nv), 0.0), cnt(static_cast<size_t>(nv), 0.0);
@@ -187,6 +295,21 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
                                             ? sum[static_cast<size_t>(v)] / cnt[static_cast<size_t>(v)]
                                             : std::numeric_limits<double>::quiet_NaN();
       }
+  for (const std::string& c : classes) {
+    std::vector<double> sum(static_cast<size_t>(nv), 0.0), cnt(static_cast<size_t>(nv), 0.0);
+    for (const Job& job : jobs) {
+      if (c != "all" && queries[static_cast<size_t>(job.query)].label != c) continue;
+      if (!std::isfinite(job.view_error) || job.frames == 0) continue;
+      sum[static_cast<size_t>(job.view)] += job.view_error * static_cast<double>(job.frames);
+      cnt[static_cast<size_t>(job.view)] += static_cast<double>(job.frames);
+    }
+    std::vector<double>& out = result.view_error_deg[c];
+    out.resize(static_cast<size_t>(nv));
+    for (int v = 0; v < nv; ++v)
+      out[static_cast<size_t>(v)] = cnt[static_cast<size_t>(v)] > 0
+                                        ? sum[static_cast<size_t>(v)] / cnt[static_cast<size_t>(v)]
+                                        : std::numeric_limits<double>::quiet_NaN();
+  }
   result.query_trials = static_cast<int64_t>(queries.size());
   for (const Job& job : jobs) result.frames += job.frames;
   if (progress) progress->finish();
@@ -215,6 +338,25 @@ double EvalResult::mean_error(const std::string& method, const std::string& cls,
   return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
+double EvalResult::mean_view_error(const std::string& cls, double az0, double az1, double el0,
+                                   double el1) const {
+  auto it = view_error_deg.find(cls);
+  if (it == view_error_deg.end()) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  int n = 0;
+  for (int v = 0; v < views.size() && v < static_cast<int>(it->second.size()); ++v) {
+    const View view = views.view(v);
+    if (view.azimuth < az0 - 1e-9 || view.azimuth > az1 + 1e-9 || view.elevation < el0 - 1e-9 ||
+        view.elevation > el1 + 1e-9)
+      continue;
+    const double e = it->second[static_cast<size_t>(v)];
+    if (!std::isfinite(e)) continue;
+    sum += e;
+    ++n;
+  }
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+}
+
 std::string EvalResult::to_json() const {
   using nlohmann::json;
   json j;
@@ -229,7 +371,12 @@ std::string EvalResult::to_json() const {
                   {"components", reconstruction.components},
                   {"variance", reconstruction.variance},
                   {"regularisation", reconstruction.regularisation},
-                  {"refine_view", reconstruction.refine_view}};
+                  {"refine_view", reconstruction.refine_view},
+                  {"distinct_frames", reconstruction.distinct_frames},
+                  {"candidates", reconstruction.candidates}};
+  j["metric"] = {{"align", align_name(metric.align)}, {"include_root", metric.include_root}};
+  j["oracle_view"] = oracle_view;
+  j["methods"] = methods;
   auto grid = [&](const std::map<std::string, std::map<std::string, std::vector<double>>>& e) {
     json g = json::object();
     for (const auto& [m, per] : e)
@@ -256,7 +403,7 @@ std::string EvalResult::to_json() const {
   cls.push_back("all");
   for (const std::string& c : cls) {
     json s;
-    for (const char* m : kMethods) {
+    for (const std::string& m : methods) {
       const double side = mean_error(m, c, 60, 120, 0, 20), all = mean_error(m, c, -1e9, 1e9, -90, 90);
       s[m] = {{"side", std::isfinite(side) ? json(side) : json(nullptr)},
               {"grid", std::isfinite(all) ? json(all) : json(nullptr)}};
@@ -272,6 +419,9 @@ std::string EvalResult::to_json() const {
         if (std::isfinite(f[v]) && std::isfinite(mm[v]) && f[v] > mm[v]) ++worse;
     }
     s["cells_full_worse_than_mean"] = worse;
+    const double vs = mean_view_error(c, 60, 120, 0, 20), vg = mean_view_error(c, -1e9, 1e9, -90, 90);
+    s["view_error_deg"] = {{"side", std::isfinite(vs) ? json(vs) : json(nullptr)},
+                           {"grid", std::isfinite(vg) ? json(vg) : json(nullptr)}};
     summary[c] = s;
   }
   j["summary"] = summary;
@@ -287,8 +437,14 @@ std::vector<report::Table> EvalResult::tables() const {
   report::Table t;
   t.title =
       "Reconstruction error (cm, head and hooves): side views (azimuth 60-120, elevation 0-20) and the grid";
+  const bool with_oracle = std::find(methods.begin(), methods.end(), "oracle") != methods.end();
   t.header = {"gait",      "full side", "mean side",    "nn side",    "full grid",
               "mean grid", "nn grid",   "full vs mean", "cells worse"};
+  if (with_oracle) {
+    t.header.push_back("oracle side");
+    t.header.push_back("oracle grid");
+  }
+  t.header.push_back("view error side/grid (deg)");
   std::vector<std::string> cls = classes;
   cls.push_back("all");
   for (const std::string& c : cls) {
@@ -306,6 +462,12 @@ std::vector<report::Table> EvalResult::tables() const {
     t.rows.push_back({c, fixed(fs), fixed(ms), fixed(ns), fixed(fg), fixed(mg), fixed(ng),
                       mg > 0 ? fixed(100.0 * (fg - mg) / mg, 1) + "%" : "-",
                       std::to_string(worse) + "/" + std::to_string(views.size())});
+    if (with_oracle) {
+      t.rows.back().push_back(fixed(mean_error("oracle", c, 60, 120, 0, 20)));
+      t.rows.back().push_back(fixed(mean_error("oracle", c, -1e9, 1e9, -90, 90)));
+    }
+    t.rows.back().push_back(fixed(mean_view_error(c, 60, 120, 0, 20), 1) + " / " +
+                            fixed(mean_view_error(c, -1e9, 1e9, -90, 90), 1));
   }
   out.push_back(t);
   // Per-cell table of the full method (all gaits): rows azimuth, columns elevation.

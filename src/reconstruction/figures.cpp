@@ -55,6 +55,7 @@ void write_figures(EvalResult& result, const std::filesystem::path& dir) {
   for (const std::string& c : classes) {
     double lo = 1e300, hi = -1e300;
     for (const auto& [m, per] : result.error_cm) {
+      if (m == "oracle") continue;  // not drawn; the colour range is the drawn methods'
       auto it = per.find(c);
       if (it == per.end()) continue;
       for (double v : it->second)

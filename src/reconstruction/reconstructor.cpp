@@ -31,7 +31,6 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr int kMinPoints = 3;            // fewer 2D points: the frame is not reconstructed
 constexpr double kViewCluster = 45.0;    // degrees: neighbours' views averaged around the nearest's
-constexpr double kRefineRange = 20.0;    // degrees the refinement may move the view
 constexpr double kVarianceFloor = 1e-9;  // mm^2, absolute floor under the PCA variances
 
 // Angle between two view directions, degrees.
@@ -57,6 +56,12 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
   if (!(variance > 0 && variance <= 1)) return fail("variance must be in (0, 1]");
   if (!(regularisation >= 0) || !std::isfinite(regularisation)) return fail("regularisation must be >= 0");
   if (!(scale >= 0) || !std::isfinite(scale)) return fail("scale must be >= 0 (0 = estimate)");
+  if (!(refine_range > 0) || !std::isfinite(refine_range) || refine_range > 180)
+    return fail("the refinement range must lie in (0, 180] degrees");
+  if (candidates < 1) return fail("candidates must be at least 1, found " + std::to_string(candidates));
+  if (known_view && (!std::isfinite(known_view->azimuth) || !std::isfinite(known_view->elevation) ||
+                     known_view->elevation < -90 || known_view->elevation > 90))
+    return fail("the known view needs a finite azimuth and an elevation within [-90, 90]");
   return true;
 }
 
@@ -68,7 +73,9 @@ struct Reconstructor::State {
   double db_rms = 0;            // RMS radius of the index's F_2D10 (mm), for the scale estimate
 
   // per frame
-  std::vector<index::Neighbour> knn;
+  std::vector<index::Neighbour> knn, candidates;
+  std::vector<uint32_t> seen;  // per pose row: the stamp of the last frame that took it
+  uint32_t stamp = 0;
   Eigen::MatrixXd X;  // k x D, centred neighbour poses
   Eigen::VectorXd M;  // D
   Eigen::MatrixXd C;  // D x D covariance
@@ -247,6 +254,7 @@ Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptio
   }
   s.db_rms = n > 0 ? sum / static_cast<double>(n) : 1.0;
   s.knn.reserve(static_cast<size_t>(options_.k));
+  if (options_.distinct_frames) s.seen.assign(static_cast<size_t>(rows), 0);
   s.X.resize(options_.k, s.D);
   s.M.resize(s.D);
   s.C.resize(s.D, s.D);
@@ -361,7 +369,25 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
   }
 
   // 3. kNN and the neighbours' poses.
-  mv.index().knn(query, o.k, s.knn, excluded_.empty() ? nullptr : &excluded_);
+  const index::RowRanges* excluded = excluded_.empty() ? nullptr : &excluded_;
+  if (o.distinct_frames) {
+    const int64_t want = std::min<int64_t>(mv.size(), static_cast<int64_t>(o.k) * o.candidates);
+    mv.index().knn(query, static_cast<int>(want), s.candidates, excluded);
+    if (++s.stamp == 0) {  // wrapped: clear the stamps
+      std::fill(s.seen.begin(), s.seen.end(), 0);
+      s.stamp = 1;
+    }
+    s.knn.clear();
+    for (const index::Neighbour& n : s.candidates) {
+      uint32_t& seen = s.seen[static_cast<size_t>(mv.pose_row(n.row))];
+      if (seen == s.stamp) continue;
+      seen = s.stamp;
+      s.knn.push_back(n);
+      if (static_cast<int>(s.knn.size()) == o.k) break;
+    }
+  } else {
+    mv.index().knn(query, o.k, s.knn, excluded);
+  }
   const int k = static_cast<int>(s.knn.size());
   out.neighbours = k;
   if (k == 0) {
@@ -430,7 +456,9 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
 
   // 5. The view from the neighbours: weighted circular mean around the nearest's view.
   View view = mv.grid().view(mv.view_of(s.knn[0].row));
-  {
+  if (o.known_view) {
+    view = *o.known_view;
+  } else {
     const View ref = view;
     double sx = 0, sy = 0, se = 0, sw = 0;
     for (int i = 0; i < k; ++i) {
@@ -458,10 +486,10 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
     auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
         new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
     problem.AddResidualBlock(cost, nullptr, vp, sp);
-    problem.SetParameterLowerBound(vp, 0, view.azimuth - kRefineRange);
-    problem.SetParameterUpperBound(vp, 0, view.azimuth + kRefineRange);
-    problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view.elevation - kRefineRange));
-    problem.SetParameterUpperBound(vp, 1, std::min(90.0, view.elevation + kRefineRange));
+    problem.SetParameterLowerBound(vp, 0, view.azimuth - o.refine_range);
+    problem.SetParameterUpperBound(vp, 0, view.azimuth + o.refine_range);
+    problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view.elevation - o.refine_range));
+    problem.SetParameterUpperBound(vp, 1, std::min(90.0, view.elevation + o.refine_range));
     if (estimate_scale) {
       problem.SetParameterLowerBound(sp, 0, scale * 0.5);
       problem.SetParameterUpperBound(sp, 0, scale * 2.0);

@@ -2,12 +2,14 @@
 // heat maps and the CLI; the VHDC session split on a few side views when the data is there.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/import.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 #include "quadmotion/synth.hpp"
@@ -135,6 +137,89 @@ TEST(ReconstructionEval, Cli) {
   r = quadmotion::testing::run_cli("eval reconstruction " + db + " --k 0 --az 90 --el 0");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("k must be"), std::string::npos) << r.err;
+}
+
+// One VHDC session (M1 or M2) imported into its own database, once per test binary.
+std::filesystem::path vhdc_session(const std::filesystem::path& dir, const std::string& session) {
+  const auto path = quadmotion::testing::temp_dir("recon-eval-vhdc") / (session + ".qmdb");
+  if (std::filesystem::exists(path)) return path;
+  Database db = Database::create(path);
+  db::ImportOptions io;
+  io.markerset = "horse-vhdc";
+  io.meta_from_name = "{subject}_{session}_{label}{take}_kinematics";
+  io.fix_swaps = true;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".csv" &&
+        e.path().filename().string().find("_" + session + "_") != std::string::npos)
+      files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(files.size(), 6u);
+  db::import_files(db, files, io);
+  return path;
+}
+
+// Self-consistency on real data: VHDC trials that are in the database, exact 2D, the true
+// view, k = 8 distinct frames, a strong beta: the exact fit is the truth (measured 0.03 cm
+// over 7 x 4 views; a convention bug between the input, the index and E_c leaves cm).
+TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
+  EvalOptions o;
+  o.views = ViewGrid::parse("30,90,150", "0,20");
+  o.frames_per_query = 20;
+  o.max_queries_per_class = 1;
+  o.threads = 2;
+  o.oracle_view = true;
+  o.reconstruction.k = 8;
+  o.reconstruction.distinct_frames = true;
+  o.reconstruction.variance = 1.0;
+  o.reconstruction.beta = 100;
+  o.reconstruction.refine_view = false;
+  const EvalResult r = evaluate(m1, &m1, o);  // --test with the database itself: no exclusion
+  EXPECT_EQ(r.frames, 2 * 6 * 20);
+  EXPECT_LT(r.mean_error("full", "all", -1e9, 1e9, -90, 90), 0.1);  // cm
+  EXPECT_LT(r.mean_error("nn", "all", -1e9, 1e9, -90, 90), 0.01);   // the frame itself
+  EXPECT_GT(r.mean_error("mean", "all", -1e9, 1e9, -90, 90), 1.0);  // the other 7 frames
+  EXPECT_NEAR(r.mean_view_error("all", -1e9, 1e9, -90, 90), 0.0, 1e-9);
+}
+
+// Cross-session regression (M1 as database, M2 as input, side views, 20 frames per trial and
+// view, the defaults). Measured: full 8.5 cm, k-neighbour mean 9.5 cm, nearest neighbour
+// 9.3 cm; the oracle (the M1 frame nearest to the truth) 7.8 cm, the floor of every method
+// that returns a database pose under the root-relative metric; centroid-aligned errors are
+// about half.
+TEST(ReconstructionEval, VhdcOtherSessionFullBeatsTheMean) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
+  const Database m2 = Database::open(vhdc_session(dir, "M2"), true);
+  EvalOptions o;
+  o.views = ViewGrid::parse("60,90,120", "0,20");
+  o.frames_per_query = 20;
+  o.threads = 2;
+  o.oracle = true;
+  EvalResult r = evaluate(m1, &m2, o);
+  EXPECT_EQ(r.split, "test");
+  EXPECT_EQ(r.methods, (std::vector<std::string>{"full", "nn", "mean", "oracle"}));
+  const double full = r.mean_error("full", "all", 60, 120, 0, 20),
+               mean = r.mean_error("mean", "all", 60, 120, 0, 20),
+               oracle = r.mean_error("oracle", "all", 60, 120, 0, 20);
+  EXPECT_LT(full, 0.95 * mean) << "full " << full << " mean " << mean;
+  EXPECT_LT(full, r.mean_error("nn", "all", 60, 120, 0, 20));
+  EXPECT_GT(oracle, 7.0);  // the session offset: why 6.5 cm is out of reach root-relative
+  EXPECT_LT(oracle, full);
+  for (size_t v = 0; v < r.error_cm.at("full").at("all").size(); ++v)
+    EXPECT_LT(r.error_cm.at("full").at("all")[v], r.error_cm.at("mean").at("all")[v]) << "view " << v;
+  // Centroid alignment removes the unobservable offset.
+  o.metric.align = ErrorMetric::Align::kCentroid;
+  o.oracle = false;
+  const EvalResult c = evaluate(m1, &m2, o);
+  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.7 * full);
+  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.85 * c.mean_error("mean", "all", 60, 120, 0, 20));
+  const auto j = nlohmann::json::parse(r.to_json());
+  EXPECT_EQ(j["metric"]["align"], "root");
+  EXPECT_TRUE(j["options"]["distinct_frames"].get<bool>());
+  EXPECT_TRUE(j["summary"]["all"]["oracle"]["side"].is_number());
 }
 
 }  // namespace

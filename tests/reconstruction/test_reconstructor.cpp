@@ -103,15 +103,123 @@ TEST(Reconstruction, TrueTrialInIndexGivesZeroError) {
     EXPECT_LT(f.e_control, 1e-6);
   }
   // With more neighbours the energy still fits the 2D input almost exactly and the full
-  // method stays well below the plain mean of the neighbours.
+  // method stays well below the plain mean of the neighbours. (The plain k nearest entries:
+  // the true frame at several views and its neighbours in time, a tight prior around the
+  // truth; ExactFitWithTheTrueViewReproducesTheTruth covers distinct frames.)
   o.k = 16;
   o.alpha = 1e-3;
+  o.distinct_frames = false;
   const ReconstructionResult r16 = reconstruct(mv, in, o);
   EXPECT_LT(r16.errors.at("full").at("head+hooves"), 0.5 * r16.errors.at("mean").at("head+hooves"));
   double mean_ec = 0;
   for (const FrameReconstruction& f : r16.frames)
     mean_ec += f.e_control / static_cast<double>(r16.frames.size());
   EXPECT_LT(mean_ec, 1.0);  // mm^2 per coordinate
+}
+
+// The projection convention shared by the input, the index and E_c: the truth's five feature
+// points projected at the true view and centred (project_f2d10, as the index entries are
+// made) are exactly the centred synthetic input, so E_c of the true pose is 0.
+TEST(Reconstruction, ControlEnergyOfTheTruthIsZero) {
+  const MultiViewIndex& mv = small_index();
+  const PoseDatabase& pdb = mv.poses();
+  for (const View view : {View{90, 10}, View{37, 23}, View{200, 0}}) {
+    const Input2D in = input_at(1, view.azimuth, view.elevation);
+    ASSERT_EQ(in.truth.size(), static_cast<size_t>(in.frames * pdb.pose_dim()));
+    double worst = 0;
+    for (int64_t f = 0; f < in.frames; ++f) {
+      const float* truth = in.truth.data() + f * pdb.pose_dim();
+      float pts15[15] = {};
+      int nh = 0;
+      for (int m = 0; m < pdb.num_markers(); ++m) {
+        const Role r = pdb.markerset.markers[static_cast<size_t>(m)].second;
+        if (r == Role::kHead) {
+          for (int d = 0; d < 3; ++d) pts15[d] += truth[m * 3 + d];
+          ++nh;
+        }
+        for (int j = 0; j < 4; ++j)
+          if (r == kHoofRoles[static_cast<size_t>(j)])
+            for (int d = 0; d < 3; ++d) pts15[(j + 1) * 3 + d] = truth[m * 3 + d];
+      }
+      for (int d = 0; d < 3; ++d) pts15[d] /= static_cast<float>(nh);
+      float f10[10];
+      project_f2d10(pts15, view, f10);
+      const float* p = in.frame(f);
+      double cx = 0, cy = 0;
+      for (int j = 0; j < 5; ++j) {
+        cx += p[j * 2] / 5.0;
+        cy += p[j * 2 + 1] / 5.0;
+      }
+      for (int j = 0; j < 5; ++j) {
+        worst = std::max(worst, std::abs(f10[j * 2] - (p[j * 2] - cx)));
+        worst = std::max(worst, std::abs(f10[j * 2 + 1] - (p[j * 2 + 1] - cy)));
+      }
+    }
+    EXPECT_LT(worst, 1e-3) << "mm, view " << view.azimuth << " " << view.elevation;
+  }
+}
+
+// Self-consistency of the whole solve: a trial that is in the index, exact 2D, the true view
+// given. With k = 8 distinct frames (the truth among them, so the prior's span holds it: 7
+// dimensions against 8 independent centred 2D coordinates) and a strong beta, the exact 2D
+// fit has one solution, the truth: measured 0.003 cm. A mirrored or rotated view basis, 2D
+// centred differently from the index, or a unit mismatch leaves centimetres (the mirrored
+// view below: measured far above 1 cm).
+TEST(Reconstruction, ExactFitWithTheTrueViewReproducesTheTruth) {
+  const MultiViewIndex& mv = small_index();
+  ReconstructionOptions o;
+  o.k = 8;
+  o.distinct_frames = true;
+  o.variance = 1.0;
+  o.beta = 100;
+  o.refine_view = false;
+  for (const View view : {View{90, 10}, View{63, 17}}) {
+    const Input2D in = input_at(0, view.azimuth, view.elevation);
+    o.known_view = view;
+    const ReconstructionResult r = reconstruct(mv, in, o);  // no exclusion: the truth is in the index
+    EXPECT_LT(r.errors.at("full").at("head+hooves"), 0.05) << "cm, view " << view.azimuth;
+    EXPECT_LT(r.errors.at("full").at("all"), 0.1) << "cm, view " << view.azimuth;
+    for (const FrameReconstruction& f : r.frames) {
+      EXPECT_NEAR(f.view.azimuth, view.azimuth, 1e-9);
+      EXPECT_LT(f.e_control, 1e-2);  // mm^2
+    }
+    // The mirror view (the other side) with the same input cannot fit it.
+    o.known_view = View{view.azimuth + 180, view.elevation};
+    const ReconstructionResult m = reconstruct(mv, in, o);
+    EXPECT_GT(m.errors.at("full").at("head+hooves"), 1.0);
+  }
+}
+
+// Distinct frames: the k neighbours are k different database frames. An index of one trial
+// (2 s at 30 Hz = 60 frames) at 36 views has 2,160 entries but only 60 frames: asking for 100
+// distinct frames (searching all entries) gives exactly 60, the plain search 100 entries.
+TEST(Reconstruction, DistinctFramesGiveKDifferentPoses) {
+  std::vector<Motion> one = {motions()[0]};
+  MultiViewOptions mo;
+  mo.grid = ViewGrid::parse("0:10:350", "0");
+  const MultiViewIndex mv = MultiViewIndex::build(one, builtin_markerset("horse14"), mo);
+  ASSERT_EQ(mv.poses().points.rows(), 60);
+  ASSERT_EQ(mv.size(), 60 * 36);
+  const Input2D in = input_at(2, 90, 0);  // another horse
+  ReconstructionOptions o;
+  o.k = 100;
+  o.candidates = 40;
+  o.distinct_frames = false;
+  Reconstructor plain(mv, o);
+  EXPECT_EQ(plain.push(in.frame(10)).neighbours, 100);
+  o.distinct_frames = true;
+  Reconstructor distinct(mv, o);
+  const FrameReconstruction& f = distinct.push(in.frame(10));
+  EXPECT_TRUE(f.valid);
+  EXPECT_EQ(f.neighbours, 60);
+  o.candidates = 0;
+  EXPECT_FALSE(o.IsValid(nullptr));
+  o = {};
+  o.known_view = View{0, 95};
+  EXPECT_FALSE(o.IsValid(nullptr));
+  o = {};
+  o.refine_range = 0;
+  EXPECT_FALSE(o.IsValid(nullptr));
 }
 
 // The closed-form solve against conjugate gradients with numeric gradients on the energy
@@ -128,6 +236,7 @@ TEST(Reconstruction, LinearSolveMatchesGenericOptimiser) {
   o.gamma = 0.3;
   o.refine_view = false;
   o.scale = 1.0;
+  o.distinct_frames = false;  // the reference below takes the plain k nearest entries
   Reconstructor rec(mv, o, excluded);
   const PoseDatabase& pdb = mv.poses();
   const int D = pdb.pose_dim();
