@@ -156,7 +156,7 @@ void add_eval_recognition_command(CLI::App& eval) {
                   "calibrate the gate on every n-th trial of each subject, session and class")
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "feature rate in Hz")->capture_default_str();
-  cmd->add_option("--features", args->features, "pos, vel or acc")->capture_default_str();
+  cmd->add_option("--features", args->features, "pos, vel, acc or posvel")->capture_default_str();
   cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
   cmd->add_option("--figure-frames", args->figure_frames, "frames in the vote figures (0 = whole query)")
       ->capture_default_str();

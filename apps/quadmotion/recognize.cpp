@@ -55,6 +55,9 @@ recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
 // calibrated on the database without the rows the query may not see, leaving out each
 // calibration trial's subject (a new recording is a new animal), or its session when the
 // database has one subject; no gate when neither has two.
+// Calibration trials: as evaluate() by default (every third trial of each subject, session, class).
+const int kGateStride = recognition::EvalOptions{}.gate_stride;
+
 void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase& fdb,
               const index::KnnIndex& index, const recognition::ClassMap& classes, retrieval::Exclude exclude,
               const index::RowRanges& excluded) {
@@ -62,10 +65,10 @@ void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase
   const retrieval::Exclude by =
       exclude == retrieval::Exclude::kSameSession ? exclude : retrieval::Exclude::kSameSubject;
   recognition::GateRadii g =
-      recognition::calibrate_gate(fdb, index, classes, o, by, o.gate_quantile, excluded, 2, 0);
+      recognition::calibrate_gate(fdb, index, classes, o, by, o.gate_quantile, excluded, kGateStride, 0);
   if (g.empty() && by == retrieval::Exclude::kSameSubject)
     g = recognition::calibrate_gate(fdb, index, classes, o, retrieval::Exclude::kSameSession, o.gate_quantile,
-                                    excluded, 2, 0);
+                                    excluded, kGateStride, 0);
   o.radius = g.radius;
   o.path_radius = g.path_radius;
 }
@@ -285,7 +288,7 @@ void add_recognize_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--stream-fps", args->stream_fps, "rate of the lines on stdin with --stream, Hz")
       ->capture_default_str();
-  cmd->add_option("--features", args->features, "pos, vel or acc (vel: see docs/recognition.md)")
+  cmd->add_option("--features", args->features, "pos, vel, acc or posvel (vel: see docs/recognition.md)")
       ->capture_default_str();
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--margin", args->margin,

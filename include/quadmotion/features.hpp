@@ -7,7 +7,11 @@
 // the head markers), hoof LF, RF, LH, RH:
 //   pos (F_M15)    the five normalised positions, 15 floats, mm;
 //   vel (F_M15vel) their time derivative by central differences at the motion's own fps, mm/s;
-//   acc (F_M15acc) their second derivative (central second difference), mm/s^2.
+//   acc (F_M15acc) their second derivative (central second difference), mm/s^2;
+//   posvel         pos and vel side by side, 30 floats, the velocities multiplied by
+//                  kPosVelSeconds (0.1 s) so that both halves are millimetres and weigh
+//                  about alike (their spreads differ by about that factor on the synthetic
+//                  and the VHDC data: 0.095-0.13 s); used for recognition (docs/recognition.md).
 // A frame whose feature markers (root, heading, any head marker, the four hooves, and for
 // vel/acc the neighbouring frames the difference needs) are missing has no feature vector:
 // it is marked invalid, left out of a FeatureDatabase and counted per trial.
@@ -34,18 +38,22 @@ class Database;
 
 namespace quadmotion::features {
 
-enum class FeatureSet { kPos, kVel, kAcc };
+enum class FeatureSet { kPos, kVel, kAcc, kPosVel };
 
-// "pos", "vel", "acc".
+// "pos", "vel", "acc", "posvel".
 std::string feature_set_name(FeatureSet set);
-// Parses "pos" | "vel" | "acc" (also the paper's names "M15", "M15vel", "M15acc");
+// Parses "pos" | "vel" | "acc" | "posvel" (also the paper's names "M15", "M15vel", "M15acc");
 // throws InvalidArgument naming the accepted values.
 FeatureSet parse_feature_set(const std::string& name);
 // Parses a comma-separated list such as "pos,vel,acc".
 std::vector<FeatureSet> parse_feature_sets(const std::string& list);
 
 inline constexpr int kNumPoints = 5;                // head, hoof LF, RF, LH, RH
-inline constexpr int kFeatureDim = kNumPoints * 3;  // 15 for every 3D feature set
+inline constexpr int kFeatureDim = kNumPoints * 3;  // 15: the five points (pos, vel, acc)
+// posvel: seconds the velocity half is multiplied by (mm/s -> mm).
+inline constexpr double kPosVelSeconds = 0.1;
+// Floats per feature vector: kFeatureDim, or 2 x kFeatureDim for posvel.
+int feature_dim(FeatureSet set);
 
 // Layout of a feature vector, stored next to the data (STYLE lesson 5).
 struct FeatureLayout {

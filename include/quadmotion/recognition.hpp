@@ -114,10 +114,12 @@ double calibrate_radius(const features::FeatureDatabase& db, const index::KnnInd
 // every `stride`-th visible trial of each (subject, session, class) (the first always), each
 // trial with its own subject (`by` = kSameSubject), session (kSameSession) or trial
 // (kSameTrial, kNone) left out, and without the `hidden` rows (rows the queries will not
-// see either). Over its valid frames: `radius` = the `quantile` of the nearest-neighbour
-// distances, `path_radius` = the `quantile` of the cheapest voting path's cost (paths of
-// length min(t, w), as they vote; a frame without any counts as infinitely far; when the
-// quantile lands there, the largest finite cost is taken). Both 0 (no gate) when the
+// see either). Over its valid frames, per left-out subject (session): the `quantile` of the
+// nearest-neighbour distances and of the cheapest voting path's cost (paths of length
+// min(t, w), as they vote; a frame without any counts as infinitely far; when the quantile
+// lands there, the largest finite cost is taken); `radius` and `path_radius` are the
+// largest of these over the subjects (sessions), so that every known animal, when it is the
+// new one, keeps `quantile` of its frames (leave-one-trial-out pools all frames). Both 0 (no gate) when the
 // visible rows hold fewer than two subjects (sessions) for kSameSubject (kSameSession).
 // Trials run over `threads` (0 = all cores); the result does not depend on it.
 struct GateRadii {
@@ -229,7 +231,7 @@ class StreamFeatures {
   int columns() const { return static_cast<int>(names_.size()) * 3; }
   const std::vector<std::string>& marker_names() const { return names_; }
   // Adds the next input frame (columns() floats) and calls emit(feature) for each feature
-  // frame that became due (zero, one or more; features::kFeatureDim floats each).
+  // frame that became due (zero, one or more; features::feature_dim(features) floats each).
   void add(std::span<const float> frame, const std::function<void(const float*)>& emit);
   int64_t input_frames() const { return inputs_; }
   int64_t feature_frames() const { return outputs_; }
@@ -274,7 +276,7 @@ struct EvalOptions {
   // rows those queries may not see, leaving out the calibration trial's own subject
   // (subject split), session (session split or test database) or trial, on every
   // `gate_stride`-th trial of each subject, session and class.
-  int gate_stride = 2;
+  int gate_stride = 3;
   bool IsValid(std::string* error) const;
 };
 

@@ -1,6 +1,8 @@
-// Pose normalisation and the 3D feature sets pos / vel / acc (F_M15, F_M15vel, F_M15acc).
+// Pose normalisation and the 3D feature sets pos / vel / acc (F_M15, F_M15vel, F_M15acc)
+// and posvel (pos and scaled vel side by side).
 #include "quadmotion/features.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "quadmotion/error.hpp"
@@ -16,6 +18,8 @@ std::string feature_set_name(FeatureSet set) {
       return "vel";
     case FeatureSet::kAcc:
       return "acc";
+    case FeatureSet::kPosVel:
+      return "posvel";
   }
   return "pos";
 }
@@ -24,7 +28,8 @@ FeatureSet parse_feature_set(const std::string& name) {
   if (name == "pos" || name == "M15") return FeatureSet::kPos;
   if (name == "vel" || name == "M15vel") return FeatureSet::kVel;
   if (name == "acc" || name == "M15acc") return FeatureSet::kAcc;
-  throw InvalidArgument("quadmotion: feature set: expected pos, vel or acc, found '" + name + "'");
+  if (name == "posvel") return FeatureSet::kPosVel;
+  throw InvalidArgument("quadmotion: feature set: expected pos, vel, acc or posvel, found '" + name + "'");
 }
 
 std::vector<FeatureSet> parse_feature_sets(const std::string& list) {
@@ -40,17 +45,27 @@ std::vector<FeatureSet> parse_feature_sets(const std::string& list) {
   return sets;
 }
 
+int feature_dim(FeatureSet set) { return set == FeatureSet::kPosVel ? 2 * kFeatureDim : kFeatureDim; }
+
 FeatureLayout feature_layout(FeatureSet set) {
   FeatureLayout layout;
   layout.set = set;
-  layout.dim = kFeatureDim;
+  layout.dim = feature_dim(set);
   static const char* kPoints[kNumPoints] = {"head", "lf", "rf", "lh", "rh"};
   static const char* kAxes[3] = {"x", "y", "z"};
   for (const char* p : kPoints)
     for (const char* a : kAxes) layout.names.push_back(std::string(p) + "_" + a);
-  layout.unit = set == FeatureSet::kPos ? "mm" : set == FeatureSet::kVel ? "mm/s" : "mm/s^2";
-  layout.scale.assign(kFeatureDim, 1.0f);
-  layout.spread.assign(kFeatureDim, 0.0f);
+  if (set == FeatureSet::kPosVel)
+    for (const char* p : kPoints)
+      for (const char* a : kAxes) layout.names.push_back(std::string(p) + "_v" + a);
+  // posvel: both halves in mm (the velocities times kPosVelSeconds, recorded as their scale).
+  layout.unit = set == FeatureSet::kPos || set == FeatureSet::kPosVel ? "mm"
+                : set == FeatureSet::kVel                             ? "mm/s"
+                                                                      : "mm/s^2";
+  layout.scale.assign(static_cast<size_t>(layout.dim), 1.0f);
+  if (set == FeatureSet::kPosVel)
+    std::fill(layout.scale.begin() + kFeatureDim, layout.scale.end(), static_cast<float>(kPosVelSeconds));
+  layout.spread.assign(static_cast<size_t>(layout.dim), 0.0f);
   return layout;
 }
 
@@ -122,6 +137,22 @@ FeatureMatrix compute_features(const Motion& motion, const RoleIndices& roles, F
     return static_cast<double>(pos[static_cast<size_t>(f * kFeatureDim + d)]);
   };
   fm.valid.assign(static_cast<size_t>(n), 0);
+  if (set == FeatureSet::kPosVel) {
+    // A frame has posvel features where it has velocities (which implies positions).
+    const FeatureMatrix vel = compute_features(motion, roles, FeatureSet::kVel);
+    const int dim = fm.dim();
+    fm.values.assign(static_cast<size_t>(n) * dim, kMissing);
+    for (int64_t f = 0; f < n; ++f) {
+      if (!vel.valid[static_cast<size_t>(f)]) continue;
+      float* row = fm.values.data() + f * dim;
+      for (int d = 0; d < kFeatureDim; ++d) {
+        row[d] = pos[static_cast<size_t>(f * kFeatureDim + d)];
+        row[kFeatureDim + d] = static_cast<float>(vel.row(f)[d] * kPosVelSeconds);
+      }
+      fm.valid[static_cast<size_t>(f)] = 1;
+    }
+    return fm;
+  }
   if (set == FeatureSet::kPos) {
     fm.values = std::move(pos);
     fm.valid = std::move(ok);

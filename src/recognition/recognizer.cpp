@@ -403,15 +403,26 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
     for (auto& th : pool) th.join();
   }
   if (failure) std::rethrow_exception(failure);
-  std::vector<double> all_nearest, all_path;
+  // The quantile per left-out subject (session), and the largest of them: the radius keeps
+  // `quantile` of the frames of every subject the database holds when that subject is the
+  // new one, the one farthest from the others included. A new animal is then not unknown
+  // just because the others are more alike among themselves. Leave-one-trial-out pools.
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_group;
   for (size_t i = 0; i < trials.size(); ++i) {
-    all_nearest.insert(all_nearest.end(), nearest[i].begin(), nearest[i].end());
-    all_path.insert(all_path.end(), path[i].begin(), path[i].end());
+    const auto& t = db.trials[static_cast<size_t>(trials[i])];
+    const std::string key = mode == retrieval::Exclude::kSameSubject   ? t.subject
+                            : mode == retrieval::Exclude::kSameSession ? t.session
+                                                                       : std::string();
+    auto& [gn, gp] = by_group[key];
+    gn.insert(gn.end(), nearest[i].begin(), nearest[i].end());
+    gp.insert(gp.end(), path[i].begin(), path[i].end());
   }
   GateRadii g;
-  g.frames = static_cast<int64_t>(all_nearest.size());
-  g.radius = quantile_of(std::move(all_nearest), quantile);
-  g.path_radius = quantile_of(std::move(all_path), quantile);
+  for (auto& [key, v] : by_group) {
+    g.frames += static_cast<int64_t>(v.first.size());
+    g.radius = std::max(g.radius, quantile_of(std::move(v.first), quantile));
+    g.path_radius = std::max(g.path_radius, quantile_of(std::move(v.second), quantile));
+  }
   return g;
 }
 

@@ -139,10 +139,20 @@ void StreamFeatures::add(std::span<const float> frame, const std::function<void(
     std::vector<float> pos = features::normalised_points(one, roles_);
     history_.push_back(pos);
     if (history_.size() > 3) history_.erase(history_.begin());
-    std::vector<float> out(features::kFeatureDim, kMissing);
+    std::vector<float> out(static_cast<size_t>(features::feature_dim(set_)), kMissing);
     const size_t h = history_.size();
     if (set_ == features::FeatureSet::kPos) {
       out = pos;
+    } else if (set_ == features::FeatureSet::kPosVel) {
+      // Positions and backward-difference velocities times kPosVelSeconds; invalid until a
+      // second frame has arrived, like vel.
+      if (h >= 2)
+        for (int d = 0; d < features::kFeatureDim; ++d) {
+          out[static_cast<size_t>(d)] = pos[static_cast<size_t>(d)];
+          out[static_cast<size_t>(features::kFeatureDim + d)] = static_cast<float>(
+              (history_[h - 1][static_cast<size_t>(d)] - history_[h - 2][static_cast<size_t>(d)]) *
+              feature_fps_ * features::kPosVelSeconds);
+        }
     } else if (set_ == features::FeatureSet::kVel) {
       // Backward difference; the first frame takes the first available difference later,
       // so it is invalid until a second frame has arrived.

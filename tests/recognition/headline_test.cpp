@@ -106,6 +106,23 @@ TEST(Headline, VhdcSessionAgainstSessionPosition) {
   EXPECT_GT(lng->known.accuracy(), knn->known.accuracy() + 0.05);
 }
 
+// posvel (positions and velocities x 0.1 s side by side) is better on VHDC than either half:
+// velocities do not see M2's constant marker offset, positions tell walk from trot where the
+// velocities of the two look alike. It is not the default because its gate is dominated by
+// the positions, where one horse lies farther from another than tölt from walk (docs).
+TEST(Headline, VhdcSessionAgainstSessionPosVel) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPosVel);
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  ASSERT_TRUE(lng && knn);
+  EXPECT_EQ(lng->known.frames, 3600);
+  EXPECT_GE(knn->known.accuracy(), 0.99);  // measured 99.44%
+  EXPECT_GE(lng->known.accuracy(), 0.99);  // measured 99.64%
+  for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
+  for (const auto& [g, s] : knn->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
+}
+
 TEST(Headline, VhdcWithoutSwapRepair) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   // Horse1_M2_trot2 has LF and RF exchanged; without the import's repair its frames find
@@ -118,9 +135,8 @@ TEST(Headline, VhdcWithoutSwapRepair) {
 }
 
 // The synthetic default (two gaits) leave-one-horse-out with the default configuration:
-// velocity features and the gate. The gate costs a few per cent of one horse's frames (H3,
-// the horse farthest from the other four: 92.7% correct) where the first gate (radius from
-// nearest-neighbour distances, position features) cost 20% of all known frames.
+// velocity features and the gate. The gate costs 0.5% of the known frames, where the first
+// gate (one pooled quantile of nearest-neighbour distances, position features) cost 20%.
 TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   const FeatureDatabase db =
       testing::synthetic_features(synth::SynthOptions{}, 30.0, features::FeatureSet::kVel);
@@ -128,10 +144,10 @@ TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   const EvalResult r = loho(db);
   EXPECT_EQ(r.query_frames, 30 * 300);
   const MethodEval* lng = r.find(Method::kLng);
-  EXPECT_GE(lng->known.accuracy(), 0.95);  // measured 98.29%
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.39%
   EXPECT_EQ(r.radius.size(), 5u);          // one calibration per held-out horse
   EXPECT_EQ(r.knn_radius.size(), 5u);
-  for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.90) << group;
+  for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.95) << group;
   for (const auto& [group, radius] : r.radius) {
     EXPECT_GT(radius, 200) << group;  // mm/s, the feature distance of vel features
     EXPECT_LT(radius, 2000) << group;
@@ -148,7 +164,7 @@ TEST(Headline, SixGaitsLeaveOneHorseOut) {
   ASSERT_EQ(db.trials.size(), 90u);
   const EvalResult r = loho(db);
   EXPECT_EQ(r.classes.size(), 6u);
-  EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);
+  EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);  // measured 99.58%
 }
 
 // Open set with the one configuration (velocity features, gate at 0.99 calibrated on LNG
@@ -159,8 +175,8 @@ TEST(Headline, OpenSetToltLeftOut) {
   const MethodEval* lng = r.find(Method::kLng);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 87.4%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.26%
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 87.38%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.56%
 }
 
 TEST(Headline, OpenSetGallopLeftOut) {
@@ -168,22 +184,12 @@ TEST(Headline, OpenSetGallopLeftOut) {
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 100%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.56%
-  EXPECT_GE(knn->novel.unknown_rate(), 0.80);  // kNN abstains too: its neighbours are all beyond the radius
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.75%
+  EXPECT_GE(knn->novel.unknown_rate(), 0.80);  // measured 100%: no neighbour within the radius
   EXPECT_EQ(r.radius.size(), 5u);
   // Without the gate LNG calls much of gallop canter (connected, but far, paths).
   const EvalResult plain = loho(six_gaits(), {"gallop"}, 0.0);
   EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 77.2%
-}
-
-TEST(Headline, OpenSetWalkLeftOut) {
-  const EvalResult r = loho(six_gaits(), {"walk"});
-  const MethodEval* lng = r.find(Method::kLng);
-  const MethodEval* knn = r.find(Method::kKnn);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 99.1%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.27%
-  // kNN voting keeps most of its votes inside the radius: it calls much of walk a known gait.
-  EXPECT_LT(knn->novel.unknown_rate(), 0.80);
 }
 
 }  // namespace

@@ -341,8 +341,9 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
 }
 
 // calibrate_gate against its definition: the Recognizer run over every stride-th trial of
-// each (subject, session, class) with the trial's subject left out, the quantile of the
-// frames' nearest-neighbour distances and cheapest voting-path costs.
+// each (subject, session, class) with the trial's subject left out; per subject the quantile
+// of the frames' nearest-neighbour distances and cheapest voting-path costs, and the larger
+// of the two subjects' values.
 TEST(Gate, CalibrateGateMatchesItsDefinition) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
@@ -355,8 +356,9 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
     return v[static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1)))];
   };
   for (int stride : {1, 2}) {
-    std::vector<double> nearest, path;
+    std::map<std::string, std::vector<double>> nearest, path;  // per left-out subject
     std::map<std::string, int> seen;
+    size_t frames = 0;
     for (size_t ti = 0; ti < db.trials.size(); ++ti) {
       const auto& t = db.trials[ti];
       if (seen[t.subject + "/" + t.label]++ % stride != 0) continue;
@@ -365,17 +367,21 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
                                               retrieval::identity_of(db, static_cast<int>(ti))));
       for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
         const FrameResult& fr = rec.push(db.row(r));
-        nearest.push_back(fr.nearest);
-        path.push_back(fr.best_path);
+        nearest[t.subject].push_back(fr.nearest);
+        path[t.subject].push_back(fr.best_path);
+        ++frames;
         ASSERT_TRUE(std::isfinite(fr.best_path));  // a known gait of another horse: connected paths
       }
     }
     for (double q : {0.5, 0.99}) {
       const GateRadii g =
           calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, q, {}, stride);
-      EXPECT_EQ(g.frames, static_cast<int64_t>(nearest.size())) << stride;
-      EXPECT_DOUBLE_EQ(g.radius, quantile(nearest, q)) << stride << " " << q;
-      EXPECT_DOUBLE_EQ(g.path_radius, quantile(path, q)) << stride << " " << q;
+      ASSERT_EQ(nearest.size(), 2u);
+      EXPECT_EQ(g.frames, static_cast<int64_t>(frames)) << stride;
+      EXPECT_DOUBLE_EQ(g.radius, std::max(quantile(nearest["H1"], q), quantile(nearest["H2"], q)))
+          << stride << " " << q;
+      EXPECT_DOUBLE_EQ(g.path_radius, std::max(quantile(path["H1"], q), quantile(path["H2"], q)))
+          << stride << " " << q;
       const GateRadii g2 =
           calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, q, {}, stride, 2);
       EXPECT_EQ(g2.radius, g.radius);
@@ -429,6 +435,67 @@ TEST(Gate, PathRadiusGatesPathsByCost) {
   }
   EXPECT_GE(with_votes, static_cast<int>(t.num_rows / 2));
   EXPECT_LT(with_votes, static_cast<int>(t.num_rows));
+}
+
+// posvel (the combined feature set): positions and velocities x kPosVelSeconds side by
+// side, offline and in the stream.
+TEST(PosVel, LayoutValuesAndStream) {
+  EXPECT_EQ(features::parse_feature_set("posvel"), features::FeatureSet::kPosVel);
+  EXPECT_EQ(features::feature_set_name(features::FeatureSet::kPosVel), "posvel");
+  EXPECT_EQ(features::feature_dim(features::FeatureSet::kPosVel), 30);
+  const features::FeatureLayout layout = features::feature_layout(features::FeatureSet::kPosVel);
+  ASSERT_EQ(layout.dim, 30);
+  ASSERT_EQ(layout.names.size(), 30u);
+  EXPECT_EQ(layout.names[15], "head_vx");
+  EXPECT_EQ(layout.names[29], "rh_vz");
+  EXPECT_EQ(layout.unit, "mm");
+  EXPECT_FLOAT_EQ(layout.scale[0], 1.0f);
+  EXPECT_FLOAT_EQ(layout.scale[20], 0.1f);
+
+  synth::SynthOptions so;
+  so.seconds = 1.0;
+  so.markerset = "horse-vhdc";
+  const Motion m = synth::generate_trial(so, 0, synth::Gait::kTrot, 1).motion;
+  const MarkerSet set = builtin_markerset("horse-vhdc");
+  const auto pos = features::compute_features(m, set, features::FeatureSet::kPos);
+  const auto vel = features::compute_features(m, set, features::FeatureSet::kVel);
+  const auto pv = features::compute_features(m, set, features::FeatureSet::kPosVel);
+  ASSERT_EQ(pv.dim(), 30);
+  ASSERT_EQ(pv.frames, m.num_frames);
+  EXPECT_EQ(pv.num_valid(), m.num_frames);
+  for (int64_t f = 0; f < pv.frames; ++f)
+    for (int d = 0; d < 15; ++d) {
+      ASSERT_EQ(pv.row(f)[d], pos.row(f)[d]);
+      ASSERT_EQ(pv.row(f)[15 + d], static_cast<float>(vel.row(f)[d] * features::kPosVelSeconds));
+    }
+  // Trotting hooves move at metres per second: the velocity half is of the order of the
+  // position half (hundreds of mm), not ten times larger.
+  double sp = 0, sv = 0;
+  for (int64_t f = 0; f < pv.frames; ++f)
+    for (int d = 0; d < 15; ++d) sp += std::abs(pv.row(f)[d]), sv += std::abs(pv.row(f)[15 + d]);
+  EXPECT_GT(sv, 0.1 * sp);
+  EXPECT_LT(sv, 3.0 * sp);
+
+  // The stream: 120 Hz in, 30 Hz out; posvel = the pos stream next to the vel stream x 0.1.
+  StreamFeatures sp_pos(set, features::FeatureSet::kPos, 120, 30),
+      sp_vel(set, features::FeatureSet::kVel, 120, 30), sp_pv(set, features::FeatureSet::kPosVel, 120, 30);
+  std::vector<std::vector<float>> a, b, c;
+  const size_t cols = static_cast<size_t>(sp_pv.columns());
+  ASSERT_EQ(cols, m.markers.size() * 3);
+  for (int64_t f = 0; f < m.num_frames; ++f) {
+    std::span<const float> frame(m.xyz.data() + f * static_cast<int64_t>(cols), cols);
+    sp_pos.add(frame, [&](const float* x) { a.emplace_back(x, x + 15); });
+    sp_vel.add(frame, [&](const float* x) { b.emplace_back(x, x + 15); });
+    sp_pv.add(frame, [&](const float* x) { c.emplace_back(x, x + 30); });
+  }
+  ASSERT_EQ(c.size(), 30u);  // 1 s at 30 Hz
+  ASSERT_EQ(a.size(), c.size());
+  EXPECT_TRUE(std::isnan(c[0][0]));  // no velocity before the second frame
+  for (size_t j = 1; j < c.size(); ++j)
+    for (int d = 0; d < 15; ++d) {
+      ASSERT_EQ(c[j][static_cast<size_t>(d)], a[j][static_cast<size_t>(d)]);
+      ASSERT_NEAR(c[j][static_cast<size_t>(15 + d)], b[j][static_cast<size_t>(d)] * 0.1, 1e-2);
+    }
 }
 
 }  // namespace
