@@ -178,6 +178,13 @@ struct TrackOptions {
   double coast_gate_growth = 0.15;  // the gate grows by this fraction per coasted frame
   double ambiguity_ratio = 0.8;     // second-best / best distance below 1/this counts as ambiguous
   double keyframe_radius_px = 0;    // a key frame takes the nearest track within this; 0 = the gate
+  // Role repairs after labelling (docs/video.md, "Key frames"): a role whose track ends goes on
+  // with a track that starts where its marker reappears; a fore hoof found behind the hind hoof
+  // of its side (by more than order_margin_px, detected samples) means the two tracks exchanged
+  // markers where they met, and the roles exchange tracks from there.
+  bool stitch = true;
+  bool repair_order = true;
+  double order_margin_px = 2.0;
   bool IsValid(std::string* error) const;
 };
 
@@ -195,8 +202,10 @@ struct TrackSummary {
   int64_t frames = 0;
   int64_t tracks = 0;  // tracks started
   double detections_per_frame = 0;
-  int64_t ambiguous = 0;   // associations with a close second candidate (possible ID switch)
-  int64_t reacquired = 0;  // coasting tracks that found their marker again
+  int64_t ambiguous = 0;      // associations with a close second candidate (possible ID switch)
+  int64_t reacquired = 0;     // coasting tracks that found their marker again
+  int64_t stitched = 0;       // role continued on a new track after its track ended
+  int64_t order_repairs = 0;  // fore/hind roles of one side exchanged tracks (ordering repair)
   std::vector<RoleSummary> roles;
   std::vector<std::string> warnings;
   double decode_seconds = 0, detect_seconds = 0, flow_seconds = 0, assign_seconds = 0, seconds = 0;

@@ -89,9 +89,12 @@ class Tracker {
       for (size_t i = 0; i < lk_of.size(); ++i)
         if (status[i] && std::isfinite(next_pts[i].x) && std::isfinite(next_pts[i].y)) {
           // Flow on a small blurred blob can slip to a neighbouring marker or a leg edge;
-          // it is used only near the constant-velocity guess.
+          // it is used only near the constant-velocity guess, or within the gate for a track
+          // seen once (no velocity yet: a hoof in mid-swing at the first frame moves a gate).
           const cv::Point2f& p = pred[lk_of[i]];
-          if (std::hypot(next_pts[i].x - p.x, next_pts[i].y - p.y) <= o_.flow_agreement * gate_) {
+          const TrackState& t = tracks_[live[lk_of[i]]];
+          const double agree = t.xy.size() <= 2 ? 1.0 : o_.flow_agreement;
+          if (std::hypot(next_pts[i].x - p.x, next_pts[i].y - p.y) <= agree * gate_) {
             flow[lk_of[i]] = next_pts[i];
             reliable[lk_of[i]] = 1;
           }
@@ -106,13 +109,17 @@ class Tracker {
     std::vector<double> gate(R);
     for (int r = 0; r < R; ++r) {
       gate[r] = gate_ * (1.0 + o_.coast_gate_growth * tracks_[live[r]].coast);
-      for (int c = 0; c < C; ++c)
+      const TrackState& t = tracks_[live[r]];
+      for (int c = 0; c < C; ++c) {
         // Distance to the nearer of the two predictions: flow follows accelerations (a hoof
         // taking off or landing), constant velocity holds where the flow slipped.
-        cost[static_cast<size_t>(r) * C + c] =
-            std::min(std::hypot(dets[c].x - pred[r].x, dets[c].y - pred[r].y),
-                     std::hypot(dets[c].x - flow[r].x, dets[c].y - flow[r].y)) /
-            gate[r];
+        double d = std::min(std::hypot(dets[c].x - pred[r].x, dets[c].y - pred[r].y),
+                            std::hypot(dets[c].x - flow[r].x, dets[c].y - flow[r].y));
+        // A hidden marker may also have stopped where it was lost: a hoof that lands while
+        // occluded (its swing velocity would carry the prediction away).
+        if (t.coast > 0) d = std::min<double>(d, std::hypot(dets[c].x - t.dx, dets[c].y - t.dy));
+        cost[static_cast<size_t>(r) * C + c] = d / gate[r];
+      }
     }
     const std::vector<int> match = assign(cost, R, C, 1.0);
     std::vector<char> used(C, 0);
@@ -194,6 +201,203 @@ class Tracker {
   int64_t frame_ = 0, detections_ = 0;
 };
 
+// Key frames -> the track each role follows per frame, two repairs of what a frame-by-frame
+// tracker gets wrong at the hooves, and the role output.
+//
+// Labelling: each key frame gives its role the track nearest the point at that frame; the role
+// follows that track until its next key frame (the first key frame also backwards to the
+// track's start). Between two key frames the role's "interval" is labelled.
+// Stitching: a role whose track ends inside its interval continues on the first track that
+// starts within max_coast_frames where the ended track's velocity puts it (within the gate,
+// grown as for coasting), and that no other role follows.
+// Ordering repair: at every instant a fore hoof is ahead (in the facing direction) of the hind
+// hoof of its side: the fore hoof lifts off before the hind hoof lands in or beyond its print
+// (the synthetic gaits and the VHDC trials keep it by a few millimetres or more). When the fore
+// role's detected position falls behind the hind role's by more than order_margin_px, the two
+// tracks exchanged markers where they met (the stance hoof and the landing hoof meet in one
+// blob and part again, and constant velocity carries each track on to the other marker), so the
+// two roles exchange tracks from the frame of their closest approach (within max_coast_frames
+// before) to the end of their intervals. The facing direction comes from head and withers (or
+// the hoof key frames).
+constexpr double kKeyframeTie = 3.0, kKeyframeKeep = 8.0;  // pixels
+
+void label_roles(TrackResult& res, const Tracker& tracker, const TrackOptions& o,
+                 std::span<const KeyFrame> keyframes, const std::vector<std::string>& parts, double radius,
+                 TrackSummary* summary) {
+  const int64_t F = tracker.frames();
+  const auto& tracks = tracker.tracks();
+  const int64_t T = res.num_tracks;
+  const int P = static_cast<int>(parts.size());
+  auto state = [&](int t, int64_t f) -> uint8_t {
+    return t >= 0 && f >= 0 && f < F ? res.tracks_state[f * T + t] : uint8_t{0};
+  };
+  auto xy = [&](int t, int64_t f) { return &res.tracks_xy[(f * T + t) * 2]; };
+  std::vector<std::vector<int>> follow(P, std::vector<int>(F, -1));
+  // Per role and frame: [begin, end) of the labelled interval holding the frame (-1: none).
+  std::vector<std::vector<int64_t>> begin(P, std::vector<int64_t>(F, -1)),
+      end(P, std::vector<int64_t>(F, -1));
+  std::vector<std::vector<KeyFrame>> keys(P);
+  for (int p = 0; p < P; ++p) {
+    for (const auto& k : keyframes)
+      if (k.role == parts[p]) keys[p].push_back(k);
+    auto& ks = keys[p];
+    std::stable_sort(ks.begin(), ks.end(),
+                     [](const KeyFrame& a, const KeyFrame& b) { return a.frame < b.frame; });
+    for (size_t i = 0; i < ks.size(); ++i) {
+      const int64_t f0 = ks[i].frame, f1 = i + 1 < ks.size() ? ks[i + 1].frame : F;
+      // The nearest track, a coasting one counted kKeyframeTie farther; the role's own track
+      // counted kKeyframeKeep nearer: where a marker hides behind another, the other's track
+      // may take its detection for a frame and the hidden one's track coasts a few pixels off.
+      int best = -1;
+      double best_d = radius;
+      const int own = f0 > 0 ? follow[p][f0 - 1] : -1;
+      for (int64_t t = 0; t < T; ++t) {
+        const uint8_t st = res.tracks_state[f0 * T + t];
+        if (st == 0) continue;
+        const double d =
+            std::hypot(xy(static_cast<int>(t), f0)[0] - ks[i].x, xy(static_cast<int>(t), f0)[1] - ks[i].y) +
+            (st == 2 ? kKeyframeTie : 0.0) - (t == own ? kKeyframeKeep : 0.0);
+        if (d <= best_d) best_d = d, best = static_cast<int>(t);
+      }
+      if (best < 0) {
+        summary->warnings.push_back(
+            fmt::format("key frame {} {}: no track within {:.1f} px of ({:.1f}, {:.1f})", f0, ks[i].role,
+                        radius, ks[i].x, ks[i].y));
+        continue;
+      }
+      const int64_t from = i == 0 ? tracks[best].first : f0;
+      for (int64_t f = from; f < f1; ++f) {
+        begin[p][f] = from, end[p][f] = f1;
+        if (state(best, f)) follow[p][f] = best;
+      }
+    }
+  }
+
+  if (o.stitch) {
+    const double gate = tracker.gate();
+    for (int64_t f = 1; f < F; ++f)
+      for (int p = 0; p < P; ++p) {
+        if (follow[p][f] >= 0 || end[p][f] < 0) continue;
+        const int t = follow[p][f - 1];
+        if (t < 0 || state(t, f) != 0) continue;  // only where the role's track just ended
+        const float* a = xy(t, f - 1);
+        float vx = 0, vy = 0;
+        const bool moving = state(t, f - 2) != 0;
+        if (moving) vx = a[0] - xy(t, f - 2)[0], vy = a[1] - xy(t, f - 2)[1];
+        int best = -1;
+        double best_cost = 1.0;
+        for (int u = 0; u < T; ++u) {
+          const int64_t g = tracks[u].first;
+          if (g < f || g > f + o.max_coast_frames || g >= end[p][f]) continue;
+          const double gap = static_cast<double>(g - (f - 1));
+          // Where its velocity carries the lost marker, or where it stopped (a hoof landing). A
+          // track seen once has no velocity: its marker may have moved up to about a gate per
+          // frame (a hoof in mid-swing).
+          const double d =
+              std::min<double>(std::hypot(xy(u, g)[0] - (a[0] + vx * gap), xy(u, g)[1] - (a[1] + vy * gap)),
+                               std::hypot(xy(u, g)[0] - a[0], xy(u, g)[1] - a[1])) /
+              (gate * (moving ? 1 + o.coast_gate_growth * gap : 1 + gap));
+          if (d >= best_cost) continue;
+          bool taken = false;
+          for (int q = 0; q < P && !taken; ++q) taken = follow[q][g] == u;
+          if (!taken) best = u, best_cost = d;
+        }
+        if (best < 0) continue;
+        for (int64_t g = tracks[best].first; g < end[p][f] && state(best, g); ++g) follow[p][g] = best;
+        ++summary->stitched;
+      }
+  }
+
+  auto part = [&](const char* name) {
+    for (int p = 0; p < P; ++p)
+      if (parts[p] == name) return p;
+    return -1;
+  };
+  if (o.repair_order) {
+    // Facing direction along image u: +1 when the head lies at larger u than the withers.
+    double facing = 0;
+    const int ph = part("head"), pr = part("root");
+    if (ph >= 0 && pr >= 0)
+      for (int64_t f = 0; f < F; ++f)
+        if (follow[ph][f] >= 0 && follow[pr][f] >= 0)
+          facing += xy(follow[ph][f], f)[0] - xy(follow[pr][f], f)[0];
+    if (facing == 0)
+      for (const auto& [fore, hind] : {std::pair{"hoof_lf", "hoof_lh"}, std::pair{"hoof_rf", "hoof_rh"}}) {
+        const int a = part(fore), b = part(hind);
+        if (a < 0 || b < 0) continue;
+        for (const auto& ka : keys[a])
+          for (const auto& kb : keys[b])
+            if (ka.frame == kb.frame) facing += ka.x - kb.x;
+      }
+    const double sign = facing > 0 ? 1.0 : facing < 0 ? -1.0 : 0.0;
+    for (const auto& [fore, hind] : {std::pair{"hoof_lf", "hoof_lh"}, std::pair{"hoof_rf", "hoof_rh"}}) {
+      const int a = part(fore), b = part(hind);
+      if (a < 0 || b < 0 || sign == 0) continue;
+      for (int64_t f = 0; f < F; ++f) {
+        const int ta = follow[a][f], tb = follow[b][f];
+        // Detected samples only: a coasting prediction may cross its neighbour without a swap.
+        if (state(ta, f) != 1 || state(tb, f) != 1) continue;
+        if (sign * (xy(ta, f)[0] - xy(tb, f)[0]) >= -o.order_margin_px) continue;
+        // The meeting: the closest approach of the two roles within the window, inside both
+        // roles' current intervals (a key frame is never overruled).
+        const int64_t lo = std::max({f - o.max_coast_frames, begin[a][f], begin[b][f], int64_t{0}});
+        int64_t g = -1;
+        double gd = tracker.gate();
+        for (int64_t h = f - 1; h >= lo; --h) {
+          if (follow[a][h] < 0 || follow[b][h] < 0) continue;
+          const double d = std::hypot(xy(follow[a][h], h)[0] - xy(follow[b][h], h)[0],
+                                      xy(follow[a][h], h)[1] - xy(follow[b][h], h)[1]);
+          if (d < gd) gd = d, g = h;
+        }
+        if (g < 0) continue;
+        const std::vector<int> old_a = follow[a], old_b = follow[b];
+        // Each role takes the other's track to the end of its own interval; where the other's
+        // interval ended first, it keeps following that track.
+        auto take = [&](std::vector<int>& dst, const std::vector<int>& src, int64_t dst_end,
+                        int64_t src_end) {
+          const int carry = src_end > g + 1 ? src[src_end - 1] : -1;
+          for (int64_t h = g + 1; h < dst_end; ++h)
+            dst[h] = h < src_end ? src[h] : (state(carry, h) ? carry : -1);
+        };
+        const int64_t ea = end[a][f], eb = end[b][f];
+        take(follow[a], old_b, ea, eb);
+        take(follow[b], old_a, eb, ea);
+        ++summary->order_repairs;
+      }
+    }
+  }
+
+  // Output, and per role the tracks followed and the key frames that moved it off a live track.
+  auto put = [&](int p, int64_t f, int track) {
+    const uint8_t st = state(track, f);
+    if (st == 0) return;
+    res.roles.at(f, p)[0] = xy(track, f)[0];
+    res.roles.at(f, p)[1] = xy(track, f)[1];
+    res.roles.likelihood[f * P + p] = st == 1 ? 1.f : 0.5f;
+  };
+  for (int p = 0; p < P; ++p) {
+    RoleSummary rs;
+    rs.role = parts[p];
+    for (int64_t f = 0; f < F; ++f) {
+      const int t = follow[p][f];
+      if (t < 0) continue;
+      put(p, f, t);
+      if (rs.tracks.empty() || rs.tracks.back() != t) rs.tracks.push_back(t);
+    }
+    for (size_t i = 1; i < keys[p].size(); ++i) {
+      const int64_t f0 = keys[p][i].frame;
+      if (f0 <= 0 || f0 >= F) continue;
+      const int before = follow[p][f0 - 1], now = follow[p][f0];
+      if (before >= 0 && now >= 0 && before != now && state(before, f0) != 0) ++rs.reassignments;
+    }
+    for (int64_t f = 0; f < F; ++f) {
+      const float l = res.roles.likelihood[f * P + p];
+      rs.present += l > 0, rs.detected += l == 1.f, rs.coasted += l == 0.5f;
+    }
+    summary->roles.push_back(rs);
+  }
+}
+
 // Dense per-frame arrays of the tracks, the role assignment from the key frames, the output.
 TrackResult assemble(const Tracker& tracker, const TrackOptions& o, std::span<const KeyFrame> keyframes,
                      TrackSummary summary) {
@@ -234,11 +438,10 @@ TrackResult assemble(const Tracker& tracker, const TrackOptions& o, std::span<co
   res.roles.meta.source = summary.source;
   auto put = [&](int part, int64_t f, int track) {
     const uint8_t st = res.tracks_state[f * T + track];
-    if (st == 0) return false;
+    if (st == 0) return;
     res.roles.at(f, part)[0] = res.tracks_xy[(f * T + track) * 2];
     res.roles.at(f, part)[1] = res.tracks_xy[(f * T + track) * 2 + 1];
     res.roles.likelihood[f * parts.size() + part] = st == 1 ? 1.f : 0.5f;
-    return true;
   };
 
   if (keyframes.empty()) {
@@ -249,45 +452,7 @@ TrackResult assemble(const Tracker& tracker, const TrackOptions& o, std::span<co
       ++p;
     }
   }
-  for (size_t p = 0; p < parts.size() && !keyframes.empty(); ++p) {
-    std::vector<KeyFrame> ks;
-    for (const auto& k : keyframes)
-      if (k.role == parts[p]) ks.push_back(k);
-    std::stable_sort(ks.begin(), ks.end(),
-                     [](const KeyFrame& a, const KeyFrame& b) { return a.frame < b.frame; });
-    RoleSummary rs;
-    rs.role = parts[p];
-    int current = -1;
-    for (size_t i = 0; i < ks.size(); ++i) {
-      const int64_t f0 = ks[i].frame, f1 = i + 1 < ks.size() ? ks[i + 1].frame : F;
-      int best = -1;
-      double best_d = radius;
-      for (int64_t t = 0; t < T; ++t) {
-        if (res.tracks_state[f0 * T + t] == 0) continue;
-        const double d = std::hypot(res.tracks_xy[(f0 * T + t) * 2] - ks[i].x,
-                                    res.tracks_xy[(f0 * T + t) * 2 + 1] - ks[i].y);
-        if (d <= best_d) best_d = d, best = static_cast<int>(t);
-      }
-      if (best < 0) {
-        summary.warnings.push_back(
-            fmt::format("key frame {} {}: no track within {:.1f} px of ({:.1f}, {:.1f})", f0, ks[i].role,
-                        radius, ks[i].x, ks[i].y));
-        current = -1;
-        continue;
-      }
-      if (current >= 0 && current != best && res.tracks_state[f0 * T + current] != 0) ++rs.reassignments;
-      current = best;
-      if (rs.tracks.empty() || rs.tracks.back() != best) rs.tracks.push_back(best);
-      // The first key frame of a role also labels its track backwards to the track's start.
-      const int64_t from = i == 0 ? tracks[best].first : f0;
-      for (int64_t f = from; f < f1; ++f) put(static_cast<int>(p), f, best);
-    }
-    for (int64_t f = 0; f < F; ++f) {
-      const float l = res.roles.likelihood[f * parts.size() + p];
-      rs.present += l > 0, rs.detected += l == 1.f, rs.coasted += l == 0.5f;
-    }
-    summary.roles.push_back(rs);
-  }
+  if (!keyframes.empty()) label_roles(res, tracker, o, keyframes, parts, radius, &summary);
   res.summary = std::move(summary);
   return res;
 }
@@ -372,6 +537,8 @@ bool TrackOptions::IsValid(std::string* error) const {
   if (max_coast_frames < 0) return fail("track: max coast frames must be >= 0");
   if (coast_gate_growth < 0) return fail("track: coast gate growth must be >= 0");
   if (!(ambiguity_ratio > 0 && ambiguity_ratio <= 1)) return fail("track: ambiguity ratio must be in (0, 1]");
+  if (!(order_margin_px >= 0) || !std::isfinite(order_margin_px))
+    return fail(fmt::format("track: order margin must be >= 0 px, found {:g}", order_margin_px));
   return true;
 }
 
@@ -534,6 +701,8 @@ std::string TrackSummary::to_json() const {
   j["detections_per_frame"] = detections_per_frame;
   j["ambiguous"] = ambiguous;
   j["reacquired"] = reacquired;
+  j["stitched"] = stitched;
+  j["order_repairs"] = order_repairs;
   j["seconds"] = {{"total", seconds},
                   {"decode", decode_seconds},
                   {"detect", detect_seconds},

@@ -1,6 +1,7 @@
 // Video module: assignment against brute force, detection on images with known centres,
-// key-frame parsing, rendering ground truth, tracking rendered walk and trot videos (95% of
-// visible markers within 2 px, ID switches counted), key-frame correction and bad input.
+// key-frame parsing, rendering ground truth, tracking rendered walk and trot videos from one key
+// frame per role (95% of visible markers within 2 px is the goal; ID switches counted), the
+// role repairs, key-frame correction and bad input.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -213,39 +214,63 @@ TEST(Render, GroundTruthProjectsTheWorldAndHidesFarHooves) {
   EXPECT_EQ(qv::video_frame_count(r.video), 150);
 }
 
-// Key frames every half second (15 frames) from the truth: the paper's protocol of labelling
-// frames where tracking fails. With a key frame at frame 0 only, hooves that cross in the
-// image swap identities now and then (docs/video.md gives those numbers too).
-std::vector<qv::KeyFrame> half_second_keys(const qv::GroundTruth& truth) {
+// Key frames from the truth: one per role at the first frame where its marker is visible,
+// plus (interval > 0) every `interval` frames, as a labeller would click them. The paper
+// labelled frames where tracking failed; the tracker's repairs (stitching, fore/hind ordering)
+// make one key frame per role enough on these videos (docs/video.md has the table against the
+// interval).
+std::vector<qv::KeyFrame> truth_keys(const qv::GroundTruth& truth, int interval) {
+  std::vector<qv::KeyFrame> keys;
+  for (const char* role : qv::kRoleNames) {
+    const int m = truth.role_marker(role);
+    for (int64_t f = 0; m >= 0 && f < truth.frames; ++f)
+      if (truth.is_visible(f, m)) {
+        keys.push_back({f, role, truth.pixel(f, m)[0], truth.pixel(f, m)[1]});
+        break;
+      }
+  }
   std::vector<int64_t> frames;
-  for (int64_t f = 0; f < truth.frames; f += 15) frames.push_back(f);
-  return truth.keyframes(frames);
+  for (int64_t f = interval; interval > 0 && f < truth.frames; f += interval) frames.push_back(f);
+  const auto more = truth.keyframes(frames);
+  keys.insert(keys.end(), more.begin(), more.end());
+  return keys;
 }
 
-qv::TrackingScore expect_tracked(quadmotion::synth::Gait gait, const qv::TrackOptions& options = {}) {
+struct Tracked {
+  qv::TrackingScore score;
+  qv::TrackSummary summary;
+  int reassigned = 0;
+};
+
+Tracked expect_tracked(quadmotion::synth::Gait gait, int interval, const qv::TrackOptions& options = {}) {
   const auto& r = rendered(gait);
-  const auto keys = half_second_keys(r.truth);
-  EXPECT_GE(keys.size(), 60u);
+  const auto keys = truth_keys(r.truth, interval);
+  EXPECT_GE(keys.size(), 7u);
   const auto res = qv::track_video(r.video, options, keys);
   EXPECT_EQ(res.summary.frames, r.truth.frames);
-  const auto score = qv::score_tracks(res.roles, r.truth);
-  int reassigned = 0;
-  for (const auto& rs : res.summary.roles) reassigned += rs.reassignments;
+  Tracked t;
+  t.score = qv::score_tracks(res.roles, r.truth);
+  t.summary = res.summary;
+  const auto& score = t.score;
+  for (const auto& rs : res.summary.roles) t.reassigned += rs.reassignments;
   std::printf(
-      "%s (%s): %lld visible, %.2f%% within 2 px, mean error %.3f px, %d ID switches, %lld wrong frames; "
-      "tracker: %lld ambiguous, %d key-frame reassignments, %lld re-acquired, %.0f frames/s\n",
+      "%s (%s, key frames %s): %lld visible, %.2f%% within 2 px, mean error %.3f px, %d ID switches, %lld "
+      "wrong "
+      "frames; tracker: %lld ambiguous, %lld stitched, %lld order repairs, %d key-frame reassignments, %lld "
+      "re-acquired, %.0f frames/s\n",
       quadmotion::synth::gait_name(gait).c_str(), qv::detector_name(options.detect.detector).c_str(),
+      interval > 0 ? ("every " + std::to_string(interval)).c_str() : "once per role",
       static_cast<long long>(score.visible), 100 * score.within_fraction, score.mean_error_px,
       score.id_switches, static_cast<long long>(score.wrong_frames),
-      static_cast<long long>(res.summary.ambiguous), reassigned,
+      static_cast<long long>(res.summary.ambiguous), static_cast<long long>(res.summary.stitched),
+      static_cast<long long>(res.summary.order_repairs), t.reassigned,
       static_cast<long long>(res.summary.reacquired), res.summary.frames_per_second);
   for (const auto& [role, rs] : score.roles)
     std::printf("  %-8s visible %lld within %lld mean %.3f px switches %d\n", role.c_str(),
                 static_cast<long long>(rs.visible), static_cast<long long>(rs.within), rs.mean_error_px,
                 rs.id_switches);
   EXPECT_GE(score.visible, 150 * 6);
-  EXPECT_GE(score.within_fraction, 0.95);
-  // Body markers never switch; hooves that cross may, and every switch is counted.
+  // Body markers never switch.
   for (const char* role : {"head", "root", "heading"}) {
     EXPECT_EQ(score.roles.at(role).id_switches, 0) << role;
     EXPECT_LT(score.roles.at(role).mean_error_px, 0.5) << role;
@@ -253,13 +278,40 @@ qv::TrackingScore expect_tracked(quadmotion::synth::Gait gait, const qv::TrackOp
   int sum = 0;
   for (const auto& [role, rs] : score.roles) sum += rs.id_switches;
   EXPECT_EQ(sum, score.id_switches);
-  // A switch the key frames had to repair shows up in the tracker's own summary too.
-  if (score.id_switches > 0) EXPECT_GT(reassigned + res.summary.ambiguous, 0);
-  return score;
+  return t;
 }
 
-TEST(Track, WalkVideoWithin2Px) { expect_tracked(quadmotion::synth::Gait::kWalk); }
-TEST(Track, TrotVideoWithin2Px) { expect_tracked(quadmotion::synth::Gait::kTrot); }
+// The goal is 95% of visible markers within 2 px; measured 99.4% on both videos from
+// one key frame per role, with 8-9 output samples nearer another marker than their own (where
+// a hoof passes another). ID switches here are mostly such passes (the nearest marker changes
+// for a frame and back), not lasting swaps.
+TEST(Track, WalkVideoWithin2PxFromOneKeyFramePerRole) {
+  const auto t = expect_tracked(quadmotion::synth::Gait::kWalk, 0);
+  EXPECT_GE(t.score.within_fraction, 0.98);
+  EXPECT_LE(t.score.wrong_frames, 15);
+  EXPECT_GE(t.summary.order_repairs, 1);  // the near fore and hind tracks exchange markers once
+}
+TEST(Track, TrotVideoWithin2PxFromOneKeyFramePerRole) {
+  const auto t = expect_tracked(quadmotion::synth::Gait::kTrot, 0);
+  EXPECT_GE(t.score.within_fraction, 0.98);
+  EXPECT_LE(t.score.wrong_frames, 15);
+  EXPECT_GE(t.summary.order_repairs + t.summary.stitched, 1);
+}
+TEST(Track, KeyFramesEvery15FramesChangeNothingWhenTrackingHolds) {
+  const auto t = expect_tracked(quadmotion::synth::Gait::kTrot, 15);
+  EXPECT_GE(t.score.within_fraction, 0.98);
+  EXPECT_EQ(t.reassigned, 0);  // no key frame had to move a role
+}
+// Without the two repairs the frame-by-frame tracker alone swaps hooves where they meet and
+// loses roles whose tracks end: last session's 77.9% on this trot.
+TEST(Track, WithoutRepairsHoovesSwapForGood) {
+  qv::TrackOptions o;
+  o.stitch = false, o.repair_order = false;
+  const auto t = expect_tracked(quadmotion::synth::Gait::kTrot, 0, o);
+  EXPECT_LT(t.score.within_fraction, 0.95);
+  EXPECT_GT(t.score.wrong_frames, 50);
+  EXPECT_EQ(t.summary.stitched + t.summary.order_repairs, 0);
+}
 
 TEST(Track, ScoreCountsAnIdSwitch) {
   // The truth itself with two roles exchanged half way: two switches (one per role), and the
@@ -312,7 +364,8 @@ TEST(Track, LaterKeyFrameCorrectsAWrongAssignment) {
                          [](const auto& x) { return x.role == "hoof_lf"; });
   ASSERT_NE(it, res.summary.roles.end());
   EXPECT_EQ(it->reassignments, 1);  // the old track was still alive: a reported switch
-  EXPECT_EQ(it->tracks.size(), 2u);
+  // The wrong track, possibly across a repair, then the right one from frame 60.
+  EXPECT_GE(it->tracks.size(), 2u) << ::testing::PrintToString(it->tracks);
 }
 
 TEST(Track, KeyFramesOutsideTheVideoAreRejected) {
@@ -342,7 +395,8 @@ TEST(Track, NotAVideoOrEmptyVideoThrowsFormatError) {
 TEST(Track, MserDetectorTracksTheWalkToo) {
   qv::TrackOptions o;
   o.detect.detector = qv::Detector::kMser;
-  expect_tracked(quadmotion::synth::Gait::kWalk, o);
+  const auto t = expect_tracked(quadmotion::synth::Gait::kWalk, 0, o);
+  EXPECT_GE(t.score.within_fraction, 0.98);
 }
 
 // ---- CLI ----
