@@ -192,5 +192,42 @@ TEST(EvalRecognitionCli, JsonFiguresAndSplit) {
   EXPECT_NE(bad.err.find("trial, session or subject"), std::string::npos) << bad.err;
 }
 
+// The defaults: velocity features and the distance gate, calibrated when the visible
+// database allows it (two subjects, or leave-one-trial-out for a trial split), reported.
+TEST(RecognizeCli, DefaultsAreVelocityFeaturesAndTheGate) {
+  const std::string db = small_db().string();
+  const auto trial = run_cli("eval recognition " + db + " --split trial --k 32 --threads 1 --json");
+  ASSERT_EQ(trial.exit_code, 0) << trial.err;
+  const auto j = nlohmann::json::parse(trial.out);
+  EXPECT_EQ(j["features"], "vel");
+  EXPECT_EQ(j["gate_quantile"], 0.99);
+  ASSERT_EQ(j["radius"].size(), 1u);  // group "all"
+  const double path_radius = j["radius"]["all"].get<double>(), radius = j["knn_radius"]["all"].get<double>();
+  EXPECT_GT(radius, 0);
+  EXPECT_GE(path_radius, radius);  // a path's cost is a mean over k-NN members
+  EXPECT_LT(path_radius, 5000);    // mm/s
+  EXPECT_GT(j["methods"]["lng"]["accuracy"].get<double>(), 0.9);
+  // Subject split with two horses: each query sees one horse, nothing to calibrate on.
+  const auto subject = run_cli("eval recognition " + db + " --split subject --k 32 --threads 1 --json");
+  ASSERT_EQ(subject.exit_code, 0) << subject.err;
+  const auto js = nlohmann::json::parse(subject.out);
+  EXPECT_TRUE(js["radius"].empty());
+  EXPECT_EQ(js["gate_quantile"], 0.0);
+  // recognize: the first line says which gate ran.
+  const auto gated = run_cli("recognize " + db + " --input H1_walk_1 --k 32");
+  ASSERT_EQ(gated.exit_code, 0) << gated.err;
+  EXPECT_NE(gated.out.find("vel features"), std::string::npos) << gated.out;
+  EXPECT_NE(gated.out.find("gate radius"), std::string::npos) << gated.out;
+  const auto plain = run_cli("recognize " + db + " --input H1_walk_1 --k 32 --gate-quantile 0");
+  EXPECT_NE(plain.out.find("no distance gate"), std::string::npos) << plain.out;
+  // posvel works end to end; an unknown set names the accepted ones.
+  const auto pv = run_cli("recognize " + db + " --input H2_trot_1 --k 32 --features posvel --json");
+  ASSERT_EQ(pv.exit_code, 0) << pv.err;
+  EXPECT_GT(nlohmann::json::parse(pv.out)["summary"]["trot"].get<double>(), 0.9);
+  const auto bad = run_cli("recognize " + db + " --input H2_trot_1 --features speed");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("posvel"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace quadmotion
