@@ -51,12 +51,13 @@ recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
   return o;
 }
 
+// Calibration trials: as evaluate() by default (every third trial of each subject, session, class).
+const int kGateStride = recognition::EvalOptions{}.gate_stride;
+
 // The distance gate (docs/recognition.md): a fixed --radius / --path-radius, else both radii
 // calibrated on the database without the rows the query may not see, leaving out each
 // calibration trial's subject (a new recording is a new animal), or its session when the
 // database has one subject; no gate when neither has two.
-// Calibration trials: as evaluate() by default (every third trial of each subject, session, class).
-const int kGateStride = recognition::EvalOptions{}.gate_stride;
 
 void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase& fdb,
               const index::KnnIndex& index, const recognition::ClassMap& classes, retrieval::Exclude exclude,

@@ -315,7 +315,7 @@ struct EvalResult {
   std::vector<std::string> dropped;        // EvalOptions::drop_classes
   std::vector<std::string> query_classes;  // classes of the queries (database ones first)
   RecognizerOptions recognizer;
-  std::string features;  // "pos", "vel", "acc"
+  std::string features;  // "pos", "vel", "acc", "posvel"
   double fps = 0;
   int64_t database_rows = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
   std::vector<MethodEval> methods;
