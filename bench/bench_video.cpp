@@ -31,8 +31,7 @@ struct Fixture {
     video = dir / "trot720.mp4";
     truth = qv::render_video(motion, ro, video);
     qv::render_frames(motion, ro, &frames);
-    const int64_t f0[] = {0};
-    keys = truth.keyframes(f0);
+    keys = truth.first_keyframes();
   }
   ~Fixture() {
     std::error_code ec;

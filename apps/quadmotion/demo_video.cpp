@@ -1,6 +1,6 @@
-// The demo's video step: a few seconds of a rendered synthetic trot, tracked from key frames
-// at frame 0; the overlay video and one overlay frame go into the figures, the tracking
-// accuracy against the renderer's ground truth into the headline.
+// The demo's video step: a few seconds of a rendered synthetic trot, tracked from one key frame
+// per role (the first frame where its marker is visible); the overlay video and one overlay frame go into the
+// figures, the tracking accuracy against the renderer's ground truth into the headline.
 #include <fmt/format.h>
 
 #include "demo.hpp"
@@ -17,8 +17,7 @@ void demo_step_video(DemoContext& ctx) {
   const Motion motion = video::synth_motion(so, 0, synth::Gait::kTrot, 1, seconds, ro);
   const auto video_path = ctx.figures / "video_trot.mp4";
   const video::GroundTruth truth = video::render_video(motion, ro, video_path);
-  const int64_t frame0[] = {0};
-  const auto keys = truth.keyframes(frame0);
+  const auto keys = truth.first_keyframes();  // one key frame per role
   video::TrackIO io;
   io.preview = ctx.figures / "video_trot_overlay.mp4";
   io.preview_png = ctx.figures / "video_trot_overlay.png";
@@ -35,22 +34,23 @@ void demo_step_video(DemoContext& ctx) {
 
   auto& html = *ctx.html;
   html.add_heading("Video: marker tracking");
-  html.add_paragraph(
-      fmt::format("A {:g} s synthetic trot rendered by a side-view pinhole camera (fx = {:.0f} px, {}x{}, "
-                  "{:g} fps, motion blur from "
-                  "{} sub-frames, sensor noise, far legs occluded by the near ones), then tracked: "
-                  "bright-blob detection, "
-                  "pyramidal Lucas-Kanade prediction, gated Hungarian assignment, coasting through "
-                  "occlusions. Key frames at "
-                  "frame 0 name the seven roles. {:.1f}% of the {} visible marker positions are within 2 px "
-                  "of the truth (mean "
-                  "error {:.2f} px), {} ID switches, {} ambiguous associations, {} re-acquisitions after "
-                  "occlusions. Files: "
-                  "video_trot.mp4 (input), video_trot_overlay.mp4 (tracks drawn), video_trot_tracks.csv "
-                  "(DeepLabCut layout).",
-                  seconds, truth.camera.intrinsics.fx, ro.width, ro.height, ro.fps, ro.subframes,
-                  100 * score.within_fraction, score.visible, score.mean_error_px, score.id_switches,
-                  res.summary.ambiguous, res.summary.reacquired));
+  html.add_paragraph(fmt::format(
+      "A {:g} s synthetic trot rendered by a side-view pinhole camera (fx = {:.0f} px, {}x{}, "
+      "{:g} fps, motion blur from "
+      "{} sub-frames, sensor noise, far legs occluded by the near ones), then tracked: "
+      "bright-blob detection, "
+      "pyramidal Lucas-Kanade prediction, gated Hungarian assignment, coasting through "
+      "occlusions; after labelling, a role whose track ends continues on the track that picks "
+      "its marker up, and fore/hind hooves found out of order exchange tracks. One key "
+      "frame per role names the seven roles. {:.1f}% of the {} visible marker positions are within 2 px "
+      "of the truth (mean "
+      "error {:.2f} px), {} ID switches, {} ambiguous associations, {} re-acquisitions after "
+      "occlusions. Files: "
+      "video_trot.mp4 (input), video_trot_overlay.mp4 (tracks drawn), video_trot_tracks.csv "
+      "(DeepLabCut layout).",
+      seconds, truth.camera.intrinsics.fx, ro.width, ro.height, ro.fps, ro.subframes,
+      100 * score.within_fraction, score.visible, score.mean_error_px, score.id_switches,
+      res.summary.ambiguous, res.summary.reacquired));
   report::Table t;
   t.title = "Tracking per role";
   t.header = {"role", "visible", "within 2 px", "mean error (px)", "ID switches"};

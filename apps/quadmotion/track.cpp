@@ -48,7 +48,8 @@ std::string camera_json(const camera::PinholeCamera& c) {
 
 // Renders a synthetic trial and writes the video plus its ground truth beside it:
 // <stem>.truth2d.csv (DLC, parts = markers, visible samples only), <stem>.truth3d.csv (marker CSV,
-// mm), <stem>.keyframes.json (roles at frame 0 from the truth), <stem>.camera.json.
+// mm), <stem>.keyframes.json (each role at the first frame its marker is visible, plus every
+// --keyframe-every frames, from the truth), <stem>.camera.json.
 void run_render(TrackArgs& a) {
   auto& ro = a.render_options;
   if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2)
@@ -74,10 +75,7 @@ void run_render(TrackArgs& a) {
   };
   io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"));
   io::write_marker_csv(gt.to_motion(), beside(".truth3d.csv"));
-  std::vector<int64_t> key_frames = {0};
-  for (int64_t f = a.keyframe_every; a.keyframe_every > 0 && f < gt.frames; f += a.keyframe_every)
-    key_frames.push_back(f);
-  write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.keyframes(key_frames)));
+  write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.first_keyframes(a.keyframe_every)));
   write_text(beside(".camera.json"), camera_json(gt.camera));
   if (a.json) {
     nlohmann::json j;
@@ -128,10 +126,11 @@ void run_track(TrackArgs& a) {
   }
   std::printf(
       "%s: %lld frames %dx%d at %g fps, %lld tracks, %.1f detections per frame, %lld ambiguous associations, "
-      "%lld re-acquisitions\n",
+      "%lld re-acquisitions; roles: %lld stitched, %lld fore/hind order repairs\n",
       s.source.c_str(), static_cast<long long>(s.frames), s.width, s.height, s.fps,
       static_cast<long long>(s.tracks), s.detections_per_frame, static_cast<long long>(s.ambiguous),
-      static_cast<long long>(s.reacquired));
+      static_cast<long long>(s.reacquired), static_cast<long long>(s.stitched),
+      static_cast<long long>(s.order_repairs));
   std::printf("%.2f s, %.1f frames/s (decode %.2f s, detect %.2f s, flow %.2f s, assign %.2f s)\n", s.seconds,
               s.frames_per_second, s.decode_seconds, s.detect_seconds, s.flow_seconds, s.assign_seconds);
   if (!s.roles.empty()) {
@@ -191,7 +190,8 @@ void add_track_command(CLI::App& app) {
   cmd->add_option("--seconds", a->seconds, "--render: duration (s)")->capture_default_str()->needs(r);
   cmd->add_option("--size", a->size, "--render: WIDTHxHEIGHT")->capture_default_str()->needs(r);
   cmd->add_option("--keyframe-every", a->keyframe_every,
-                  "--render: key frames from the truth every this many frames (0 = frame 0 only)")
+                  "--render: key frames from the truth every this many frames too (0 = one per role, at the "
+                  "first frame its marker is visible)")
       ->capture_default_str()
       ->needs(r);
   cmd->add_option("--fps", a->render_options.fps, "--render: frame rate")->capture_default_str()->needs(r);

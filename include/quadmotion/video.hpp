@@ -105,6 +105,10 @@ struct GroundTruth {
   Motion to_motion() const;
   // Key frames from the truth: each role's marker at each of `frames` where it is visible.
   std::vector<struct KeyFrame> keyframes(std::span<const int64_t> frames) const;
+  // One key frame per role, at the first frame where its marker is visible (a labeller's
+  // minimum: every role named once), plus each role's marker at every `every`-th frame after
+  // frame 0 where it is visible (every = 0: none).
+  std::vector<struct KeyFrame> first_keyframes(int64_t every = 0) const;
 };
 
 // Renders `motion` (sampled at options.motion_fps(), Z up, mm; a horse-vhdc or horse14 marker

@@ -420,6 +420,23 @@ std::vector<KeyFrame> GroundTruth::keyframes(std::span<const int64_t> at) const 
   return out;
 }
 
+std::vector<KeyFrame> GroundTruth::first_keyframes(int64_t every) const {
+  std::vector<KeyFrame> out;
+  for (const char* r : kRoleNames) {
+    const int m = role_marker(r);
+    for (int64_t f = 0; m >= 0 && f < frames; ++f)
+      if (is_visible(f, m)) {
+        out.push_back({f, r, pixel(f, m)[0], pixel(f, m)[1]});
+        break;
+      }
+  }
+  std::vector<int64_t> at;
+  for (int64_t f = every; every > 0 && f < frames; f += every) at.push_back(f);
+  const auto more = keyframes(at);
+  out.insert(out.end(), more.begin(), more.end());
+  return out;
+}
+
 int detail::fourcc_for(const std::filesystem::path& path, const std::string& codec) {
   std::string c = codec;
   if (c == "auto" || c.empty()) {

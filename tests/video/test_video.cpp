@@ -220,20 +220,7 @@ TEST(Render, GroundTruthProjectsTheWorldAndHidesFarHooves) {
 // make one key frame per role enough on these videos (docs/video.md has the table against the
 // interval).
 std::vector<qv::KeyFrame> truth_keys(const qv::GroundTruth& truth, int interval) {
-  std::vector<qv::KeyFrame> keys;
-  for (const char* role : qv::kRoleNames) {
-    const int m = truth.role_marker(role);
-    for (int64_t f = 0; m >= 0 && f < truth.frames; ++f)
-      if (truth.is_visible(f, m)) {
-        keys.push_back({f, role, truth.pixel(f, m)[0], truth.pixel(f, m)[1]});
-        break;
-      }
-  }
-  std::vector<int64_t> frames;
-  for (int64_t f = interval; interval > 0 && f < truth.frames; f += interval) frames.push_back(f);
-  const auto more = truth.keyframes(frames);
-  keys.insert(keys.end(), more.begin(), more.end());
-  return keys;
+  return truth.first_keyframes(interval);
 }
 
 struct Tracked {
@@ -418,6 +405,7 @@ TEST(TrackCli, RenderThenTrackWritesADlcCsvAndPreview) {
   const auto s = nlohmann::json::parse(r.out);
   EXPECT_EQ(s["frames"], 60);
   EXPECT_EQ(s["roles"].size(), 7u);
+  EXPECT_TRUE(s.contains("stitched") && s.contains("order_repairs")) << s.dump();
   const auto track = quadmotion::io::read_track2d(csv);
   EXPECT_EQ(track.num_frames, 60);
   ASSERT_EQ(track.num_points(), 7);

@@ -66,15 +66,7 @@ const TrackedVideo& tracked(qs::Gait gait) {
   const auto path = dir / (qs::gait_name(gait) + ".mp4");
   TrackedVideo v;
   v.truth = qv::render_video(motion, ro, path);
-  std::vector<qv::KeyFrame> keys;
-  for (const char* role : qv::kRoleNames) {
-    const int m = v.truth.role_marker(role);
-    for (int64_t f = 0; m >= 0 && f < v.truth.frames; ++f)
-      if (v.truth.is_visible(f, m)) {
-        keys.push_back({f, role, v.truth.pixel(f, m)[0], v.truth.pixel(f, m)[1]});
-        break;
-      }
-  }
+  const auto keys = v.truth.first_keyframes();
   v.tracked = qv::track_video(path, {}, keys);
   v.score = qv::score_tracks(v.tracked.roles, v.truth);
   return cache.emplace(gait, std::move(v)).first->second;
