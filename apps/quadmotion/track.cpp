@@ -22,7 +22,7 @@ namespace {
 struct TrackArgs {
   std::string video, keyframes, out, preview, preview_png, detector = "blob";
   int64_t preview_png_frame = 0;
-  bool json = false;
+  bool json = false, no_repairs = false;
   video::TrackOptions options;
   // --render
   std::string render, gait = "walk", markerset = "horse-vhdc", size = "640x360";
@@ -76,15 +76,25 @@ void run_render(TrackArgs& a) {
   io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"));
   io::write_marker_csv(gt.to_motion(), beside(".truth3d.csv"));
   write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.first_keyframes(a.keyframe_every)));
-  write_text(beside(".camera.json"), camera_json(gt.camera));
+  // The weak-perspective scale a reconstruction needs (mm per normalised image unit): the
+  // withers' mean depth. `reconstruct --camera pinhole --scale` takes it for a calibrated camera.
+  double depth = 0;
+  const int withers = gt.role_marker("root");
+  for (int64_t f = 0; f < gt.frames; ++f) {
+    const float* p = gt.world.data() + (f * static_cast<int64_t>(gt.markers.size()) + withers) * 3;
+    depth += gt.camera.depth({p[0], p[1], p[2]});
+  }
+  depth /= static_cast<double>(gt.frames);
+  auto cj = nlohmann::json::parse(camera_json(gt.camera));
+  cj["withers_depth_mm"] = depth;
+  write_text(beside(".camera.json"), cj.dump(2));
   if (a.json) {
     nlohmann::json j;
     j["video"] = out.string();
     j["frames"] = gt.frames, j["fps"] = gt.fps, j["width"] = gt.width, j["height"] = gt.height;
     j["visible_fraction"] = gt.visible_fraction();
     j["truth2d"] = beside(".truth2d.csv").string(), j["truth3d"] = beside(".truth3d.csv").string();
-    j["keyframes"] = beside(".keyframes.json").string(),
-    j["camera"] = nlohmann::json::parse(camera_json(gt.camera));
+    j["keyframes"] = beside(".keyframes.json").string(), j["camera"] = cj;
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
@@ -108,6 +118,7 @@ void run_track(TrackArgs& a) {
   if (a.video.empty()) throw InvalidArgument("track: give a VIDEO to track (or --render OUT.mp4)");
   if (a.out.empty()) throw InvalidArgument("track: -o TRACKS.csv is required");
   a.options.detect.detector = video::parse_detector(a.detector);
+  if (a.no_repairs) a.options.stitch = a.options.repair_order = false;
   std::string error;
   if (!a.options.IsValid(&error)) throw InvalidArgument(error);
   std::vector<video::KeyFrame> keys;
@@ -179,6 +190,8 @@ void add_track_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--max-coast", o.max_coast_frames, "Frames a track coasts without a detection")
       ->capture_default_str();
+  cmd->add_flag("--no-repairs", a->no_repairs,
+                "Leave role tracks as labelled: no stitching of ended tracks, no fore/hind ordering repair");
   cmd->add_flag("--json", a->json, "Print the summary as JSON (keys in docs/video.md)");
   auto* r = cmd->add_option("--render", a->render,
                             "Render a synthetic test video to this file (plus .truth2d.csv, .truth3d.csv, "

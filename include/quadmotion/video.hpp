@@ -21,8 +21,14 @@
 // Labels. A key-frame file `[{"frame": 0, "role": "head", "x": 312.5, "y": 140.0}, ...]` gives
 // each role (head, root, heading, hoof_lf, hoof_rf, hoof_lh, hoof_rh) the track nearest the
 // point at that frame; the role follows that track until its next key frame, so a later key
-// frame corrects a wrong or lost assignment. The output is a DeepLabCut CSV (io::write_dlc_csv)
-// with one part per role (x, y in pixels, y down; likelihood 1 detected, 0.5 coasting).
+// frame corrects a wrong or lost assignment. Two repairs follow the labelling: a role whose
+// track ends continues on the track that picks its marker up (stitching), and where a fore
+// hoof is found behind the hind hoof of its side (impossible at any instant: the fore hoof
+// lifts off before the hind hoof lands in or beyond its print) the two tracks exchanged markers
+// where they met, and the two roles exchange tracks from that meeting on. With them one key frame
+// per role is enough on the rendered walk and trot (docs/video.md). The output is a DeepLabCut
+// CSV (io::write_dlc_csv) with one part per role (x, y in pixels, y down; likelihood 1
+// detected, 0.5 coasting).
 //
 // OpenCV is a private dependency of the library: nothing here exposes its types. Pixels follow
 // OpenCV: u right, v down, (0, 0) the centre of the top-left pixel.
@@ -184,11 +190,14 @@ struct TrackOptions {
   double keyframe_radius_px = 0;    // a key frame takes the nearest track within this; 0 = the gate
   // Role repairs after labelling (docs/video.md, "Key frames"): a role whose track ends goes on
   // with a track that starts where its marker reappears; a fore hoof found behind the hind hoof
-  // of its side (by more than order_margin_px, detected samples) means the two tracks exchanged
-  // markers where they met, and the roles exchange tracks from there.
+  // of its side (by more than order_margin_px, order_persistence detected samples in a row) means
+  // the two tracks exchanged markers where they met, and the roles exchange tracks from there.
   bool stitch = true;
   bool repair_order = true;
   double order_margin_px = 2.0;
+  // Detected samples in a row out of order before the ordering repair acts: the synthetic
+  // walks put a hind hoof up to 13 px ahead of the fore hoof for one or two frames.
+  int order_persistence = 3;
   bool IsValid(std::string* error) const;
 };
 

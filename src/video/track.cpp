@@ -333,17 +333,27 @@ void label_roles(TrackResult& res, const Tracker& tracker, const TrackOptions& o
     for (const auto& [fore, hind] : {std::pair{"hoof_lf", "hoof_lh"}, std::pair{"hoof_rf", "hoof_rh"}}) {
       const int a = part(fore), b = part(hind);
       if (a < 0 || b < 0 || sign == 0) continue;
+      int run = 0;  // consecutive detected samples out of order
+      int64_t first = -1;
       for (int64_t f = 0; f < F; ++f) {
         const int ta = follow[a][f], tb = follow[b][f];
         // Detected samples only: a coasting prediction may cross its neighbour without a swap.
         if (state(ta, f) != 1 || state(tb, f) != 1) continue;
-        if (sign * (xy(ta, f)[0] - xy(tb, f)[0]) >= -o.order_margin_px) continue;
-        // The meeting: the closest approach of the two roles within the window, inside both
-        // roles' current intervals (a key frame is never overruled).
-        const int64_t lo = std::max({f - o.max_coast_frames, begin[a][f], begin[b][f], int64_t{0}});
+        if (sign * (xy(ta, f)[0] - xy(tb, f)[0]) >= -o.order_margin_px) {
+          run = 0;
+          continue;
+        }
+        // A real walk may put the hind hoof a few pixels ahead for a frame or two (the fore
+        // hoof just lifting, the hind one landing beyond its print); a swap lasts.
+        if (run++ == 0) first = f;
+        if (run < o.order_persistence) continue;
+        run = 0;
+        // The meeting: the closest approach of the two roles before the first frame out of
+        // order, inside both roles' current intervals (a key frame is never overruled).
+        const int64_t lo = std::max({first - o.max_coast_frames, begin[a][f], begin[b][f], int64_t{0}});
         int64_t g = -1;
         double gd = tracker.gate();
-        for (int64_t h = f - 1; h >= lo; --h) {
+        for (int64_t h = first - 1; h >= lo; --h) {
           if (follow[a][h] < 0 || follow[b][h] < 0) continue;
           const double d = std::hypot(xy(follow[a][h], h)[0] - xy(follow[b][h], h)[0],
                                       xy(follow[a][h], h)[1] - xy(follow[b][h], h)[1]);
@@ -539,6 +549,8 @@ bool TrackOptions::IsValid(std::string* error) const {
   if (!(ambiguity_ratio > 0 && ambiguity_ratio <= 1)) return fail("track: ambiguity ratio must be in (0, 1]");
   if (!(order_margin_px >= 0) || !std::isfinite(order_margin_px))
     return fail(fmt::format("track: order margin must be >= 0 px, found {:g}", order_margin_px));
+  if (order_persistence < 1)
+    return fail(fmt::format("track: order persistence must be >= 1 frame, found {}", order_persistence));
   return true;
 }
 
