@@ -115,6 +115,12 @@ void add_eval_reconstruction_command(CLI::App& eval) {
   cmd->add_flag("--no-refine", a->no_refine, "keep the view from the neighbours (no Ceres refinement)");
   cmd->add_flag("--distinct,!--no-distinct", a->r.distinct_frames,
                 "neighbours are k distinct database frames (each at its nearest view)");
+  cmd->add_flag("--static-camera,!--moving-camera", a->r.static_camera,
+                "the view is pooled over the frames so far (a static camera; default) or per frame");
+  cmd->add_option("--view-gate", a->r.view_gate,
+                  "static camera: neighbours only from index views within this many degrees of the pooled "
+                  "view (0 = off)")
+      ->capture_default_str();
   cmd->add_option("--refine-range", a->r.refine_range, "degrees the view refinement may move")
       ->capture_default_str();
   cmd->add_option("--candidates", a->r.candidates, "with --distinct: search up to N x k entries")

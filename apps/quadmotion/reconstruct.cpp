@@ -33,7 +33,7 @@ struct ReconstructArgs {
   Input2DArgs in;
   int k = 64;
   double alpha = -1, beta = -1, gamma = -1, scale = 0;
-  bool no_refine = false, json = false, no_distinct = false;
+  bool no_refine = false, json = false, no_distinct = false, moving_camera = false;
 };
 
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
@@ -139,6 +139,7 @@ void run_reconstruct(const ReconstructArgs& a) {
   if (a.gamma >= 0) ro.gamma = a.gamma;
   ro.refine_view = !a.no_refine;
   ro.distinct_frames = !a.no_distinct;
+  ro.static_camera = !a.moving_camera;
   std::string error;
   if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
   const reconstruction::MultiViewOptions mo = multiview_options(a.in);
@@ -221,6 +222,9 @@ void add_reconstruct_command(CLI::App& app) {
   cmd->add_option("--gamma", args->gamma, "smoothness weight (default: the library's)");
   cmd->add_option("--scale", args->scale, "mm per input unit (default: 1 for mm input, else estimated)");
   cmd->add_flag("--no-refine", args->no_refine, "keep the view from the neighbours (no Ceres refinement)");
+  cmd->add_flag(
+      "--moving-camera", args->moving_camera,
+      "estimate the view per frame (default: a static camera, the view pooled over the frames so far)");
   cmd->add_flag("--no-distinct", args->no_distinct,
                 "neighbours are the k nearest entries (default: k distinct database frames)");
   cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame) or .c3d")

@@ -24,8 +24,9 @@
 // flipped) times a per-sequence weak-perspective scale for pinhole input. Missing points are
 // NaN; the energy uses only the points present.
 //
-// Reconstruction, per frame t (online; frame t uses frames <= t only): kNN (k entries) of
-// the frame's F_2D10 in the multi-view index -> the neighbours' full 3D poses -> a local PCA
+// Reconstruction, per frame t (online; frame t uses frames <= t only): kNN (k distinct
+// database frames, each by its nearest entry) of the frame's F_2D10 in the multi-view
+// index -> the neighbours' full 3D poses -> a local PCA
 // prior (mean M_t, basis U_t, variances) -> the pose minimising
 //   alpha E_p + beta E_c + gamma E_s
 //   E_p = Mahalanobis distance of the pose to M_t in the PCA space, / number of components;
@@ -33,11 +34,12 @@
 //   E_s = || P_t - 2 P_{t-1} + P_{t-2} ||^2, / (markers*3) (frames 0 and 1: gamma treated as 0).
 // For a fixed orthographic view the problem is linear least squares in the PCA coefficients
 // (solved in closed form); the view comes from the neighbours (a weighted mean of their
-// views) and is then refined with Ceres, which makes it non-linear. Baselines on the same
+// views, pooled over the frames so far for a static camera) and is then refined with Ceres,
+// which makes it non-linear. Baselines on the same
 // input: the nearest neighbour's pose and the plain mean of the k neighbours' poses.
 // Errors are mean Euclidean distances in cm between reconstructed and true normalised
-// markers, over head and hooves ("head+hooves": the head markers and the four hoof markers)
-// and over all markers.
+// markers (root-relative unless ErrorMetric says centroid), over head and hooves
+// ("head+hooves": the head markers and the four hoof markers) and over all markers.
 #pragma once
 
 #include <array>
@@ -252,7 +254,9 @@ struct ReconstructionOptions {
   int k = 64;          // neighbours from the multi-view index
   double alpha = 1.0;  // prior weight
   double beta = 0.01;  // 2D control weight (per mm^2)
-  double gamma = 0.0;  // smoothness weight (per mm^2); > 0.003 made trot and front views run away
+  // Smoothness weight (per mm^2): 0.0003 lowered the M1 -> M2 grid error by 1.5%; from 0.001
+  // on the extrapolation 2 P_{t-1} - P_{t-2} feeds back and front views run away.
+  double gamma = 0.0003;
   int components = 0;  // PCA components; 0 = explain `variance` of the neighbours
   double variance = 0.99;
   double regularisation = 1e-6;  // added to the PCA variances (relative), so none is singular
@@ -269,6 +273,16 @@ struct ReconstructionOptions {
   // A known view (an oracle in the evaluation, a calibrated camera): replaces the estimate
   // from the neighbours; refine_view still refines around it.
   std::optional<View> known_view;
+  // The camera does not move relative to the animal during the sequence (a treadmill, a
+  // tripod; the evaluation's synthetic input): the view is the mean of the per-frame
+  // estimates so far (online: frames <= t), taken over the largest cluster of estimates
+  // (those within 30 degrees of one another), so front/back mirror estimates are not
+  // averaged into a view between them. Off: every frame's own estimate (a moving camera).
+  bool static_camera = true;
+  // Static camera with distinct_frames: once 5 frames are pooled, only index entries whose
+  // view lies within view_gate degrees of the pooled view are neighbours (the others are the
+  // animal seen from elsewhere, e.g. the mirror view); 0 = no gate.
+  double view_gate = 0;
   bool IsValid(std::string* error) const;
 };
 

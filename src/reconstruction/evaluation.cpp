@@ -373,7 +373,10 @@ std::string EvalResult::to_json() const {
                   {"regularisation", reconstruction.regularisation},
                   {"refine_view", reconstruction.refine_view},
                   {"distinct_frames", reconstruction.distinct_frames},
-                  {"candidates", reconstruction.candidates}};
+                  {"candidates", reconstruction.candidates},
+                  {"refine_range", reconstruction.refine_range},
+                  {"static_camera", reconstruction.static_camera},
+                  {"view_gate", reconstruction.view_gate}};
   j["metric"] = {{"align", align_name(metric.align)}, {"include_root", metric.include_root}};
   j["oracle_view"] = oracle_view;
   j["methods"] = methods;

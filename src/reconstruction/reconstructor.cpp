@@ -32,6 +32,22 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr int kMinPoints = 3;            // fewer 2D points: the frame is not reconstructed
 constexpr double kViewCluster = 45.0;    // degrees: neighbours' views averaged around the nearest's
 constexpr double kVarianceFloor = 1e-9;  // mm^2, absolute floor under the PCA variances
+constexpr double kStaticCluster = 30.0;  // degrees: per-frame view estimates pooled for a static camera
+constexpr size_t kMaxClusters = 16;
+
+// Unit view direction (toward the camera) and back.
+std::array<double, 3> view_direction(const View& v) {
+  const double a = v.azimuth * kDeg, e = v.elevation * kDeg;
+  return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
+}
+View direction_view(const std::array<double, 3>& d) {
+  const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  View v;
+  v.azimuth = std::atan2(d[1], d[0]) / kDeg;
+  if (v.azimuth < 0) v.azimuth += 360.0;
+  v.elevation = n > 0 ? std::asin(std::clamp(d[2] / n, -1.0, 1.0)) / kDeg : 0.0;
+  return v;
+}
 
 // Angle between two view directions, degrees.
 double view_angle(const View& a, const View& b) {
@@ -58,6 +74,7 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
   if (!(scale >= 0) || !std::isfinite(scale)) return fail("scale must be >= 0 (0 = estimate)");
   if (!(refine_range > 0) || !std::isfinite(refine_range) || refine_range > 180)
     return fail("the refinement range must lie in (0, 180] degrees");
+  if (!(view_gate >= 0) || !std::isfinite(view_gate)) return fail("the view gate must be >= 0 degrees");
   if (candidates < 1) return fail("candidates must be at least 1, found " + std::to_string(candidates));
   if (known_view && (!std::isfinite(known_view->azimuth) || !std::isfinite(known_view->elevation) ||
                      known_view->elevation < -90 || known_view->elevation > 90))
@@ -100,6 +117,61 @@ struct Reconstructor::State {
   int history = 0;  // valid consecutive reconstructed frames
   int64_t next_frame = 0;
   View prev_view;
+  // Static camera: clusters of the per-frame view estimates (sum of unit directions, count).
+  struct ViewCluster {
+    std::array<double, 3> sum{};
+    double count = 0;
+  };
+  std::vector<ViewCluster> clusters;
+  std::vector<std::array<double, 3>> grid_dirs;  // per index view: unit direction
+  std::vector<uint8_t> view_ok;                  // per index view: within the gate this frame
+  // The mean view of the largest cluster and its count (0 = none yet).
+  View top_view(double* count) const {
+    if (clusters.empty()) {
+      *count = 0;
+      return View{};
+    }
+    const ViewCluster& top =
+        *std::max_element(clusters.begin(), clusters.end(),
+                          [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; });
+    *count = top.count;
+    return direction_view(top.sum);
+  }
+  // Adds a per-frame estimate and returns the mean view of the largest cluster.
+  View pool_view(const View& v) {
+    const std::array<double, 3> d = view_direction(v);
+    const double cos_limit = std::cos(kStaticCluster * kDeg);
+    int best = -1;
+    double best_cos = -2;
+    for (size_t i = 0; i < clusters.size(); ++i) {
+      const auto& c = clusters[i].sum;
+      const double n = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+      const double cs = n > 0 ? (c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / n : -2;
+      if (cs > best_cos) {
+        best_cos = cs;
+        best = static_cast<int>(i);
+      }
+    }
+    if (best < 0 || best_cos < cos_limit) {
+      if (clusters.size() >= kMaxClusters) {  // replace the smallest cluster
+        best = static_cast<int>(
+            std::min_element(clusters.begin(), clusters.end(),
+                             [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; }) -
+            clusters.begin());
+        clusters[static_cast<size_t>(best)] = ViewCluster{};
+      } else {
+        clusters.emplace_back();
+        best = static_cast<int>(clusters.size()) - 1;
+      }
+    }
+    ViewCluster& c = clusters[static_cast<size_t>(best)];
+    for (int j = 0; j < 3; ++j) c.sum[static_cast<size_t>(j)] += d[static_cast<size_t>(j)];
+    c.count += 1;
+    const ViewCluster& top =
+        *std::max_element(clusters.begin(), clusters.end(),
+                          [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; });
+    return direction_view(top.sum);
+  }
   double scale_sum = 0;
   int scale_count = 0;
 
@@ -254,6 +326,9 @@ Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptio
   }
   s.db_rms = n > 0 ? sum / static_cast<double>(n) : 1.0;
   s.knn.reserve(static_cast<size_t>(options_.k));
+  s.clusters.reserve(kMaxClusters);
+  for (int v = 0; v < mv.grid().size(); ++v) s.grid_dirs.push_back(view_direction(mv.grid().view(v)));
+  s.view_ok.assign(s.grid_dirs.size(), 1);
   if (options_.distinct_frames) s.seen.assign(static_cast<size_t>(rows), 0);
   s.X.resize(options_.k, s.D);
   s.M.resize(s.D);
@@ -271,6 +346,7 @@ void Reconstructor::reset() {
   s.next_frame = 0;
   s.scale_sum = 0;
   s.scale_count = 0;
+  s.clusters.clear();
 }
 
 const FrameReconstruction& Reconstructor::push(const float* points2d) {
@@ -378,12 +454,36 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
       s.stamp = 1;
     }
     s.knn.clear();
-    for (const index::Neighbour& n : s.candidates) {
-      uint32_t& seen = s.seen[static_cast<size_t>(mv.pose_row(n.row))];
-      if (seen == s.stamp) continue;
-      seen = s.stamp;
-      s.knn.push_back(n);
-      if (static_cast<int>(s.knn.size()) == o.k) break;
+    // The view gate: entries seen from a view far from the static camera's are not used.
+    double pooled = 0;
+    const View cam = s.top_view(&pooled);
+    const bool gate = o.static_camera && o.view_gate > 0 && !o.known_view && pooled >= 5;
+    if (gate || o.known_view) {
+      const std::array<double, 3> d = view_direction(o.known_view ? *o.known_view : cam);
+      const double lim = std::cos((o.view_gate > 0 ? o.view_gate : 180.0) * kDeg) - 1e-12;
+      for (size_t v = 0; v < s.grid_dirs.size(); ++v) {
+        const auto& g = s.grid_dirs[v];
+        s.view_ok[v] = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] >= lim ? 1 : 0;
+      }
+    }
+    const bool gated = (gate || (o.known_view && o.view_gate > 0));
+    auto take = [&](bool use_gate) {
+      for (const index::Neighbour& n : s.candidates) {
+        if (use_gate && !s.view_ok[static_cast<size_t>(mv.view_of(n.row))]) continue;
+        uint32_t& seen = s.seen[static_cast<size_t>(mv.pose_row(n.row))];
+        if (seen == s.stamp) continue;
+        seen = s.stamp;
+        s.knn.push_back(n);
+        if (static_cast<int>(s.knn.size()) == o.k) break;
+      }
+    };
+    take(gated);
+    if (gated && s.knn.empty()) {  // nothing within the gate among the candidates: ungated
+      if (++s.stamp == 0) {
+        std::fill(s.seen.begin(), s.seen.end(), 0);
+        s.stamp = 1;
+      }
+      take(false);
     }
   } else {
     mv.index().knn(query, o.k, s.knn, excluded);
@@ -475,6 +575,7 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
       if (view.azimuth < 0) view.azimuth += 360.0;
       view.elevation = se / sw;
     }
+    if (o.static_camera) view = s.pool_view(view);
   }
 
   // 6. Refinement of the view (and scale) with the coefficients eliminated.

@@ -161,7 +161,7 @@ std::filesystem::path vhdc_session(const std::filesystem::path& dir, const std::
 
 // Self-consistency on real data: VHDC trials that are in the database, exact 2D, the true
 // view, k = 8 distinct frames, a strong beta: the exact fit is the truth (measured 0.03 cm
-// over 7 x 4 views; a convention bug between the input, the index and E_c leaves cm).
+// over 3 x 2 views; a convention bug between the input, the index and E_c leaves cm).
 TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
@@ -185,10 +185,10 @@ TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
 }
 
 // Cross-session regression (M1 as database, M2 as input, side views, 20 frames per trial and
-// view, the defaults). Measured: full 8.5 cm, k-neighbour mean 9.5 cm, nearest neighbour
-// 9.3 cm; the oracle (the M1 frame nearest to the truth) 7.8 cm, the floor of every method
-// that returns a database pose under the root-relative metric; centroid-aligned errors are
-// about half.
+// view, the defaults). Measured: full 9.27 cm, k-neighbour mean 10.20 cm, nearest neighbour
+// 10.03 cm; the oracle (the M1 frame nearest to the truth) 8.47 cm, the floor of every method
+// that returns a database pose under the root-relative metric; centroid-aligned: full 4.90 cm,
+// k-neighbour mean 6.71 cm.
 TEST(ReconstructionEval, VhdcOtherSessionFullBeatsTheMean) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
