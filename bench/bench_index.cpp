@@ -257,8 +257,11 @@ void register_all(int64_t frames) {
   };
   std::vector<Named> ours = {{"quadmotion_auto", qm(qi::IndexMethod::kAuto)},
                              {"quadmotion_brute", qm(qi::IndexMethod::kBruteForce)}};
-  for (int leaf : {8, 16, 32, 64})
+  for (int leaf : {16, 32, 64})
     ours.push_back({"quadmotion_kdtree_leaf" + std::to_string(leaf), qm(qi::IndexMethod::kKdTree, leaf)});
+  // nanoflann 1.4.3 (Debian) as our index uses it for IndexMethod::kNanoflann: leaf-ordered copy.
+  for (int leaf : {10, 16})
+    ours.push_back({"nanoflann_leaf" + std::to_string(leaf), qm(qi::IndexMethod::kNanoflann, leaf)});
   for (const auto& o : ours) {
     if (large && o.name == "quadmotion_brute") continue;  // same as the scan peers, 10x slower than the tree
     reg("build/" + n + "/" + o.name, [=](benchmark::State& s) { bm_build(s, frames, o.peer); });

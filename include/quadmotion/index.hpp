@@ -1,9 +1,11 @@
 // Exact Euclidean k-nearest-neighbour search over row-major float32 data (the paper's
-// pose kNN, section 4.2). The index works on the caller's data in place (the kd-tree keeps
-// a pointer): the data must outlive the index and must not change. Two methods give
-// identical answers: a kd-tree (nanoflann) and a SIMD brute-force scan over a blocked copy
-// of the rows, which is faster for small databases (k = 256 of 9,000 rows in 15-D visits
-// most of the tree anyway); IndexMethod::kAuto chooses by the number of rows.
+// pose kNN, section 4.2). Three methods give identical answers: quadmotion's kd-tree, a
+// SIMD brute-force scan, which is faster for small databases (k = 256 of 9,000 rows in 15-D
+// visits most of the tree anyway), and nanoflann's kd-tree as the library reference;
+// IndexMethod::kAuto chooses between the first two by the number of rows. The kd-tree and
+// the scan keep their own copy of the rows in a 16-row SIMD block layout (read a row back
+// with point()); nanoflann keeps a pointer to the caller's data, which must then outlive the
+// index and must not change. Passing data that outlives the index is always safe.
 //
 // Results are sorted by (distance, row): equal distances come out in row order, and when
 // several rows tie for the k-th place the smaller rows are kept, so an answer never depends
@@ -20,16 +22,27 @@
 
 namespace quadmotion::index {
 
+namespace detail {
+struct KdTree;  // src/index/knn_index.cpp
+}
+
 struct Neighbour {
   int64_t row = 0;
   float distance = 0.0f;  // Euclidean, not squared
 };
 
-enum class IndexMethod { kAuto, kKdTree, kBruteForce };
+// kKdTree: quadmotion's kd-tree (median splits, leaves in the scan's SIMD block layout);
+// kNanoflann: nanoflann's KDTreeSingleIndexAdaptor over a leaf-ordered copy, kept as the
+// library reference (bench/bench_index compares them).
+enum class IndexMethod { kAuto, kKdTree, kBruteForce, kNanoflann };
 
 struct IndexOptions {
   IndexMethod method = IndexMethod::kAuto;
-  int leaf_size = 16;  // kd-tree: maximum points per leaf (nanoflann's leaf_max_size)
+  // kd-tree: maximum points per leaf (rounded up to a multiple of 16 for kKdTree, whose
+  // leaves are 16-row SIMD blocks; nanoflann's leaf_max_size for kNanoflann). 64 measured
+  // fastest for kKdTree at 1M rows of 15-D and 3.24M of 10-D (bench_index,
+  // bench_reconstruction); nanoflann is best near 10-16.
+  int leaf_size = 64;
   // kAuto uses the brute-force scan up to this many rows, the kd-tree above. Measured
   // (bench/bench_index, docs/retrieval.md): at 9,000 rows of pos features the scan answers a
   // 256-NN query in about half the kd-tree's time and builds 50x faster; the two meet near
@@ -72,6 +85,10 @@ class KnnIndex {
   IndexMethod method() const { return method_; }
   // Bytes held by the index beyond the data it points to.
   size_t memory_bytes() const;
+  // Copies row `row`'s dim values into out. kKdTree and kBruteForce read their own copy, so
+  // a caller may free its data after construction and read the rows back from here;
+  // kNanoflann reads the caller's data. Throws InvalidArgument for a row out of range.
+  void point(int64_t row, float* out) const;
 
   // The min(k, rows - excluded) nearest rows to query[0..dim), sorted by (distance, row).
   // k must be >= 1 (InvalidArgument otherwise).
@@ -89,8 +106,9 @@ class KnnIndex {
   int dim_ = 0;
   IndexMethod method_ = IndexMethod::kBruteForce;
   IndexOptions options_;
-  std::unique_ptr<Tree> tree_;
-  std::vector<float> blocks_;  // brute force: the rows copied in 8-row dimension-major blocks
+  std::unique_ptr<Tree> tree_;          // kNanoflann
+  std::unique_ptr<detail::KdTree> kd_;  // kKdTree
+  std::vector<float> blocks_;           // brute force: the rows copied in 8-row dimension-major blocks
 };
 
 }  // namespace quadmotion::index

@@ -1,14 +1,17 @@
-// Exact kNN: a nanoflann kd-tree for large databases, a blocked brute-force scan for small
-// ones. Both rank candidates with the same squared_distance() and the same (distance, row)
-// order, so they return identical answers (tests/index/knn_index_test.cpp checks this).
+// Exact kNN: our kd-tree for large databases, a blocked brute-force scan for small ones, and
+// nanoflann's kd-tree for comparison (IndexMethod::kNanoflann). All rank candidates with the same
+// squared_distance() and the same (distance, row) order, so they return identical answers
+// (tests/index/knn_index_test.cpp checks this).
 #include <immintrin.h>
 
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <nanoflann.hpp>
+#include <thread>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/index.hpp"
@@ -383,6 +386,290 @@ thread_local std::vector<Candidate> tl_heap;
 
 }  // namespace
 
+// ---- quadmotion's kd-tree ----------------------------------------------------------------
+//
+// Built by exact-rank median splits on the widest dimension, moving the rows themselves (a
+// split is a selection on (value, position) keys, then an in-place partition of the rows),
+// so every level is a few sequential passes over the data and the finished tree's leaves are
+// contiguous. Split ranks are multiples of kBlock rows, so every leaf but the very last one
+// holds whole 16-row blocks that start on a block boundary; at the end each block is
+// transposed in place into the brute-force scan's dimension-major layout, and a leaf is
+// answered by the same SIMD kernel (bit-identical distances). The search is the classic
+// one (nanoflann's): closer child first, the farther one only when the incremental lower
+// bound of its cell can still beat the current k-th distance.
+namespace detail {
+
+struct KdNode {
+  uint32_t begin = 0, end = 0;    // rows [begin, end) in leaf order; begin % kBlock == 0
+  int32_t left = -1, right = -1;  // children; -1 for a leaf
+  int32_t dim = 0;
+  float low = 0, high = 0;  // max of the left child's coordinate, min of the right child's
+};
+
+inline uint32_t orderable(float v) {
+  uint32_t u;
+  std::memcpy(&u, &v, sizeof u);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+inline float from_orderable(uint32_t u) {
+  u = (u & 0x80000000u) ? (u & 0x7fffffffu) : ~u;
+  float v;
+  std::memcpy(&v, &u, sizeof v);
+  return v;
+}
+
+struct KdTree {
+  int dim = 0;
+  int64_t rows = 0;
+  int leaf_rows = kBlock;
+  std::vector<float> blocks;     // leaf order, kBlock-row dimension-major blocks
+  std::vector<uint32_t> row_of;  // position -> row
+  std::vector<uint32_t> pos_of;  // row -> position
+  std::vector<KdNode> nodes;     // nodes[0] is the root
+  std::vector<float> lo, hi;     // bounding box of all rows
+
+  KdTree(const float* data, int64_t n, int d, int leaf) : dim(d), rows(n) {
+    leaf_rows = std::max(kBlock, (leaf + kBlock - 1) / kBlock * kBlock);
+    const int64_t nb = (n + kBlock - 1) / kBlock;
+    blocks.assign(data, data + n * d);  // row-major while building
+    blocks.resize(static_cast<size_t>(nb * kBlock * d), 0.0f);
+    row_of.resize(static_cast<size_t>(n));
+    for (int64_t r = 0; r < n; ++r) row_of[static_cast<size_t>(r)] = static_cast<uint32_t>(r);
+    lo.assign(static_cast<size_t>(d), 0.0f);
+    hi.assign(static_cast<size_t>(d), 0.0f);
+    bounds(0, static_cast<uint32_t>(n), lo.data(), hi.data());
+    {
+      Scratch sc;
+      build(0, static_cast<uint32_t>(n), nodes, 0, sc);
+    }
+    // Row-major -> dimension-major, block by block, in place.
+    std::vector<float> tmp(static_cast<size_t>(kBlock * d));
+    for (int64_t b = 0; b < nb; ++b) {
+      float* p = blocks.data() + b * kBlock * d;
+      std::copy_n(p, tmp.size(), tmp.data());
+      for (int l = 0; l < kBlock; ++l)
+        for (int j = 0; j < d; ++j) p[j * kBlock + l] = tmp[static_cast<size_t>(l * d + j)];
+    }
+    pos_of.resize(static_cast<size_t>(n));
+    for (int64_t p = 0; p < n; ++p) pos_of[row_of[static_cast<size_t>(p)]] = static_cast<uint32_t>(p);
+  }
+
+  float* row_ptr(uint32_t r) { return blocks.data() + static_cast<size_t>(r) * dim; }
+
+  void bounds(uint32_t begin, uint32_t end, float* mn, float* mx) const {
+    for (int j = 0; j < dim; ++j) {
+      mn[j] = std::numeric_limits<float>::infinity();
+      mx[j] = -std::numeric_limits<float>::infinity();
+    }
+    for (uint32_t r = begin; r < end; ++r) {
+      const float* p = blocks.data() + static_cast<size_t>(r) * dim;
+      for (int j = 0; j < dim; ++j) {
+        mn[j] = std::min(mn[j], p[j]);
+        mx[j] = std::max(mx[j], p[j]);
+      }
+    }
+  }
+
+  // Builds the subtree over rows [begin, end) into `out` (its root at the returned index).
+  // The two halves of the top levels are built on two threads, each into its own vector.
+  // Per building thread, freed when the build is done.
+  struct Scratch {
+    std::vector<uint64_t> keys;
+  };
+
+  int32_t build(uint32_t begin, uint32_t end, std::vector<KdNode>& out, int depth, Scratch& sc) {
+    const auto id = static_cast<int32_t>(out.size());
+    out.push_back({});
+    KdNode node;
+    node.begin = begin;
+    node.end = end;
+    const uint32_t n = end - begin;
+    if (n > static_cast<uint32_t>(leaf_rows)) {
+      std::vector<float> mn(static_cast<size_t>(dim)), mx(static_cast<size_t>(dim));
+      bounds(begin, end, mn.data(), mx.data());
+      int best = 0;
+      float spread = -1.0f;
+      for (int j = 0; j < dim; ++j)
+        if (mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)] > spread) {
+          spread = mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)];
+          best = j;
+        }
+      // spread == 0: every row is the same point (or NaN); nothing to split.
+      if (spread > 0.0f) {
+        const uint32_t blocks_in = (n + kBlock - 1) / kBlock;
+        const uint32_t mid = begin + (blocks_in / 2) * kBlock;
+        split(begin, end, mid, best, node, sc);
+        node.dim = best;
+        out[static_cast<size_t>(id)] = node;
+        constexpr uint32_t kParallelRows = 1u << 17;
+        if (depth < 2 && n >= kParallelRows) {
+          std::vector<KdNode> right_nodes;
+          std::thread worker([&] {
+            Scratch own;
+            build(mid, end, right_nodes, depth + 1, own);
+          });
+          std::exception_ptr error;
+          int32_t left = -1;
+          try {
+            left = build(begin, mid, out, depth + 1, sc);
+          } catch (...) {
+            error = std::current_exception();
+          }
+          worker.join();
+          if (error) std::rethrow_exception(error);
+          const auto offset = static_cast<int32_t>(out.size());
+          for (KdNode& c : right_nodes) {
+            if (c.left >= 0) c.left += offset;
+            if (c.right >= 0) c.right += offset;
+          }
+          out.insert(out.end(), right_nodes.begin(), right_nodes.end());
+          out[static_cast<size_t>(id)].left = left;
+          out[static_cast<size_t>(id)].right = offset;
+        } else {
+          const int32_t left = build(begin, mid, out, depth + 1, sc);
+          const int32_t right = build(mid, end, out, depth + 1, sc);
+          out[static_cast<size_t>(id)].left = left;
+          out[static_cast<size_t>(id)].right = right;
+        }
+        return id;
+      }
+    }
+    out[static_cast<size_t>(id)] = node;
+    return id;
+  }
+
+  // Puts the (mid - begin) rows smallest in dimension d (ties by position) first, sets the
+  // node's low/high.
+  void split(uint32_t begin, uint32_t end, uint32_t mid, int d, KdNode& node, Scratch& sc) {
+    const uint32_t n = end - begin, rank = mid - begin;
+    std::vector<uint64_t>& keys = sc.keys;
+    auto key = [&](uint32_t i) {
+      return (static_cast<uint64_t>(orderable(row_ptr(begin + i)[d])) << 32) | i;
+    };
+    keys.resize(n);
+    for (uint32_t i = 0; i < n; ++i) keys[i] = key(i);
+    std::nth_element(keys.begin(), keys.begin() + rank, keys.begin() + n);
+    const uint64_t pivot = keys[rank];  // the smallest key of the right side
+    uint64_t low_key = 0;
+    for (uint32_t i = 0; i < rank; ++i) low_key = std::max(low_key, keys[i]);
+    node.low = from_orderable(static_cast<uint32_t>(low_key >> 32));
+    node.high = from_orderable(static_cast<uint32_t>(pivot >> 32));
+    // Hoare partition of the rows by key < pivot. A position is tested before anything is
+    // swapped into it, so its key is still computed from its original position.
+    uint32_t i = 0, j = n;
+    for (;;) {
+      while (i < j && key(i) < pivot) ++i;
+      while (i < j && !(key(j - 1) < pivot)) --j;
+      if (i + 1 >= j) break;
+      std::swap_ranges(row_ptr(begin + i), row_ptr(begin + i) + dim, row_ptr(begin + j - 1));
+      std::swap(row_of[begin + i], row_of[begin + j - 1]);
+      ++i;
+      --j;
+    }
+  }
+
+  size_t memory_bytes() const {
+    return blocks.capacity() * sizeof(float) + (row_of.capacity() + pos_of.capacity()) * sizeof(uint32_t) +
+           nodes.capacity() * sizeof(KdNode) + (lo.capacity() + hi.capacity()) * sizeof(float);
+  }
+
+  void point(int64_t row, float* out) const {
+    const uint32_t p = pos_of[static_cast<size_t>(row)];
+    const float* b = blocks.data() + static_cast<size_t>(p / kBlock) * kBlock * dim + p % kBlock;
+    for (int j = 0; j < dim; ++j) out[j] = b[j * kBlock];
+  }
+};
+
+}  // namespace detail
+
+namespace {
+
+using detail::KdNode;
+using detail::KdTree;
+
+// Widened bound: points tying with the k-th (and cells whose float lower bound rounds a hair
+// above it) are still examined; TopK decides exactly.
+inline float widened(float w) { return std::isinf(w) ? w : w + w * 1e-5f + FLT_MIN; }
+
+struct KdSearch {
+  const KdTree& t;
+  const float* q;
+  TopK& top;
+  const RowRanges* excluded;
+  float* d2;     // leaf distances, leaf_rows + kBlock floats
+  float* dists;  // per-dimension squared distance of q to the current cell
+
+  void leaf(const KdNode& n) {
+    // In chunks of at most leaf_rows rows (a leaf of identical points can be longer).
+    const int64_t chunk = t.leaf_rows / kBlock;
+    const int64_t last = (static_cast<int64_t>(n.end) + kBlock - 1) / kBlock;
+    float w = widened(top.worst());
+    for (int64_t b0 = n.begin / kBlock; b0 < last; b0 += chunk) {
+      const int64_t b1 = std::min(last, b0 + chunk);
+      block_distances(t.blocks.data(), t.dim, b0, b1, q, d2);
+      const int64_t first = b0 * kBlock, cnt = std::min<int64_t>(b1 * kBlock, n.end) - first;
+      for (int64_t i = 0; i < cnt; ++i) {
+        if (!(d2[i] <= w)) continue;
+        const int64_t row = t.row_of[static_cast<size_t>(first + i)];
+        if (excluded && excluded->contains(row)) continue;
+        top.offer(d2[i], row);
+        w = widened(top.worst());
+      }
+    }
+  }
+
+  void visit(int32_t id, float mindist) {
+    const KdNode& n = t.nodes[static_cast<size_t>(id)];
+    if (n.left < 0) {
+      leaf(n);
+      return;
+    }
+    const float v = q[n.dim];
+    const float diff1 = v - n.low, diff2 = v - n.high;
+    int32_t best, other;
+    float cut;
+    if (diff1 + diff2 < 0) {
+      best = n.left;
+      other = n.right;
+      cut = diff2 * diff2;
+    } else {
+      best = n.right;
+      other = n.left;
+      cut = diff1 * diff1;
+    }
+    visit(best, mindist);
+    const float saved = dists[n.dim];
+    const float m = mindist + cut - saved;
+    if (m <= widened(top.worst())) {
+      dists[n.dim] = cut;
+      visit(other, m);
+      dists[n.dim] = saved;
+    }
+  }
+};
+
+thread_local std::vector<float> tl_kd;
+
+void kd_search(const KdTree& t, const float* q, TopK& top, const RowRanges* excluded) {
+  tl_kd.resize(static_cast<size_t>(t.leaf_rows + 2 * kBlock + t.dim));
+  float* dists = tl_kd.data() + t.leaf_rows + 2 * kBlock;
+  float mindist = 0.0f;
+  for (int j = 0; j < t.dim; ++j) {
+    const float v = q[j];
+    float dd = 0.0f;
+    if (v < t.lo[static_cast<size_t>(j)])
+      dd = (t.lo[static_cast<size_t>(j)] - v) * (t.lo[static_cast<size_t>(j)] - v);
+    if (v > t.hi[static_cast<size_t>(j)])
+      dd = (v - t.hi[static_cast<size_t>(j)]) * (v - t.hi[static_cast<size_t>(j)]);
+    dists[j] = dd;
+    mindist += dd;
+  }
+  KdSearch s{t, q, top, excluded, tl_kd.data(), dists};
+  s.visit(0, mindist);
+}
+
+}  // namespace
+
 std::vector<Neighbour> brute_force_knn(const float* data, int64_t rows, int dim, const float* query, int k,
                                        const RowRanges* excluded) {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
@@ -441,9 +728,25 @@ KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions&
   method_ = options.method;
   if (method_ == IndexMethod::kAuto)
     method_ = rows <= options.brute_force_max_rows ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
-  if (method_ == IndexMethod::kKdTree && rows > 0)
+  if (method_ == IndexMethod::kNanoflann && rows > 0)
     tree_ = std::make_unique<Tree>(data, rows, dim, options.leaf_size);
+  if (method_ == IndexMethod::kKdTree && rows > 0)
+    kd_ = std::make_unique<KdTree>(data, rows, dim, options.leaf_size);
   if (method_ == IndexMethod::kBruteForce) blocks_ = to_blocks(data, rows, dim);
+}
+
+void KnnIndex::point(int64_t row, float* out) const {
+  if (row < 0 || row >= rows_)
+    throw InvalidArgument("quadmotion: index: row " + std::to_string(row) + " out of range [0, " +
+                          std::to_string(rows_) + ")");
+  if (kd_) {
+    kd_->point(row, out);
+  } else if (tree_) {
+    std::copy_n(data_ + row * dim_, dim_, out);
+  } else {
+    const float* b = blocks_.data() + (row / kBlock) * kBlock * dim_ + row % kBlock;
+    for (int j = 0; j < dim_; ++j) out[j] = b[j * kBlock];
+  }
 }
 
 KnnIndex::KnnIndex(KnnIndex&&) noexcept = default;
@@ -455,6 +758,7 @@ size_t KnnIndex::memory_bytes() const {
   if (tree_)
     bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree) + tree_->ordered.size() * sizeof(float) +
              tree_->row_of.size() * sizeof(uint32_t);
+  if (kd_) bytes += sizeof(KdTree) + kd_->memory_bytes();
   bytes += blocks_.size() * sizeof(float);
   return bytes;
 }
@@ -463,7 +767,9 @@ void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   TopK top(k, tl_heap);
   if (rows_ > 0) {
-    if (tree_) {
+    if (kd_) {
+      kd_search(*kd_, query, top, excluded);
+    } else if (tree_) {
       TreeResultSet result(top, excluded, tree_->row_of.data());
       tree_->tree.findNeighbors(result, query, nanoflann::SearchParams());
     } else {

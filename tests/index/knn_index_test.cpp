@@ -38,8 +38,9 @@ void expect_same(const std::vector<qi::Neighbour>& got, const std::vector<qi::Ne
 
 void compare_all(const std::vector<float>& data, int64_t rows, int dim, const std::vector<int>& ks,
                  const std::vector<float>& queries, int nq, const qi::RowRanges* excluded = nullptr) {
-  for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
-    for (int leaf : {1, 16, 64}) {
+  for (qi::IndexMethod method :
+       {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
+    for (int leaf : {1, 16, 40, 64}) {
       if (method == qi::IndexMethod::kBruteForce && leaf != 16) continue;
       qi::IndexOptions o;
       o.method = method;
@@ -52,7 +53,10 @@ void compare_all(const std::vector<float>& data, int64_t rows, int dim, const st
           const auto want = qi::brute_force_knn(data.data(), rows, dim, qp, k, excluded);
           expect_same(index.knn(qp, k, excluded), want,
                       "dim " + std::to_string(dim) + " k " + std::to_string(k) + " leaf " +
-                          std::to_string(leaf) + (method == qi::IndexMethod::kKdTree ? " tree" : " brute") +
+                          std::to_string(leaf) +
+                          (method == qi::IndexMethod::kKdTree      ? " tree"
+                           : method == qi::IndexMethod::kNanoflann ? " nanoflann"
+                                                                   : " brute") +
                           " query " + std::to_string(q));
         }
       }
@@ -121,7 +125,7 @@ TEST(KnnIndex, DuplicatesAndTiesAreDeterministic) {
 TEST(KnnIndex, KLargerThanDatabaseReturnsAllRows) {
   const auto data = make_random(50, 15, 3);
   const auto q = make_random(1, 15, 4);
-  for (auto method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+  for (auto method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
     qi::KnnIndex index(data.data(), 50, 15, {method, 16, 4096});
     const auto r = index.knn(q.data(), 4096);
     ASSERT_EQ(r.size(), 50u);
@@ -188,7 +192,8 @@ TEST(KnnIndex, NanQueryFindsNothing) {
   const auto data = make_random(3000, 15, 10);
   std::vector<float> q(15, 0.0f);
   q[3] = std::nanf("");
-  for (qi::IndexMethod m : {qi::IndexMethod::kBruteForce, qi::IndexMethod::kKdTree}) {
+  for (qi::IndexMethod m :
+       {qi::IndexMethod::kBruteForce, qi::IndexMethod::kKdTree, qi::IndexMethod::kNanoflann}) {
     qi::IndexOptions o;
     o.method = m;
     EXPECT_TRUE(qi::KnnIndex(data.data(), 3000, 15, o).knn(q.data(), 10).empty());
@@ -259,7 +264,8 @@ TEST(KnnIndex, RealVhdcFeaturesMatchBruteForce) {
 TEST(KnnIndex, MoveConstructionAndAssignmentKeepResults) {
   const auto data = make_random(6000, 15, 41);
   const auto queries = make_random(5, 15, 42);
-  for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+  for (qi::IndexMethod method :
+       {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
     qi::IndexOptions o;
     o.method = method;
     qi::KnnIndex original(data.data(), 6000, 15, o);
@@ -272,5 +278,50 @@ TEST(KnnIndex, MoveConstructionAndAssignmentKeepResults) {
     many.push_back(std::move(assigned));
     many.emplace_back(data.data(), 100, 15, o);  // reallocation moves the first one again
     for (int q = 0; q < 5; ++q) expect_same(many[0].knn(queries.data() + q * 15, 64), want[q], "moved");
+  }
+}
+
+// The kd-tree and the scan keep their own copy of the rows: point() gives every row back
+// exactly, and the index still answers exactly after the caller's data is gone.
+TEST(KnnIndex, PointReadsRowsBackAndDataMayBeFreed) {
+  const int64_t rows = 5003;  // not a multiple of the 16-row block
+  for (int dim : {1, 10, 15}) {
+    auto data = make_random(rows, dim, 77 + dim);
+    const auto queries = make_random(4, dim, 78);
+    for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+      auto copy = data;
+      qi::IndexOptions o;
+      o.method = method;
+      qi::KnnIndex index(copy.data(), rows, dim, o);
+      std::fill(copy.begin(), copy.end(), 1e9f);  // the caller reuses its buffer
+      copy.clear();
+      copy.shrink_to_fit();
+      std::vector<float> p(static_cast<size_t>(dim));
+      for (int64_t r = 0; r < rows; ++r) {
+        index.point(r, p.data());
+        for (int d = 0; d < dim; ++d)
+          ASSERT_EQ(p[static_cast<size_t>(d)], data[static_cast<size_t>(r * dim + d)]);
+      }
+      for (int q = 0; q < 4; ++q) {
+        const float* qp = queries.data() + q * dim;
+        expect_same(index.knn(qp, 100), qi::brute_force_knn(data.data(), rows, dim, qp, 100), "freed data");
+      }
+      EXPECT_THROW(index.point(rows, p.data()), quadmotion::InvalidArgument);
+      EXPECT_THROW(index.point(-1, p.data()), quadmotion::InvalidArgument);
+    }
+  }
+}
+
+// Many duplicates (a database of a few distinct poses): median splits stay balanced and the
+// answers exact, ties in row order.
+TEST(KnnIndex, KdTreeWithHeavyDuplicatesIsExact) {
+  const int64_t rows = 20000;
+  const auto base = make_random(7, 10, 91);
+  std::vector<float> data(static_cast<size_t>(rows * 10));
+  for (int64_t r = 0; r < rows; ++r) std::copy_n(base.data() + (r % 7) * 10, 10, data.data() + r * 10);
+  qi::KnnIndex index(data.data(), rows, 10, {qi::IndexMethod::kKdTree, 16, 0});
+  for (int q = 0; q < 7; ++q) {
+    const auto want = qi::brute_force_knn(data.data(), rows, 10, base.data() + q * 10, 3000);
+    expect_same(index.knn(base.data() + q * 10, 3000), want, "duplicates");
   }
 }
