@@ -121,6 +121,9 @@ struct SynthTrial {
 // Generates one trial: animal `horse` (0-based), `gait`, trial number `take` (1-based).
 // Throws InvalidArgument when the options are invalid.
 SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int take);
+// The same into `out`, reusing its buffers (same result as the by-value form, whatever `out`
+// held before); the streaming writer passes stored trials back in to avoid reallocating.
+void generate_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out);
 
 struct SynthSummary {
   int64_t trials = 0;

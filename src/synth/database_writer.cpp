@@ -12,6 +12,7 @@
 #include <optional>
 #include <system_error>
 #include <thread>
+#include <vector>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/progress.hpp"
@@ -67,11 +68,13 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
   // Two-stage pipeline: a worker thread generates the trials in order into a queue of at
   // most kQueue trials while this thread stores them (the Database is only touched here).
   // Memory stays at a few trials whatever the database size; output is identical to a
-  // sequential run because every trial has its own random stream.
+  // sequential run because every trial has its own random stream. Stored trials go back to
+  // the worker (`spare`) so their buffers are reused instead of freed and faulted in again.
   constexpr size_t kQueue = 2;
   std::mutex mu;
   std::condition_variable cv;
   std::deque<SynthTrial> queue;
+  std::vector<SynthTrial> spare;  // stored trials handed back for their buffers
   bool produced_all = false, stop = false;
   std::exception_ptr worker_error;
   double gen = 0;
@@ -80,8 +83,16 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
       for (int horse = 0; horse < options.horses; ++horse)
         for (Gait gait : options.gaits)
           for (int take = 1; take <= options.trials; ++take) {
+            SynthTrial trial;
+            {
+              std::lock_guard lock(mu);
+              if (!spare.empty()) {
+                trial = std::move(spare.back());
+                spare.pop_back();
+              }
+            }
             const auto g0 = Clock::now();
-            SynthTrial trial = generate_trial(options, horse, gait, take);
+            generate_trial(options, horse, gait, take, trial);
             const double dt = std::chrono::duration<double>(Clock::now() - g0).count();
             std::unique_lock lock(mu);
             gen += dt;
@@ -122,6 +133,10 @@ SynthSummary write_database(const SynthOptions& options, Database& db, Progress*
       db.add_annotations(trial.annotations);
       sum.trials += 1;
       sum.frames += trial.motion.num_frames;
+      {
+        std::lock_guard lock(mu);
+        if (spare.size() < kQueue) spare.push_back(std::move(trial));
+      }
       if (progress) progress->update(sum.frames);
     }
   } catch (...) {

@@ -244,11 +244,17 @@ std::vector<std::pair<std::string, std::string>> stick_edges(const std::string& 
 }
 
 SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int take) {
+  SynthTrial out;
+  generate_trial(options, horse, gait, take, out);
+  return out;
+}
+
+void generate_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument(error);
   if (horse < 0 || take < 1) throw InvalidArgument("generate_trial: horse must be >= 0 and take >= 1");
 
-  SynthTrial out;
+  out.annotations.clear();
   const Subject subj = make_subject(options.seed, horse, options.horses);
   out.subject = subj;
   Rng rng(mix_seed({options.seed, 0x7121aULL, static_cast<uint64_t>(horse), static_cast<uint64_t>(gait),
@@ -361,7 +367,17 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
   // ---- per-frame kinematics ----
   const bool vhdc = options.markerset == "horse-vhdc";
   Motion& m = out.motion;
-  m = Motion(n, marker_names(options.markerset), fps);
+  {
+    // Reuse the buffer of the trial passed in (the streaming writer recycles them): a fresh
+    // allocation per trial costs page faults that showed up as 10% of `synth`'s CPU time.
+    std::vector<float> buffer = std::move(m.xyz);
+    m = Motion();
+    m.fps = fps;
+    m.markers = marker_names(options.markerset);
+    m.num_frames = n;
+    buffer.assign(static_cast<size_t>(n) * m.markers.size() * 3, kMissing);
+    m.xyz = std::move(buffer);
+  }
   m.meta.subject = subj.name;
   m.meta.session = options.session;
   m.meta.label = gait_name(gait);
@@ -524,7 +540,6 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
       }
     }
   }
-  return out;
 }
 
 }  // namespace quadmotion::synth
