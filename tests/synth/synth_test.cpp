@@ -277,6 +277,39 @@ TEST(SynthData, SameSeedSameBytesOtherSeedOtherBytes) {
   EXPECT_EQ(a.motion.meta.take, "3");
 }
 
+// The streaming writer passes stored trials back into generate_trial to reuse their
+// buffers: whatever the reused trial held (another gait, longer, other marker set, gaps),
+// the result is byte-identical to a fresh one.
+TEST(SynthData, ReusedTrialGivesTheSameBytes) {
+  qs::SynthOptions o;
+  o.noise_mm = 1.0;
+  o.gaps = 0.01;
+  const auto fresh = qs::generate_trial(o, 1, qs::Gait::kTrot, 2);
+  qs::SynthOptions other = o;
+  other.seconds = 25;
+  other.markerset = "horse-vhdc";
+  qs::SynthTrial reused = qs::generate_trial(other, 4, qs::Gait::kWalk, 1);
+  qs::generate_trial(o, 1, qs::Gait::kTrot, 2, reused);
+  ASSERT_EQ(reused.motion.markers, fresh.motion.markers);
+  ASSERT_EQ(reused.motion.num_frames, fresh.motion.num_frames);
+  ASSERT_EQ(reused.motion.xyz.size(), fresh.motion.xyz.size());
+  EXPECT_EQ(std::memcmp(reused.motion.xyz.data(), fresh.motion.xyz.data(), fresh.motion.xyz.size() * sizeof(float)),
+            0);
+  EXPECT_EQ(reused.motion.meta.name, fresh.motion.meta.name);
+  EXPECT_EQ(reused.motion.meta.label, "trot");
+  EXPECT_EQ(reused.motion.fps, fresh.motion.fps);
+  ASSERT_EQ(reused.annotations.size(), fresh.annotations.size());
+  for (size_t i = 0; i < fresh.annotations.size(); ++i) {
+    EXPECT_EQ(reused.annotations[i].kind, fresh.annotations[i].kind);
+    EXPECT_EQ(reused.annotations[i].label, fresh.annotations[i].label);
+    EXPECT_EQ(reused.annotations[i].first, fresh.annotations[i].first);
+    EXPECT_EQ(reused.annotations[i].last, fresh.annotations[i].last);
+  }
+  EXPECT_EQ(reused.speed_mm_s, fresh.speed_mm_s);
+  EXPECT_EQ(reused.stride_frequency_hz, fresh.stride_frequency_hz);
+  EXPECT_EQ(reused.subject.name, fresh.subject.name);
+}
+
 TEST(SynthSubjects, FiveHorsesFiveBodies) {
   // Measured from the trajectories: withers height (median withers marker height) and
   // withers-sacrum distance.
