@@ -43,6 +43,7 @@ struct Setup {
   quadmotion::MarkerSet set;
   qr::MultiViewIndex mv;
   std::vector<float> queries;  // kQueries x 10
+  std::vector<float> values;   // the entries, rows x 10 (for the peers and the bare trees)
 };
 
 const Setup& setup() {
@@ -63,15 +64,20 @@ const Setup& setup() {
     std::uniform_int_distribution<int64_t> pick(0, out->mv.size() - 1);
     std::normal_distribution<float> noise(0.0f, 5.0f);
     for (int q = 0; q < kQueries; ++q) {
-      const float* r = out->mv.entries().row(pick(rng));
-      for (int j = 0; j < qr::kDim2D; ++j) out->queries.push_back(r[j] + noise(rng));
+      const auto r = out->mv.entry(pick(rng));
+      for (int j = 0; j < qr::kDim2D; ++j) out->queries.push_back(r[static_cast<size_t>(j)] + noise(rng));
     }
+    // The peers and the bare trees get the entries as one row-major array (the multi-view
+    // index itself keeps them only inside its KnnIndex).
+    out->values.resize(static_cast<size_t>(out->mv.size()) * qr::kDim2D);
+    for (int64_t r = 0; r < out->mv.size(); ++r)
+      out->mv.index().point(r, out->values.data() + r * qr::kDim2D);
     return out;
   }();
   return *s;
 }
 
-const float* entries() { return setup().mv.entries().values.data(); }
+const float* entries() { return setup().values.data(); }
 int64_t rows() { return setup().mv.size(); }
 double raw_bytes() { return static_cast<double>(rows()) * qr::kDim2D * sizeof(float); }
 
@@ -91,10 +97,10 @@ void bm_build_mv(benchmark::State& state) {
   state.counters["ratio"] = static_cast<double>(bytes) / raw_bytes();
 }
 
-void bm_build_tree(benchmark::State& state, int leaf) {
+void bm_build_tree(benchmark::State& state, int leaf, qi::IndexMethod method) {
   for (auto _ : state) {
     qi::IndexOptions o;
-    o.method = qi::IndexMethod::kKdTree;
+    o.method = method;
     o.leaf_size = leaf;
     qi::KnnIndex index(entries(), rows(), qr::kDim2D, o);
     benchmark::DoNotOptimize(index.memory_bytes());
@@ -113,10 +119,10 @@ void bm_query_mv(benchmark::State& state) {
   state.counters["leaf"] = s.mv.options().index.leaf_size;
 }
 
-void bm_query_tree(benchmark::State& state, int leaf) {
+void bm_query_tree(benchmark::State& state, int leaf, qi::IndexMethod method) {
   const Setup& s = setup();
   qi::IndexOptions o;
-  o.method = qi::IndexMethod::kKdTree;
+  o.method = method;
   o.leaf_size = leaf;
   const qi::KnnIndex index(entries(), rows(), qr::kDim2D, o);
   std::vector<qi::Neighbour> out;
@@ -231,7 +237,9 @@ void bm_reconstruct(benchmark::State& state) {
 void reg(const char* name, std::function<void(benchmark::State&)> fn, bool build = false) {
   auto* b = benchmark::RegisterBenchmark(name, fn);
   b->Unit(benchmark::kMillisecond);
-  if (build) b->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+  // Builds use threads (the projections, the top levels of the tree): CPU is the process total.
+  if (build)
+    b->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->MeasureProcessCPUTime()->UseRealTime();
 }
 
 }  // namespace
@@ -239,14 +247,25 @@ void reg(const char* name, std::function<void(benchmark::State&)> fn, bool build
 int main(int argc, char** argv) {
   omp_set_num_threads(1);  // FAISS single-threaded like everyone else
   reg("build/3.24M/mv_index", bm_build_mv, true);
-  for (int leaf : {8, 16, 32}) {
-    static std::string names[3][2];
-    const int i = leaf == 8 ? 0 : leaf == 16 ? 1 : 2;
-    names[i][0] = "build/3.24M/knn_kdtree_leaf" + std::to_string(leaf);
-    names[i][1] = "query256/3.24M/knn_kdtree_leaf" + std::to_string(leaf);
+  // Ours (kKdTree) at leaf 16, 32 and 64; nanoflann 1.4.3 (kNanoflann) at leaf 10 and 16.
+  struct Variant {
+    const char* name;
+    qi::IndexMethod method;
+    int leaf;
+  };
+  static const Variant variants[] = {{"knn_kdtree_leaf16", qi::IndexMethod::kKdTree, 16},
+                                     {"knn_kdtree_leaf32", qi::IndexMethod::kKdTree, 32},
+                                     {"knn_kdtree_leaf64", qi::IndexMethod::kKdTree, 64},
+                                     {"nanoflann_leaf10", qi::IndexMethod::kNanoflann, 10},
+                                     {"nanoflann_leaf16", qi::IndexMethod::kNanoflann, 16}};
+  static std::vector<std::string> names;
+  names.reserve(2 * std::size(variants));
+  for (const Variant& v : variants) {
+    names.push_back(std::string("build/3.24M/") + v.name);
     reg(
-        names[i][0].c_str(), [leaf](benchmark::State& s) { bm_build_tree(s, leaf); }, true);
-    reg(names[i][1].c_str(), [leaf](benchmark::State& s) { bm_query_tree(s, leaf); });
+        names.back().c_str(), [v](benchmark::State& s) { bm_build_tree(s, v.leaf, v.method); }, true);
+    names.push_back(std::string("query256/3.24M/") + v.name);
+    reg(names.back().c_str(), [v](benchmark::State& s) { bm_query_tree(s, v.leaf, v.method); });
   }
   reg("query256/3.24M/mv_index", bm_query_mv);
   for (int leaf : {10, 32}) {

@@ -155,7 +155,11 @@ class MultiViewIndex {
   const ViewGrid& grid() const { return options_.grid; }
   const PoseDatabase& poses() const { return poses_; }
   // The entries (dim 10, one pseudo-trial per (trial, view)) and the kd-tree over them.
+  // entries() holds the trials and the per-row maps but NOT the values (entries().values is
+  // empty, entries().row() must not be called): the index keeps the only copy, read one
+  // entry back with entry(row). This keeps the index within 2x the raw features.
   const features::FeatureDatabase& entries() const { return entries_; }
+  std::array<float, kDim2D> entry(int64_t row) const;
   const index::KnnIndex& index() const { return index_; }
   int64_t size() const { return entries_.rows(); }
   // Pose row (into poses()) and view index (into grid()) of an entry.
@@ -173,6 +177,7 @@ class MultiViewIndex {
   std::vector<int32_t> entry_pose_trial_;  // per pseudo-trial: index into poses_.points.trials
   index::KnnIndex index_;
   double build_seconds_ = 0;
+  void release_values();
 };
 
 // ---- 2D input ----

@@ -332,7 +332,7 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
   double db = 0, in = 0;
   int64_t n = 0;
   const int64_t step = std::max<int64_t>(1, mv.size() / 20000);
-  for (int64_t r = 0; r < mv.size(); r += step, ++n) db += f2d_size(mv.entries().row(r));
+  for (int64_t r = 0; r < mv.size(); r += step, ++n) db += f2d_size(mv.entry(r).data());
   db /= static_cast<double>(n);
   for (int64_t f : frames) in += f2d_size(fm.row(f));
   in /= static_cast<double>(frames.size());
@@ -349,7 +349,7 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
       for (int d = 0; d < kDim2D; ++d) q[static_cast<size_t>(d)] = static_cast<float>(fm.row(f)[d] * scale);
       mv.index().knn(q.data(), 1, nn, excluded);
       if (nn.empty()) continue;
-      ratios.push_back(f2d_size(mv.entries().row(nn[0].row)) / f2d_size(fm.row(f)));
+      ratios.push_back(f2d_size(mv.entry(nn[0].row).data()) / f2d_size(fm.row(f)));
     }
     if (ratios.empty()) break;
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2),

@@ -6,9 +6,11 @@
 // contiguous. Within a pseudo-trial the rows are exactly the valid pose rows of its trial in
 // frame order, so entry -> pose row is one subtraction and one addition (O(1)).
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <thread>
 
 #include "index_internal.hpp"
 #include "quadmotion/database.hpp"
@@ -155,26 +157,41 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Fe
   entry_pose_trial.clear();
   std::vector<View> views;
   for (int v = 0; v < nv; ++v) views.push_back(grid.view(v));
+  // Pseudo-trials first (cheap, in order), then the projections, which are independent per
+  // (trial, view) and fill disjoint row ranges: split over the machine's cores.
   int64_t next = 0;
   for (size_t ti = 0; ti < poses.points.trials.size(); ++ti) {
     const features::FeatureTrial& t = poses.points.trials[ti];
     for (int v = 0; v < nv; ++v) {
       features::FeatureTrial pt = t;
       pt.first_row = next;
-      const int32_t pti = static_cast<int32_t>(entries.trials.size());
-      for (int64_t r = 0; r < t.num_rows; ++r) {
-        const int64_t src = t.first_row + r;
-        project_f2d10(poses.points.row(src), views[static_cast<size_t>(v)],
-                      entries.values.data() + (next + r) * kDim2D);
-        entries.row_trial[static_cast<size_t>(next + r)] = pti;
-        entries.row_frame[static_cast<size_t>(next + r)] = poses.points.row_frame[static_cast<size_t>(src)];
-      }
       next += t.num_rows;
       entries.trials.push_back(std::move(pt));
       entry_view.push_back(v);
       entry_pose_trial.push_back(static_cast<int32_t>(ti));
     }
   }
+  const size_t jobs = entries.trials.size();
+  std::atomic<size_t> cursor{0};
+  auto work = [&] {
+    for (size_t j = cursor++; j < jobs; j = cursor++) {
+      const features::FeatureTrial& pt = entries.trials[j];
+      const features::FeatureTrial& t = poses.points.trials[static_cast<size_t>(entry_pose_trial[j])];
+      const View& view = views[static_cast<size_t>(entry_view[j])];
+      for (int64_t r = 0; r < t.num_rows; ++r) {
+        const int64_t src = t.first_row + r, dst = pt.first_row + r;
+        project_f2d10(poses.points.row(src), view, entries.values.data() + dst * kDim2D);
+        entries.row_trial[static_cast<size_t>(dst)] = static_cast<int32_t>(j);
+        entries.row_frame[static_cast<size_t>(dst)] = poses.points.row_frame[static_cast<size_t>(src)];
+      }
+    }
+  };
+  const unsigned threads = std::max(
+      1u, std::min<unsigned>(std::thread::hardware_concurrency(), static_cast<unsigned>(jobs / 64 + 1)));
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < threads; ++i) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
 }
 
 }  // namespace
@@ -213,6 +230,7 @@ MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions&
   mv.poses_ = std::move(builder.db);
   build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
   mv.index_ = index::KnnIndex(mv.entries_.values.data(), mv.entries_.rows(), kDim2D, options.index);
+  mv.release_values();
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
@@ -243,9 +261,26 @@ MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const Mark
   mv.poses_ = std::move(builder.db);
   build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
   mv.index_ = index::KnnIndex(mv.entries_.values.data(), mv.entries_.rows(), kDim2D, options.index);
+  mv.release_values();
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
+}
+
+// The KnnIndex keeps the entries in its own SIMD layout; a second copy here would double the
+// memory (2.5x the raw features instead of 1.5x), so the FeatureDatabase keeps only the row
+// metadata and entry() reads values back from the index. The nanoflann method reads the
+// caller's data in place, so for it the values stay.
+void MultiViewIndex::release_values() {
+  if (index_.method() == index::IndexMethod::kNanoflann) return;
+  entries_.values.clear();
+  entries_.values.shrink_to_fit();
+}
+
+std::array<float, kDim2D> MultiViewIndex::entry(int64_t row) const {
+  std::array<float, kDim2D> out;
+  index_.point(row, out.data());
+  return out;
 }
 
 int64_t MultiViewIndex::pose_row(int64_t entry) const {

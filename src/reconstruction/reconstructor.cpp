@@ -313,12 +313,12 @@ Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptio
   }
   for (int d = 0; d < s.D; ++d) s.global_mean(d) = count(d) > 0 ? s.global_mean(d) / count(d) : 0.0;
   // RMS radius of the entries (a sample), for the weak-perspective scale's first guess.
-  const features::FeatureDatabase& e = mv.entries();
-  const int64_t step = std::max<int64_t>(1, e.rows() / 4096);
+  const int64_t step = std::max<int64_t>(1, mv.size() / 4096);
   double sum = 0;
   int64_t n = 0;
-  for (int64_t r = 0; r < e.rows(); r += step) {
-    const float* q = e.row(r);
+  for (int64_t r = 0; r < mv.size(); r += step) {
+    const std::array<float, kDim2D> entry = mv.entry(r);
+    const float* q = entry.data();
     double ss = 0;
     for (int d = 0; d < kDim2D; ++d) ss += static_cast<double>(q[d]) * q[d];
     sum += std::sqrt(ss / 5.0);

@@ -73,7 +73,7 @@ TEST(MultiViewIndex, EntryMapsAgreeWithTheProjection) {
     ASSERT_LT(row, mv.poses().points.rows());
     float expect[10];
     project_f2d10(mv.poses().points.row(row), mv.grid().view(view), expect);
-    for (int d = 0; d < 10; ++d) EXPECT_FLOAT_EQ(mv.entries().row(entry)[d], expect[d]) << entry;
+    for (int d = 0; d < 10; ++d) EXPECT_FLOAT_EQ(mv.entry(entry)[static_cast<size_t>(d)], expect[d]) << entry;
     // Same frame number and trial identity as the pose row.
     EXPECT_EQ(mv.entries().row_frame[static_cast<size_t>(entry)],
               mv.poses().points.row_frame[static_cast<size_t>(row)]);
@@ -161,15 +161,20 @@ TEST(MultiViewIndex, ExcludingATrialRemovesAllItsViews) {
 }
 
 TEST(MultiViewIndex, MemoryAccounting) {
-  // memory_bytes = the entries (10 floats), the row maps (2 x int32 per entry), the
-  // pseudo-trials and their maps, and the KnnIndex; the 2x-raw goal is measured in
-  // bench_reconstruction (docs/multiview.md), not here.
+  // memory_bytes = the row maps (2 x int32 per entry), the pseudo-trials and their maps,
+  // and the KnnIndex, which holds the only copy of the entries (entries().values is empty).
+  // Without the per-pseudo-trial bookkeeping that is within 2x the raw features (the goal;
+  // measured at 3.24M entries in bench_reconstruction, docs/multiview.md); a second copy of
+  // the entries would put it at 2.5x.
   const MultiViewIndex& mv = small_index();
   const size_t raw = static_cast<size_t>(mv.size()) * 10 * sizeof(float);
   const size_t maps = static_cast<size_t>(mv.size()) * 8;
   const size_t trials = mv.entries().trials.size() * (sizeof(features::FeatureTrial) + 8);
-  EXPECT_GE(mv.memory_bytes(), raw + maps + mv.index().memory_bytes());
-  EXPECT_LE(mv.memory_bytes(), raw + maps + mv.index().memory_bytes() + 2 * trials);
+  EXPECT_TRUE(mv.entries().values.empty());
+  EXPECT_GE(mv.memory_bytes(), maps + mv.index().memory_bytes());
+  EXPECT_LE(mv.memory_bytes(), maps + mv.index().memory_bytes() + 2 * trials);
+  EXPECT_LE(mv.memory_bytes() - 2 * trials, 2 * raw);
+  EXPECT_GE(mv.index().memory_bytes(), raw);  // the entries themselves
   EXPECT_GT(mv.build_seconds(), 0);
 }
 
@@ -199,7 +204,7 @@ TEST(MultiViewIndex, MovedIndexStillSearches) {
   o.grid = ViewGrid::parse("90", "0");
   MultiViewIndex a = MultiViewIndex::build(motions, builtin_markerset("horse14"), o);
   MultiViewIndex b = std::move(a);
-  const auto nn = b.index().knn(b.entries().row(5), 1);
+  const auto nn = b.index().knn(b.entry(5).data(), 1);
   ASSERT_EQ(nn.size(), 1u);
   EXPECT_EQ(nn[0].row, 5);
   EXPECT_EQ(nn[0].distance, 0.0f);
