@@ -290,10 +290,13 @@ double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index,
   std::atomic<size_t> next{0};
   auto worker = [&] {
     std::vector<Neighbour> nb;
+    // The row's features from the index (a multi-view index keeps no copy in `db`).
+    std::vector<float> q(static_cast<size_t>(index.dim()));
     for (size_t i = next++; i < rows.size(); i = next++) {
       const int64_t r = rows[i];
       const auto& ex = trial_excluded[static_cast<size_t>(db.row_trial[static_cast<size_t>(r)])];
-      index.knn(db.row(r), 1, nb, ex.empty() ? nullptr : &ex);
+      index.point(r, q.data());
+      index.knn(q.data(), 1, nb, ex.empty() ? nullptr : &ex);
       if (!nb.empty()) distance[i] = nb.front().distance;
     }
   };
@@ -373,6 +376,7 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
     try {
       const std::vector<float> nan_row(static_cast<size_t>(db.dim()),
                                        std::numeric_limits<float>::quiet_NaN());
+      std::vector<float> features(static_cast<size_t>(db.dim()));  // read from the index, as above
       for (size_t i = next++; i < trials.size(); i = next++) {
         const int ti = trials[i];
         index::RowRanges ex = retrieval::excluded_rows(db, mode, retrieval::identity_of(db, ti));
@@ -381,7 +385,8 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
         const auto& t = db.trials[static_cast<size_t>(ti)];
         for (int64_t f = 0; f < t.frames; ++f) {
           const int64_t row = db.row_of(ti, f);
-          const FrameResult& r = rec.push(row >= 0 ? db.row(row) : nan_row.data());
+          if (row >= 0) index.point(row, features.data());
+          const FrameResult& r = rec.push(row >= 0 ? features.data() : nan_row.data());
           if (!r.valid) continue;
           nearest[i].push_back(r.nearest);
           path[i].push_back(r.best_path);
