@@ -1,7 +1,9 @@
 // Online recogniser throughput on the synthetic default database (5 horses x walk, trot x
 // 3 trials x 10 s at 120 Hz, seed 1; features at 30 Hz): frames per second, one thread,
 // k = 256, w = 10. kNN = one kNN search and the vote count; LNG adds the windowed graph.
-// The query is horse H1's first walk trial against the other four horses.
+// The query is horse H1's first walk trial against the other four horses. Two configurations:
+// the paper's (pos features, no gate) and quadmotion's default (vel features, the distance
+// gate calibrated with calibrate_gate on the four other horses, quantile 0.99).
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -22,12 +24,13 @@ struct Fixture {
   std::unique_ptr<index::KnnIndex> index;
   recognition::ClassMap classes;
   index::RowRanges excluded;
-  int query = 0;  // trial index
+  int query = 0;                // trial index
+  recognition::GateRadii gate;  // vel fixture only
 };
 
-const Fixture& fixture() {
-  static const Fixture f = [] {
-    Fixture x;
+Fixture make_fixture(features::FeatureSet set) {
+  Fixture x;
+  {
     synth::SynthOptions o;
     std::vector<Motion> motions;
     for (int h = 0; h < o.horses; ++h)
@@ -36,22 +39,33 @@ const Fixture& fixture() {
           motions.push_back(synth::generate_trial(o, h, g, take).motion);
     features::FeatureOptions fo;
     fo.fps = 30.0;
+    fo.set = set;
     x.db = features::build_feature_database(motions, builtin_markerset(o.markerset), fo);
     x.index = std::make_unique<index::KnnIndex>(x.db.values.data(), x.db.rows(), x.db.dim());
     x.classes = recognition::class_map(x.db);
     x.excluded =
         retrieval::excluded_rows(x.db, retrieval::Exclude::kSameSubject, retrieval::identity_of(x.db, 0));
-    return x;
-  }();
-  return f;
+    if (set == features::FeatureSet::kVel)
+      x.gate = recognition::calibrate_gate(x.db, *x.index, x.classes, {}, retrieval::Exclude::kSameSubject,
+                                           0.99, x.excluded, 3, 0);
+  }
+  return x;
 }
 
-void run(benchmark::State& state, bool lng) {
-  const Fixture& f = fixture();
+const Fixture& fixture(bool vel) {
+  static const Fixture pos = make_fixture(features::FeatureSet::kPos);
+  static const Fixture v = make_fixture(features::FeatureSet::kVel);
+  return vel ? v : pos;
+}
+
+void run(benchmark::State& state, bool lng, bool vel = false) {
+  const Fixture& f = fixture(vel);
   recognition::RecognizerOptions o;
   o.k = static_cast<int>(state.range(0));
   o.window = static_cast<int>(state.range(1));
   o.lng = lng;
+  o.radius = f.gate.radius;
+  o.path_radius = f.gate.path_radius;
   recognition::Recognizer rec(f.db, *f.index, f.classes, o, f.excluded);
   const auto& t = f.db.trials[static_cast<size_t>(f.query)];
   int64_t r = 0, frames = 0, voters = 0;
@@ -69,9 +83,13 @@ void run(benchmark::State& state, bool lng) {
 
 void BM_RecognizerKnn(benchmark::State& state) { run(state, false); }
 void BM_RecognizerLng(benchmark::State& state) { run(state, true); }
+void BM_RecognizerKnnVelGate(benchmark::State& state) { run(state, false, true); }
+void BM_RecognizerLngVelGate(benchmark::State& state) { run(state, true, true); }
 
 BENCHMARK(BM_RecognizerKnn)->Args({256, 10})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RecognizerLng)->Args({256, 10})->Args({256, 20})->Args({64, 10})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RecognizerKnnVelGate)->Args({256, 10})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RecognizerLngVelGate)->Args({256, 10})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
