@@ -132,7 +132,8 @@ TEST_F(SearchCli, BadInputIsOneLineAndNonZero) {
   expect_one_line_error("search motion " + db_ + " --query gappy:0-20", "missing feature markers");
   expect_one_line_error("search pose " + db_ + " --query walkA:3 --k 0", "k must be >= 1");
   expect_one_line_error("search motion " + db_ + " --query walkA:30-20", "ends before it starts");
-  expect_one_line_error("search motion " + db_ + " --query walkA:1-5 --features speed", "pos, vel, acc or posvel");
+  expect_one_line_error("search motion " + db_ + " --query walkA:1-5 --features speed",
+                        "pos, vel, acc or posvel");
   expect_one_line_error("search motion " + db_ + " --query walkA:1-5 --exclude horse", "same-trial");
   expect_one_line_error("search pose " + dir_.string() + "/missing.qmdb --query walkA:3", "missing.qmdb");
 }

@@ -293,8 +293,9 @@ TEST(SynthData, ReusedTrialGivesTheSameBytes) {
   ASSERT_EQ(reused.motion.markers, fresh.motion.markers);
   ASSERT_EQ(reused.motion.num_frames, fresh.motion.num_frames);
   ASSERT_EQ(reused.motion.xyz.size(), fresh.motion.xyz.size());
-  EXPECT_EQ(std::memcmp(reused.motion.xyz.data(), fresh.motion.xyz.data(), fresh.motion.xyz.size() * sizeof(float)),
-            0);
+  EXPECT_EQ(
+      std::memcmp(reused.motion.xyz.data(), fresh.motion.xyz.data(), fresh.motion.xyz.size() * sizeof(float)),
+      0);
   EXPECT_EQ(reused.motion.meta.name, fresh.motion.meta.name);
   EXPECT_EQ(reused.motion.meta.label, "trot");
   EXPECT_EQ(reused.motion.fps, fresh.motion.fps);
