@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "quadmotion/error.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
 #include "quadmotion/report.hpp"
@@ -206,14 +207,11 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
   }
 
   std::vector<TrialOutcome> outcomes(queries.size());
-  std::atomic<size_t> next{0};
   std::atomic<int64_t> done_frames{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&]() {
-    std::vector<float> nan_row(static_cast<size_t>(db.dim()), std::numeric_limits<float>::quiet_NaN());
-    try {
-      for (size_t q = next++; q < queries.size(); q = next++) {
+  parallel_for(queries.size(), threads, [&] {
+    return [&, nan_row = std::vector<float>(static_cast<size_t>(db.dim()),
+                                            std::numeric_limits<float>::quiet_NaN())](size_t q) {
+      {
         const int ti = queries[q];
         const auto& t = qdb.trials[static_cast<size_t>(ti)];
         index::RowRanges excluded = query_excluded(ti);
@@ -246,22 +244,8 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
         }
         done_frames += t.frames;
       }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next = queries.size();
-    }
-  };
-  int n_threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n_threads = std::max(1, std::min<int>(n_threads, static_cast<int>(queries.size())));
-  if (n_threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
-  if (failure) std::rethrow_exception(failure);
+    };
+  });
   if (progress) progress->update(done_frames.load());
 
   // Merge in query order (independent of the thread count).

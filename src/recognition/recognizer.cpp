@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "quadmotion/error.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/recognition.hpp"
 
 namespace quadmotion::recognition {
@@ -287,28 +288,19 @@ double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index,
   for (int64_t r = 0; r < db.rows(); r += stride)
     if (!hidden.contains(r)) rows.push_back(r);
   std::vector<float> distance(rows.size(), std::numeric_limits<float>::quiet_NaN());
-  std::atomic<size_t> next{0};
-  auto worker = [&] {
-    std::vector<Neighbour> nb;
+  // One nearest-neighbour search per row is cheap: at least 256 rows per thread.
+  const int n = std::min(worker_count(threads, rows.size()), static_cast<int>(rows.size() / 256 + 1));
+  parallel_for(rows.size(), n, [&] {
     // The row's features from the index (a multi-view index keeps no copy in `db`).
-    std::vector<float> q(static_cast<size_t>(index.dim()));
-    for (size_t i = next++; i < rows.size(); i = next++) {
+    return [&, nb = std::vector<Neighbour>{},
+            q = std::vector<float>(static_cast<size_t>(index.dim()))](size_t i) mutable {
       const int64_t r = rows[i];
       const auto& ex = trial_excluded[static_cast<size_t>(db.row_trial[static_cast<size_t>(r)])];
       index.point(r, q.data());
       index.knn(q.data(), 1, nb, ex.empty() ? nullptr : &ex);
       if (!nb.empty()) distance[i] = nb.front().distance;
-    }
-  };
-  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n = std::max(1, std::min<int>(n, static_cast<int>(rows.size() / 256 + 1)));
-  if (n == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 0; i < n; ++i) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-  }
+    };
+  });
   distance.erase(std::remove_if(distance.begin(), distance.end(), [](float d) { return std::isnan(d); }),
                  distance.end());
   if (distance.empty()) return 0;
@@ -369,45 +361,27 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
     }
   }
   std::vector<std::vector<double>> nearest(trials.size()), path(trials.size());
-  std::atomic<size_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&] {
-    try {
-      const std::vector<float> nan_row(static_cast<size_t>(db.dim()),
-                                       std::numeric_limits<float>::quiet_NaN());
-      std::vector<float> features(static_cast<size_t>(db.dim()));  // read from the index, as above
-      for (size_t i = next++; i < trials.size(); i = next++) {
-        const int ti = trials[i];
-        index::RowRanges ex = retrieval::excluded_rows(db, mode, retrieval::identity_of(db, ti));
-        for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
-        Recognizer rec(db, index, classes, ro, std::move(ex));
-        const auto& t = db.trials[static_cast<size_t>(ti)];
-        for (int64_t f = 0; f < t.frames; ++f) {
-          const int64_t row = db.row_of(ti, f);
-          if (row >= 0) index.point(row, features.data());
-          const FrameResult& r = rec.push(row >= 0 ? features.data() : nan_row.data());
-          if (!r.valid) continue;
-          nearest[i].push_back(r.nearest);
-          path[i].push_back(r.best_path);
-        }
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next = trials.size();
-    }
-  };
-  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n = std::max(1, std::min<int>(n, static_cast<int>(trials.size())));
-  if (n == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int i = 0; i < n; ++i) pool.emplace_back(worker);
-    for (auto& th : pool) th.join();
-  }
-  if (failure) std::rethrow_exception(failure);
+  parallel_for(trials.size(), threads, [&] {
+    // Features are read from the index, as above.
+    return
+        [&,
+         nan_row = std::vector<float>(static_cast<size_t>(db.dim()), std::numeric_limits<float>::quiet_NaN()),
+         features = std::vector<float>(static_cast<size_t>(db.dim()))](size_t i) mutable {
+          const int ti = trials[i];
+          index::RowRanges ex = retrieval::excluded_rows(db, mode, retrieval::identity_of(db, ti));
+          for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
+          Recognizer rec(db, index, classes, ro, std::move(ex));
+          const auto& t = db.trials[static_cast<size_t>(ti)];
+          for (int64_t f = 0; f < t.frames; ++f) {
+            const int64_t row = db.row_of(ti, f);
+            if (row >= 0) index.point(row, features.data());
+            const FrameResult& r = rec.push(row >= 0 ? features.data() : nan_row.data());
+            if (!r.valid) continue;
+            nearest[i].push_back(r.nearest);
+            path[i].push_back(r.best_path);
+          }
+        };
+  });
   // The quantile per left-out subject (session), and the largest of them: the radius keeps
   // `quantile` of the frames of every subject the database holds when that subject is the
   // new one, the one farthest from the others included. A new animal is then not unknown

@@ -6,15 +6,14 @@
 // contiguous. Within a pseudo-trial the rows are exactly the valid pose rows of its trial in
 // frame order, so entry -> pose row is one subtraction and one addition (O(1)).
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <optional>
-#include <thread>
 
 #include "index_internal.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/prepare.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/reconstruction.hpp"
@@ -171,10 +170,8 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Fe
       entry_pose_trial.push_back(static_cast<int32_t>(ti));
     }
   }
-  const size_t jobs = entries.trials.size();
-  std::atomic<size_t> cursor{0};
-  auto work = [&] {
-    for (size_t j = cursor++; j < jobs; j = cursor++) {
+  parallel_for(entries.trials.size(), 0, [&] {
+    return [&](size_t j) {
       const features::FeatureTrial& pt = entries.trials[j];
       const features::FeatureTrial& t = poses.points.trials[static_cast<size_t>(entry_pose_trial[j])];
       const View& view = views[static_cast<size_t>(entry_view[j])];
@@ -184,14 +181,8 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Fe
         entries.row_trial[static_cast<size_t>(dst)] = static_cast<int32_t>(j);
         entries.row_frame[static_cast<size_t>(dst)] = poses.points.row_frame[static_cast<size_t>(src)];
       }
-    }
-  };
-  const unsigned threads = std::max(
-      1u, std::min<unsigned>(std::thread::hardware_concurrency(), static_cast<unsigned>(jobs / 64 + 1)));
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < threads; ++i) pool.emplace_back(work);
-  work();
-  for (auto& th : pool) th.join();
+    };
+  });
 }
 
 }  // namespace
