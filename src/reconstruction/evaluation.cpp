@@ -16,6 +16,7 @@
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/lng.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
@@ -187,15 +188,12 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
   for (int q = 0; q < static_cast<int>(queries.size()); ++q)
     for (int v = 0; v < options.views.size(); ++v) jobs.push_back(Job{q, v});
 
-  std::atomic<size_t> next{0}, done{0};
-  std::mutex mutex;
-  std::string failure;
-  auto worker = [&] {
-    for (;;) {
-      const size_t i = next.fetch_add(1);
-      if (i >= jobs.size()) return;
+  std::atomic<size_t> done{0};
+  std::mutex mutex;  // the progress bar
+  parallel_for(jobs.size(), options.threads, [&] {
+    return [&](size_t i) {
       Job& job = jobs[i];
-      try {
+      {
         SyntheticInputOptions so;
         so.view = options.views.view(job.view);
         so.fps = options.index.fps;
@@ -251,28 +249,14 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
           for (int w = 0; w < 2; ++w)
             job.error[m][w] = counts[m][w] > 0 ? sums[m][w] / counts[m][w] / 10.0 : NAN;  // cm
         if (in.true_view && job.frames > 0) job.view_error = view_sum / static_cast<double>(job.frames);
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (failure.empty()) failure = e.what();
-        next = jobs.size();
       }
       const size_t d = done.fetch_add(1) + 1;
       if (progress) {
         std::lock_guard<std::mutex> lock(mutex);
         progress->update(static_cast<int64_t>(d * 1000 / jobs.size()));
       }
-    }
-  };
-  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(jobs.size())));
-  if (threads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
-  }
-  if (!failure.empty()) throw Error(failure);
+    };
+  });
 
   // Frame-weighted means per (method, class, view), in job order (independent of threads).
   const int nv = options.views.size();

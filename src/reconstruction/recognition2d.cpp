@@ -12,6 +12,7 @@
 
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
@@ -122,16 +123,13 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
   std::vector<index::RowRanges> excluded(queries.size());
   for (size_t q = 0; q < queries.size(); ++q)
     excluded[q] = retrieval::excluded_rows(mv.entries(), options.recognition.exclude, queries[q].who);
-  std::atomic<int64_t> next{0};
-  std::mutex mutex;
-  std::string failure;
-  auto work = [&] {
-    for (;;) {
-      const int64_t j = next++;
-      if (j >= jobs) return;
+  std::mutex mutex;  // the progress bar
+  parallel_for(static_cast<size_t>(jobs), options.threads, [&] {
+    return [&](size_t job) {
+      const auto j = static_cast<int64_t>(job);
       const size_t q = static_cast<size_t>(j / nv);
       const int v = static_cast<int>(j % nv);
-      try {
+      {
         SyntheticInputOptions so;
         so.view = options.views.view(v);
         so.fps = mv.options().fps;
@@ -166,25 +164,13 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
             s.method_class[name].add(truth, fr.votes(m).label);
           }
         }
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (failure.empty()) failure = e.what();
-        next = jobs;
-        return;
       }
       if (progress) {
         std::lock_guard<std::mutex> lock(mutex);
         progress->add(1);
       }
-    }
-  };
-  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::clamp<int>(threads, 1, static_cast<int>(std::max<int64_t>(1, jobs)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (!failure.empty()) throw Error(failure);
+    };
+  });
 
   // Sum the jobs in a fixed order, so the result does not depend on the thread count.
   for (recognition::Method m : methods) {
