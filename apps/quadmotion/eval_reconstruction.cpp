@@ -115,6 +115,12 @@ void add_eval_reconstruction_command(CLI::App& eval) {
   cmd->add_flag("--no-refine", a->no_refine, "keep the view from the neighbours (no Ceres refinement)");
   cmd->add_flag("--distinct,!--no-distinct", a->r.distinct_frames,
                 "neighbours are k distinct database frames (each at its nearest view)");
+  cmd->add_flag("--trunk,!--no-trunk", a->r.trunk_points,
+                "use the root and heading 2D points in the control energy (default) or only the five "
+                "F_2D10 points (the paper)");
+  cmd->add_option("--placement-sigma", a->r.placement_sigma,
+                  "with trunk points: prior sigma (mm) of the marker placement offset (0 = off)")
+      ->capture_default_str();
   cmd->add_flag("--static-camera,!--moving-camera", a->r.static_camera,
                 "the view is pooled over the frames so far (a static camera; default) or per frame");
   cmd->add_option("--view-gate", a->r.view_gate,

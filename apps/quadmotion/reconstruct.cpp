@@ -33,7 +33,7 @@ struct ReconstructArgs {
   Input2DArgs in;
   int k = 64;
   double alpha = -1, beta = -1, gamma = -1, scale = 0;
-  bool no_refine = false, json = false, no_distinct = false, moving_camera = false;
+  bool no_refine = false, json = false, no_distinct = false, moving_camera = false, no_trunk = false;
 };
 
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
@@ -83,10 +83,15 @@ void lift_to_ground(Motion& m) {
 
 void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex& mv, const Input2DQuery& q,
                   const reconstruction::ReconstructionResult& r) {
-  std::vector<int64_t> valid;
-  for (const auto& f : r.frames)
+  // Frames with all five points show the input best; frames with 3-4 points only when there
+  // are not five complete ones.
+  std::vector<int64_t> valid, complete;
+  for (const auto& f : r.frames) {
     if (f.valid) valid.push_back(f.frame);
+    if (f.valid && f.points == 5) complete.push_back(f.frame);
+  }
   if (valid.empty()) throw InvalidArgument("reconstruct: --figure: no frame was reconstructed");
+  if (complete.size() >= 5) valid = complete;
   std::vector<int64_t> frames;
   for (int i = 0; i < 5 && i < static_cast<int>(valid.size()); ++i)
     frames.push_back(valid[static_cast<size_t>(i) * valid.size() / std::min<size_t>(5, valid.size())]);
@@ -140,6 +145,7 @@ void run_reconstruct(const ReconstructArgs& a) {
   ro.refine_view = !a.no_refine;
   ro.distinct_frames = !a.no_distinct;
   ro.static_camera = !a.moving_camera;
+  ro.trunk_points = !a.no_trunk;
   std::string error;
   if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
   const reconstruction::MultiViewOptions mo = multiview_options(a.in);
@@ -225,6 +231,9 @@ void add_reconstruct_command(CLI::App& app) {
   cmd->add_flag(
       "--moving-camera", args->moving_camera,
       "estimate the view per frame (default: a static camera, the view pooled over the frames so far)");
+  cmd->add_flag("--no-trunk", args->no_trunk,
+                "only the five F_2D10 points in the control energy (default: also root and heading when "
+                "the input has them)");
   cmd->add_flag("--no-distinct", args->no_distinct,
                 "neighbours are the k nearest entries (default: k distinct database frames)");
   cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame) or .c3d")

@@ -71,7 +71,8 @@ struct Table;
 
 namespace quadmotion::reconstruction {
 
-inline constexpr int kDim2D = 10;  // F_2D10
+inline constexpr int kDim2D = 10;    // F_2D10
+inline constexpr int kDimTrunk = 4;  // root and heading 2D points (x, y each), not part of F_2D10
 
 // ---- views ----
 
@@ -187,13 +188,17 @@ struct Input2D {
   double fps = 30.0;
   int64_t frames = 0;
   std::vector<float> points;  // frames x 10 (head, LF, RF, LH, RH; x right, y up), NaN = missing
-  std::string units = "mm";   // "mm" or "normalised" (pinhole; reconstruct estimates the scale)
+  // Optional trunk points in the same units: frames x 4 (root x, y; heading x, y), NaN =
+  // missing; empty = the input has none. Not part of F_2D10; the control energy uses them.
+  std::vector<float> trunk;
+  std::string units = "mm";  // "mm" or "normalised" (pinhole; reconstruct estimates the scale)
   // Optional ground truth (synthetic input): frames x truth_markers x 3, normalised, mm.
   std::vector<std::string> truth_markers;
   std::vector<float> truth;
   std::optional<View> true_view;
   std::vector<std::string> warnings;  // e.g. "frame 12: 2 of 5 points, not reconstructed"
   const float* frame(int64_t f) const { return points.data() + f * kDim2D; }
+  const float* trunk_frame(int64_t f) const { return trunk.empty() ? nullptr : trunk.data() + f * kDimTrunk; }
 };
 
 struct SyntheticInputOptions {
@@ -202,6 +207,7 @@ struct SyntheticInputOptions {
   double noise_mm = 0;   // Gaussian noise per image coordinate (mm in the image plane)
   double drop_rate = 0;  // probability that a point is missing in a frame
   uint64_t seed = 1;
+  bool trunk = true;  // also project the root and heading markers (Input2D::trunk)
   bool IsValid(std::string* error) const;
 };
 // A motion (database trial) seen from `view`: the five points of every frame projected
@@ -259,9 +265,10 @@ struct ReconstructionOptions {
   int k = 64;          // neighbours from the multi-view index
   double alpha = 1.0;  // prior weight
   double beta = 0.01;  // 2D control weight (per mm^2)
-  // Smoothness weight (per mm^2): 0.0003 lowered the M1 -> M2 grid error by 1.5%; from 0.001
-  // on the extrapolation 2 P_{t-1} - P_{t-2} feeds back and front views run away.
-  double gamma = 0.0003;
+  // Smoothness weight (per mm^2): with trunk points and the placement offset, 0.0001 is as
+  // good as 0 on side views and keeps the front views from running away (0.0003 made the
+  // trot front view at elevation 0 19 cm against the k-mean's 14; docs/reconstruction.md).
+  double gamma = 0.0001;
   int components = 0;  // PCA components; 0 = explain `variance` of the neighbours
   double variance = 0.99;
   double regularisation = 1e-6;  // added to the PCA variances (relative), so none is singular
@@ -288,6 +295,17 @@ struct ReconstructionOptions {
   // view lies within view_gate degrees of the pooled view are neighbours (the others are the
   // animal seen from elsewhere, e.g. the mirror view); 0 = no gate.
   double view_gate = 0;
+  // Use the root and heading 2D points (Input2D::trunk: withers and croup in DeepLabCut
+  // labels) in E_c when the input has them. The kNN query stays F_2D10 (the index holds the
+  // five points), but the control energy then sees where the five points lie relative to the
+  // trunk, which the centred five points alone do not carry (docs/reconstruction.md).
+  bool trunk_points = true;
+  // Marker placement: with trunk points, the pose may also translate every marker but the root
+  // by an offset d (mm, normalised frame), a prior N(d_bar, placement_sigma^2) per axis around
+  // the running mean d_bar of the earlier frames' estimates (a placement is constant over a
+  // sequence). Another session, subject or a DeepLabCut labeller puts the withers marker
+  // elsewhere against the hooves than the database did; 0 = off.
+  double placement_sigma = 30.0;
   bool IsValid(std::string* error) const;
 };
 
@@ -300,6 +318,7 @@ struct FrameReconstruction {
   View view;                     // estimated view
   double scale = 1.0;            // mm per input unit used
   double e_prior = 0, e_control = 0, e_smooth = 0;  // the terms (each divided by its count)
+  std::array<double, 3> offset{};                   // placement offset (mm; 0 when not solved)
   int points = 0;                                   // 2D points present
   int neighbours = 0;
   std::string warning;  // why the frame is invalid (empty when valid)
@@ -311,8 +330,10 @@ class Reconstructor {
   // trial, session or subject: retrieval::excluded_rows(mv.entries(), ...)).
   Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
                 index::RowRanges excluded = {});
-  // Reconstructs the next frame from its 10 input values (x, y per point; NaN = missing).
-  const FrameReconstruction& push(const float* points2d);
+  // Reconstructs the next frame from its 10 input values (x, y per point; NaN = missing)
+  // and, optionally, the 4 trunk values (root x, y; heading x, y; NaN = missing) in the
+  // same image units.
+  const FrameReconstruction& push(const float* points2d, const float* trunk2d = nullptr);
   void reset();
   const ReconstructionOptions& options() const { return options_; }
 
@@ -336,7 +357,8 @@ struct ReconstructionResult {
   // The reconstruction as a Motion (markers in mm, normalised frame, Z up); invalid frames NaN.
   Motion to_motion() const;
   // CSV: frame, <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
-  // e_smooth, points, neighbours (keys documented in docs/reconstruction.md). .c3d: markers only.
+  // e_smooth, points, neighbours, offset_x, _y, _z (keys documented in docs/reconstruction.md).
+  // .c3d: markers only.
   void write(const std::filesystem::path& path) const;
   std::string summary_json() const;
 };

@@ -80,6 +80,8 @@ Input2D slice(const Input2D& in, int64_t first, int64_t n) {
   out.truth_markers = in.truth_markers;
   out.frames = n;
   out.points.assign(in.points.begin() + first * kDim2D, in.points.begin() + (first + n) * kDim2D);
+  if (!in.trunk.empty())
+    out.trunk.assign(in.trunk.begin() + first * kDimTrunk, in.trunk.begin() + (first + n) * kDimTrunk);
   const int64_t ts = static_cast<int64_t>(in.truth_markers.size()) * 3;
   if (!in.truth.empty()) out.truth.assign(in.truth.begin() + first * ts, in.truth.begin() + (first + n) * ts);
   return out;
@@ -360,7 +362,9 @@ std::string EvalResult::to_json() const {
                   {"candidates", reconstruction.candidates},
                   {"refine_range", reconstruction.refine_range},
                   {"static_camera", reconstruction.static_camera},
-                  {"view_gate", reconstruction.view_gate}};
+                  {"view_gate", reconstruction.view_gate},
+                  {"trunk_points", reconstruction.trunk_points},
+                  {"placement_sigma", reconstruction.placement_sigma}};
   j["metric"] = {{"align", align_name(metric.align)}, {"include_root", metric.include_root}};
   j["oracle_view"] = oracle_view;
   j["methods"] = methods;

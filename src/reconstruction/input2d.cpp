@@ -130,6 +130,32 @@ Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
                           " frames lack the feature markers (no 2D points)");
   for (const auto& [name, role] : markerset.markers) in.truth_markers.push_back(name);
   in.truth = normalised_pose(m, markerset);
+  // The trunk points (root, heading) from the normalised truth, with the same noise model
+  // and their own random stream, so the five points do not change when they are added.
+  if (options.trunk) {
+    int root = -1, heading = -1;
+    for (size_t i = 0; i < markerset.markers.size(); ++i) {
+      if (markerset.markers[i].second == Role::kRoot) root = static_cast<int>(i);
+      if (markerset.markers[i].second == Role::kHeading) heading = static_cast<int>(i);
+    }
+    const int nm = static_cast<int>(markerset.markers.size());
+    if (root >= 0 && heading >= 0 && in.truth.size() == static_cast<size_t>(in.frames * nm * 3)) {
+      in.trunk.assign(static_cast<size_t>(in.frames) * kDimTrunk, kMissing);
+      std::mt19937_64 trng(options.seed ^ 0x9e3779b97f4a7c15ULL);
+      for (int64_t f = 0; f < in.frames; ++f) {
+        const bool frame_ok = !std::isnan(pts[static_cast<size_t>(f * features::kFeatureDim)]);
+        for (int k = 0; k < 2; ++k) {
+          const float* P = in.truth.data() + (f * nm + (k == 0 ? root : heading)) * 3;
+          const double nx = gauss(trng), ny = gauss(trng), u = uniform(trng);
+          if (!frame_ok || std::isnan(P[0]) || u < options.drop_rate) continue;
+          const double x = b.right[0] * P[0] + b.right[1] * P[1] + b.right[2] * P[2] + options.noise_mm * nx;
+          const double y = b.up[0] * P[0] + b.up[1] * P[1] + b.up[2] * P[2] + options.noise_mm * ny;
+          in.trunk[static_cast<size_t>(f * kDimTrunk + k * 2)] = static_cast<float>(x);
+          in.trunk[static_cast<size_t>(f * kDimTrunk + k * 2 + 1)] = static_cast<float>(y);
+        }
+      }
+    }
+  }
   return in;
 }
 
@@ -206,8 +232,10 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
                           fmt_number(camera.pixels_per_mm));
   }
   const std::string source = track.meta.source.empty() ? track.meta.name : track.meta.source;
-  // Per F_2D10 point, the track's points for that role in the map's priority order.
-  std::array<std::vector<int>, 5> candidates;
+  // Per F_2D10 point, then per trunk point (root, heading), the track's points for that
+  // role in the map's priority order.
+  std::array<std::vector<int>, 7> candidates;
+  constexpr std::array<Role, 2> kTrunkRoles = {Role::kRoot, Role::kHeading};
   int matched = 0;
   for (const auto& [name, role] : map.keypoints) {
     const int p = track.point_index(name);
@@ -215,6 +243,8 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
     ++matched;
     for (int k = 0; k < 5; ++k)
       if (kPointRoles[static_cast<size_t>(k)] == role) candidates[static_cast<size_t>(k)].push_back(p);
+    for (int k = 0; k < 2; ++k)
+      if (kTrunkRoles[static_cast<size_t>(k)] == role) candidates[static_cast<size_t>(5 + k)].push_back(p);
   }
   if (matched == 0) {
     std::vector<std::string> names;
@@ -235,32 +265,39 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
       in.warnings.push_back("no keypoint of the file maps to " +
                             role_name(kPointRoles[static_cast<size_t>(k)]) +
                             " (that point is missing in every frame)");
+  const bool has_trunk = !candidates[5].empty() || !candidates[6].empty();
+  if (has_trunk) in.trunk.assign(static_cast<size_t>(in.frames) * kDimTrunk, kMissing);
+  // The first present point of a role's candidates, in input units; false when none is.
+  auto point_of = [&](int64_t f, const std::vector<int>& cands, float* xy) {
+    for (int p : cands) {
+      if (!track.present(f, p)) continue;
+      const float* uv = track.at(f, p);
+      if (!std::isfinite(uv[0]) || !std::isfinite(uv[1])) continue;
+      if (camera.kind == CameraModel::Kind::kPinhole) {
+        const auto n = camera.intrinsics.normalise(uv[0], uv[1]);
+        xy[0] = static_cast<float>(n[0]);
+        xy[1] = static_cast<float>(-n[1]);  // camera y is down; the input's y is up
+      } else {
+        xy[0] = static_cast<float>(uv[0] / camera.pixels_per_mm);
+        xy[1] = static_cast<float>(-uv[1] / camera.pixels_per_mm);
+      }
+      return true;
+    }
+    return false;
+  };
   int64_t too_few = 0;
   for (int64_t f = 0; f < in.frames; ++f) {
     float* out = in.points.data() + f * kDim2D;
     int present = 0;
-    for (int k = 0; k < 5; ++k) {
-      for (int p : candidates[static_cast<size_t>(k)]) {
-        if (!track.present(f, p)) continue;
-        const float* uv = track.at(f, p);
-        if (!std::isfinite(uv[0]) || !std::isfinite(uv[1])) continue;
-        double x, y;
-        if (camera.kind == CameraModel::Kind::kPinhole) {
-          const auto n = camera.intrinsics.normalise(uv[0], uv[1]);
-          x = n[0];
-          y = -n[1];  // camera y is down; the input's y is up
-        } else {
-          x = uv[0] / camera.pixels_per_mm;
-          y = -uv[1] / camera.pixels_per_mm;
-        }
-        out[k * 2] = static_cast<float>(x);
-        out[k * 2 + 1] = static_cast<float>(y);
-        ++present;
-        break;
-      }
-    }
+    for (int k = 0; k < 5; ++k)
+      if (point_of(f, candidates[static_cast<size_t>(k)], out + k * 2)) ++present;
+    if (has_trunk)
+      for (int k = 0; k < 2; ++k)
+        point_of(f, candidates[static_cast<size_t>(5 + k)], in.trunk.data() + f * kDimTrunk + k * 2);
     if (present < min_points) {
       std::fill(out, out + kDim2D, kMissing);
+      if (has_trunk)
+        std::fill(in.trunk.data() + f * kDimTrunk, in.trunk.data() + (f + 1) * kDimTrunk, kMissing);
       if (++too_few <= 20)
         in.warnings.push_back("frame " + std::to_string(f) + ": " + std::to_string(present) +
                               " of 5 points, not reconstructed");

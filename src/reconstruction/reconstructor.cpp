@@ -5,7 +5,8 @@
 // coefficients c of the pose P = M + U c minimising
 //   alpha E_p + beta E_c + gamma E_s,
 //   E_p = sum_i c_i^2 / s2_i / n_c,
-//   E_c = || centre(project(P)) - scale * centre(p) ||^2 / (2 n_p)   (n_p points present),
+//   E_c = || centre(project(P)) - scale * centre(p) ||^2 / (2 n_p)   (n_p points present:
+//         the five F_2D10 points and, when the input has them, the root and heading points),
 //   E_s = || P - 2 P_{t-1} + P_{t-2} ||^2 / D                          (D = markers * 3).
 // For a fixed view and scale every term is quadratic in c, so c comes from the n_c x n_c
 // normal equations (closed form). The view starts at the weighted circular mean of the
@@ -75,6 +76,8 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
   if (!(refine_range > 0) || !std::isfinite(refine_range) || refine_range > 180)
     return fail("the refinement range must lie in (0, 180] degrees");
   if (!(view_gate >= 0) || !std::isfinite(view_gate)) return fail("the view gate must be >= 0 degrees");
+  if (!(placement_sigma >= 0) || !std::isfinite(placement_sigma))
+    return fail("the placement sigma must be >= 0 mm (0 = off)");
   if (candidates < 1) return fail("candidates must be at least 1, found " + std::to_string(candidates));
   if (known_view && (!std::isfinite(known_view->azimuth) || !std::isfinite(known_view->elevation) ||
                      known_view->elevation < -90 || known_view->elevation > 90))
@@ -86,6 +89,7 @@ struct Reconstructor::State {
   int D = 0;  // pose dimension
   std::vector<int> head;
   std::array<int, 4> hooves{};
+  int root = -1, heading = -1;  // marker indices (trunk control points)
   Eigen::VectorXd global_mean;  // fills markers no neighbour has
   double db_rms = 0;            // RMS radius of the index's F_2D10 (mm), for the scale estimate
 
@@ -97,13 +101,19 @@ struct Reconstructor::State {
   Eigen::VectorXd M;  // D
   Eigen::MatrixXd C;  // D x D covariance
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
-  Eigen::MatrixXd U;   // D x nc
-  Eigen::VectorXd s2;  // nc
-  Eigen::MatrixXd FU;  // 15 x nc: the five feature points of U's columns
-  Eigen::Matrix<double, 15, 1> FM;
+  Eigen::MatrixXd U;    // D x nc
+  Eigen::VectorXd s2;   // nc
+  Eigen::MatrixXd UtU;  // nc x nc
+  // Control points: the five F_2D10 points, then root and heading (kControl in all).
+  static constexpr int kControl = 7;
+  Eigen::MatrixXd FU;  // 21 x nc: the control points of U's columns
+  Eigen::Matrix<double, 3 * kControl, 1> FM;
   int nc = 0;
-  double p[10];  // centred input (input units)
-  bool present[5];
+  double p5[10];  // the five points centred over the present ones (input units): query, scale
+  bool present5[5];
+  int np5 = 0;
+  double p[2 * kControl];  // control points centred over all present ones (input units)
+  bool present[kControl];
   int np = 0;
   Eigen::VectorXd rs;  // 2 P_{t-1} - P_{t-2} - M
   bool smooth = false;
@@ -174,6 +184,12 @@ struct Reconstructor::State {
   }
   double scale_sum = 0;
   int scale_count = 0;
+  // Marker placement offset (mm, normalised frame): the translation of every marker but the
+  // root against the database's placement, estimated online as the running mean of the
+  // per-frame estimates (placement_sigma > 0 and trunk points present).
+  std::array<double, 3> offset_sum{};
+  int offset_count = 0;
+  int n_offset = 0;  // 3 when the offset is solved for this frame, else 0
 
   FrameReconstruction out;
 
@@ -185,6 +201,15 @@ struct Reconstructor::State {
       for (int m : head) h += P(m * 3 + d);
       f15[d] = head.empty() ? 0.0 : h / static_cast<double>(head.size());
       for (int j = 0; j < 4; ++j) f15[(j + 1) * 3 + d] = P(hooves[static_cast<size_t>(j)] * 3 + d);
+    }
+  }
+  // Control points (21): the feature points, then root and heading.
+  template <class Vec>
+  void control_points(const Vec& P, double* f21) const {
+    feature_points(P, f21);
+    for (int d = 0; d < 3; ++d) {
+      f21[15 + d] = P(root * 3 + d);
+      f21[18 + d] = P(heading * 3 + d);
     }
   }
 
@@ -199,7 +224,7 @@ struct Reconstructor::State {
     double mx = 0, my = 0;
     Eigen::RowVectorXd ax = Eigen::RowVectorXd::Zero(nc), ay = Eigen::RowVectorXd::Zero(nc);
     int row = 0;
-    for (int j = 0; j < 5; ++j) {
+    for (int j = 0; j < kControl; ++j) {
       if (!present[j]) continue;
       const double x = r[0] * FM(j * 3) + r[1] * FM(j * 3 + 1) + r[2] * FM(j * 3 + 2);
       const double y = u[0] * FM(j * 3) + u[1] * FM(j * 3 + 1) + u[2] * FM(j * 3 + 2);
@@ -232,7 +257,8 @@ struct Reconstructor::State {
     build_control(v, scale);
     const double wp = o.alpha / nc, wc = o.beta / (2.0 * np), ws = smooth ? o.gamma / D : 0.0;
     H.noalias() = wc * A.transpose() * A;
-    for (int i = 0; i < nc; ++i) H(i, i) += wp / s2(i) + ws;
+    if (ws > 0) H.noalias() += ws * UtU;  // U^T U: the identity unless offset columns were added
+    for (int i = 0; i < nc; ++i) H(i, i) += wp / s2(i);
     g.noalias() = wc * A.transpose() * b;
     if (ws > 0) g.noalias() += ws * U.transpose() * rs;
     llt.compute(H);
@@ -290,15 +316,18 @@ Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptio
     for (const auto& [name, role] : pdb.markerset.markers)
       if (name == pdb.markers[static_cast<size_t>(m)]) r = role;
     if (r == Role::kHead) s.head.push_back(m);
+    if (r == Role::kRoot) s.root = m;
+    if (r == Role::kHeading) s.heading = m;
     for (int j = 0; j < 4; ++j)
       if (r == kHoofRoles[static_cast<size_t>(j)]) {
         s.hooves[static_cast<size_t>(j)] = m;
         hoof_found[j] = true;
       }
   }
-  if (s.head.empty() || !hoof_found[0] || !hoof_found[1] || !hoof_found[2] || !hoof_found[3])
+  if (s.head.empty() || !hoof_found[0] || !hoof_found[1] || !hoof_found[2] || !hoof_found[3] || s.root < 0 ||
+      s.heading < 0)
     throw InvalidArgument("quadmotion: reconstruction: marker set " + pdb.markerset.name +
-                          " lacks the head or a hoof role");
+                          " lacks the head, root, heading or a hoof role");
   // Global per-coordinate mean (over present values) fills markers none of the k neighbours has.
   s.global_mean = Eigen::VectorXd::Zero(s.D);
   Eigen::VectorXd count = Eigen::VectorXd::Zero(s.D);
@@ -346,10 +375,12 @@ void Reconstructor::reset() {
   s.next_frame = 0;
   s.scale_sum = 0;
   s.scale_count = 0;
+  s.offset_sum = {};
+  s.offset_count = 0;
   s.clusters.clear();
 }
 
-const FrameReconstruction& Reconstructor::push(const float* points2d) {
+const FrameReconstruction& Reconstructor::push(const float* points2d, const float* trunk2d) {
   State& s = *state_;
   const ReconstructionOptions& o = options_;
   const MultiViewIndex& mv = *mv_;
@@ -368,32 +399,59 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
     return out;
   };
 
-  // 1. The input, centred over the points present.
-  s.np = 0;
+  // 1. The input: the five points centred over those present (query, scale), and the control
+  // points (the five and the trunk points) centred over all present ones (E_c).
+  s.np5 = 0;
   double cx = 0, cy = 0;
   for (int j = 0; j < 5; ++j) {
-    s.present[j] = std::isfinite(points2d[j * 2]) && std::isfinite(points2d[j * 2 + 1]);
-    if (s.present[j]) {
+    s.present5[j] = std::isfinite(points2d[j * 2]) && std::isfinite(points2d[j * 2 + 1]);
+    if (s.present5[j]) {
       cx += points2d[j * 2];
       cy += points2d[j * 2 + 1];
+      ++s.np5;
+    }
+  }
+  out.points = s.np5;
+  out.neighbours = 0;
+  if (s.np5 < kMinPoints) {
+    return invalid(std::to_string(s.np5) + " of 5 points, not reconstructed (at least " +
+                   std::to_string(kMinPoints) + " needed)");
+  }
+  double ss = 0;
+  {
+    const double mx = cx / s.np5, my = cy / s.np5;
+    for (int j = 0; j < 5; ++j) {
+      s.p5[j * 2] = s.present5[j] ? points2d[j * 2] - mx : 0.0;
+      s.p5[j * 2 + 1] = s.present5[j] ? points2d[j * 2 + 1] - my : 0.0;
+      ss += s.p5[j * 2] * s.p5[j * 2] + s.p5[j * 2 + 1] * s.p5[j * 2 + 1];
+    }
+  }
+  s.np = s.np5;
+  double raw[2 * State::kControl];
+  for (int j = 0; j < 5; ++j) {
+    s.present[j] = s.present5[j];
+    raw[j * 2] = points2d[j * 2];
+    raw[j * 2 + 1] = points2d[j * 2 + 1];
+  }
+  for (int j = 0; j < 2; ++j) {
+    const bool ok =
+        o.trunk_points && trunk2d && std::isfinite(trunk2d[j * 2]) && std::isfinite(trunk2d[j * 2 + 1]);
+    s.present[5 + j] = ok;
+    raw[10 + j * 2] = ok ? trunk2d[j * 2] : 0.0;
+    raw[11 + j * 2] = ok ? trunk2d[j * 2 + 1] : 0.0;
+    if (ok) {
+      cx += trunk2d[j * 2];
+      cy += trunk2d[j * 2 + 1];
       ++s.np;
     }
   }
-  out.points = s.np;
-  out.neighbours = 0;
-  if (s.np < kMinPoints) {
-    return invalid(std::to_string(s.np) + " of 5 points, not reconstructed (at least " +
-                   std::to_string(kMinPoints) + " needed)");
-  }
   cx /= s.np;
   cy /= s.np;
-  double ss = 0;
-  for (int j = 0; j < 5; ++j) {
-    s.p[j * 2] = s.present[j] ? points2d[j * 2] - cx : 0.0;
-    s.p[j * 2 + 1] = s.present[j] ? points2d[j * 2 + 1] - cy : 0.0;
-    ss += s.p[j * 2] * s.p[j * 2] + s.p[j * 2 + 1] * s.p[j * 2 + 1];
+  for (int j = 0; j < State::kControl; ++j) {
+    s.p[j * 2] = s.present[j] ? raw[j * 2] - cx : 0.0;
+    s.p[j * 2 + 1] = s.present[j] ? raw[j * 2 + 1] - cy : 0.0;
   }
-  const double rms = std::sqrt(ss / s.np);
+  const double rms = std::sqrt(ss / s.np5);
   const bool estimate_scale = o.scale <= 0;
   double scale = o.scale;
   if (estimate_scale) {
@@ -408,8 +466,8 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
   float query[kDim2D];
   {
     double q[10];
-    for (int j = 0; j < 10; ++j) q[j] = s.p[j] * scale;
-    if (s.np < 5) {
+    for (int j = 0; j < 10; ++j) q[j] = s.p5[j] * scale;
+    if (s.np5 < 5) {
       if (s.history > 0) {
         double f15[15];
         s.feature_points(s.prev1, f15);
@@ -418,15 +476,15 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
         for (int j = 0; j < 5; ++j) {
           xy[j * 2] = vb.right[0] * f15[j * 3] + vb.right[1] * f15[j * 3 + 1] + vb.right[2] * f15[j * 3 + 2];
           xy[j * 2 + 1] = vb.up[0] * f15[j * 3] + vb.up[1] * f15[j * 3 + 1] + vb.up[2] * f15[j * 3 + 2];
-          if (s.present[j]) {
+          if (s.present5[j]) {
             ox += xy[j * 2];
             oy += xy[j * 2 + 1];
           }
         }
-        ox /= s.np;
-        oy /= s.np;
+        ox /= s.np5;
+        oy /= s.np5;
         for (int j = 0; j < 5; ++j)
-          if (!s.present[j]) {
+          if (!s.present5[j]) {
             q[j * 2] = xy[j * 2] - ox;
             q[j * 2 + 1] = xy[j * 2 + 1] - oy;
           }
@@ -536,19 +594,41 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
     }
   }
   nc = std::max(1, std::min(nc, D));
-  s.nc = nc;
-  s.U = s.eig.eigenvectors().rightCols(nc);
-  s.s2.resize(nc);
+  // The placement offset needs the trunk points: the five centred points alone do not see a
+  // translation of all of them against the root.
+  s.n_offset = (o.placement_sigma > 0 && (s.present[5] || s.present[6])) ? 3 : 0;
+  const int ncp = nc + s.n_offset;
+  s.U.resize(D, ncp);
+  s.U.leftCols(nc) = s.eig.eigenvectors().rightCols(nc);
+  s.s2.resize(ncp);
   const double floor = o.regularisation * (total / D) + kVarianceFloor;
   for (int i = 0; i < nc; ++i) s.s2(i) = std::max(0.0, ev(D - nc + i)) + floor;
-  s.FU.resize(15, nc);
+  if (s.n_offset > 0) {
+    // Columns translating every marker but the root by one mm along X, Y, Z; the mean moves
+    // by the offset estimated so far and the frame solves for its deviation from it.
+    s.U.rightCols(3).setZero();
+    for (int m = 0; m < D / 3; ++m) {
+      if (m == s.root) continue;
+      for (int a = 0; a < 3; ++a) s.U(m * 3 + a, nc + a) = 1.0;
+    }
+    for (int a = 0; a < 3; ++a) s.s2(nc + a) = o.placement_sigma * o.placement_sigma;
+    if (s.offset_count > 0)
+      for (int m = 0; m < D / 3; ++m) {
+        if (m == s.root) continue;
+        for (int a = 0; a < 3; ++a) s.M(m * 3 + a) += s.offset_sum[static_cast<size_t>(a)] / s.offset_count;
+      }
+  }
+  nc = ncp;
+  s.nc = nc;
+  s.UtU.noalias() = s.U.transpose() * s.U;
+  s.FU.resize(3 * State::kControl, nc);
   {
-    double f15[15];
-    s.feature_points(s.M, f15);
-    for (int j = 0; j < 15; ++j) s.FM(j) = f15[j];
+    double f21[3 * State::kControl];
+    s.control_points(s.M, f21);
+    for (int j = 0; j < 3 * State::kControl; ++j) s.FM(j) = f21[j];
     for (int i = 0; i < nc; ++i) {
-      s.feature_points(s.U.col(i), f15);
-      for (int j = 0; j < 15; ++j) s.FU(j, i) = f15[j];
+      s.control_points(s.U.col(i), f21);
+      for (int j = 0; j < 3 * State::kControl; ++j) s.FU(j, i) = f21[j];
     }
   }
   s.smooth = o.gamma > 0 && s.history >= 2;
@@ -619,6 +699,16 @@ const FrameReconstruction& Reconstructor::push(const float* points2d) {
   Eigen::VectorXd P = s.M + s.U * s.c;
   if (!P.allFinite()) {
     return invalid("the solve gave a non-finite pose (singular prior)");
+  }
+  if (s.n_offset > 0) {
+    for (int a = 0; a < 3; ++a) {
+      const double prev = s.offset_count > 0 ? s.offset_sum[static_cast<size_t>(a)] / s.offset_count : 0.0;
+      out.offset[static_cast<size_t>(a)] = prev + s.c(s.nc - 3 + a);
+      s.offset_sum[static_cast<size_t>(a)] += out.offset[static_cast<size_t>(a)];
+    }
+    s.offset_count += 1;
+  } else {
+    out.offset = {0, 0, 0};
   }
   view.azimuth = std::fmod(view.azimuth, 360.0);
   if (view.azimuth < 0) view.azimuth += 360.0;

@@ -53,6 +53,10 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
     throw InvalidArgument("quadmotion: reconstruct: input " + input.source + " has " +
                           std::to_string(input.points.size()) + " values for " +
                           std::to_string(input.frames) + " frames of 10");
+  if (!input.trunk.empty() && input.trunk.size() != static_cast<size_t>(input.frames) * kDimTrunk)
+    throw InvalidArgument("quadmotion: reconstruct: input " + input.source + " has " +
+                          std::to_string(input.trunk.size()) + " trunk values for " +
+                          std::to_string(input.frames) + " frames of 4");
   ReconstructionOptions o = options;
   if (o.scale <= 0 && input.units == "mm") o.scale = 1.0;
   Reconstructor rec(mv, o, excluded);
@@ -62,7 +66,7 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
   result.warnings = input.warnings;
   result.frames.reserve(static_cast<size_t>(input.frames));
   for (int64_t f = 0; f < input.frames; ++f) {
-    const FrameReconstruction& fr = rec.push(input.frame(f));
+    const FrameReconstruction& fr = rec.push(input.frame(f), input.trunk_frame(f));
     result.frames.push_back(fr);
     if (!fr.valid && !fr.warning.empty()) {
       // The input's own warnings already name frames it dropped; add the reconstructor's.
@@ -137,19 +141,21 @@ void ReconstructionResult::write(const std::filesystem::path& path) const {
     if (!out) throw Error("quadmotion: reconstruct: cannot write " + path.string());
     out << "frame";
     for (const std::string& m : markers) out << ',' << m << "_x," << m << "_y," << m << "_z";
-    out << ",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours\n";
+    out << ",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours,offset_x,offset_y,offset_"
+           "z\n";
     for (const FrameReconstruction& fr : frames) {
       out << fr.frame;
       if (!fr.valid) {
         // Invalid frames: empty cells (never NaN); the warning names the frame.
         for (size_t i = 0; i < markers.size() * 3 + 6; ++i) out << ',';
-        out << ',' << fr.points << ',' << fr.neighbours << '\n';
+        out << ',' << fr.points << ',' << fr.neighbours << ",,,\n";
         continue;
       }
       for (float v : fr.pose) out << ',' << (std::isfinite(v) ? fmt_num(v) : std::string());
       out << ',' << fmt_num(fr.view.azimuth) << ',' << fmt_num(fr.view.elevation) << ',' << fmt_num(fr.scale)
           << ',' << fmt_num(fr.e_prior) << ',' << fmt_num(fr.e_control) << ',' << fmt_num(fr.e_smooth) << ','
-          << fr.points << ',' << fr.neighbours << '\n';
+          << fr.points << ',' << fr.neighbours << ',' << fmt_num(fr.offset[0]) << ',' << fmt_num(fr.offset[1])
+          << ',' << fmt_num(fr.offset[2]) << '\n';
     }
     out.flush();
     if (!out) {
@@ -165,6 +171,8 @@ std::string ReconstructionResult::summary_json() const {
   nlohmann::json j;
   int64_t valid = 0;
   double sx = 0, sy = 0, el = 0, scale = 0, ep = 0, ec = 0, es = 0;
+  // The mean of the per-frame placement offsets (= the reconstructor's running estimate).
+  std::array<double, 3> offset{};
   for (const FrameReconstruction& fr : frames) {
     if (!fr.valid) continue;
     ++valid;
@@ -175,6 +183,7 @@ std::string ReconstructionResult::summary_json() const {
     ep += fr.e_prior;
     ec += fr.e_control;
     es += fr.e_smooth;
+    for (size_t a = 0; a < 3; ++a) offset[a] += fr.offset[a];
   }
   j["frames"] = frames.size();
   j["valid_frames"] = valid;
@@ -188,6 +197,7 @@ std::string ReconstructionResult::summary_json() const {
     j["mean_view"] = {{"azimuth", az}, {"elevation", el / valid}};
     j["mean_scale"] = scale / valid;
     j["mean_energy"] = {{"prior", ep / valid}, {"control", ec / valid}, {"smooth", es / valid}};
+    j["offset_mm"] = {offset[0] / valid, offset[1] / valid, offset[2] / valid};
   } else {
     j["mean_view"] = nullptr;
   }

@@ -48,6 +48,23 @@ TEST(SyntheticInput, ProjectsTheNormalisedPointsWithTruth) {
   // Side view from the left: the head is to the image's left of the hind hooves.
   EXPECT_LT(in.frame(10)[0], in.frame(10)[6]);
   EXPECT_TRUE(in.warnings.empty());
+  // Trunk points: the root (Withers) at the origin of the normalised frame, the heading
+  // (Sacrum) projected like any marker.
+  ASSERT_EQ(in.trunk.size(), 120u * kDimTrunk);
+  EXPECT_NEAR(in.trunk_frame(10)[0], 0.0, 1e-3);
+  EXPECT_NEAR(in.trunk_frame(10)[1], 0.0, 1e-3);
+  const auto sacrum = project_point({t[6], t[7], t[8]}, o.view);
+  EXPECT_NEAR(in.trunk_frame(10)[2], sacrum[0], 1e-2);
+  EXPECT_NEAR(in.trunk_frame(10)[3], sacrum[1], 1e-2);
+  // The five points do not depend on whether the trunk is projected (its own random stream).
+  o.trunk = false;
+  o.noise_mm = 3;
+  const Input2D five = synthetic_input(m, set, o);
+  EXPECT_TRUE(five.trunk.empty());
+  EXPECT_EQ(five.trunk_frame(0), nullptr);
+  o.trunk = true;
+  const Input2D seven = synthetic_input(m, set, o);
+  EXPECT_EQ(five.points, seven.points);
 }
 
 TEST(SyntheticInput, NoiseAndDropRate) {
@@ -230,6 +247,22 @@ TEST(InputFromTrack, HorseDlcLabels) {
   // First image: nose at (2748.2, 730.5) px, y flipped.
   EXPECT_NEAR(in.frame(0)[0], 2748.227, 1e-2);
   EXPECT_NEAR(in.frame(0)[1], -730.515, 1e-2);
+  // Trunk points: withers (root) and croup (heading) are labelled in all 301 images; they are
+  // kept in the 207 frames that are reconstructed. First image: withers (1958.30, 509.34) px,
+  // croup (1403.91, 503.59) px.
+  ASSERT_EQ(in.trunk.size(), 301u * kDimTrunk);
+  int64_t trunk = 0;
+  for (int64_t f = 0; f < in.frames; ++f) {
+    const bool five = !std::isnan(in.frame(f)[0]);
+    const bool both = !std::isnan(in.trunk_frame(f)[0]) && !std::isnan(in.trunk_frame(f)[2]);
+    EXPECT_EQ(five, both) << "frame " << f;
+    trunk += both ? 1 : 0;
+  }
+  EXPECT_EQ(trunk, 207);
+  EXPECT_NEAR(in.trunk_frame(0)[0], 1958.2998, 1e-2);
+  EXPECT_NEAR(in.trunk_frame(0)[1], -509.3351, 1e-2);
+  EXPECT_NEAR(in.trunk_frame(0)[2], 1403.9146, 1e-2);
+  EXPECT_NEAR(in.trunk_frame(0)[3], -503.5901, 1e-2);
 }
 
 }  // namespace

@@ -176,6 +176,7 @@ TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
   o.reconstruction.variance = 1.0;
   o.reconstruction.beta = 100;
   o.reconstruction.refine_view = false;
+  o.reconstruction.placement_sigma = 0;       // its depth component is not in the 2D (see test_reconstructor)
   const EvalResult r = evaluate(m1, &m1, o);  // --test with the database itself: no exclusion
   EXPECT_EQ(r.frames, 2 * 6 * 20);
   EXPECT_LT(r.mean_error("full", "all", -1e9, 1e9, -90, 90), 0.1);  // cm
@@ -185,11 +186,12 @@ TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
 }
 
 // Cross-session regression (M1 as database, M2 as input, side views, 20 frames per trial and
-// view, the defaults). Measured: full 9.27 cm, k-neighbour mean 10.20 cm, nearest neighbour
-// 10.03 cm; the oracle (the M1 frame nearest to the truth) 8.47 cm, the floor of every method
-// that returns a database pose under the root-relative metric; centroid-aligned: full 4.90 cm,
-// k-neighbour mean 6.71 cm.
-TEST(ReconstructionEval, VhdcOtherSessionFullBeatsTheMean) {
+// view, the defaults: trunk points and the placement offset). Issue 6's goals on the side
+// views: at most 6.5 cm, at least 15% below the k-neighbour mean, no view worse than it.
+// Measured: full 6.32 cm, k-neighbour mean 10.20 cm, nearest neighbour 10.03 cm; the oracle (the
+// M1 frame nearest to the truth) 8.47 cm: the floor of every method that returns a database
+// pose, which the placement offset takes the full method below.
+TEST(ReconstructionEval, VhdcOtherSessionMeetsTheSideViewGoals) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
   const Database m2 = Database::open(vhdc_session(dir, "M2"), true);
@@ -204,22 +206,33 @@ TEST(ReconstructionEval, VhdcOtherSessionFullBeatsTheMean) {
   const double full = r.mean_error("full", "all", 60, 120, 0, 20),
                mean = r.mean_error("mean", "all", 60, 120, 0, 20),
                oracle = r.mean_error("oracle", "all", 60, 120, 0, 20);
-  EXPECT_LT(full, 0.95 * mean) << "full " << full << " mean " << mean;
+  EXPECT_LT(full, 6.5) << "full " << full << " mean " << mean;
+  EXPECT_LT(full, 0.85 * mean) << "full " << full << " mean " << mean;
   EXPECT_LT(full, r.mean_error("nn", "all", 60, 120, 0, 20));
-  EXPECT_GT(oracle, 7.0);  // the session offset: why 6.5 cm is out of reach root-relative
-  EXPECT_LT(oracle, full);
+  EXPECT_GT(oracle, 7.0);  // the session offset: no M1 pose is within 6.5 cm root-relative
+  EXPECT_LT(full, oracle);
   for (size_t v = 0; v < r.error_cm.at("full").at("all").size(); ++v)
     EXPECT_LT(r.error_cm.at("full").at("all")[v], r.error_cm.at("mean").at("all")[v]) << "view " << v;
-  // Centroid alignment removes the unobservable offset.
-  o.metric.align = ErrorMetric::Align::kCentroid;
-  o.oracle = false;
-  const EvalResult c = evaluate(m1, &m2, o);
-  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.7 * full);
-  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.85 * c.mean_error("mean", "all", 60, 120, 0, 20));
   const auto j = nlohmann::json::parse(r.to_json());
   EXPECT_EQ(j["metric"]["align"], "root");
   EXPECT_TRUE(j["options"]["distinct_frames"].get<bool>());
+  EXPECT_TRUE(j["options"]["trunk_points"].get<bool>());
   EXPECT_TRUE(j["summary"]["all"]["oracle"]["side"].is_number());
+
+  // The paper's five points only: the unobservable offset keeps the full method above the
+  // oracle (measured: full 9.27 cm), and centroid alignment, which removes the offset from
+  // the metric, halves the error (measured 4.90 cm).
+  o.reconstruction.trunk_points = false;
+  o.oracle = false;
+  const EvalResult five = evaluate(m1, &m2, o);
+  const double full5 = five.mean_error("full", "all", 60, 120, 0, 20);
+  EXPECT_GT(full5, oracle);
+  EXPECT_LT(full5, 0.97 * mean);
+  EXPECT_GT(full5, full + 2.0);
+  o.metric.align = ErrorMetric::Align::kCentroid;
+  const EvalResult c = evaluate(m1, &m2, o);
+  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.7 * full5);
+  EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.85 * c.mean_error("mean", "all", 60, 120, 0, 20));
 }
 
 }  // namespace

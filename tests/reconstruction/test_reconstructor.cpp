@@ -4,9 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/lng.hpp"
@@ -79,6 +82,10 @@ TEST(Reconstruction, OptionsValidate) {
   o.gamma = std::nan("");
   EXPECT_FALSE(o.IsValid(&error));
   o = {};
+  o.placement_sigma = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("placement sigma"), std::string::npos) << error;
+  o = {};
   o.k = -3;
   EXPECT_THROW(Reconstructor(small_index(), o), InvalidArgument);
 }
@@ -90,6 +97,9 @@ TEST(Reconstruction, TrueTrialInIndexGivesZeroError) {
   const Input2D in = input_at(0, 90, 10);
   ReconstructionOptions o;
   o.k = 1;
+  // No placement offset: with k = 1 it is the only freedom left, and the smoothness term
+  // (a constant-velocity extrapolation, not the truth) would move it by about 0.5 mm.
+  o.placement_sigma = 0;
   const ReconstructionResult r = reconstruct(mv, in, o);
   ASSERT_EQ(r.frames.size(), static_cast<size_t>(in.frames));
   EXPECT_LT(r.errors.at("nn").at("all"), 1e-3);
@@ -173,6 +183,9 @@ TEST(Reconstruction, ExactFitWithTheTrueViewReproducesTheTruth) {
   o.variance = 1.0;
   o.beta = 100;
   o.refine_view = false;
+  // The trunk points are used, the placement offset is not: its depth component is invisible
+  // in 2D, so the smoothness term would move it (measured 0.06 cm with it).
+  o.placement_sigma = 0;
   for (const View view : {View{90, 10}, View{63, 17}}) {
     const Input2D in = input_at(0, view.azimuth, view.elevation);
     o.known_view = view;
@@ -401,8 +414,14 @@ TEST(Reconstruction, IdenticalNeighboursGiveAFinitePose) {
   for (const FrameReconstruction& fr : r.frames) {
     ASSERT_TRUE(fr.valid);
     ASSERT_TRUE(all_finite(fr.pose));
-    // Nothing to vary: the pose is the standing pose (= the mean) up to rounding.
-    for (size_t d = 0; d < fr.pose.size(); ++d) ASSERT_NEAR(fr.pose[d], fr.mean_pose[d], 1e-2);
+    // Nothing to vary but the placement offset: the pose is the standing pose (= the mean)
+    // with every marker but the root moved by the same offset, up to rounding.
+    const int root = 8;  // horse14: Withers
+    for (size_t d = 0; d < fr.pose.size(); ++d) {
+      const int m = static_cast<int>(d / 3), a = static_cast<int>(d % 3);
+      const double shift = m == root ? 0.0 : fr.offset[static_cast<size_t>(a)];
+      ASSERT_NEAR(fr.pose[d], fr.mean_pose[d] + shift, 1e-2) << "marker " << m << " axis " << a;
+    }
     EXPECT_TRUE(std::isfinite(fr.e_prior) && std::isfinite(fr.e_control) && std::isfinite(fr.e_smooth));
   }
 }
@@ -412,6 +431,7 @@ TEST(Reconstruction, WeakPerspectiveScaleIsEstimated) {
   const int trial = 2;
   Input2D in = input_at(trial, 90, 0);
   for (float& v : in.points) v *= 0.01f;  // "normalised" units: 100 mm per unit
+  for (float& v : in.trunk) v *= 0.01f;
   in.units = "normalised";
   ReconstructionOptions o;
   const ReconstructionResult r = reconstruct(mv, in, o, own_trial(mv, trial));
@@ -419,6 +439,90 @@ TEST(Reconstruction, WeakPerspectiveScaleIsEstimated) {
   for (const FrameReconstruction& f : r.frames) scale += f.scale / static_cast<double>(r.frames.size());
   EXPECT_NEAR(scale, 100.0, 15.0);  // another horse's size in the index
   EXPECT_LT(r.errors.at("full").at("head+hooves"), 1.2 * r.errors.at("mean").at("head+hooves"));
+}
+
+// The input of `in` with every marker but the root moved by `d` (mm, normalised frame): a
+// different placement of the root (withers) marker against the others. Projection is linear,
+// so the five points and the heading point move by d's projection and the root stays.
+Input2D with_placement_offset(Input2D in, const std::array<double, 3>& d, const MarkerSet& set) {
+  const ViewBasis b = view_basis(*in.true_view);
+  const double dx = b.right[0] * d[0] + b.right[1] * d[1] + b.right[2] * d[2];
+  const double dy = b.up[0] * d[0] + b.up[1] * d[1] + b.up[2] * d[2];
+  for (int64_t f = 0; f < in.frames; ++f) {
+    for (int k = 0; k < 5; ++k) {
+      in.points[static_cast<size_t>(f * kDim2D + k * 2)] += static_cast<float>(dx);
+      in.points[static_cast<size_t>(f * kDim2D + k * 2 + 1)] += static_cast<float>(dy);
+    }
+    in.trunk[static_cast<size_t>(f * kDimTrunk + 2)] += static_cast<float>(dx);
+    in.trunk[static_cast<size_t>(f * kDimTrunk + 3)] += static_cast<float>(dy);
+  }
+  const size_t nm = set.markers.size();
+  for (int64_t f = 0; f < in.frames; ++f)
+    for (size_t m = 0; m < nm; ++m) {
+      if (set.markers[m].second == Role::kRoot) continue;
+      for (size_t a = 0; a < 3; ++a)
+        in.truth[(static_cast<size_t>(f) * nm + m) * 3 + a] += static_cast<float>(d[a]);
+    }
+  return in;
+}
+
+// Without trunk points the control energy is the paper's (five points): absent trunk points,
+// all-NaN trunk points and trunk_points = false give the same poses, and the placement
+// offset stays zero.
+TEST(Reconstruction, TrunkPointsAbsentIsTheFivePointMethod) {
+  const MultiViewIndex& mv = small_index();
+  Input2D in = input_at(2, 80, 10);
+  ASSERT_EQ(in.trunk.size(), static_cast<size_t>(in.frames) * kDimTrunk);
+  ReconstructionOptions o;
+  o.k = 16;
+  o.scale = 1;
+  ReconstructionOptions off = o;
+  off.trunk_points = false;
+  Reconstructor a(mv, o, own_trial(mv, 2)), b(mv, o, own_trial(mv, 2)), c(mv, off, own_trial(mv, 2));
+  const std::vector<float> nan_trunk(kDimTrunk, std::numeric_limits<float>::quiet_NaN());
+  for (int64_t f = 0; f < 30; ++f) {
+    const std::vector<float> pa = a.push(in.frame(f)).pose;
+    const FrameReconstruction& fb = b.push(in.frame(f), nan_trunk.data());
+    const FrameReconstruction& fc = c.push(in.frame(f), in.trunk_frame(f));
+    ASSERT_TRUE(fb.valid && fc.valid);
+    EXPECT_EQ(pa, fb.pose) << "frame " << f;
+    EXPECT_EQ(pa, fc.pose) << "frame " << f;
+    EXPECT_EQ(fc.offset, (std::array<double, 3>{0, 0, 0}));
+  }
+  // The synthetic projection of the root is the origin (root-relative poses) and the heading
+  // marker lies behind it (-X in the normalised frame: to the image's right at azimuth 80).
+  EXPECT_NEAR(in.trunk[0], 0.0f, 1e-3);
+  EXPECT_NEAR(in.trunk[1], 0.0f, 1e-3);
+  EXPECT_GT(in.trunk[2], 300.0f);
+}
+
+// A placement offset (every marker but the root moved by 60 mm back and 40 mm down, as
+// another session's withers marker sits elsewhere) is invisible in the centred five points
+// but not against the trunk points: the reconstructor estimates it and the root-relative
+// error falls well below the five-point method's.
+TEST(Reconstruction, TrunkPointsRecoverAPlacementOffset) {
+  const MultiViewIndex& mv = small_index();
+  const MarkerSet set = builtin_markerset("horse14");
+  const std::array<double, 3> d = {-60.0, 0.0, -40.0};
+  const Input2D in = with_placement_offset(input_at(2, 90, 10), d, set);
+  ReconstructionOptions o;
+  o.k = 32;
+  const ReconstructionResult with = reconstruct(mv, in, o, own_trial(mv, 2));
+  ReconstructionOptions five = o;
+  five.trunk_points = false;
+  const ReconstructionResult without = reconstruct(mv, in, five, own_trial(mv, 2));
+  const double e_with = with.errors.at("full").at("head+hooves"),
+               e_without = without.errors.at("full").at("head+hooves");
+  EXPECT_LT(e_with, 0.6 * e_without) << "with trunk " << e_with << " cm, five points " << e_without << " cm";
+  const auto j = nlohmann::json::parse(with.summary_json());
+  const auto est = j["offset_mm"];
+  // X and Z lie in the image plane at azimuth 90; Y is depth, held by its prior at 0.
+  // Measured (-49, 5, -68) mm: the offset also absorbs the other horses' proportions.
+  EXPECT_NEAR(est[0].get<double>(), d[0], 30.0) << j.dump();
+  EXPECT_NEAR(est[2].get<double>(), d[2], 30.0) << j.dump();
+  EXPECT_NEAR(est[1].get<double>(), 0.0, 15.0) << j.dump();
+  const auto k = nlohmann::json::parse(without.summary_json());
+  EXPECT_EQ(k["offset_mm"][0].get<double>(), 0.0);
 }
 
 TEST(Reconstruction, ResultWritesCsvAndSummary) {
@@ -433,12 +537,15 @@ TEST(Reconstruction, ResultWritesCsvAndSummary) {
   std::string header, line;
   std::getline(f, header);
   EXPECT_EQ(header.rfind("frame,", 0), 0u);
-  EXPECT_NE(header.find(",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours"),
+  EXPECT_NE(header.find(",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours,offset_x,"
+                        "offset_y,offset_z"),
             std::string::npos);
+  const auto columns = std::count(header.begin(), header.end(), ',');
   int lines = 0;
   bool saw_invalid = false;
   while (std::getline(f, line)) {
     ++lines;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), columns) << line;
     EXPECT_EQ(line.find("nan"), std::string::npos) << line;
     if (line.rfind("5,", 0) == 0) saw_invalid = line.find(",,,") != std::string::npos;
   }
