@@ -10,7 +10,8 @@
 //   build|query256/faiss    FAISS 1.7 IndexFlatL2 (exhaustive)
 //   query256/plain_scan     every distance, nth_element, sort
 //   reconstruct/k64         Reconstructor::push per frame (k = 64, the view refined), a
-//                           trial at azimuth 90 excluded from its own search
+//                           trial at azimuth 90 excluded from its own search; trunk:1 with
+//                           the root and heading points (the default), trunk:0 five points
 // The peers are the ones of bench_index.cpp (same construction and query code) on the
 // index's own entries.
 #include <benchmark/benchmark.h>
@@ -206,8 +207,10 @@ void bm_query_scan(benchmark::State& state) {
   }
 }
 
+// state.range(0): 1 = with the trunk points (the default input), 0 = the five points only.
 void bm_reconstruct(benchmark::State& state) {
   const Setup& s = setup();
+  const bool trunk = state.range(0) != 0;
   qr::SyntheticInputOptions so;
   so.view = {90, 0};
   so.fps = 0;
@@ -220,7 +223,7 @@ void bm_reconstruct(benchmark::State& state) {
     qr::Reconstructor rec(s.mv, ro, excluded);
     int64_t f = 0, frames = 0;
     for (auto _ : state) {
-      benchmark::DoNotOptimize(rec.push(in.frame(f)).e_control);
+      benchmark::DoNotOptimize(rec.push(in.frame(f), trunk ? in.trunk_frame(f) : nullptr).e_control);
       if (++f == in.frames) {
         f = 0;
         rec.reset();
@@ -280,7 +283,11 @@ int main(int argc, char** argv) {
   reg("build/3.24M/faiss_flat_l2", bm_build_faiss, true);
   reg("query256/3.24M/faiss_flat_l2", bm_query_faiss);
   reg("query256/3.24M/plain_scan", bm_query_scan);
-  benchmark::RegisterBenchmark("reconstruct/k64", bm_reconstruct)->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("reconstruct/k64", bm_reconstruct)
+      ->ArgName("trunk")
+      ->Arg(1)
+      ->Arg(0)
+      ->Unit(benchmark::kMicrosecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

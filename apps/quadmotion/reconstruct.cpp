@@ -32,7 +32,7 @@ struct ReconstructArgs {
   std::string db, out, figure;
   Input2DArgs in;
   int k = 64;
-  double alpha = -1, beta = -1, gamma = -1, scale = 0;
+  double alpha = -1, beta = -1, gamma = -1, scale = 0, placement_sigma = -1;
   bool no_refine = false, json = false, no_distinct = false, moving_camera = false, no_trunk = false;
 };
 
@@ -142,6 +142,7 @@ void run_reconstruct(const ReconstructArgs& a) {
   if (a.alpha >= 0) ro.alpha = a.alpha;
   if (a.beta >= 0) ro.beta = a.beta;
   if (a.gamma >= 0) ro.gamma = a.gamma;
+  if (a.placement_sigma >= 0) ro.placement_sigma = a.placement_sigma;
   ro.refine_view = !a.no_refine;
   ro.distinct_frames = !a.no_distinct;
   ro.static_camera = !a.moving_camera;
@@ -226,6 +227,9 @@ void add_reconstruct_command(CLI::App& app) {
   cmd->add_option("--alpha", args->alpha, "prior weight (default: the library's)");
   cmd->add_option("--beta", args->beta, "2D control weight (default: the library's)");
   cmd->add_option("--gamma", args->gamma, "smoothness weight (default: the library's)");
+  cmd->add_option("--placement-sigma", args->placement_sigma,
+                  "with trunk points: prior sigma (mm) of the marker placement offset, 0 = off (default: the "
+                  "library's, 30)");
   cmd->add_option("--scale", args->scale, "mm per input unit (default: 1 for mm input, else estimated)");
   cmd->add_flag("--no-refine", args->no_refine, "keep the view from the neighbours (no Ceres refinement)");
   cmd->add_flag(

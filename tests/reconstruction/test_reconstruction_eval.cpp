@@ -129,6 +129,22 @@ TEST(ReconstructionEval, Cli) {
   EXPECT_EQ(j["frames"], 6 * 10);
   EXPECT_TRUE(std::filesystem::exists(dir / "reconstruction.json"));
   EXPECT_TRUE(std::filesystem::exists(dir / "fig6_all_full.svg"));
+  EXPECT_TRUE(j["options"]["trunk_points"].get<bool>());
+  EXPECT_EQ(j["options"]["placement_sigma"], 30.0);
+  // The paper's five points: a different answer on the same input.
+  auto five =
+      quadmotion::testing::run_cli("eval reconstruction " + db +
+                                   " --split subject --az 90 --el 0 --index-az 0:30:330 --index-el 0:30:60 "
+                                   "--frames 10 --k 32 --no-trunk --placement-sigma 10 --no-figures --json");
+  ASSERT_EQ(five.exit_code, 0) << five.err;
+  const auto j5 = nlohmann::json::parse(five.out);
+  EXPECT_FALSE(j5["options"]["trunk_points"].get<bool>());
+  EXPECT_EQ(j5["options"]["placement_sigma"], 10.0);
+  EXPECT_NE(j5["summary"]["all"]["full"]["side"], j["summary"]["all"]["full"]["side"]);
+  EXPECT_EQ(j5["summary"]["all"]["mean"]["side"], j["summary"]["all"]["mean"]["side"]);  // same kNN
+  r = quadmotion::testing::run_cli("eval reconstruction " + db + " --placement-sigma -1 --az 90 --el 0");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("placement sigma"), std::string::npos) << r.err;
   r = quadmotion::testing::run_cli("eval reconstruction " + db + " --split horse");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--split"), std::string::npos) << r.err;
