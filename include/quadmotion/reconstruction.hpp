@@ -251,8 +251,10 @@ features::FeatureMatrix features_2d(const Input2D& input, double scale = 1.0);
 // mm per input unit for input of unknown scale (pixels, normalised pinhole coordinates):
 // starts from the ratio of the mean F_2D10 size (RMS distance of the points to their
 // centroid) of the index entries to the input's, then `iterations` times replaces it by the
-// median over the complete input frames of size(nearest entry) / size(frame). Throws
-// InvalidArgument when the input has no complete frame.
+// median over the complete input frames of size(nearest entry) / size(frame); then (when
+// iterations > 0) picks the scale in [0.7, 1.5] x that one whose input shapes lie nearest
+// to an entry relative to their size (median over up to 100 frames; docs/reconstruction.md).
+// Throws InvalidArgument when the input has no complete frame.
 double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations = 3,
                       const index::RowRanges* excluded = nullptr);
 
@@ -275,6 +277,10 @@ struct ReconstructionOptions {
   bool refine_view = true;       // Ceres refinement of the view (and the weak-perspective scale)
   double refine_range = 20.0;    // degrees the refinement may move azimuth and elevation
   double scale = 0;              // mm per input unit; 0 = estimate (1 for "mm" input)
+  // With scale = 0: the first frame's scale (mm per input unit) before the per-frame
+  // refinement; 0 = the ratio of the index's mean F_2D10 size to the first frame's.
+  // reconstruct() sets it from estimate_scale() when the input has complete frames.
+  double scale_start = 0;
   // Neighbours are k distinct database frames (each by its nearest view): the index holds
   // every frame at ~360 views, so the k nearest entries are otherwise a few frames seen from
   // neighbouring views, and the prior's mean and covariance describe far fewer poses than k.

@@ -10,6 +10,7 @@
 
 #include "index_internal.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/parallel.hpp"
 #include "quadmotion/prepare.hpp"
 #include "quadmotion/reconstruction.hpp"
 
@@ -374,9 +375,9 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
   for (int64_t f : frames) in += f2d_size(fm.row(f));
   in /= static_cast<double>(frames.size());
   double scale = db / in;
-  // At most 200 frames, evenly spread, for the refinement.
+  // At most 100 frames, evenly spread, for the refinement.
   std::vector<int64_t> sample;
-  const size_t every = std::max<size_t>(1, frames.size() / 200);
+  const size_t every = std::max<size_t>(1, frames.size() / 100);
   for (size_t i = 0; i < frames.size(); i += every) sample.push_back(frames[i]);
   std::vector<float> q(kDim2D);
   std::vector<index::Neighbour> nn;
@@ -392,6 +393,55 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2),
                      ratios.end());
     scale = ratios[ratios.size() / 2];
+  }
+  // The size ratio has a fixed point below the truth for side views: a scaled-down side view
+  // finds a smaller-looking entry (a more frontal view), whose size ratio is then about 1
+  // (VHDC M2 at azimuth 90 against M1: 0.91). The scale that makes the input's shape most
+  // like an entry does not: minimise the median over the sample of the relative residual
+  // |nearest entry - s q| / (s |q|) over s in [0.7, 1.5] x the start, a coarse grid (3%
+  // steps) and then a fine one (0.5%) around its best (VHDC M2 against M1: within 2.5%).
+  if (iterations > 0 && !sample.empty()) {
+    // The criterion at every scale of `scales`, the scales shared among the cores (each
+    // thread its own buffers; the answer does not depend on the thread count).
+    auto criteria = [&](const std::vector<double>& scales) {
+      std::vector<double> out(scales.size());
+      parallel_for(scales.size(), 0, [&] {
+        return [&, q = std::vector<float>(kDim2D), nn = std::vector<index::Neighbour>(),
+                rel = std::vector<double>()](size_t i) mutable {
+          const double s = scales[i];
+          rel.clear();
+          for (int64_t f : sample) {
+            const double size = f2d_size(fm.row(f)) * s;
+            for (int d = 0; d < kDim2D; ++d) q[static_cast<size_t>(d)] = static_cast<float>(fm.row(f)[d] * s);
+            mv.index().knn(q.data(), 1, nn, excluded);
+            if (!nn.empty() && size > 0) rel.push_back(nn[0].distance / size);
+          }
+          if (rel.empty()) {
+            out[i] = std::numeric_limits<double>::infinity();
+            return;
+          }
+          std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
+          out[i] = rel[rel.size() / 2];
+        };
+      });
+      return out;
+    };
+    auto best_of = [&](const std::vector<double>& scales, double* best, double* best_c) {
+      const std::vector<double> c = criteria(scales);
+      for (size_t i = 0; i < scales.size(); ++i)
+        if (c[i] < *best_c) {
+          *best_c = c[i];
+          *best = scales[i];
+        }
+    };
+    const double start = scale;
+    double best = start, best_c = std::numeric_limits<double>::infinity();
+    std::vector<double> coarse = {start}, fine;
+    for (double m = 0.7; m <= 1.5 + 1e-9; m *= 1.03) coarse.push_back(start * m);
+    best_of(coarse, &best, &best_c);
+    for (double m = 0.975; m <= 1.025 + 1e-9; m += 0.005) fine.push_back(best * m);
+    best_of(fine, &best, &best_c);
+    scale = best;
   }
   return scale;
 }

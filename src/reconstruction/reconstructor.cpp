@@ -73,6 +73,8 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
   if (!(variance > 0 && variance <= 1)) return fail("variance must be in (0, 1]");
   if (!(regularisation >= 0) || !std::isfinite(regularisation)) return fail("regularisation must be >= 0");
   if (!(scale >= 0) || !std::isfinite(scale)) return fail("scale must be >= 0 (0 = estimate)");
+  if (!(scale_start >= 0) || !std::isfinite(scale_start))
+    return fail("the start scale must be >= 0 (0 = estimate)");
   if (!(refine_range > 0) || !std::isfinite(refine_range) || refine_range > 180)
     return fail("the refinement range must lie in (0, 180] degrees");
   if (!(view_gate >= 0) || !std::isfinite(view_gate)) return fail("the view gate must be >= 0 degrees");
@@ -457,6 +459,8 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
   if (estimate_scale) {
     if (s.scale_count > 0)
       scale = s.scale_sum / s.scale_count;
+    else if (o.scale_start > 0)
+      scale = o.scale_start;
     else
       scale = rms > 0 ? s.db_rms / rms : 1.0;
   }

@@ -59,6 +59,15 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
                           std::to_string(input.frames) + " frames of 4");
   ReconstructionOptions o = options;
   if (o.scale <= 0 && input.units == "mm") o.scale = 1.0;
+  // Unknown scale: start from the shape-based estimate over the whole input (the first
+  // frame's size ratio alone is 10-20% low for side views; docs/reconstruction.md).
+  if (o.scale <= 0 && o.scale_start <= 0) {
+    try {
+      o.scale_start = estimate_scale(mv, input, 3, excluded.empty() ? nullptr : &excluded);
+    } catch (const InvalidArgument&) {
+      // No complete frame: the reconstructor falls back to the first frame's size ratio.
+    }
+  }
   Reconstructor rec(mv, o, excluded);
   ReconstructionResult result;
   result.markers = mv.poses().markers;

@@ -114,6 +114,8 @@ Outcome run(const qr::Input2D& in, qs::Gait gait, double fixed_scale = 0) {
   }
   qr::ReconstructionOptions ropt;
   ropt.scale = fixed_scale;
+  // reconstruct() would compute the same estimate_scale() itself; passing it saves the time.
+  if (fixed_scale <= 0) ropt.scale_start = o.scale;
   const auto r = qr::reconstruct(mv, in, ropt);
   o.error_cm = r.errors.at("full").at("head+hooves");
   o.nn_cm = r.errors.at("nn").at("head+hooves");
@@ -189,6 +191,12 @@ void compare(qs::Gait gait) {
   EXPECT_LE(ratio, 1.5);
   // The same-size scale estimate: within 2% of the exact input's (tracking errors are < 2 px).
   EXPECT_NEAR(t.scale / exact.scale, 1.0, 0.02);
+  // ... and within 5% of the camera's true scale (measured +1.9% walk, +1.7% trot; the size
+  // ratio alone was 19% low), so the absolute error from the tracked video is close to the
+  // one at the true scale (measured 8.40 vs 7.13 cm walk, 7.31 vs 6.95 cm trot).
+  EXPECT_NEAR(t.scale / known.scale, 1.0, 0.05);
+  EXPECT_NEAR(visible.scale / known.scale, 1.0, 0.05);
+  EXPECT_LT(t.error_cm, 1.3 * known.error_cm);
   // Visible samples only: a frame with a hidden hoof has no F_2D10 (it needs all five points),
   // comes out unknown and restarts the LNG paths. This, not tracking, is what cost the exact
   // projection 7-9% of its frames in last session's run.
