@@ -24,7 +24,13 @@ namespace quadmotion::index {
 
 namespace detail {
 struct KdTree;  // src/index/knn_index.cpp
-}
+// For tests: caps the SIMD kernels of the scan and the kd-tree leaves (0 scalar, 1 AVX2,
+// 2 AVX-512, the default; the CPU's best is used when it is lower), so that every path can
+// be checked on one machine; returns the previous cap. Do not call while searches run.
+int set_simd_cap_for_testing(int level);
+// The kernels in use: min(the CPU's best, the cap).
+int simd_level_in_use();
+}  // namespace detail
 
 struct Neighbour {
   int64_t row = 0;

@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -272,77 +273,183 @@ __attribute__((target("avx512f"))) void block_distances_avx512(const float* bloc
   }
 }
 
-// Appends key_of(d2[r], r) for every r in [0, rows) with d2[r] <= threshold (d2 holds a
-// multiple of kBlock values; NaN never passes).
-template <class Push>
-void collect_scalar(const float* d2, int64_t rows, float threshold, Push push) {
-  for (int64_t r = 0; r < rows; ++r)
-    if (d2[r] <= threshold) push(d2[r], r);
-}
-
-__attribute__((target("avx2"))) void collect_avx2(const float* d2, int64_t rows, float threshold,
-                                                  std::vector<uint64_t>& keys);
-
-const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
-const bool kHaveAvx512 = __builtin_cpu_supports("avx512f");
+// Which kernels run: the CPU's best (0 scalar, 1 AVX2, 2 AVX-512), capped by
+// detail::set_simd_cap_for_testing() so that tests can check every path on one machine.
+const int kCpuSimd = [] {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") ? 2 : __builtin_cpu_supports("avx2") ? 1 : 0;
+}();
+std::atomic<int> g_simd_cap{2};
+inline int simd_level() { return std::min(kCpuSimd, g_simd_cap.load(std::memory_order_relaxed)); }
 
 void block_distances(const float* blocks, int dim, int64_t b0, int64_t b1, const float* q, float* d2) {
-  if (kHaveAvx512)
+  const int level = simd_level();
+  if (level == 2)
     block_distances_avx512(blocks, dim, b0, b1, q, d2);
-  else if (kHaveAvx2)
+  else if (level == 1)
     block_distances_avx2(blocks, dim, b0, b1, q, d2);
   else
     block_distances_scalar(blocks, dim, b0, b1, q, d2);
 }
 
-// A (squared distance, row) pair as one 64-bit key: non-negative floats order like their
-// bit patterns, so comparing keys is comparing (distance, row) lexicographically.
-inline uint64_t key_of(float d2, int64_t row) {
-  uint32_t bits;
-  std::memcpy(&bits, &d2, sizeof bits);
-  return (static_cast<uint64_t>(bits) << 32) | static_cast<uint64_t>(row);
+inline uint32_t bits_of(float v) {
+  uint32_t u;
+  std::memcpy(&u, &v, sizeof u);
+  return u;
 }
-inline Neighbour neighbour_of(uint64_t key) {
-  const auto bits = static_cast<uint32_t>(key >> 32);
-  float d2;
-  std::memcpy(&d2, &bits, sizeof d2);
-  return {static_cast<int64_t>(key & 0xffffffffu), std::sqrt(d2)};
+inline float float_of(uint32_t u) {
+  float v;
+  std::memcpy(&v, &u, sizeof v);
+  return v;
 }
 
-__attribute__((target("avx2"))) void collect_avx2(const float* d2, int64_t rows, float threshold,
-                                                  std::vector<uint64_t>& keys) {
+// A (squared distance, row) pair as one 64-bit key: non-negative floats order like their
+// bit patterns, so comparing keys is comparing (distance, row) lexicographically.
+inline uint64_t key_of(uint32_t d2_bits, uint32_t row) {
+  return (static_cast<uint64_t>(d2_bits) << 32) | row;
+}
+
+// The candidates of a scan: every r in [0, n) with d2[r] <= threshold, in ascending row
+// order, as (distance bits, row) pairs in key[] and row[]; returns how many. NaN never
+// passes. n is a multiple of kBlock, and key[] and row[] have room for n + kBlock entries
+// (the vector versions store whole registers).
+size_t collect_scalar(const float* d2, int64_t n, float threshold, uint32_t* key, uint32_t* row) {
+  size_t c = 0;
+  for (int64_t r = 0; r < n; ++r) {  // branch-free: write always, advance when it passes
+    key[c] = bits_of(d2[r]);
+    row[c] = static_cast<uint32_t>(r);
+    c += d2[r] <= threshold;
+  }
+  return c;
+}
+
+__attribute__((target("avx2"))) size_t collect_avx2(const float* d2, int64_t n, float threshold,
+                                                    uint32_t* key, uint32_t* row) {
   const __m256 t = _mm256_set1_ps(threshold);
-  int64_t r = 0;
-  for (; r + 8 <= rows; r += 8) {
+  size_t c = 0;
+  for (int64_t r = 0; r < n; r += 8) {
     auto mask =
         static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(_mm256_loadu_ps(d2 + r), t, _CMP_LE_OQ)));
     while (mask) {
       const int l = __builtin_ctz(mask);
-      keys.push_back(key_of(d2[r + l], r + l));
+      key[c] = bits_of(d2[r + l]);
+      row[c++] = static_cast<uint32_t>(r + l);
       mask &= mask - 1;
     }
   }
-  for (; r < rows; ++r)
-    if (d2[r] <= threshold) keys.push_back(key_of(d2[r], r));
+  return c;
+}
+
+// AVX-512: the passing lanes of 16 distances and of their row numbers are compressed
+// within registers and stored whole (a compress straight to memory is slow on some CPUs).
+__attribute__((target("avx512f,popcnt"))) size_t collect_avx512(const float* d2, int64_t n, float threshold,
+                                                                uint32_t* key, uint32_t* row) {
+  const __m512 t = _mm512_set1_ps(threshold);
+  const __m512i step = _mm512_set1_epi32(kBlock);
+  __m512i rows = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  size_t c = 0;
+  for (int64_t r = 0; r < n; r += kBlock) {
+    const __m512 v = _mm512_loadu_ps(d2 + r);
+    const __mmask16 m = _mm512_cmp_ps_mask(v, t, _CMP_LE_OQ);
+    if (m) {  // most blocks pass nothing
+      _mm512_storeu_si512(key + c, _mm512_maskz_compress_epi32(m, _mm512_castps_si512(v)));
+      _mm512_storeu_si512(row + c, _mm512_maskz_compress_epi32(m, rows));
+      c += static_cast<size_t>(__builtin_popcount(m));
+    }
+    rows = _mm512_add_epi32(rows, step);
+  }
+  return c;
+}
+
+size_t collect(const float* d2, int64_t n, float threshold, uint32_t* key, uint32_t* row) {
+  const int level = simd_level();
+  if (level == 2) return collect_avx512(d2, n, threshold, key, row);
+  if (level == 1) return collect_avx2(d2, n, threshold, key, row);
+  return collect_scalar(d2, n, threshold, key, row);
+}
+
+// An upper bound on the j-th smallest (from 0) of the n bit patterns v[] of non-negative
+// floats (+inf and NaN order last): an MSD radix select over the top three bytes, each
+// level keeping only the values in the byte bucket that holds rank j, and the result the
+// top of the final bucket (at most 255 ulps above the j-th value). v is overwritten.
+uint32_t select_upper(uint32_t* v, size_t n, size_t j) {
+  uint32_t prefix = 0;
+  for (int shift = 24; shift >= 8; shift -= 8) {
+    uint32_t h[256] = {};
+    for (size_t i = 0; i < n; ++i) ++h[(v[i] >> shift) & 255u];
+    uint32_t d = 0;
+    size_t below = 0;
+    while (below + h[d] <= j) below += h[d++];
+    j -= below;
+    prefix |= d << shift;
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t x = v[i];
+      v[m] = x;
+      m += ((x >> shift) & 255u) == d;
+    }
+    n = m;
+  }
+  return prefix | 0xffu;
+}
+
+// Sorts the n pairs (key[i], row[i]) by key, stably: a least-significant-digit radix sort
+// with 8-bit digits that skips a digit every key shares. Rows come in ascending order, so
+// the result is in (distance, row) order. The sorted pairs end up in key/row, which may
+// be swapped with key2/row2 (the scratch) on the way.
+void radix_sort(uint32_t*& key, uint32_t*& row, uint32_t*& key2, uint32_t*& row2, size_t n) {
+  if (n < 2) return;
+  uint32_t hist[4][256] = {};
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t k = key[i];
+    ++hist[0][k & 255u];
+    ++hist[1][(k >> 8) & 255u];
+    ++hist[2][(k >> 16) & 255u];
+    ++hist[3][k >> 24];
+  }
+  for (int p = 0; p < 4; ++p) {
+    const int shift = 8 * p;
+    uint32_t* h = hist[p];
+    if (h[(key[0] >> shift) & 255u] == n) continue;
+    uint32_t sum = 0;
+    for (int d = 0; d < 256; ++d) {
+      const uint32_t c = h[d];
+      h[d] = sum;
+      sum += c;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t k = key[i];
+      const uint32_t at = h[(k >> shift) & 255u]++;
+      key2[at] = k;
+      row2[at] = row[i];
+    }
+    std::swap(key, key2);
+    std::swap(row, row2);
+  }
 }
 
 struct ScanBuffers {
-  std::vector<float> d2;       // every row's squared distance (+inf: excluded or padding)
-  std::vector<float> sample;   // a strided sample of d2, for the threshold
-  std::vector<uint64_t> keys;  // candidates
+  std::vector<float> d2;                       // every row's squared distance (+inf: excluded or padding)
+  std::vector<uint32_t> sample;                // bits of a strided sample of d2, for the threshold
+  std::vector<uint32_t> key, row, key2, row2;  // candidates and the radix sort's scratch
+  std::vector<uint64_t> keys;                  // candidates as 64-bit keys (many candidates)
 };
 thread_local ScanBuffers tl_scan;
 
 // The brute-force kNN: all squared distances in one SIMD pass, then a threshold T from a
 // strided sample of them such that (almost always) at least k rows lie at or below it; only
-// those rows become candidates, and the k smallest (distance, row) keys among them are the
+// those rows become candidates, and the k smallest (distance, row) pairs among them are the
 // answer. Exact whatever the sample says: when fewer than k rows pass, T is raised to the
 // largest finite distance (every row becomes a candidate). NaN distances never qualify.
+// Measured at 9,000 x 15, k = 256 (docs/retrieval.md): the distance pass is about half of
+// the time; the threshold, the collection and the sort of the ~420 candidates a few
+// microseconds together.
 void brute_select(const float* blocks, int64_t rows, int dim, const float* q, int k,
                   const RowRanges* excluded, std::vector<Neighbour>& out) {
   auto& b = tl_scan;
   const int64_t nb = (rows + kBlock - 1) / kBlock;
-  b.d2.resize(static_cast<size_t>(nb * kBlock));
+  const auto padded = static_cast<size_t>(nb * kBlock);
+  b.d2.resize(padded);
   block_distances(blocks, dim, 0, nb, q, b.d2.data());
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::fill(b.d2.begin() + rows, b.d2.end(), kInf);
@@ -351,40 +458,52 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
       if (first >= rows) break;
       std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
     }
-  // Threshold from every stride-th distance: the j-th smallest of the sample, with j about
-  // 1.25x the expected share of the k nearest plus a margin, so about 1.6 k rows pass and
-  // the fallback (every row a candidate) is rare.
+  // Threshold from every stride-th distance: (an upper bound within 255 ulps of) the j-th
+  // smallest of the sample, with j about 1.25x the expected share of the k nearest plus a
+  // margin, so about 1.6 k rows pass and the fallback (every row a candidate) is rare.
   float threshold = std::numeric_limits<float>::max();
   const int64_t stride = rows / std::max<int64_t>(2 * k, 512);
   if (stride >= 2) {
     b.sample.clear();
-    for (int64_t r = 0; r < rows; r += stride) b.sample.push_back(b.d2[static_cast<size_t>(r)]);
+    for (int64_t r = 0; r < rows; r += stride) b.sample.push_back(bits_of(b.d2[static_cast<size_t>(r)]));
     const auto m = static_cast<int64_t>(b.sample.size());
     const int64_t j = std::min<int64_t>(m - 1, (5 * k * m) / (4 * rows) + 6);
-    std::nth_element(b.sample.begin(), b.sample.begin() + j, b.sample.end());
-    if (std::isfinite(b.sample[static_cast<size_t>(j)])) threshold = b.sample[static_cast<size_t>(j)];
+    const uint32_t t = select_upper(b.sample.data(), b.sample.size(), static_cast<size_t>(j));
+    if (t < bits_of(kInf)) threshold = float_of(t);
   }
+  for (auto* v : {&b.key, &b.row, &b.key2, &b.row2}) v->resize(padded + kBlock);
+  size_t n = 0;
   for (int pass = 0; pass < 2; ++pass) {
-    b.keys.clear();
-    if (kHaveAvx2)
-      collect_avx2(b.d2.data(), rows, threshold, b.keys);
-    else
-      collect_scalar(b.d2.data(), rows, threshold,
-                     [&](float v, int64_t r) { b.keys.push_back(key_of(v, r)); });
-    if (b.keys.size() >= static_cast<size_t>(k) || threshold == std::numeric_limits<float>::max()) break;
+    n = collect(b.d2.data(), nb * kBlock, threshold, b.key.data(), b.row.data());
+    if (n >= static_cast<size_t>(k) || threshold == std::numeric_limits<float>::max()) break;
     threshold = std::numeric_limits<float>::max();  // the sample was unlucky: take every row
   }
-  const size_t n = std::min(b.keys.size(), static_cast<size_t>(k));
-  if (b.keys.size() > n)
-    std::nth_element(b.keys.begin(), b.keys.begin() + static_cast<long>(n), b.keys.end());
-  std::sort(b.keys.begin(), b.keys.begin() + static_cast<long>(n));
-  out.resize(n);
-  for (size_t i = 0; i < n; ++i) out[i] = neighbour_of(b.keys[i]);
+  const size_t n_out = std::min(n, static_cast<size_t>(k));
+  out.resize(n_out);
+  if (n > 16 * static_cast<size_t>(k) + 1024) {
+    // Far more candidates than k (the fallback, or a k far below the sample's resolution):
+    // select the k smallest 64-bit keys first, then sort only those.
+    b.keys.resize(n);
+    for (size_t i = 0; i < n; ++i) b.keys[i] = key_of(b.key[i], b.row[i]);
+    std::nth_element(b.keys.begin(), b.keys.begin() + static_cast<long>(n_out), b.keys.end());
+    std::sort(b.keys.begin(), b.keys.begin() + static_cast<long>(n_out));
+    for (size_t i = 0; i < n_out; ++i)
+      out[i] = {static_cast<int64_t>(b.keys[i] & 0xffffffffu),
+                std::sqrt(float_of(static_cast<uint32_t>(b.keys[i] >> 32)))};
+    return;
+  }
+  uint32_t *key = b.key.data(), *row = b.row.data(), *key2 = b.key2.data(), *row2 = b.row2.data();
+  radix_sort(key, row, key2, row2, n);
+  for (size_t i = 0; i < n_out; ++i) out[i] = {static_cast<int64_t>(row[i]), std::sqrt(float_of(key[i]))};
 }
-
 thread_local std::vector<Candidate> tl_heap;
 
 }  // namespace
+
+namespace detail {
+int set_simd_cap_for_testing(int level) { return g_simd_cap.exchange(std::clamp(level, 0, 2)); }
+int simd_level_in_use() { return simd_level(); }
+}  // namespace detail
 
 // ---- quadmotion's kd-tree ----------------------------------------------------------------
 //
