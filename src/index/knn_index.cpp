@@ -393,46 +393,56 @@ uint32_t select_upper(uint32_t* v, size_t n, size_t j) {
   return prefix | 0xffu;
 }
 
-// Sorts the n pairs (key[i], row[i]) by key, stably: a least-significant-digit radix sort
-// with 8-bit digits that skips a digit every key shares. Rows come in ascending order, so
-// the result is in (distance, row) order. The sorted pairs end up in key/row, which may
-// be swapped with key2/row2 (the scratch) on the way.
-void radix_sort(uint32_t*& key, uint32_t*& row, uint32_t*& key2, uint32_t*& row2, size_t n) {
-  if (n < 2) return;
-  uint32_t hist[4][256] = {};
-  for (size_t i = 0; i < n; ++i) {
-    const uint32_t k = key[i];
-    ++hist[0][k & 255u];
-    ++hist[1][(k >> 8) & 255u];
-    ++hist[2][(k >> 16) & 255u];
-    ++hist[3][k >> 24];
+// Writes the min(n, k) smallest of the n (distance bits, row) pairs key[i], row[i] to
+// sorted[] as 64-bit keys in (distance, row) order; sorted[] needs room for n. One counting
+// pass spreads the pairs over about 2n buckets by the top significant bits of key - min (a
+// monotone map, so the buckets come in key order and most hold zero or one pair), then an
+// insertion sort over the bucketed pairs up to the k-th only has to fix the few pairs that
+// share a bucket. When the spread is lopsided (a bucket of more than 32 pairs), the first
+// k are selected and sorted instead, so the cost stays O(n + k log k).
+size_t bucket_sort_smallest(const uint32_t* key, const uint32_t* row, size_t n, size_t k, uint64_t* sorted) {
+  if (n == 0) return 0;
+  uint32_t lo = key[0], hi = key[0];
+  for (size_t i = 1; i < n; ++i) {
+    lo = std::min(lo, key[i]);
+    hi = std::max(hi, key[i]);
   }
-  for (int p = 0; p < 4; ++p) {
-    const int shift = 8 * p;
-    uint32_t* h = hist[p];
-    if (h[(key[0] >> shift) & 255u] == n) continue;
-    uint32_t sum = 0;
-    for (int d = 0; d < 256; ++d) {
-      const uint32_t c = h[d];
-      h[d] = sum;
-      sum += c;
-    }
-    for (size_t i = 0; i < n; ++i) {
-      const uint32_t k = key[i];
-      const uint32_t at = h[(k >> shift) & 255u]++;
-      key2[at] = k;
-      row2[at] = row[i];
-    }
-    std::swap(key, key2);
-    std::swap(row, row2);
+  const uint32_t range = hi - lo;
+  const int bits = std::clamp(64 - __builtin_clzll(n) + 1, 8, 12);                // log2 of the bucket count
+  const int shift = range >> bits == 0 ? 0 : (32 - bits) - __builtin_clz(range);  // (range >> shift) < 2^bits
+  const uint32_t used = (range >> shift) + 1;
+  uint32_t start[(1 << 12) + 1];
+  std::fill_n(start, used + 1, 0u);
+  for (size_t i = 0; i < n; ++i) ++start[((key[i] - lo) >> shift) + 1];
+  uint32_t largest = 0;
+  for (uint32_t b = 1; b <= used; ++b) {
+    largest = std::max(largest, start[b]);
+    start[b] += start[b - 1];
   }
+  // start[b] is bucket b's first slot; it becomes the bucket's end as the pairs go in.
+  for (size_t i = 0; i < n; ++i) sorted[start[(key[i] - lo) >> shift]++] = key_of(key[i], row[i]);
+  const size_t n_out = std::min(n, k);
+  // The pairs that can still move into the first n_out: those of the k-th's bucket.
+  uint64_t* const end = sorted + start[(static_cast<uint32_t>(sorted[n_out - 1] >> 32) - lo) >> shift];
+  if (largest > 32) {
+    if (sorted + n_out < end) std::nth_element(sorted, sorted + n_out, end);
+    std::sort(sorted, sorted + n_out);
+    return n_out;
+  }
+  for (uint64_t* i = sorted + 1; i < end; ++i) {
+    const uint64_t v = *i;
+    uint64_t* j = i;
+    for (; j > sorted && *(j - 1) > v; --j) *j = *(j - 1);
+    *j = v;
+  }
+  return n_out;
 }
 
 struct ScanBuffers {
-  std::vector<float> d2;                       // every row's squared distance (+inf: excluded or padding)
-  std::vector<uint32_t> sample;                // bits of a strided sample of d2, for the threshold
-  std::vector<uint32_t> key, row, key2, row2;  // candidates and the radix sort's scratch
-  std::vector<uint64_t> keys;                  // candidates as 64-bit keys (many candidates)
+  std::vector<float> d2;                  // every row's squared distance (+inf: excluded or padding)
+  std::vector<uint32_t> sample, sample2;  // bits of a strided sample of d2, for the thresholds
+  std::vector<uint32_t> key, row;         // candidates: distance bits and row, in row order
+  std::vector<uint64_t> keys;             // candidates as 64-bit (distance, row) keys, bucketed
 };
 thread_local ScanBuffers tl_scan;
 
@@ -458,44 +468,45 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
       if (first >= rows) break;
       std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
     }
-  // Threshold from every stride-th distance: (an upper bound within 255 ulps of) the j-th
+  // Thresholds from every stride-th distance: (an upper bound within 255 ulps of) the j-th
   // smallest of the sample, with j about 1.25x the expected share of the k nearest plus a
-  // margin, so about 1.6 k rows pass and the fallback (every row a candidate) is rare.
-  float threshold = std::numeric_limits<float>::max();
+  // margin, so that about 1.6 k rows pass. The sample's rows are one in `stride`
+  // consecutive frames, so when the k nearest are a few runs of frames it can hold far
+  // fewer of them than expected (7% of the benchmark's queries at 9,000 frames): then the
+  // (4j + 8)-th is the next threshold, and only then every finite distance.
+  constexpr float kMax = std::numeric_limits<float>::max();
   const int64_t stride = rows / std::max<int64_t>(2 * k, 512);
+  int64_t m = 0, j = 0;
   if (stride >= 2) {
     b.sample.clear();
     for (int64_t r = 0; r < rows; r += stride) b.sample.push_back(bits_of(b.d2[static_cast<size_t>(r)]));
-    const auto m = static_cast<int64_t>(b.sample.size());
-    const int64_t j = std::min<int64_t>(m - 1, (5 * k * m) / (4 * rows) + 6);
-    const uint32_t t = select_upper(b.sample.data(), b.sample.size(), static_cast<size_t>(j));
-    if (t < bits_of(kInf)) threshold = float_of(t);
+    m = static_cast<int64_t>(b.sample.size());
+    j = std::min<int64_t>(m - 1, (5 * k * m) / (4 * rows) + 6);
+    b.sample2 = b.sample;  // select_upper overwrites its input
   }
-  for (auto* v : {&b.key, &b.row, &b.key2, &b.row2}) v->resize(padded + kBlock);
+  auto sample_threshold = [&](std::vector<uint32_t>& sample, int64_t rank) {
+    const uint32_t t = select_upper(sample.data(), sample.size(), static_cast<size_t>(rank));
+    return t < bits_of(kInf) ? float_of(t) : kMax;
+  };
+  b.key.resize(padded + kBlock);
+  b.row.resize(padded + kBlock);
   size_t n = 0;
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < 3; ++pass) {
+    const float threshold = m == 0 || pass == 2 ? kMax
+                            : pass == 0         ? sample_threshold(b.sample, j)
+                                                : sample_threshold(b.sample2, std::min(m - 1, 4 * j + 8));
     n = collect(b.d2.data(), nb * kBlock, threshold, b.key.data(), b.row.data());
-    if (n >= static_cast<size_t>(k) || threshold == std::numeric_limits<float>::max()) break;
-    threshold = std::numeric_limits<float>::max();  // the sample was unlucky: take every row
+    if (n >= static_cast<size_t>(k) || threshold == kMax) break;
   }
-  const size_t n_out = std::min(n, static_cast<size_t>(k));
+  b.keys.resize(n);
+  const size_t n_out =
+      bucket_sort_smallest(b.key.data(), b.row.data(), n, static_cast<size_t>(k), b.keys.data());
   out.resize(n_out);
-  if (n > 16 * static_cast<size_t>(k) + 1024) {
-    // Far more candidates than k (the fallback, or a k far below the sample's resolution):
-    // select the k smallest 64-bit keys first, then sort only those.
-    b.keys.resize(n);
-    for (size_t i = 0; i < n; ++i) b.keys[i] = key_of(b.key[i], b.row[i]);
-    std::nth_element(b.keys.begin(), b.keys.begin() + static_cast<long>(n_out), b.keys.end());
-    std::sort(b.keys.begin(), b.keys.begin() + static_cast<long>(n_out));
-    for (size_t i = 0; i < n_out; ++i)
-      out[i] = {static_cast<int64_t>(b.keys[i] & 0xffffffffu),
-                std::sqrt(float_of(static_cast<uint32_t>(b.keys[i] >> 32)))};
-    return;
-  }
-  uint32_t *key = b.key.data(), *row = b.row.data(), *key2 = b.key2.data(), *row2 = b.row2.data();
-  radix_sort(key, row, key2, row2, n);
-  for (size_t i = 0; i < n_out; ++i) out[i] = {static_cast<int64_t>(row[i]), std::sqrt(float_of(key[i]))};
+  for (size_t i = 0; i < n_out; ++i)
+    out[i] = {static_cast<int64_t>(b.keys[i] & 0xffffffffu),
+              std::sqrt(float_of(static_cast<uint32_t>(b.keys[i] >> 32)))};
 }
+
 thread_local std::vector<Candidate> tl_heap;
 
 }  // namespace
