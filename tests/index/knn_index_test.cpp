@@ -319,9 +319,99 @@ TEST(KnnIndex, KdTreeWithHeavyDuplicatesIsExact) {
   const auto base = make_random(7, 10, 91);
   std::vector<float> data(static_cast<size_t>(rows * 10));
   for (int64_t r = 0; r < rows; ++r) std::copy_n(base.data() + (r % 7) * 10, 10, data.data() + r * 10);
-  qi::KnnIndex index(data.data(), rows, 10, {qi::IndexMethod::kKdTree, 16, 0});
-  for (int q = 0; q < 7; ++q) {
-    const auto want = qi::brute_force_knn(data.data(), rows, 10, base.data() + q * 10, 3000);
-    expect_same(index.knn(base.data() + q * 10, 3000), want, "duplicates");
+  for (auto method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce}) {
+    // The scan: its candidates fall in 7 buckets of ~2,857 pairs each (the select-then-sort path).
+    qi::KnnIndex index(data.data(), rows, 10, {method, 16, 0});
+    for (int q = 0; q < 7; ++q) {
+      for (int k : {1, 256, 3000}) {
+        const auto want = qi::brute_force_knn(data.data(), rows, 10, base.data() + q * 10, k);
+        expect_same(index.knn(base.data() + q * 10, k), want, "duplicates k " + std::to_string(k));
+      }
+    }
+  }
+}
+
+// Every kernel level (scalar, AVX2, AVX-512 as far as the CPU has them) gives the same
+// answers: distances of the scan and of the kd-tree leaves, the scan's candidate collection
+// (branch-free scalar, movemask, in-register compress), with ties, exclusions and k > rows.
+TEST(KnnIndex, EverySimdLevelMatchesBruteForce) {
+  const int cpu = qi::detail::simd_level_in_use();
+  const int64_t rows = 3001;  // not a multiple of 16: a padded last block
+  const auto data = make_random(rows, 15, 51);
+  auto queries = make_random(3, 15, 52);
+  queries.insert(queries.end(), data.begin() + 1234 * 15, data.begin() + 1235 * 15);
+  const auto grid = make_random(2000, 3, 53, 3);  // 27 distinct points: heavy ties
+  const std::vector<float> grid_queries = {0, 0, 0, 1, 1, 1, 2, 0.5f, 1};
+  qi::RowRanges ex;
+  ex.add(100, 900);
+  ex.add(2990, 3001);
+  for (int level = 0; level <= cpu; ++level) {
+    SCOPED_TRACE("simd level " + std::to_string(level));
+    qi::detail::set_simd_cap_for_testing(level);
+    EXPECT_EQ(qi::detail::simd_level_in_use(), level);
+    compare_all(data, rows, 15, {1, 16, 256, 3001, 5000}, queries, 4);
+    compare_all(data, rows, 15, {1, 256, 2000}, queries, 4, &ex);
+    compare_all(grid, 2000, 3, {1, 74, 75, 256, 1999}, grid_queries, 3);
+  }
+  qi::detail::set_simd_cap_for_testing(2);
+  EXPECT_EQ(qi::detail::simd_level_in_use(), cpu);
+}
+
+// Rows with a NaN coordinate have a NaN distance to every query: the scan and the kd-tree
+// never return them (whatever k), and rank the other rows exactly.
+TEST(KnnIndex, NanRowsAreNeverReturned) {
+  const int64_t rows = 4000;
+  auto data = make_random(rows, 15, 61);
+  qi::RowRanges nan_rows;
+  for (int64_t r : {0, 7, 8, 9, 500, 2047, 2048, 3999}) {
+    data[static_cast<size_t>(r * 15 + (r % 15))] = std::nanf("");
+    nan_rows.add(r, r + 1);
+  }
+  for (int64_t r = 1000; r < 1100; ++r) data[static_cast<size_t>(r * 15)] = std::nanf("");  // a run
+  nan_rows.add(1000, 1100);
+  std::vector<float> queries(data.begin() + 10 * 15, data.begin() + 11 * 15);
+  const auto fresh = make_random(2, 15, 62);
+  queries.insert(queries.end(), fresh.begin(), fresh.end());
+  for (auto method : {qi::IndexMethod::kBruteForce, qi::IndexMethod::kKdTree}) {
+    qi::IndexOptions o;
+    o.method = method;
+    qi::KnnIndex index(data.data(), rows, 15, o);
+    for (int k : {1, 256, 3891, 3892, 4000}) {
+      for (int q = 0; q < 3; ++q) {
+        const float* qp = queries.data() + q * 15;
+        const auto got = index.knn(qp, k);
+        expect_same(got, qi::brute_force_knn(data.data(), rows, 15, qp, k, &nan_rows),
+                    "nan rows k " + std::to_string(k));
+        EXPECT_EQ(got.size(), static_cast<size_t>(std::min(k, 4000 - 108)));
+      }
+    }
+  }
+}
+
+// The scan's second threshold: the sample (one row in `stride`) sees one in 5 (8) of the
+// rows near the query, so the first threshold, the sample's j-th (j = 22 here), passes
+// about 5 (8) x 23 < k rows and the second, the sample's (4j + 8)-th, about 5 (8) x 97 >= k.
+// (ScanThresholdFromAnUnluckySampleIsStillExact covers the last resort, every row.)
+TEST(KnnIndex, ScanSecondThresholdIsExact) {
+  const int64_t rows = 10000;
+  const int dim = 2;
+  const int64_t stride = rows / 512;
+  for (int near_per_sample : {5, 8}) {
+    std::vector<float> data(static_cast<size_t>(rows * dim));
+    for (int64_t r = 0; r < rows; ++r) {
+      // Rows r with r % stride < near_per_sample lie near the origin in row order, the sampled
+      // one of each stride first; the rest far away.
+      const int64_t base = r / stride, off = r % stride;
+      data[static_cast<size_t>(r * dim)] = off < near_per_sample
+                                               ? static_cast<float>(base) + 0.01f * static_cast<float>(off)
+                                               : 1e6f + static_cast<float>(r);
+    }
+    qi::IndexOptions o;
+    o.method = qi::IndexMethod::kBruteForce;
+    qi::KnnIndex index(data.data(), rows, dim, o);
+    const std::vector<float> q = {-1.0f, 0.0f};
+    for (int k : {1, 100, 256, 600, 2000})
+      expect_same(index.knn(q.data(), k), qi::brute_force_knn(data.data(), rows, dim, q.data(), k),
+                  "near per sample " + std::to_string(near_per_sample) + " k " + std::to_string(k));
   }
 }
