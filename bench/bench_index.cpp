@@ -9,6 +9,9 @@
 // synthetic features (generated at 30 Hz). Queries: 256 database rows plus 5 mm noise.
 // Each data set is built once per process (the first benchmark that needs it).
 //
+// Also the scan against the kd-tree at 36,000, 65,536 and 131,072 frames (the crossover that
+// IndexOptions::brute_force_max_rows is set from).
+//
 //   bench_index [--benchmark_filter=9k]  QM_BENCH_LARGE=0 skips the 1M and 10M sets.
 #include <benchmark/benchmark.h>
 #include <faiss/IndexFlat.h>
@@ -241,6 +244,21 @@ QuadmotionPeer qm(qi::IndexMethod m, int leaf = 16) {
   return p;
 }
 
+// Where the scan and the kd-tree cross (IndexOptions::brute_force_max_rows): both at a few
+// sizes between the paper's two databases (9,000 and 36,000 frames) and 1M.
+void register_crossover(int64_t frames) {
+  const std::string n = label(frames);
+  std::vector<std::pair<std::string, QuadmotionPeer>> ours = {
+      {"quadmotion_brute", qm(qi::IndexMethod::kBruteForce)}};
+  for (int leaf : {16, 32, 64})
+    ours.push_back({"quadmotion_kdtree_leaf" + std::to_string(leaf), qm(qi::IndexMethod::kKdTree, leaf)});
+  for (const auto& [name, peer] : ours) {
+    auto* b = benchmark::RegisterBenchmark(("query256/" + n + "/" + name).c_str(),
+                                           [=](benchmark::State& s) { bm_query(s, frames, peer); });
+    b->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+  }
+}
+
 void register_all(int64_t frames) {
   const std::string n = label(frames);
   const bool large = frames >= 1000000;
@@ -284,6 +302,7 @@ void register_all(int64_t frames) {
 int main(int argc, char** argv) {
   omp_set_num_threads(1);  // FAISS: single thread like everyone else
   register_all(0);
+  for (int64_t frames : {36000, 65536, 131072}) register_crossover(frames);
   const char* large = std::getenv("QM_BENCH_LARGE");
   if (!large || std::string(large) != "0") {
     register_all(1000000);

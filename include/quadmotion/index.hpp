@@ -50,10 +50,10 @@ struct IndexOptions {
   // bench_reconstruction); nanoflann is best near 10-16.
   int leaf_size = 64;
   // kAuto uses the brute-force scan up to this many rows, the kd-tree above. Measured
-  // (bench/bench_index, docs/retrieval.md): at 9,000 rows of pos features the scan answers a
-  // 256-NN query in about half the kd-tree's time and builds 50x faster; the two meet near
-  // 50,000-100,000 rows on real features, and on less structured data the tree loses more.
-  int64_t brute_force_max_rows = 65536;
+  // (bench/bench_index, docs/retrieval.md, 256-NN of synthetic pos features, 15 Dec 2026):
+  // scan 14 / 42 / 72 us against the leaf-64 tree's 41 / 46 / 45 us at 9,000 / 36,000 /
+  // 65,536 rows, so they cross near 40,000 rows; the scan also builds 30x faster.
+  int64_t brute_force_max_rows = 40000;
   bool IsValid(std::string* error) const;
 };
 
