@@ -371,15 +371,25 @@ size_t collect(const float* d2, int64_t n, float threshold, uint32_t* key, uint3
 // An upper bound on the j-th smallest (from 0) of the n bit patterns v[] of non-negative
 // floats (+inf and NaN order last): an MSD radix select over the top three bytes, each
 // level keeping only the values in the byte bucket that holds rank j, and the result the
-// top of the final bucket (at most 255 ulps above the j-th value). v is overwritten.
+// top of the final bucket (at most 255 ulps above the j-th value). v is overwritten. The
+// counts go to four interleaved histograms: most values share their top byte, and one
+// histogram would make every increment wait for the previous one's store.
 uint32_t select_upper(uint32_t* v, size_t n, size_t j) {
   uint32_t prefix = 0;
   for (int shift = 24; shift >= 8; shift -= 8) {
-    uint32_t h[256] = {};
-    for (size_t i = 0; i < n; ++i) ++h[(v[i] >> shift) & 255u];
+    uint32_t h[4][256] = {};
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+      ++h[0][(v[i] >> shift) & 255u];
+      ++h[1][(v[i + 1] >> shift) & 255u];
+      ++h[2][(v[i + 2] >> shift) & 255u];
+      ++h[3][(v[i + 3] >> shift) & 255u];
+    }
+    for (; i < n; ++i) ++h[0][(v[i] >> shift) & 255u];
+    auto count = [&](uint32_t d) { return size_t{h[0][d]} + h[1][d] + h[2][d] + h[3][d]; };
     uint32_t d = 0;
     size_t below = 0;
-    while (below + h[d] <= j) below += h[d++];
+    while (below + count(d) <= j) below += count(d++);
     j -= below;
     prefix |= d << shift;
     size_t m = 0;
