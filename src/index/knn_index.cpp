@@ -459,11 +459,12 @@ thread_local ScanBuffers tl_scan;
 // The brute-force kNN: all squared distances in one SIMD pass, then a threshold T from a
 // strided sample of them such that (almost always) at least k rows lie at or below it; only
 // those rows become candidates, and the k smallest (distance, row) pairs among them are the
-// answer. Exact whatever the sample says: when fewer than k rows pass, T is raised to the
-// largest finite distance (every row becomes a candidate). NaN distances never qualify.
-// Measured at 9,000 x 15, k = 256 (docs/retrieval.md): the distance pass is about half of
-// the time; the threshold, the collection and the sort of the ~420 candidates a few
-// microseconds together.
+// answer. Exact whatever the sample says: when fewer than k rows pass, T is raised (to a
+// higher rank of the sample, then to the largest finite distance, when every row becomes a
+// candidate). NaN distances never qualify. Measured at 9,000 x 15, k = 256
+// (docs/retrieval.md, 10.9 us CPU): the distance pass 5.6 us, which is the floor of this
+// layout; the thresholds with the collection 3.3 us and the sort of the ~500 candidates
+// 2.8 us.
 void brute_select(const float* blocks, int64_t rows, int dim, const float* q, int k,
                   const RowRanges* excluded, std::vector<Neighbour>& out) {
   auto& b = tl_scan;
