@@ -114,7 +114,7 @@ class KnnIndex {
   IndexOptions options_;
   std::unique_ptr<Tree> tree_;          // kNanoflann
   std::unique_ptr<detail::KdTree> kd_;  // kKdTree
-  std::vector<float> blocks_;           // brute force: the rows copied in 8-row dimension-major blocks
+  std::vector<float> blocks_;           // brute force: the rows copied in 16-row dimension-major blocks
 };
 
 }  // namespace quadmotion::index
