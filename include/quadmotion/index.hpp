@@ -24,7 +24,13 @@ namespace quadmotion::index {
 
 namespace detail {
 struct KdTree;  // src/index/knn_index.cpp
-}
+// For tests: caps the SIMD kernels of the scan and the kd-tree leaves (0 scalar, 1 AVX2,
+// 2 AVX-512, the default; the CPU's best is used when it is lower), so that every path can
+// be checked on one machine; returns the previous cap. Do not call while searches run.
+int set_simd_cap_for_testing(int level);
+// The kernels in use: min(the CPU's best, the cap).
+int simd_level_in_use();
+}  // namespace detail
 
 struct Neighbour {
   int64_t row = 0;
@@ -44,10 +50,10 @@ struct IndexOptions {
   // bench_reconstruction); nanoflann is best near 10-16.
   int leaf_size = 64;
   // kAuto uses the brute-force scan up to this many rows, the kd-tree above. Measured
-  // (bench/bench_index, docs/retrieval.md): at 9,000 rows of pos features the scan answers a
-  // 256-NN query in about half the kd-tree's time and builds 50x faster; the two meet near
-  // 50,000-100,000 rows on real features, and on less structured data the tree loses more.
-  int64_t brute_force_max_rows = 65536;
+  // (bench/bench_index, docs/retrieval.md, 256-NN of synthetic pos features, 15 Dec 2026):
+  // scan 14 / 42 / 72 us against the leaf-64 tree's 41 / 46 / 45 us at 9,000 / 36,000 /
+  // 65,536 rows, so they cross near 40,000 rows; the scan also builds 30x faster.
+  int64_t brute_force_max_rows = 40000;
   bool IsValid(std::string* error) const;
 };
 
@@ -108,7 +114,7 @@ class KnnIndex {
   IndexOptions options_;
   std::unique_ptr<Tree> tree_;          // kNanoflann
   std::unique_ptr<detail::KdTree> kd_;  // kKdTree
-  std::vector<float> blocks_;           // brute force: the rows copied in 8-row dimension-major blocks
+  std::vector<float> blocks_;           // brute force: the rows copied in 16-row dimension-major blocks
 };
 
 }  // namespace quadmotion::index
