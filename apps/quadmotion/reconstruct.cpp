@@ -200,6 +200,16 @@ void run_reconstruct(const ReconstructArgs& a) {
     if (q.input.true_view)
       fmt::print("; true {:g}, {:g}", q.input.true_view->azimuth, q.input.true_view->elevation);
     fmt::print("\n");
+    // The placement offset (trunk points only): the mean of the per-frame estimates.
+    double off[3] = {0, 0, 0};
+    for (const auto& f : r.frames)
+      if (f.valid)
+        for (int i = 0; i < 3; ++i) off[i] += f.offset[static_cast<size_t>(i)] / static_cast<double>(valid);
+    if (off[0] != 0 || off[1] != 0 || off[2] != 0)
+      fmt::print("marker placement offset (all but the root, normalised frame): {:.0f}, {:.0f}, {:.0f} mm\n",
+                 off[0], off[1], off[2]);
+    else if (q.input.trunk.empty())
+      fmt::print("no root or heading points in the input: the five points only\n");
   }
   if (!r.errors.empty()) {
     fmt::print("{:<10} {:>14} {:>10}\n", "method", "head+hooves cm", "all cm");
