@@ -396,6 +396,7 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
     std::fill(out.nn_pose.begin(), out.nn_pose.end(), nan);
     std::fill(out.mean_pose.begin(), out.mean_pose.end(), nan);
     out.e_prior = out.e_control = out.e_smooth = std::numeric_limits<double>::quiet_NaN();
+    out.offset = {0, 0, 0};
     out.warning = "frame " + std::to_string(out.frame) + ": " + why;
     s.history = 0;  // the smoothness term needs two consecutive reconstructed frames
     return out;

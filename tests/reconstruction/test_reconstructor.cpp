@@ -551,6 +551,9 @@ TEST(Reconstruction, ResultWritesCsvAndSummary) {
   }
   EXPECT_EQ(lines, in.frames);
   EXPECT_TRUE(saw_invalid);
+  EXPECT_FALSE(r.frames[5].valid);
+  EXPECT_EQ(r.frames[5].offset, (std::array<double, 3>{0, 0, 0}));  // not the previous frame's
+  EXPECT_NE(r.frames[4].offset, (std::array<double, 3>{0, 0, 0}));
   EXPECT_FALSE(r.warnings.empty());
   const std::string js = r.summary_json();
   EXPECT_NE(js.find("\"mean_view\""), std::string::npos);
