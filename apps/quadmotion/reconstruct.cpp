@@ -36,12 +36,14 @@ struct ReconstructArgs {
   bool no_refine = false, json = false, no_distinct = false, moving_camera = false, no_trunk = false;
 };
 
-// The 2D input as a flat Motion (x -> X, y -> Z) with five markers, for the stick figure.
-// A sixth marker named `root` sits at the points' centroid (the figure centres each frame on it).
+// The 2D input as a flat Motion (x -> X, y -> Z) with five markers and the trunk points
+// (root, heading; missing when the input has none), for the stick figure. A last marker
+// named `root` sits at the five points' centroid (the figure centres each frame on it).
 Motion input_motion(const reconstruction::Input2D& in, double scale, const std::string& root) {
   // Own names ("2D ..."), so the marker set's edges (Head, HFL, ...) do not draw into this
   // panel and the input's edges do not draw into the reconstruction.
-  Motion m(in.frames, {"2D Head", "2D HFL", "2D HFR", "2D HHL", "2D HHR", root}, in.fps);
+  Motion m(in.frames, {"2D Head", "2D HFL", "2D HFR", "2D HHL", "2D HHR", "2D root", "2D heading", root},
+           in.fps);
   for (int64_t f = 0; f < in.frames; ++f) {
     double cx = 0, cz = 0;
     int n = 0;
@@ -52,7 +54,7 @@ Motion input_motion(const reconstruction::Input2D& in, double scale, const std::
         ++n;
       }
     if (n > 0) {
-      float* c = m.at(f, 5);
+      float* c = m.at(f, 7);
       c[0] = static_cast<float>(cx / n);
       c[1] = 0;
       c[2] = static_cast<float>(cz / n);
@@ -63,6 +65,14 @@ Motion input_motion(const reconstruction::Input2D& in, double scale, const std::
       x[1] = 0;
       x[2] = static_cast<float>(in.frame(f)[p * 2 + 1] * scale);
       if (std::isnan(x[0]) || std::isnan(x[2])) x[0] = x[1] = x[2] = kMissing;
+    }
+    const float* t = in.trunk_frame(f);
+    for (int p = 0; p < 2; ++p) {
+      float* x = m.at(f, 5 + p);
+      const bool ok = t && !std::isnan(t[p * 2]) && !std::isnan(t[p * 2 + 1]);
+      x[0] = ok ? static_cast<float>(t[p * 2] * scale) : kMissing;
+      x[1] = ok ? 0.0f : kMissing;
+      x[2] = ok ? static_cast<float>(t[p * 2 + 1] * scale) : kMissing;
     }
   }
   return m;
@@ -108,9 +118,18 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   panels.push_back({"reconstruction, side view (X right, Z up)", &rec, frames, 0});
   auto edges = mv.poses().markerset.edges;
   if (edges.empty()) edges = synth::stick_edges(mv.poses().markerset.name);
-  // The 2D input's edges: head to each fore hoof, fore to hind hoof per side.
-  const std::vector<std::pair<std::string, std::string>> flat_edges = {
-      {"2D Head", "2D HFL"}, {"2D Head", "2D HFR"}, {"2D HFL", "2D HHL"}, {"2D HFR", "2D HHR"}};
+  // The 2D input's edges: with trunk points a body (head - root - heading) and legs (root to
+  // the fore hooves, heading to the hind ones); without, head to each fore hoof and fore to
+  // hind hoof per side.
+  const std::vector<std::pair<std::string, std::string>> flat_edges =
+      q.input.trunk.empty()
+          ? std::vector<std::pair<std::string, std::string>>{{"2D Head", "2D HFL"},
+                                                             {"2D Head", "2D HFR"},
+                                                             {"2D HFL", "2D HHL"},
+                                                             {"2D HFR", "2D HHR"}}
+          : std::vector<std::pair<std::string, std::string>>{
+                {"2D Head", "2D root"}, {"2D root", "2D heading"}, {"2D root", "2D HFL"},
+                {"2D root", "2D HFR"},  {"2D heading", "2D HHL"},  {"2D heading", "2D HHR"}};
   // Two scripts drawn one under the other would need two files; draw both panels with the
   // union of the edges (names that a motion lacks are skipped by the script).
   auto all = edges;

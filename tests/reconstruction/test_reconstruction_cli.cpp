@@ -86,6 +86,30 @@ TEST(ReconstructCli, BadInput) {
   EXPECT_NE(map.err.find("neither a built-in"), std::string::npos) << map.err;
 }
 
+// The people's output of reconstruct: the table, the placement offset line, the CSV and the
+// stick figure (SVG and PNG) with the trunk points drawn as the 2D input's body.
+TEST(ReconstructCli, FromTrialTableCsvAndFigure) {
+  const auto csv = dir() / "fig.csv", svg = dir() / "fig.svg";
+  const auto r = run_cli("reconstruct " + db() + " --from-trial 1 --az 90 --el 10 --views-az 0:30:330 " +
+                         "--views-el 0:30:60 -o " + csv.string() + " --figure " + svg.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("estimated view: azimuth"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("marker placement offset"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("head+hooves cm"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(csv));
+  ASSERT_TRUE(std::filesystem::exists(svg));
+  EXPECT_TRUE(std::filesystem::exists(dir() / "fig.png"));
+  std::ifstream f(svg);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("2D input"), std::string::npos);
+  EXPECT_GT(text.size(), 2000u);
+  // The five points only: no offset, and the CLI says why.
+  const auto five = run_cli("reconstruct " + db() + " --from-trial 1 --az 90 --el 10 --views-az 0:30:330 " +
+                            "--views-el 0:30:60 --no-trunk -o " + csv.string());
+  ASSERT_EQ(five.exit_code, 0) << five.err;
+  EXPECT_EQ(five.out.find("marker placement offset"), std::string::npos) << five.out;
+}
+
 TEST(EvalRecognition2dCli, TablesJsonAndBadSplit) {
   const auto out = dir() / "r2d";
   const auto r = run_cli("eval recognition-2d " + db() +
