@@ -202,28 +202,14 @@ void run_reconstruct(const ReconstructArgs& a) {
       "entries ({} views) built in {:.2f} s\n",
       q.input.source, r.frames.size(), valid, ro.k, ro.alpha, ro.beta, ro.gamma, r.seconds, mv.size(),
       mv.grid().size(), mv.build_seconds());
-  // The estimated view: the mean over the valid frames (azimuth as a circular mean).
-  double sx = 0, sy = 0, el = 0;
-  for (const auto& f : r.frames)
-    if (f.valid) {
-      sx += std::cos(f.view.azimuth * M_PI / 180);
-      sy += std::sin(f.view.azimuth * M_PI / 180);
-      el += f.view.elevation;
-    }
-  if (valid > 0) {
-    double az = std::atan2(sy, sx) * 180 / M_PI;
-    if (az < 0) az += 360;
+  if (const auto view = r.mean_view()) {
     fmt::print(
         "estimated view: azimuth {:.1f}, elevation {:.1f} (mean over frames); scale {:.4g} mm per input unit",
-        az, el / valid, mean_scale(r));
+        view->azimuth, view->elevation, mean_scale(r));
     if (q.input.true_view)
       fmt::print("; true {:g}, {:g}", q.input.true_view->azimuth, q.input.true_view->elevation);
     fmt::print("\n");
-    // The placement offset (trunk points only): the mean of the per-frame estimates.
-    double off[3] = {0, 0, 0};
-    for (const auto& f : r.frames)
-      if (f.valid)
-        for (int i = 0; i < 3; ++i) off[i] += f.offset[static_cast<size_t>(i)] / static_cast<double>(valid);
+    const auto off = r.mean_offset();  // zero unless the trunk points were used
     if (off[0] != 0 || off[1] != 0 || off[2] != 0)
       fmt::print("marker placement offset (all but the root, normalised frame): {:.0f}, {:.0f}, {:.0f} mm\n",
                  off[0], off[1], off[2]);

@@ -78,15 +78,8 @@ void run_render(TrackArgs& a) {
   write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.first_keyframes(a.keyframe_every)));
   // The weak-perspective scale a reconstruction needs (mm per normalised image unit): the
   // withers' mean depth. `reconstruct --camera pinhole --scale` takes it for a calibrated camera.
-  double depth = 0;
-  const int withers = gt.role_marker("root");
-  for (int64_t f = 0; f < gt.frames; ++f) {
-    const float* p = gt.world.data() + (f * static_cast<int64_t>(gt.markers.size()) + withers) * 3;
-    depth += gt.camera.depth({p[0], p[1], p[2]});
-  }
-  depth /= static_cast<double>(gt.frames);
   auto cj = nlohmann::json::parse(camera_json(gt.camera));
-  cj["withers_depth_mm"] = depth;
+  cj["withers_depth_mm"] = gt.mean_depth("root");
   write_text(beside(".camera.json"), cj.dump(2));
   if (a.json) {
     nlohmann::json j;

@@ -102,6 +102,8 @@ struct ViewBasis {
   std::array<double, 3> right, up, toward_camera;  // unit vectors, world (normalised animal) frame
 };
 ViewBasis view_basis(const View& view);
+// Angle between two views' directions toward the camera, degrees in [0, 180].
+double view_angle_deg(const View& a, const View& b);
 
 // F_2D10 of five normalised 3D points (15 floats: head, LF, RF, LH, RH) at `view`: out[10].
 // NaN in, NaN out.
@@ -362,6 +364,10 @@ struct ReconstructionResult {
   std::map<std::string, std::map<std::string, double>> errors;
   // The reconstruction as a Motion (markers in mm, normalised frame, Z up); invalid frames NaN.
   Motion to_motion() const;
+  // Over the valid frames: the mean view (azimuth as a circular mean; none without valid
+  // frames) and the mean placement offset (mm; the reconstructor's running estimate).
+  std::optional<View> mean_view() const;
+  std::array<double, 3> mean_offset() const;
   // CSV: frame, <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
   // e_smooth, points, neighbours, offset_x, _y, _z (keys documented in docs/reconstruction.md).
   // .c3d: markers only.

@@ -115,6 +115,10 @@ struct GroundTruth {
   // minimum: every role named once), plus each role's marker at every `every`-th frame after
   // frame 0 where it is visible (every = 0: none).
   std::vector<struct KeyFrame> first_keyframes(int64_t every = 0) const;
+  // Mean depth (mm) of a role's marker from the camera over the frames: for "root" the
+  // weak-perspective scale (mm per normalised image unit) a reconstruction of this video
+  // needs (camera.json's withers_depth_mm). NaN when the role has no marker.
+  double mean_depth(const std::string& role) const;
 };
 
 // Renders `motion` (sampled at options.motion_fps(), Z up, mm; a horse-vhdc or horse14 marker

@@ -548,16 +548,10 @@ struct KdNode {
 };
 
 inline uint32_t orderable(float v) {
-  uint32_t u;
-  std::memcpy(&u, &v, sizeof u);
+  const uint32_t u = bits_of(v);
   return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
 }
-inline float from_orderable(uint32_t u) {
-  u = (u & 0x80000000u) ? (u & 0x7fffffffu) : ~u;
-  float v;
-  std::memcpy(&v, &u, sizeof v);
-  return v;
-}
+inline float from_orderable(uint32_t u) { return float_of((u & 0x80000000u) ? (u & 0x7fffffffu) : ~u); }
 
 struct KdTree {
   int dim = 0;

@@ -96,13 +96,6 @@ struct Job {
   double view_error = NAN;  // mean angle between the estimated and the true view, degrees
 };
 
-double view_angle_deg(const View& a, const View& b) {
-  const double k = std::numbers::pi / 180.0;
-  const double d =
-      std::cos(a.elevation * k) * std::cos(b.elevation * k) * std::cos((a.azimuth - b.azimuth) * k) +
-      std::sin(a.elevation * k) * std::sin(b.elevation * k);
-  return std::acos(std::clamp(d, -1.0, 1.0)) / k;
-}
 }  // namespace
 
 std::string align_name(ErrorMetric::Align align) {

@@ -36,11 +36,7 @@ constexpr double kVarianceFloor = 1e-9;  // mm^2, absolute floor under the PCA v
 constexpr double kStaticCluster = 30.0;  // degrees: per-frame view estimates pooled for a static camera
 constexpr size_t kMaxClusters = 16;
 
-// Unit view direction (toward the camera) and back.
-std::array<double, 3> view_direction(const View& v) {
-  const double a = v.azimuth * kDeg, e = v.elevation * kDeg;
-  return {std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)};
-}
+// The view whose direction toward the camera is d (any length; zero: azimuth 0, elevation 0).
 View direction_view(const std::array<double, 3>& d) {
   const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
   View v;
@@ -48,14 +44,6 @@ View direction_view(const std::array<double, 3>& d) {
   if (v.azimuth < 0) v.azimuth += 360.0;
   v.elevation = n > 0 ? std::asin(std::clamp(d[2] / n, -1.0, 1.0)) / kDeg : 0.0;
   return v;
-}
-
-// Angle between two view directions, degrees.
-double view_angle(const View& a, const View& b) {
-  const double ca = std::cos(a.elevation * kDeg), cb = std::cos(b.elevation * kDeg);
-  const double d = ca * cb * std::cos((a.azimuth - b.azimuth) * kDeg) +
-                   std::sin(a.elevation * kDeg) * std::sin(b.elevation * kDeg);
-  return std::acos(std::clamp(d, -1.0, 1.0)) / kDeg;
 }
 }  // namespace
 
@@ -151,7 +139,7 @@ struct Reconstructor::State {
   }
   // Adds a per-frame estimate and returns the mean view of the largest cluster.
   View pool_view(const View& v) {
-    const std::array<double, 3> d = view_direction(v);
+    const std::array<double, 3> d = view_basis(v).toward_camera;
     const double cos_limit = std::cos(kStaticCluster * kDeg);
     int best = -1;
     double best_cos = -2;
@@ -179,10 +167,8 @@ struct Reconstructor::State {
     ViewCluster& c = clusters[static_cast<size_t>(best)];
     for (int j = 0; j < 3; ++j) c.sum[static_cast<size_t>(j)] += d[static_cast<size_t>(j)];
     c.count += 1;
-    const ViewCluster& top =
-        *std::max_element(clusters.begin(), clusters.end(),
-                          [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; });
-    return direction_view(top.sum);
+    double count = 0;
+    return top_view(&count);
   }
   double scale_sum = 0;
   int scale_count = 0;
@@ -358,7 +344,8 @@ Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptio
   s.db_rms = n > 0 ? sum / static_cast<double>(n) : 1.0;
   s.knn.reserve(static_cast<size_t>(options_.k));
   s.clusters.reserve(kMaxClusters);
-  for (int v = 0; v < mv.grid().size(); ++v) s.grid_dirs.push_back(view_direction(mv.grid().view(v)));
+  for (int v = 0; v < mv.grid().size(); ++v)
+    s.grid_dirs.push_back(view_basis(mv.grid().view(v)).toward_camera);
   s.view_ok.assign(s.grid_dirs.size(), 1);
   if (options_.distinct_frames) s.seen.assign(static_cast<size_t>(rows), 0);
   s.X.resize(options_.k, s.D);
@@ -522,7 +509,7 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
     const View cam = s.top_view(&pooled);
     const bool gate = o.static_camera && o.view_gate > 0 && !o.known_view && pooled >= 5;
     if (gate || o.known_view) {
-      const std::array<double, 3> d = view_direction(o.known_view ? *o.known_view : cam);
+      const std::array<double, 3> d = view_basis(o.known_view ? *o.known_view : cam).toward_camera;
       const double lim = std::cos((o.view_gate > 0 ? o.view_gate : 180.0) * kDeg) - 1e-12;
       for (size_t v = 0; v < s.grid_dirs.size(); ++v) {
         const auto& g = s.grid_dirs[v];
@@ -648,7 +635,7 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
     double sx = 0, sy = 0, se = 0, sw = 0;
     for (int i = 0; i < k; ++i) {
       const View v = mv.grid().view(mv.view_of(s.knn[static_cast<size_t>(i)].row));
-      if (view_angle(v, ref) > kViewCluster) continue;
+      if (view_angle_deg(v, ref) > kViewCluster) continue;
       const double w = 1.0 / (s.knn[static_cast<size_t>(i)].distance + 1.0);
       sx += w * std::cos(v.azimuth * kDeg);
       sy += w * std::sin(v.azimuth * kDeg);

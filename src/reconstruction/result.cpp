@@ -176,23 +176,45 @@ void ReconstructionResult::write(const std::filesystem::path& path) const {
   std::filesystem::rename(tmp, path);
 }
 
-std::string ReconstructionResult::summary_json() const {
-  nlohmann::json j;
+std::optional<View> ReconstructionResult::mean_view() const {
+  double sx = 0, sy = 0, el = 0;
   int64_t valid = 0;
-  double sx = 0, sy = 0, el = 0, scale = 0, ep = 0, ec = 0, es = 0;
-  // The mean of the per-frame placement offsets (= the reconstructor's running estimate).
-  std::array<double, 3> offset{};
   for (const FrameReconstruction& fr : frames) {
     if (!fr.valid) continue;
     ++valid;
     sx += std::cos(fr.view.azimuth * std::numbers::pi / 180);
     sy += std::sin(fr.view.azimuth * std::numbers::pi / 180);
     el += fr.view.elevation;
+  }
+  if (valid == 0) return std::nullopt;
+  double az = std::atan2(sy, sx) * 180 / std::numbers::pi;
+  if (az < 0) az += 360;
+  return View{az, el / static_cast<double>(valid)};
+}
+
+std::array<double, 3> ReconstructionResult::mean_offset() const {
+  std::array<double, 3> offset{};
+  int64_t valid = 0;
+  for (const FrameReconstruction& fr : frames) {
+    if (!fr.valid) continue;
+    ++valid;
+    for (size_t a = 0; a < 3; ++a) offset[a] += fr.offset[a];
+  }
+  for (double& o : offset) o = valid > 0 ? o / static_cast<double>(valid) : 0.0;
+  return offset;
+}
+
+std::string ReconstructionResult::summary_json() const {
+  nlohmann::json j;
+  int64_t valid = 0;
+  double scale = 0, ep = 0, ec = 0, es = 0;
+  for (const FrameReconstruction& fr : frames) {
+    if (!fr.valid) continue;
+    ++valid;
     scale += fr.scale;
     ep += fr.e_prior;
     ec += fr.e_control;
     es += fr.e_smooth;
-    for (size_t a = 0; a < 3; ++a) offset[a] += fr.offset[a];
   }
   j["frames"] = frames.size();
   j["valid_frames"] = valid;
@@ -200,13 +222,11 @@ std::string ReconstructionResult::summary_json() const {
   j["seconds"] = seconds;
   j["frames_per_second"] = seconds > 0 ? static_cast<double>(frames.size()) / seconds : 0.0;
   j["markers"] = markers;
-  if (valid > 0) {
-    double az = std::atan2(sy, sx) * 180 / std::numbers::pi;
-    if (az < 0) az += 360;
-    j["mean_view"] = {{"azimuth", az}, {"elevation", el / valid}};
+  if (const auto view = mean_view()) {
+    j["mean_view"] = {{"azimuth", view->azimuth}, {"elevation", view->elevation}};
     j["mean_scale"] = scale / valid;
     j["mean_energy"] = {{"prior", ep / valid}, {"control", ec / valid}, {"smooth", es / valid}};
-    j["offset_mm"] = {offset[0] / valid, offset[1] / valid, offset[2] / valid};
+    j["offset_mm"] = mean_offset();
   } else {
     j["mean_view"] = nullptr;
   }

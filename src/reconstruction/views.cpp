@@ -114,6 +114,12 @@ ViewBasis view_basis(const View& view) {
   return b;
 }
 
+double view_angle_deg(const View& a, const View& b) {
+  const auto da = view_basis(a).toward_camera, db = view_basis(b).toward_camera;
+  const double d = da[0] * db[0] + da[1] * db[1] + da[2] * db[2];
+  return std::acos(std::clamp(d, -1.0, 1.0)) / kDegree;
+}
+
 std::array<double, 2> project_point(const std::array<double, 3>& p, const View& view) {
   const ViewBasis b = view_basis(view);
   return {b.right[0] * p[0] + b.right[1] * p[1] + b.right[2] * p[2],

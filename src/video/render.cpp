@@ -420,6 +420,17 @@ std::vector<KeyFrame> GroundTruth::keyframes(std::span<const int64_t> at) const 
   return out;
 }
 
+double GroundTruth::mean_depth(const std::string& role) const {
+  const int m = role_marker(role);
+  if (m < 0 || frames <= 0) return std::numeric_limits<double>::quiet_NaN();
+  double depth = 0;
+  for (int64_t f = 0; f < frames; ++f) {
+    const float* p = world.data() + (f * static_cast<int64_t>(markers.size()) + m) * 3;
+    depth += camera.depth({p[0], p[1], p[2]});
+  }
+  return depth / static_cast<double>(frames);
+}
+
 std::vector<KeyFrame> GroundTruth::first_keyframes(int64_t every) const {
   std::vector<KeyFrame> out;
   for (const char* r : kRoleNames) {

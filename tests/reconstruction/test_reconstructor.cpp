@@ -554,6 +554,18 @@ TEST(Reconstruction, ResultWritesCsvAndSummary) {
   EXPECT_FALSE(r.frames[5].valid);
   EXPECT_EQ(r.frames[5].offset, (std::array<double, 3>{0, 0, 0}));  // not the previous frame's
   EXPECT_NE(r.frames[4].offset, (std::array<double, 3>{0, 0, 0}));
+  // mean_offset() and mean_view() are over the valid frames only.
+  std::array<double, 3> sum{};
+  int valid = 0;
+  for (const FrameReconstruction& fr : r.frames)
+    if (fr.valid) {
+      ++valid;
+      for (size_t a = 0; a < 3; ++a) sum[a] += fr.offset[a];
+    }
+  for (size_t a = 0; a < 3; ++a) EXPECT_NEAR(r.mean_offset()[a], sum[a] / valid, 1e-9);
+  ASSERT_TRUE(r.mean_view().has_value());
+  EXPECT_NEAR(r.mean_view()->azimuth, 90.0, 10.0);  // the input's view
+  EXPECT_FALSE(ReconstructionResult{}.mean_view().has_value());
   EXPECT_FALSE(r.warnings.empty());
   const std::string js = r.summary_json();
   EXPECT_NE(js.find("\"mean_view\""), std::string::npos);

@@ -112,6 +112,16 @@ TEST(ViewBasis, DocumentedConvention) {
   EXPECT_NEAR(project_point(left, {0, 90})[0], 300, 1e-9);
 }
 
+TEST(ViewAngle, DegreesBetweenViewDirections) {
+  EXPECT_NEAR(view_angle_deg({90, 0}, {90, 0}), 0.0, 1e-6);
+  EXPECT_NEAR(view_angle_deg({0, 0}, {180, 0}), 180.0, 1e-6);  // front and back
+  EXPECT_NEAR(view_angle_deg({350, 0}, {10, 0}), 20.0, 1e-9);  // across 0/360
+  EXPECT_NEAR(view_angle_deg({0, 90}, {123, 90}), 0.0, 1e-6);  // top: azimuth does not matter
+  EXPECT_NEAR(view_angle_deg({90, 0}, {90, 30}), 30.0, 1e-9);
+  // Two views 60 degrees apart in azimuth at elevation 60: cos = 0.25 * 0.5 + 0.75.
+  EXPECT_NEAR(view_angle_deg({0, 60}, {60, 60}), std::acos(0.875) * 180 / M_PI, 1e-9);
+}
+
 TEST(ProjectF2D10, CentredAndMatchesProjectPoint) {
   const float pts[15] = {900, 20, 1300, 600, 250, 0, 650, -240, 10, -700, 230, 40, -750, -220, 0};
   for (const View v : {View{0, 0}, View{90, 0}, View{135, 30}, View{300, 80}}) {

@@ -405,6 +405,7 @@ TEST(TrackCli, RenderThenTrackWritesADlcCsvAndPreview) {
   const auto cam = nlohmann::json::parse(camera_file);
   EXPECT_NEAR(cam["fx"].get<double>(), 640.0, 1e-9);
   EXPECT_GT(cam["withers_depth_mm"].get<double>(), 3000.0);
+  EXPECT_TRUE(std::isnan(qv::GroundTruth{}.mean_depth("root")));  // no frames, no marker
   EXPECT_LT(cam["withers_depth_mm"].get<double>(), 6000.0);
   std::printf("trot.camera.json: withers depth %.1f mm\n", cam["withers_depth_mm"].get<double>());
   const auto csv = dir / "tracks.csv", preview = dir / "preview.mp4", png = dir / "frame.png";

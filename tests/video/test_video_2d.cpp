@@ -137,18 +137,6 @@ std::string runs_of_unknown(const std::vector<int>& labels) {
   return s.empty() ? "none" : s;
 }
 
-// Mean depth (mm) of the withers from the camera: the true weak-perspective scale (mm per
-// normalised image unit) of the video.
-double true_scale(const qv::GroundTruth& truth) {
-  double depth = 0;
-  const int w = truth.role_marker("root");
-  for (int64_t f = 0; f < truth.frames; ++f) {
-    const float* p = truth.world.data() + (f * static_cast<int64_t>(truth.markers.size()) + w) * 3;
-    depth += truth.camera.depth({p[0], p[1], p[2]});
-  }
-  return depth / static_cast<double>(truth.frames);
-}
-
 void compare(qs::Gait gait) {
   const auto& v = tracked(gait);
   ASSERT_GE(v.score.within_fraction, 0.98);
@@ -158,7 +146,8 @@ void compare(qs::Gait gait) {
   const Outcome exact = run(input_of(v.truth.to_role_track(false), v.truth), gait);
   const Outcome visible = run(input_of(v.truth.to_role_track(true), v.truth), gait);
   // The same exact input at the scale the camera really has (a calibrated distance).
-  const Outcome known = run(input_of(v.truth.to_role_track(false), v.truth), gait, true_scale(v.truth));
+  const Outcome known =
+      run(input_of(v.truth.to_role_track(false), v.truth), gait, v.truth.mean_depth("root"));
   // The exact input with the near fore and hind hooves exchanged from the middle on: what a
   // tracker's lasting hoof swap gives recognition.
   auto swapped_track = v.truth.to_role_track(false);
