@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# ccache, when installed, makes rebuilds and several checkouts of one tree cheap.
+find_program(QUADMOTION_CCACHE ccache)
+if(QUADMOTION_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${QUADMOTION_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${QUADMOTION_CCACHE})
+endif()
+
 option(QUADMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADMOTION_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(QUADMOTION_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)

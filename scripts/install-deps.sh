@@ -10,7 +10,7 @@ PACKAGES=(
   libnanoflann-dev libflann-dev liblz4-dev libfaiss-dev libhnswlib-dev
   libceres-dev libopencv-dev libopencv-contrib-dev
   clang libclang-rt-14-dev
-  gnuplot-nox
+  gnuplot-nox ccache
 )
 
 missing=()
