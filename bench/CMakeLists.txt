@@ -17,3 +17,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/bench_db.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_recognition.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_reconstruction.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_video.cmake OPTIONAL)
+
+# Cross-validation of the recognition defaults (prints a table; not a timing benchmark).
+add_executable(recognition_cv recognition_cv.cpp)
+target_link_libraries(recognition_cv PRIVATE quadmotion::quadmotion)
+target_compile_definitions(recognition_cv PRIVATE QUADMOTION_SHARED_DATA="${QUADMOTION_SHARED_DATA}")

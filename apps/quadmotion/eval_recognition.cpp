@@ -16,6 +16,7 @@
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
 #include "quadmotion/report.hpp"
+#include "recognizer_args.hpp"
 
 namespace quadmotion::cli {
 namespace {
@@ -23,26 +24,15 @@ namespace {
 struct EvalRecognitionArgs {
   std::string db, test, split = "trial", method = "knn,lng", out, features = "vel", markerset;
   std::vector<std::string> drop;
-  int k = 256, window = 10, s_max = 3, min_votes = 1, figure_frames = 90, threads = 0;
-  double fps = 30.0, margin = 0.0, gate_quantile = recognition::RecognizerOptions{}.gate_quantile,
-         radius = 0.0, path_radius = 0.0;
-  int gate_stride = recognition::EvalOptions{}.gate_stride;
+  int threads = 0;
+  double fps = 30.0;
+  recognition::EvalOptions eval;  // the recognizer's, the gate's and the segments' options, bound directly
   bool json = false, no_figures = false;
 };
 
 void run_eval_recognition(const EvalRecognitionArgs& a) {
-  recognition::EvalOptions eo;
+  recognition::EvalOptions eo = a.eval;
   eo.methods = recognition::parse_methods(a.method);
-  eo.recognizer.k = a.k;
-  eo.recognizer.window = a.window;
-  eo.recognizer.s_max = a.s_max;
-  eo.recognizer.min_votes = a.min_votes;
-  eo.recognizer.margin = a.margin;
-  eo.recognizer.gate_quantile = a.gate_quantile;
-  eo.recognizer.radius = a.radius;
-  eo.recognizer.path_radius = a.path_radius;
-  eo.gate_stride = a.gate_stride;
-  eo.figure_frames = a.figure_frames;
   eo.drop_classes = a.drop;
   if (a.split == "trial")
     eo.exclude = a.test.empty() ? retrieval::Exclude::kSameTrial : retrieval::Exclude::kNone;
@@ -93,6 +83,10 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
     return;
   }
   for (const auto& table : result.tables()) fmt::print("{}\n", table.to_text());
+  for (const auto& me : result.methods)
+    fmt::print("{} frames labelled by segments (min {:g} s): {:.2f}% correct, {:.2f}% unknown\n",
+               recognition::method_name(me.method), a.eval.segments.min_segment_seconds,
+               100 * me.segments_known.accuracy(), 100 * me.segments_known.unknown_rate());
   if (!result.radius.empty()) {
     fmt::print(
         "distance gate (quantile {:g} of the database's own nearest-neighbour distances / cheapest path "
@@ -133,32 +127,17 @@ void add_eval_recognition_command(CLI::App& eval) {
   cmd->add_option(
       "--drop-class", args->drop,
       "leave this class out of the database (open set: its frames should come out unknown; repeatable)");
-  cmd->add_option("--k", args->k, "neighbours per frame")->capture_default_str();
-  cmd->add_option("--window", args->window, "LNG window w in feature frames (>= 1)")->capture_default_str();
-  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
-      ->capture_default_str();
-  cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
-  cmd->add_option("--margin", args->margin,
-                  "unknown when the best class leads by less than this fraction of the votes")
-      ->capture_default_str();
-  cmd->add_option("--gate-quantile", args->gate_quantile,
-                  "distance gate: quantile of the database's own leave-one-subject/session/trial-out "
-                  "nearest-neighbour distances and cheapest LNG path costs beyond which neighbours and paths "
-                  "do not vote (0 = off)")
-      ->capture_default_str();
-  cmd->add_option("--radius", args->radius,
-                  "fixed gate radius for kNN neighbours (and LNG paths unless --path-radius) in feature "
-                  "units instead (0 = calibrate)")
-      ->capture_default_str();
-  cmd->add_option("--path-radius", args->path_radius, "fixed gate radius for LNG path costs (0 = --radius)")
-      ->capture_default_str();
-  cmd->add_option("--gate-stride", args->gate_stride,
+  add_recognizer_options(cmd, args->eval.recognizer);
+  cmd->add_option("--gate-stride", args->eval.gate_stride,
                   "calibrate the gate on every n-th trial of each subject, session and class")
+      ->capture_default_str();
+  cmd->add_option("--min-segment", args->eval.segments.min_segment_seconds,
+                  "segments: shortest segment in seconds (the segment scores in recognition.json)")
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "feature rate in Hz")->capture_default_str();
   cmd->add_option("--features", args->features, "pos, vel, acc or posvel")->capture_default_str();
   cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
-  cmd->add_option("--figure-frames", args->figure_frames, "frames in the vote figures (0 = whole query)")
+  cmd->add_option("--figure-frames", args->eval.figure_frames, "frames in the vote figures (0 = whole query)")
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "query trials in parallel (0 = all cores)")
       ->capture_default_str();

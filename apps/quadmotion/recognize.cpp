@@ -8,6 +8,7 @@
 // over the multi-view 2D index of DB; the same JSON.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -23,32 +24,26 @@
 #include "quadmotion/io.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
+#include "quadmotion/segments.hpp"
+#include "recognizer_args.hpp"
 
 namespace quadmotion::cli {
 namespace {
 
 struct RecognizeArgs {
   std::string db, input, markerset, method = "lng", features = "vel", exclude;
+  std::string segments_out, frames_csv;  // --segments FILE (.csv or .json), --csv FILE
+  recognition::SegmentOptions segments;
   bool stream = false, json = false;
-  int k = 256, window = 10, s_max = 3, min_votes = 1;
-  double fps = 30.0, stream_fps = 120.0, margin = 0.0;
-  double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0, path_radius = 0.0;
+  recognition::RecognizerOptions recognizer;
+  double fps = 30.0, stream_fps = 120.0;
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
 };
 
 recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
-  recognition::RecognizerOptions o;
-  o.k = a.k;
-  o.window = a.window;
-  o.s_max = a.s_max;
-  o.min_votes = a.min_votes;
-  o.margin = a.margin;
-  o.gate_quantile = a.gate_quantile;
-  o.radius = a.radius;
-  o.path_radius = a.path_radius;
   std::string error;
-  if (!o.IsValid(&error)) throw InvalidArgument("recognize: " + error);
-  return o;
+  if (!a.recognizer.IsValid(&error)) throw InvalidArgument("recognize: " + error);
+  return a.recognizer;
 }
 
 // Calibration trials: as evaluate() by default (every third trial of each subject, session, class).
@@ -74,24 +69,106 @@ void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase
   o.path_radius = g.path_radius;
 }
 
-// Consecutive frames with the same decision, for people.
-void print_segments(const recognition::RecognitionResult& r, recognition::Method m) {
-  fmt::print("{:>7}  {:>7}  {:<10}  {:>9}\n", "first", "last", "label", "mean paths");
-  size_t i = 0;
-  while (i < r.frames.size()) {
-    const int label = r.frames[i].votes(m).label;
-    size_t j = i;
+// The labelled segments (segments.hpp) of a result, for people: first and last frame,
+// label, confidence and the mean number of voters; then the per-frame summary.
+void print_segments(const recognition::RecognitionResult& r,
+                    const std::vector<recognition::Segment>& segments, recognition::Method m) {
+  fmt::print("{:>7}  {:>7}  {:<10}  {:>10}  {:>10}\n", "first", "last", "label", "confidence", "mean paths");
+  for (const auto& s : segments) {
     double voters = 0;
-    while (j < r.frames.size() && r.frames[j].votes(m).label == label)
-      voters += r.frames[j++].votes(m).voters;
-    fmt::print("{:>7}  {:>7}  {:<10}  {:>9.1f}\n", r.frames[i].frame, r.frames[j - 1].frame,
-               label < 0 ? "unknown" : r.classes[static_cast<size_t>(label)],
-               voters / static_cast<double>(j - i));
-    i = j;
+    for (int64_t f = s.first; f <= s.last; ++f) voters += r.frames[static_cast<size_t>(f)].votes(m).voters;
+    fmt::print("{:>7}  {:>7}  {:<10}  {:>10.2f}  {:>10.1f}\n", s.first, s.last,
+               s.label < 0 ? "unknown" : r.classes[static_cast<size_t>(s.label)], s.confidence,
+               voters / static_cast<double>(s.frames()));
   }
-  fmt::print("summary:");
+  fmt::print("summary (per frame):");
   for (const auto& [name, v] : r.summary(m)) fmt::print("  {} {:.1f}%", name, 100 * v);
   fmt::print("\n");
+}
+
+// Writes `text` to `path` through a temporary file in the same folder (no half-written file).
+void write_file(const std::string& path, const std::string& text) {
+  const std::filesystem::path target(path);
+  if (target.has_parent_path() && !std::filesystem::is_directory(target.parent_path()))
+    throw InvalidArgument("recognize: cannot write " + path + ": folder " + target.parent_path().string() +
+                          " does not exist");
+  const std::string tmp = path + ".tmp";
+  {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw InvalidArgument("recognize: cannot write " + path);
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (std::fclose(f) != 0 || !ok) {
+      std::filesystem::remove(tmp);
+      throw InvalidArgument("recognize: cannot write " + path);
+    }
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+// Per-frame labels as CSV: frame,label,valid,paths,<votes per class>.
+std::string frames_csv(const recognition::RecognitionResult& r, recognition::Method m) {
+  std::string out = "frame,label,valid,paths";
+  for (const auto& c : r.classes) out += ",votes_" + c;
+  out += "\n";
+  for (const auto& f : r.frames) {
+    const auto& v = f.votes(m);
+    out +=
+        fmt::format("{},{},{},{}", f.frame, v.label < 0 ? "unknown" : r.classes[static_cast<size_t>(v.label)],
+                    f.valid ? 1 : 0, v.voters);
+    for (size_t c = 0; c < r.classes.size(); ++c)
+      out += fmt::format(",{}", c < v.counts.size() ? v.counts[c] : 0);
+    out += "\n";
+  }
+  return out;
+}
+
+// What every output of a run records: the settings it ran with.
+nlohmann::json settings_json(const RecognizeArgs& a, const recognition::RecognizerOptions& ro,
+                             retrieval::Exclude exclude, const std::string& excluded_trial) {
+  nlohmann::json j;
+  j["k"] = ro.k;
+  j["window"] = ro.window;
+  j["s_max"] = ro.s_max;
+  j["allow_zero_step"] = ro.allow_zero_step;
+  j["path_fraction"] = ro.path_fraction;
+  j["features"] = a.features;
+  j["fps"] = a.fps;
+  j["min_votes"] = ro.min_votes;
+  j["margin"] = ro.margin;
+  j["gate"] = {{"quantile", ro.gate_quantile},
+               {"novel_quantile", ro.gate_novel_quantile},
+               {"mix", ro.gate_mix},
+               {"radius", ro.radius},
+               {"path_radius", ro.path_radius > 0 ? ro.path_radius : ro.radius}};
+  j["exclude"] = retrieval::exclude_name(exclude);
+  if (!excluded_trial.empty()) j["excluded_trial"] = excluded_trial;
+  j["min_segment_seconds"] = a.segments.min_segment_seconds;
+  return j;
+}
+
+// The outputs of an offline run: --json on stdout (frames, summary, segments, settings),
+// --segments FILE, --csv FILE, else the table for people.
+void emit(const RecognizeArgs& a, const recognition::RecognitionResult& result, recognition::Method method,
+          const nlohmann::json& settings, const std::string& heading) {
+  const auto segments = recognition::segment_votes(
+      result.frames, method, static_cast<int>(result.classes.size()), a.fps, a.segments);
+  if (!a.segments_out.empty()) {
+    const bool json = std::filesystem::path(a.segments_out).extension() == ".json";
+    write_file(
+        a.segments_out,
+        json ? nlohmann::json::parse(recognition::segments_json(segments, result.classes)).dump(2) + "\n"
+             : recognition::segments_csv(segments, result.classes));
+  }
+  if (!a.frames_csv.empty()) write_file(a.frames_csv, frames_csv(result, method));
+  if (a.json) {
+    nlohmann::json j = nlohmann::json::parse(result.to_json(method));
+    j["segments"] = nlohmann::json::parse(recognition::segments_json(segments, result.classes));
+    j["settings"] = settings;
+    fmt::print("{}\n", j.dump(2));
+    return;
+  }
+  fmt::print("{}\n", heading);
+  print_segments(result, segments, method);
 }
 
 void run_stream(const RecognizeArgs& a, const Database& db, const features::FeatureDatabase& fdb,
@@ -181,18 +258,57 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   const recognition::ClassMap classes = recognition::class_map(mv.entries());
   const recognition::RecognitionResult result =
       recognition::recognize(mv.entries(), mv.index(), classes, query, ro, excluded);
-  if (a.json) {
-    fmt::print("{}\n", result.to_json(method));
-    return;
+  if (!a.json)
+    for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  nlohmann::json settings = settings_json(a, ro, q.exclude, "");
+  settings["scale_mm_per_unit"] = scale;
+  emit(a, result, method, settings,
+       fmt::format(
+           "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz, scale {:.4g} mm per unit): "
+           "{} frames of {} ({} with all five points)",
+           method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
+           mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid()));
+}
+
+// The trial of `fdb` that the file `path` is: the trial whose name is the file's stem or
+// whose source is the file, else the trial whose first feature rows equal the file's (the
+// same recording imported under another name). -1 when none is.
+int same_trial(const Database& db, const features::FeatureDatabase& fdb, const std::string& path,
+               const features::FeatureMatrix& query) {
+  const std::filesystem::path p(path);
+  std::error_code ec;
+  const auto canonical = std::filesystem::weakly_canonical(p, ec);
+  for (size_t ti = 0; ti < fdb.trials.size(); ++ti) {
+    const auto& t = fdb.trials[ti];
+    if (t.name == p.stem().string()) return static_cast<int>(ti);
+    const std::string source = db.trial(t.id).source;
+    if (!source.empty()) {
+      const std::filesystem::path sp(source);
+      if (sp.filename() == p.filename() &&
+          (std::filesystem::weakly_canonical(sp, ec) == canonical || sp.is_relative()))
+        return static_cast<int>(ti);
+    }
   }
-  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
-  fmt::print(
-      "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz, scale {:.4g} mm per unit): {} "
-      "frames "
-      "of {} ({} with all five points)\n",
-      method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
-      mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid());
-  print_segments(result, method);
+  // By content: the first ten valid query frames equal the same frames of one trial to 1%
+  // (RMS difference over RMS value): the same recording read through another reader (a BVH
+  // file and its joint-position export) differs by far less, another recording by far more.
+  const int dim = query.dim();
+  for (size_t ti = 0; ti < fdb.trials.size(); ++ti) {
+    double diff = 0, norm = 0;
+    int64_t checked = 0;
+    for (int64_t f = 0; f < query.frames && checked < 10; ++f) {
+      const int64_t r = fdb.row_of(static_cast<int>(ti), f);
+      if (r < 0 || std::isnan(query.row(f)[0])) continue;
+      for (int d = 0; d < dim; ++d) {
+        const double x = query.row(f)[d], y = fdb.row(r)[d];
+        diff += (x - y) * (x - y);
+        norm += y * y;
+      }
+      ++checked;
+    }
+    if (checked == 10 && norm > 0 && diff <= 1e-4 * norm) return static_cast<int>(ti);
+  }
+  return -1;
 }
 
 void run_recognize(const RecognizeArgs& a) {
@@ -225,6 +341,7 @@ void run_recognize(const RecognizeArgs& a) {
 
   // A trial of the database (unless a file of that name exists), else a motion file.
   features::FeatureMatrix query;
+  std::string excluded_trial;
   retrieval::QueryIdentity who;
   retrieval::Exclude exclude = retrieval::Exclude::kNone;
   const int ti = std::filesystem::exists(a.input) ? -1 : fdb.find_trial(a.input);
@@ -248,24 +365,35 @@ void run_recognize(const RecognizeArgs& a) {
     }
     query = features::query_features(motion, resolve_markerset(set_name), fo);
     who = {-1, motion.meta.session, motion.meta.subject};
+    // --exclude same-trial on a file: the database trial that the file is, by name or content.
+    if (!a.exclude.empty() && retrieval::parse_exclude(a.exclude) == retrieval::Exclude::kSameTrial) {
+      const int same = same_trial(db, fdb, a.input, query);
+      if (same < 0)
+        fmt::print(stderr,
+                   "quadmotion: warning: --exclude same-trial: no trial of {} is {} (by name, source file or "
+                   "content); nothing excluded\n",
+                   a.db, a.input);
+      else {
+        who = retrieval::identity_of(fdb, same);
+        excluded_trial = fdb.trials[static_cast<size_t>(same)].name;
+      }
+    }
   }
   if (!a.exclude.empty()) exclude = retrieval::parse_exclude(a.exclude);
+  if (ti >= 0) excluded_trial = fdb.trials[static_cast<size_t>(ti)].name;
   const index::RowRanges excluded = retrieval::excluded_rows(fdb, exclude, who);
   set_gate(ro, fdb, index, classes, exclude, excluded);
   const recognition::RecognitionResult result =
       recognition::recognize(fdb, index, classes, query, ro, excluded);
-  if (a.json) {
-    fmt::print("{}\n", result.to_json(method));
-    return;
-  }
-  fmt::print("{} voting (k = {}, w = {}, {} features at {:g} Hz, {}): {} frames of {}\n",
-             method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, a.features, a.fps,
-             ro.radius > 0 || ro.path_radius > 0
-                 ? fmt::format("gate radius {:.4g}, path radius {:.4g}", ro.radius,
-                               ro.path_radius > 0 ? ro.path_radius : ro.radius)
-                 : std::string("no distance gate"),
-             result.frames.size(), a.input);
-  print_segments(result, method);
+  emit(a, result, method,
+       settings_json(a, ro, exclude, exclude == retrieval::Exclude::kNone ? "" : excluded_trial),
+       fmt::format("{} voting (k = {}, w = {}, {} features at {:g} Hz, {}): {} frames of {}",
+                   method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, a.features, a.fps,
+                   ro.radius > 0 || ro.path_radius > 0
+                       ? fmt::format("gate radius {:.4g}, path radius {:.4g}", ro.radius,
+                                     ro.path_radius > 0 ? ro.path_radius : ro.radius)
+                       : std::string("no distance gate"),
+                   result.frames.size(), a.input));
 }
 
 }  // namespace
@@ -281,37 +409,25 @@ void add_recognize_command(CLI::App& app) {
                 "JSON line per frame");
   cmd->add_option("--markerset", args->markerset, "marker set of the input (default: the database's)");
   cmd->add_option("--method", args->method, "knn or lng")->capture_default_str();
-  cmd->add_option("--k", args->k, "neighbours per frame")->capture_default_str();
-  cmd->add_option("--window", args->window, "LNG window w in feature frames (>= 1)")->capture_default_str();
-  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
-      ->capture_default_str();
+  add_recognizer_options(cmd, args->recognizer);
   cmd->add_option("--fps", args->fps, "feature rate in Hz (database and query are resampled to it)")
       ->capture_default_str();
   cmd->add_option("--stream-fps", args->stream_fps, "rate of the lines on stdin with --stream, Hz")
       ->capture_default_str();
   cmd->add_option("--features", args->features, "pos, vel, acc or posvel (vel: see docs/recognition.md)")
       ->capture_default_str();
-  cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
-  cmd->add_option("--margin", args->margin,
-                  "unknown when the best class leads by less than this fraction of the votes")
-      ->capture_default_str();
-  cmd->add_option("--gate-quantile", args->gate_quantile,
-                  "distance gate: quantile of the database's own leave-one-subject-out nearest-neighbour "
-                  "distances and cheapest LNG path costs beyond which neighbours and paths do not vote (0 = "
-                  "off; no gate either when the database has one subject and one session)")
-      ->capture_default_str();
-  cmd->add_option("--radius", args->radius,
-                  "fixed gate radius for kNN neighbours (and LNG paths unless --path-radius) in feature "
-                  "units instead (0 = calibrate)")
-      ->capture_default_str();
-  cmd->add_option("--path-radius", args->path_radius, "fixed gate radius for LNG path costs (0 = --radius)")
-      ->capture_default_str();
   cmd->add_option(
       "--exclude", args->exclude,
       "rows the query must not find: none, same-trial, same-session, same-subject (default: same-trial "
       "for a database trial, none for a file)");
   add_input2d_options(cmd, args->in2d, /*common=*/false);
-  cmd->add_flag("--json", args->json, "JSON output (frames with votes, and the summary)");
+  cmd->add_option("--segments", args->segments_out,
+                  "write the labelled segments (first, last, label, confidence) to FILE: .json or .csv");
+  cmd->add_option("--min-segment", args->segments.min_segment_seconds,
+                  "segments: shortest segment in seconds (shorter ones join a neighbour)")
+      ->capture_default_str();
+  cmd->add_option("--csv", args->frames_csv, "write the per-frame labels and votes to FILE (CSV)");
+  cmd->add_flag("--json", args->json, "JSON output (frames with votes, the summary, segments and settings)");
   cmd->callback([args] { run_recognize(*args); });
 }
 

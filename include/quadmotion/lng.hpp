@@ -70,6 +70,12 @@ struct LngGraphOptions {
   int s_max = 3;                 // largest database step per query frame
   bool allow_zero_step = false;  // also n == m (database slower than the query)
   int window = 0;                // keep the last `window` kNN sets; 0 = keep all
+  // Gap tolerance: a path may skip up to `max_gap` consecutive query frames whose kNN sets
+  // lack its continuation (edge (i-1-g, m) -> (i, n) with (g+1) min_step <= frame(n) -
+  // frame(m) <= (g+1) s_max). A skipped frame counts in the path's length and adds that
+  // frame's largest kNN distance to its total (the missing node was at least that far), so
+  // a path without a gap is preferred at equal length. 0 = the paper's graph.
+  int max_gap = 0;
   bool IsValid(std::string* error) const;
 };
 
@@ -107,8 +113,10 @@ class LngGraph {
   struct Layer {
     std::vector<index::Neighbour> nodes;  // sorted by row
     std::vector<LngPath> paths;           // same order as nodes
+    float farthest = 0;                   // largest distance in the kNN set (a skipped node's cost)
   };
-  void extend(Layer& layer, const Layer* previous) const;
+  // Fills layers_[i].paths from its nodes and the paths of the layers before it.
+  void extend(size_t i);
   const features::FeatureDatabase* db_;
   LngGraphOptions options_;
   std::vector<Layer> layers_;  // oldest first

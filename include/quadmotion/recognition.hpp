@@ -77,10 +77,25 @@ struct RecognizerOptions {
   int k = 256;      // neighbours per frame
   int window = 10;  // w: LNG window in feature frames (10 at 30 Hz = 1/3 s)
   int s_max = 3;    // LNG: largest database step per query frame
-  bool allow_zero_step = false;
+  // LNG: a path may also stay on a database frame (the query slower than every database
+  // motion of its class: a new animal or session walking slower). On by default: chosen by
+  // cross-validation (docs/recognition.md: a new horse at 0.8 x speed 34.7% -> 100% with
+  // the two-sided gate; VHDC session against session 99.08% -> 98.92%; open set unchanged).
+  bool allow_zero_step = true;
   int min_votes = 1;  // fewer votes than this: unknown
   double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
   bool lng = true;    // run the LNG (kNN votes are always counted; they are free)
+  // LNG voting length: the paths of length min(t, w) vote; when none reaches it (the graph
+  // broke within the window: a frame whose continuation fell out of the k nearest, a speed
+  // the database lacks), the longest paths present vote if they cover at least
+  // `path_fraction` of min(t, w). 1 = only full-length paths (the paper's rule).
+  double path_fraction = 1.0;
+  int max_gap = 0;  // LNG: query frames a path may skip (LngGraphOptions::max_gap)
+  // LNG: voting paths whose database segments overlap in one trial are one match and cast
+  // one vote (the cheapest stands for them), so a stretch of database frames that stays near
+  // the query for long (a slow or still phase, whose consecutive frames all join the kNN
+  // set) counts once, like a match of the motion search. false = one vote per end node.
+  bool distinct_paths = false;
   // Distance gate in feature units (mm, mm/s, ...; the index's Euclidean distance): kNN
   // neighbours farther than `radius` do not vote; LNG paths whose cost exceeds
   // `path_radius` do not vote (path_radius 0 = use `radius` for the paths too). 0 and 0 = no
@@ -94,6 +109,15 @@ struct RecognizerOptions {
   // the database's own frames of a left-out horse) and not tuned on the queries. The
   // Recognizer itself only uses radius and path_radius.
   double gate_quantile = 0.99;
+  // Two-sided gate: calibrate_gate also runs each calibration trial with its own class left
+  // out of the database (a gait the database does not have) and takes the
+  // `gate_novel_quantile` of those distances per class, the smallest over the classes
+  // (the class nearest to the others). When that lies beyond the one-sided radius r_known,
+  // the radius becomes r_known^(1 - gate_mix) * r_novel^gate_mix: between how far a new
+  // animal or session of a known class lies and how far a class the database lacks lies.
+  // gate_novel_quantile 0 = the one-sided gate (r_known alone). Needs two classes.
+  double gate_novel_quantile = 0.1;
+  double gate_mix = 0.5;
   bool IsValid(std::string* error) const;
 };
 
@@ -126,6 +150,10 @@ struct GateRadii {
   double radius = 0;       // kNN neighbours (RecognizerOptions::radius)
   double path_radius = 0;  // LNG paths (RecognizerOptions::path_radius)
   int64_t frames = 0;      // calibration frames used
+  // The two sides (0 = not measured): the one-sided radii of a new subject (session) of a
+  // known class, and the novel-class radii (gate_novel_quantile, smallest over classes).
+  double known_radius = 0, known_path_radius = 0;
+  double novel_radius = 0, novel_path_radius = 0;
   bool empty() const { return radius <= 0 && path_radius <= 0; }
 };
 GateRadii calibrate_gate(const features::FeatureDatabase& db, const index::KnnIndex& index,
@@ -185,6 +213,7 @@ class Recognizer {
   index::RowRanges excluded_;
   retrieval::LngGraph graph_;
   std::vector<index::Neighbour> knn_;
+  std::vector<std::pair<int64_t, int64_t>> segments_;  // distinct_paths: voting paths' row spans
   FrameResult result_;
   int64_t frames_ = 0;
 };
@@ -261,6 +290,16 @@ bool parse_stream_header(const std::string& line, const std::vector<std::string>
 
 // ---- evaluation ----
 
+// Settings of the segmentation of per-frame votes (segments.hpp has the model).
+struct SegmentOptions {
+  double min_segment_seconds = 0.5;   // shorter segments are merged into a neighbour
+  double mean_segment_seconds = 5.0;  // expected length of a segment (switching probability)
+  double vote_prior = 0.5;            // a: pseudo-votes per class
+  double unknown_empty = 0.9;         // u_t for a frame without voters
+  double unknown_voted = 0.02;        // u_t for a frame with voters
+  bool IsValid(std::string* error) const;
+};
+
 struct EvalOptions {
   RecognizerOptions recognizer;
   std::vector<Method> methods = {Method::kKnn, Method::kLng};
@@ -277,6 +316,8 @@ struct EvalOptions {
   // (subject split), session (session split or test database) or trial, on every
   // `gate_stride`-th trial of each subject, session and class.
   int gate_stride = 3;
+  // The segmentation scored beside the per-frame labels (segments.hpp).
+  SegmentOptions segments;
   bool IsValid(std::string* error) const;
 };
 
@@ -301,6 +342,9 @@ struct MethodEval {
   std::map<std::string, Score> groups;
   std::map<std::string, std::vector<Score>> group_class;  // group -> per query class
   double mean_voters = 0;                                 // per valid frame
+  // The same frames labelled by their segments (segment_votes over each query trial).
+  Score segments_known, segments_novel;
+  std::map<std::string, Score> segment_groups;
 };
 
 // The per-frame votes of one representative query (the paper's figures 4 and 5).
@@ -323,6 +367,7 @@ struct EvalResult {
   std::vector<std::string> figures;          // files written by write_figures (relative to its dir)
   std::map<std::string, double> radius;      // gate: LNG path radius per query group (empty: no gate)
   std::map<std::string, double> knn_radius;  // gate: kNN neighbour radius per query group
+  std::map<std::string, GateRadii> gates;    // gate: both sides of the calibration per query group
   double seconds = 0;
 
   const MethodEval* find(Method m) const;

@@ -16,6 +16,7 @@
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
 #include "quadmotion/report.hpp"
+#include "quadmotion/segments.hpp"
 
 namespace quadmotion::recognition {
 
@@ -23,6 +24,7 @@ using features::FeatureDatabase;
 
 bool EvalOptions::IsValid(std::string* error) const {
   if (!recognizer.IsValid(error)) return false;
+  if (!segments.IsValid(error)) return false;
   if (methods.empty()) {
     if (error) *error = "no recognition method given (expected knn, lng or both)";
     return false;
@@ -83,6 +85,7 @@ struct TrialOutcome {
   int truth = -1;  // query class index (EvalResult::query_classes)
   std::string group;
   std::vector<std::vector<int8_t>> labels;  // [method][frame], -1 = unknown
+  std::vector<std::vector<int>> segmented;  // [method][frame], labels of the segments
   std::vector<int64_t> voters;              // [method] sum over valid frames
   int64_t valid = 0, invalid = 0;
   std::vector<FrameResult> trace;  // only for the representative queries
@@ -202,6 +205,7 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
       if (!g.empty()) {
         result.radius[group_of(ti, ex)] = g.path_radius;
         result.knn_radius[group_of(ti, ex)] = g.radius;
+        result.gates[group_of(ti, ex)] = g;
       }
     }
   }
@@ -226,6 +230,8 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
           qopt.path_radius = g.path_radius;
         }
         Recognizer rec(*sdb, *sindex, classes, qopt, std::move(excluded));
+        std::vector<FrameResult> all;  // every frame, for the segments
+        all.reserve(static_cast<size_t>(t.frames));
         out.labels.assign(nm, std::vector<int8_t>(static_cast<size_t>(t.frames), -1));
         out.voters.assign(nm, 0);
         for (int64_t f = 0; f < t.frames; ++f) {
@@ -241,7 +247,12 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
             out.voters[m] += v.voters;
           }
           if (traced && (options.figure_frames == 0 || f < options.figure_frames)) out.trace.push_back(r);
+          all.push_back(r);
         }
+        for (size_t m = 0; m < nm; ++m)
+          out.segmented.push_back(segment_labels(segment_votes(all, options.methods[m], classes.size(),
+                                                               db.fps > 0 ? db.fps : 30.0, options.segments),
+                                                 t.frames));
         done_frames += t.frames;
       }
     };
@@ -277,6 +288,10 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
         me.groups[o.group].add(truth_db, label);
         gc[static_cast<size_t>(o.truth)].add(truth_db, label);
         me.confusion[static_cast<size_t>(o.truth)][label < 0 ? ndb : static_cast<size_t>(label)] += 1;
+      }
+      for (int label : o.segmented[m]) {
+        (truth_db >= 0 ? me.segments_known : me.segments_novel).add(truth_db, label);
+        me.segment_groups[o.group].add(truth_db, label);
       }
       me.mean_voters += static_cast<double>(o.voters[m]);
     }
@@ -315,6 +330,17 @@ std::string EvalResult::to_json() const {
   j["gate_quantile"] = radius.empty() ? 0.0 : recognizer.gate_quantile;
   j["radius"] = radius;          // LNG path radius per query group; {} = no gate (or a fixed one)
   j["knn_radius"] = knn_radius;  // kNN neighbour radius per query group
+  nlohmann::json gate_sides = nlohmann::json::object();
+  for (const auto& [group, g] : gates)
+    gate_sides[group] = {{"known_radius", g.known_radius},
+                         {"known_path_radius", g.known_path_radius},
+                         {"novel_radius", g.novel_radius},
+                         {"novel_path_radius", g.novel_path_radius},
+                         {"frames", g.frames}};
+  j["gate_sides"] = gate_sides;
+  j["gate_novel_quantile"] = radius.empty() ? 0.0 : recognizer.gate_novel_quantile;
+  j["gate_mix"] = recognizer.gate_mix;
+  j["allow_zero_step"] = recognizer.allow_zero_step;
   if (recognizer.radius > 0) j["fixed_radius"] = recognizer.radius;
   if (recognizer.path_radius > 0) j["fixed_path_radius"] = recognizer.path_radius;
   j["classes"] = classes;
@@ -329,6 +355,8 @@ std::string EvalResult::to_json() const {
   for (const MethodEval& me : methods) {
     nlohmann::json m;
     m["known"] = score_json(me.known);
+    m["segments"] = {{"known", score_json(me.segments_known)}, {"novel", score_json(me.segments_novel)}};
+    for (const auto& [g, sg] : me.segment_groups) m["segments"]["groups"][g] = score_json(sg);
     m["accuracy"] = me.known.accuracy();
     m["unknown_rate"] = me.known.unknown_rate();
     m["novel"] = score_json(me.novel);

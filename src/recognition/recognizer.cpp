@@ -8,6 +8,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <thread>
 #include <tuple>
@@ -81,8 +82,17 @@ bool RecognizerOptions::IsValid(std::string* error) const {
     return fail("radius must be finite and >= 0 (0 = no gate), found " + std::to_string(radius));
   if (!(path_radius >= 0) || !std::isfinite(path_radius))
     return fail("path_radius must be finite and >= 0 (0 = radius), found " + std::to_string(path_radius));
+  if (max_gap < 0 || max_gap >= window)
+    return fail("max_gap must be in [0, window), found " + std::to_string(max_gap));
+  if (!(path_fraction > 0 && path_fraction <= 1))
+    return fail("path_fraction must be in (0, 1], found " + std::to_string(path_fraction));
   if (!(gate_quantile >= 0 && gate_quantile <= 1))
     return fail("gate_quantile must be in [0, 1] (0 = no gate), found " + std::to_string(gate_quantile));
+  if (!(gate_novel_quantile >= 0 && gate_novel_quantile < 1))
+    return fail("gate_novel_quantile must be in [0, 1) (0 = one-sided gate), found " +
+                std::to_string(gate_novel_quantile));
+  if (!(gate_mix >= 0 && gate_mix <= 1))
+    return fail("gate_mix must be in [0, 1], found " + std::to_string(gate_mix));
   return true;
 }
 
@@ -110,6 +120,7 @@ retrieval::LngGraphOptions graph_options(const RecognizerOptions& o) {
   g.s_max = o.s_max;
   g.allow_zero_step = o.allow_zero_step;
   g.window = o.window;
+  g.max_gap = o.max_gap;
   return g;
 }
 const RecognizerOptions& checked(const RecognizerOptions& o) {
@@ -177,15 +188,45 @@ const FrameResult& Recognizer::push(const float* feature) {
   r.knn.label = decide(r.knn.counts, r.knn.voters, options_);
   if (options_.lng) {
     graph_.push(knn_);
-    // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset.
-    const int need = graph_.layers();
-    for (const retrieval::LngPath& p : graph_.paths()) {
-      if (p.length < need) continue;
-      const double cost = p.cost();
-      r.best_path = std::min(r.best_path, cost);
-      if (cost <= path_radius) {
-        ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
+    // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset;
+    // else the longest present when they cover path_fraction of it.
+    int need = graph_.layers();
+    int longest = 0;
+    for (const retrieval::LngPath& p : graph_.paths()) longest = std::max(longest, p.length);
+    if (longest < need && longest >= std::ceil(options_.path_fraction * need - 1e-9)) need = longest;
+    if (!options_.distinct_paths) {
+      for (const retrieval::LngPath& p : graph_.paths()) {
+        if (p.length < need) continue;
+        const double cost = p.cost();
+        r.best_path = std::min(r.best_path, cost);
+        if (cost <= path_radius) {
+          ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
+          ++r.lng.voters;
+        }
+      }
+    } else {
+      // Voting paths as database segments [start_row, row] (rows of a trial are contiguous,
+      // so overlapping segments are in one trial when their trials agree); a sweep by start
+      // joins the overlapping ones, and each join casts one vote.
+      segments_.clear();
+      for (const retrieval::LngPath& p : graph_.paths()) {
+        if (p.length < need) continue;
+        const double cost = p.cost();
+        r.best_path = std::min(r.best_path, cost);
+        if (cost <= path_radius) segments_.push_back({p.start_row, p.row});
+      }
+      std::sort(segments_.begin(), segments_.end());
+      const auto& row_trial = db_->row_trial;
+      for (size_t i = 0; i < segments_.size();) {
+        const int32_t trial = row_trial[static_cast<size_t>(segments_[i].first)];
+        int64_t end = segments_[i].second;
+        size_t j = i + 1;
+        while (j < segments_.size() && segments_[j].first <= end &&
+               row_trial[static_cast<size_t>(segments_[j].first)] == trial)
+          end = std::max(end, segments_[j++].second);
+        ++r.lng.counts[static_cast<size_t>(row_class[segments_[i].first])];
         ++r.lng.voters;
+        i = j;
       }
     }
     r.lng.label = decide(r.lng.counts, r.lng.voters, options_);
@@ -360,7 +401,10 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
       if (seen[{t.subject, t.session, t.label}]++ % stride == 0) trials.push_back(static_cast<int>(ti));
     }
   }
+  // The novel side needs a class to leave out and one to remain.
+  const bool novel_side = options.gate_novel_quantile > 0 && classes.size() >= 2;
   std::vector<std::vector<double>> nearest(trials.size()), path(trials.size());
+  std::vector<std::vector<double>> novel_nearest(trials.size()), novel_path(trials.size());
   parallel_for(trials.size(), threads, [&] {
     // Features are read from the index, as above.
     return
@@ -370,15 +414,31 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
           const int ti = trials[i];
           index::RowRanges ex = retrieval::excluded_rows(db, mode, retrieval::identity_of(db, ti));
           for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
-          Recognizer rec(db, index, classes, ro, std::move(ex));
           const auto& t = db.trials[static_cast<size_t>(ti)];
+          // The same trial as a gait the database lacks: its class's rows left out too.
+          index::RowRanges novel_ex = ex;
+          if (novel_side)
+            for (const auto& u : db.trials)
+              if (u.label == t.label && u.num_rows > 0) novel_ex.add(u.first_row, u.first_row + u.num_rows);
+          Recognizer rec(db, index, classes, ro, std::move(ex));
+          std::optional<Recognizer> novel;
+          if (novel_side) novel.emplace(db, index, classes, ro, std::move(novel_ex));
           for (int64_t f = 0; f < t.frames; ++f) {
             const int64_t row = db.row_of(ti, f);
             if (row >= 0) index.point(row, features.data());
-            const FrameResult& r = rec.push(row >= 0 ? features.data() : nan_row.data());
-            if (!r.valid) continue;
-            nearest[i].push_back(r.nearest);
-            path[i].push_back(r.best_path);
+            const float* x = row >= 0 ? features.data() : nan_row.data();
+            const FrameResult& r = rec.push(x);
+            if (r.valid) {
+              nearest[i].push_back(r.nearest);
+              path[i].push_back(r.best_path);
+            }
+            if (novel) {
+              const FrameResult& n = novel->push(x);
+              if (n.valid) {
+                novel_nearest[i].push_back(n.nearest);
+                novel_path[i].push_back(n.best_path);
+              }
+            }
           }
         };
   });
@@ -399,9 +459,35 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
   GateRadii g;
   for (auto& [key, v] : by_group) {
     g.frames += static_cast<int64_t>(v.first.size());
-    g.radius = std::max(g.radius, quantile_of(std::move(v.first), quantile));
-    g.path_radius = std::max(g.path_radius, quantile_of(std::move(v.second), quantile));
+    g.known_radius = std::max(g.known_radius, quantile_of(std::move(v.first), quantile));
+    g.known_path_radius = std::max(g.known_path_radius, quantile_of(std::move(v.second), quantile));
   }
+  g.radius = g.known_radius;
+  g.path_radius = g.known_path_radius;
+  if (!novel_side) return g;
+  // The novel side: per left-out class, the low quantile of its distances to the other
+  // classes; the smallest over the classes (the class nearest to the others decides).
+  std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_class;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    auto& [cn, cp] = by_class[db.trials[static_cast<size_t>(trials[i])].label];
+    cn.insert(cn.end(), novel_nearest[i].begin(), novel_nearest[i].end());
+    cp.insert(cp.end(), novel_path[i].begin(), novel_path[i].end());
+  }
+  const double kInf = std::numeric_limits<double>::infinity();
+  double novel_r = kInf, novel_p = kInf;
+  for (auto& [label, v] : by_class) {
+    if (v.first.empty()) continue;
+    novel_r = std::min(novel_r, quantile_of(std::move(v.first), options.gate_novel_quantile));
+    novel_p = std::min(novel_p, quantile_of(std::move(v.second), options.gate_novel_quantile));
+  }
+  if (std::isfinite(novel_r)) g.novel_radius = novel_r;
+  if (std::isfinite(novel_p)) g.novel_path_radius = novel_p;
+  auto mix = [&](double known, double novel) {
+    if (!(novel > known) || !(known > 0)) return known;
+    return std::exp((1 - options.gate_mix) * std::log(known) + options.gate_mix * std::log(novel));
+  };
+  g.radius = mix(g.known_radius, g.novel_radius);
+  g.path_radius = mix(g.known_path_radius, g.novel_path_radius);
   return g;
 }
 

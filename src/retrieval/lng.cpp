@@ -75,6 +75,7 @@ bool LngGraphOptions::IsValid(std::string* error) const {
   };
   if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
   if (window < 0) return fail("window must be >= 0 (0 = unbounded), found " + std::to_string(window));
+  if (max_gap < 0) return fail("max_gap must be >= 0, found " + std::to_string(max_gap));
   return true;
 }
 
@@ -99,11 +100,13 @@ int64_t LngGraph::count_paths(int min_length) const {
   return n;
 }
 
-// Fills layer.paths from its nodes and the previous layer's paths. Predecessors of row n
-// are the rows of the previous kNN set in [n - s_max, n - 1] (n too with zero steps),
-// found by binary search; of those in the same trial and within s_max frames the longest
-// path wins, then the smallest total, then the smallest row.
-void LngGraph::extend(Layer& layer, const Layer* previous) const {
+// Fills layers_[i].paths from its nodes and the previous layers' paths. Predecessors of row
+// n in layer i-1-g (g = 0..max_gap skipped frames) are the rows of that kNN set in
+// [n - (g+1) s_max, n - (g+1) min_step], found by binary search; of those in the same trial
+// and within the step bounds the longest path wins, then the smallest total, then the
+// fewest skipped frames (smaller g), then the smallest row.
+void LngGraph::extend(size_t i) {
+  Layer& layer = layers_[i];
   const int s_max = options_.s_max;
   const int min_step = options_.allow_zero_step ? 0 : 1;
   const auto& row_trial = db_->row_trial;
@@ -111,30 +114,44 @@ void LngGraph::extend(Layer& layer, const Layer* previous) const {
   layer.paths.resize(layer.nodes.size());
   for (size_t j = 0; j < layer.nodes.size(); ++j) {
     const Neighbour& node = layer.nodes[j];
+    const int32_t trial = row_trial[static_cast<size_t>(node.row)];
+    const int32_t frame = row_frame[static_cast<size_t>(node.row)];
     const LngPath* best = nullptr;
-    if (previous && !previous->nodes.empty()) {
-      const auto& prev = previous->nodes;
-      const int64_t lo = node.row - s_max, hi = node.row - min_step;
+    int best_length = 0;
+    double best_total = 0;
+    double skipped = 0;  // the farthest distances of the layers a gap skips
+    for (int g = 0; g <= options_.max_gap; ++g) {
+      if (i < 1 + static_cast<size_t>(g)) break;
+      const Layer& previous = layers_[i - 1 - static_cast<size_t>(g)];
+      if (g > 0) skipped += layers_[i - static_cast<size_t>(g)].farthest;
+      if (previous.nodes.empty()) continue;
+      const auto& prev = previous.nodes;
+      const int lo_step = (g + 1) * min_step, hi_step = (g + 1) * s_max;
+      const int64_t lo = node.row - hi_step, hi = node.row - lo_step;
       auto it = std::lower_bound(prev.begin(), prev.end(), lo,
                                  [](const Neighbour& a, int64_t r) { return a.row < r; });
-      const int32_t trial = row_trial[static_cast<size_t>(node.row)];
-      const int32_t frame = row_frame[static_cast<size_t>(node.row)];
       for (; it != prev.end() && it->row <= hi; ++it) {
         const size_t m = static_cast<size_t>(it->row);
         if (row_trial[m] != trial) continue;
         const int step = frame - row_frame[m];
-        if (step < min_step || step > s_max) continue;
-        const LngPath& cand = previous->paths[static_cast<size_t>(it - prev.begin())];
-        if (!best || cand.length > best->length || (cand.length == best->length && cand.total < best->total))
-          best = &cand;  // rows ascend, so a tie keeps the smaller row
+        if (step < lo_step || step > hi_step) continue;
+        const LngPath& cand = previous.paths[static_cast<size_t>(it - prev.begin())];
+        const int length = cand.length + g;
+        const double total = cand.total + skipped;
+        // Rows ascend and g grows, so a tie keeps the smaller g, then the smaller row.
+        if (!best || length > best_length || (length == best_length && total < best_total)) {
+          best = &cand;
+          best_length = length;
+          best_total = total;
+        }
       }
     }
     LngPath& p = layer.paths[j];
     p.row = node.row;
     p.distance = node.distance;
     if (best) {
-      p.total = best->total + node.distance;
-      p.length = best->length + 1;
+      p.total = best_total + node.distance;
+      p.length = best_length + 1;
       p.start_row = best->start_row;
     } else {
       p.total = node.distance;
@@ -153,6 +170,8 @@ void LngGraph::push(std::span<const Neighbour> knn) {
     layers_.emplace_back();
   Layer& layer = layers_.back();
   layer.nodes.assign(knn.begin(), knn.end());
+  layer.farthest = 0;
+  for (const Neighbour& n : layer.nodes) layer.farthest = std::max(layer.farthest, n.distance);
   std::sort(layer.nodes.begin(), layer.nodes.end(),
             [](const Neighbour& a, const Neighbour& b) { return a.row < b.row; });
   // Duplicate rows in one kNN set would be the same node twice; keep the first.
@@ -162,9 +181,9 @@ void LngGraph::push(std::span<const Neighbour> knn) {
   ++pushed_;
   if (slide) {
     // Dropping the oldest set changes every path: rerun the programme over the window.
-    for (size_t i = 0; i < layers_.size(); ++i) extend(layers_[i], i == 0 ? nullptr : &layers_[i - 1]);
+    for (size_t i = 0; i < layers_.size(); ++i) extend(i);
   } else {
-    extend(layer, layers_.size() >= 2 ? &layers_[layers_.size() - 2] : nullptr);
+    extend(layers_.size() - 1);
   }
 }
 

@@ -1,3 +1,4 @@
 quadmotion_test(test_recognition recognizer_test.cpp)
 quadmotion_test(test_recognition_headline headline_test.cpp)
 quadmotion_test(test_recognition_cli cli_test.cpp)
+quadmotion_test(test_recognition_segments segments_test.cpp)

@@ -229,5 +229,112 @@ TEST(RecognizeCli, DefaultsAreVelocityFeaturesAndTheGate) {
   EXPECT_NE(bad.err.find("posvel"), std::string::npos) << bad.err;
 }
 
+// --segments (CSV and JSON), the per-frame CSV, and the settings every JSON output records.
+TEST(RecognizeCli, SegmentsCsvAndSettings) {
+  const std::string db = small_db().string();
+  const auto dir = testing::temp_dir("recognition-cli-segments");
+  const auto seg_csv = dir / "walk.segments.csv", seg_json = dir / "walk.segments.json",
+             frames = dir / "walk.frames.csv";
+  const auto r = run_cli("recognize " + db + " --input H1_walk_1 --k 32 --json --segments " +
+                         seg_csv.string() + " --csv " + frames.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  // The settings the run used.
+  const auto& st = j["settings"];
+  EXPECT_EQ(st["k"], 32);
+  EXPECT_EQ(st["window"], 10);
+  EXPECT_EQ(st["features"], "vel");
+  EXPECT_EQ(st["fps"], 30.0);
+  EXPECT_EQ(st["exclude"], "same-trial");
+  EXPECT_EQ(st["excluded_trial"], "H1_walk_1");
+  EXPECT_TRUE(st["gate"].contains("radius"));
+  // One walk segment over the whole trial (4 s at 30 Hz), in the JSON and the CSV file.
+  ASSERT_GE(j["segments"].size(), 1u);
+  EXPECT_EQ(j["segments"][0]["first"], 0);
+  EXPECT_EQ(j["segments"].back()["last"], 119);
+  int64_t walk_frames = 0;
+  for (const auto& s : j["segments"])
+    if (s["label"] == "walk") walk_frames += s["last"].get<int64_t>() - s["first"].get<int64_t>() + 1;
+  EXPECT_GE(walk_frames, 110);
+  std::ifstream in(seg_csv);
+  std::string header, first;
+  std::getline(in, header);
+  std::getline(in, first);
+  EXPECT_EQ(header, "first,last,label,confidence");
+  EXPECT_EQ(first.rfind("0,", 0), 0u) << first;
+  // Per-frame CSV: a header and one line per frame.
+  std::ifstream fin(frames);
+  std::string line;
+  int lines = 0;
+  std::getline(fin, line);
+  EXPECT_EQ(line, "frame,label,valid,paths,votes_trot,votes_walk");
+  while (std::getline(fin, line)) ++lines;
+  EXPECT_EQ(lines, 120);
+  // JSON segments file; the table for people lists segments with a confidence.
+  const auto t = run_cli("recognize " + db + " --input H1_walk_1 --k 32 --segments " + seg_json.string());
+  ASSERT_EQ(t.exit_code, 0) << t.err;
+  EXPECT_NE(t.out.find("confidence"), std::string::npos) << t.out;
+  std::ifstream jin(seg_json);
+  const auto sj = nlohmann::json::parse(jin);
+  ASSERT_TRUE(sj.is_array());
+  EXPECT_EQ(sj[0]["first"], 0);
+  // A folder that does not exist is named.
+  const auto bad = run_cli("recognize " + db + " --input H1_walk_1 --k 32 --segments " +
+                           (dir / "nofolder" / "x.csv").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("nofolder"), std::string::npos) << bad.err;
+}
+
+// --exclude same-trial on a file excludes the database trial the file is: by name here
+// (the VHDC file of a trial), by content for the dog's BVH file of a joint-position clip.
+TEST(RecognizeCli, ExcludeSameTrialFindsTheFilesTrial) {
+  QM_SHARED_OR_SKIP(vhdc, "horse-vhdc");
+  const auto dir = testing::temp_dir("recognition-cli-same-trial");
+  const std::string db = (dir / "vhdc.qmdb").string();
+  std::string files;
+  for (const char* f : {"Horse1_M1_walk1", "Horse1_M1_walk2", "Horse1_M1_trot1", "Horse1_M1_trot2"})
+    files += " " + (vhdc / (std::string(f) + "_kinematics.csv")).string();
+  ASSERT_EQ(run_cli("db create " + db).exit_code, 0);
+  const auto imp =
+      run_cli("db import " + db + files +
+              " --markerset horse-vhdc --meta-from-name {subject}_{session}_{label}{take}_kinematics");
+  ASSERT_EQ(imp.exit_code, 0) << imp.err;
+  const std::string file = (vhdc / "Horse1_M1_walk1_kinematics.csv").string();
+  const auto r = run_cli("recognize " + db + " --input " + file + " --exclude same-trial --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["settings"]["excluded_trial"], "Horse1_M1_walk1_kinematics");
+  EXPECT_GT(j["summary"]["walk"].get<double>(), 0.9);
+  // Without the exclusion the file finds itself: its first frame's nearest neighbour is at 0.
+  const auto self = run_cli("recognize " + db + " --input " + file + " --json");
+  ASSERT_EQ(self.exit_code, 0) << self.err;
+  EXPECT_EQ(nlohmann::json::parse(self.out)["settings"]["exclude"], "none");
+}
+
+TEST(RecognizeCli, DogBvhExcludesItsJointClipByContent) {
+  QM_SHARED_OR_SKIP(joints, "dog-mann/joints");
+  QM_SHARED_OR_SKIP(bvh, "dog-mann/bvh/D1_007_KAN01_001.bvh");
+  const auto dir = testing::temp_dir("recognition-cli-dog");
+  const std::string db = (dir / "dog.qmdb").string();
+  ASSERT_EQ(run_cli("db create " + db).exit_code, 0);
+  std::string files;
+  for (const auto& e : std::filesystem::directory_iterator(joints))
+    // walk, run and turn clips (dog_pace and dog_trot have no take number for the template)
+    if (e.path().string().ends_with("0_joint_pos.txt") || e.path().string().ends_with("1_joint_pos.txt") ||
+        e.path().string().ends_with("2_joint_pos.txt") || e.path().string().ends_with("3_joint_pos.txt") ||
+        e.path().string().ends_with("4_joint_pos.txt") || e.path().string().ends_with("5_joint_pos.txt") ||
+        e.path().string().ends_with("6_joint_pos.txt") || e.path().string().ends_with("9_joint_pos.txt"))
+      files += " " + e.path().string();
+  const auto imp = run_cli("db import " + db + files +
+                           " --markerset dog-mann --meta-from-name dog_{label}{take}_joint_pos");
+  ASSERT_EQ(imp.exit_code, 0) << imp.err;
+  const auto r = run_cli("recognize " + db + " --input " + bvh.string() + " --exclude same-trial --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["settings"]["excluded_trial"], "dog_walk00_joint_pos");
+  // The other walk clips recognise it (leave-one-clip-out through the BVH reader).
+  EXPECT_GE(j["summary"]["walk"].get<double>(), 0.9) << j["summary"].dump();
+}
+
 }  // namespace
 }  // namespace quadmotion

@@ -82,11 +82,13 @@ TEST(Headline, VhdcSessionAgainstSessionVelocity) {
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
   EXPECT_EQ(lng->known.frames, 3600);      // 12 trials x 10 s at 30 Hz, every frame counted
-  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.08%
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 98.92%
   EXPECT_GE(knn->known.accuracy(), 0.93);  // measured 94.81%
   ASSERT_EQ(lng->groups.size(), 2u);       // M1 -> M2 and M2 -> M1
-  for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
+  // Zero steps (the default) cost M2 -> M1 a third of a point (98.17% without them).
+  for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.975) << g;
   for (const auto& [g, s] : knn->groups) EXPECT_GE(s.accuracy(), 0.93) << g;
+  EXPECT_GE(lng->known.accuracy(), knn->known.accuracy());
   // Where it falls short of the paper's "no mislabelled frame": M2 walk against M1.
   const int walk = 1;  // classes: trot, walk
   EXPECT_LT(lng->group_class.at("M2 -> M1")[walk].accuracy(), 0.98);
@@ -190,6 +192,63 @@ TEST(Headline, OpenSetGallopLeftOut) {
   // Without the gate LNG calls much of gallop canter (connected, but far, paths).
   const EvalResult plain = loho(six_gaits(), {"gallop"}, 0.0);
   EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 77.2%
+}
+
+// ---- stand-ins for data from elsewhere (docs/recognition.md, "Data from elsewhere") ----
+
+// Database motions against query motions (the same recordings, possibly time-scaled), each
+// query with its subject or session left out, as a test database.
+EvalResult standin(const std::vector<Motion>& motions, const MarkerSet& set,
+                   const std::vector<Motion>& queries, retrieval::Exclude exclude,
+                   std::vector<std::string> drop = {}) {
+  features::FeatureOptions fo;
+  fo.set = features::FeatureSet::kVel;
+  fo.fps = 30.0;
+  const FeatureDatabase db = features::build_feature_database(motions, set, fo);
+  const FeatureDatabase test = features::build_feature_database(queries, set, fo);
+  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  EvalOptions o;
+  o.exclude = exclude;
+  o.drop_classes = std::move(drop);
+  EvalResult r = evaluate(db, index, &test, o, kThreads);
+  print(r);
+  return r;
+}
+
+// A new horse at another speed: leave-one-horse-out with the queries played at 0.8 and
+// 1.25 x their speed. The one-sided gate and no zero steps (the configuration before)
+// gave LNG 34.68% and kNN 80.43% at 0.8.
+TEST(Headline, NewHorseAtAnotherSpeed) {
+  const synth::SynthOptions so;
+  const auto motions = testing::synthetic_motions(so);
+  for (double scale : {0.8, 1.25}) {
+    const EvalResult r = standin(motions, builtin_markerset(so.markerset),
+                                 testing::time_scaled(motions, scale), retrieval::Exclude::kSameSubject);
+    const MethodEval* lng = r.find(Method::kLng);
+    const MethodEval* knn = r.find(Method::kKnn);
+    EXPECT_EQ(r.radius.size(), 5u) << scale;          // a gate per held-out horse
+    EXPECT_GE(lng->known.accuracy(), 0.98) << scale;  // measured 100.00% at 0.8
+    EXPECT_GE(knn->known.accuracy(), 0.95) << scale;  // measured 99.33% at 0.8
+    EXPECT_GE(lng->known.accuracy(), knn->known.accuracy()) << scale;
+  }
+}
+
+// The dog, leave one clip out (walk, run and turn clips; no gate: one dog, one session).
+// The goal for new dog walks is LNG >= 90% walk in every clip; it is not met here (docs).
+TEST(Headline, DogLeaveOneClipOut) {
+  QM_SHARED_OR_SKIP(dir, "dog-mann/joints");
+  const auto motions = testing::dog_clips(dir);
+  ASSERT_EQ(motions.size(), 13u);  // 8 walk, 4 run, 1 turn
+  const EvalResult r =
+      standin(motions, builtin_markerset("dog-mann"), motions, retrieval::Exclude::kSameSubject);
+  EXPECT_TRUE(r.radius.empty());
+  const MethodEval* lng = r.find(Method::kLng);
+  const MethodEval* knn = r.find(Method::kKnn);
+  const auto walk = static_cast<size_t>(std::find(r.query_classes.begin(), r.query_classes.end(), "walk") -
+                                        r.query_classes.begin());
+  ASSERT_LT(walk, r.query_classes.size());
+  EXPECT_GE(knn->per_class[walk].accuracy(), 0.93);  // measured 94.5%
+  EXPECT_GE(lng->per_class[walk].accuracy(), 0.72);  // measured 74.8% (64.0% without zero steps)
 }
 
 }  // namespace

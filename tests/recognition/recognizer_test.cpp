@@ -94,9 +94,10 @@ TEST(ClassMap, LabelsSortedAndUnlabelledRejected) {
 }
 
 // Reference LNG votes at the newest of `sets`: nodes of the newest set reachable by a chain
-// through all of the last min(t, w) sets (same trial, 1..s_max frames per step).
+// through all of the last min(t, w) sets (same trial, min_step..s_max frames per step).
 std::vector<int32_t> reference_lng(const FeatureDatabase& db, const ClassMap& classes,
-                                   const std::vector<std::vector<index::Neighbour>>& sets, int w, int s_max) {
+                                   const std::vector<std::vector<index::Neighbour>>& sets, int w, int s_max,
+                                   int min_step) {
   const size_t t = sets.size();
   const size_t first = t > static_cast<size_t>(w) ? t - static_cast<size_t>(w) : 0;
   std::vector<int64_t> alive;
@@ -107,7 +108,7 @@ std::vector<int32_t> reference_lng(const FeatureDatabase& db, const ClassMap& cl
       for (int64_t m : alive)
         if (db.row_trial[static_cast<size_t>(m)] == db.row_trial[static_cast<size_t>(n.row)]) {
           const int step = db.row_frame[static_cast<size_t>(n.row)] - db.row_frame[static_cast<size_t>(m)];
-          if (step >= 1 && step <= s_max) {
+          if (step >= min_step && step <= s_max) {
             next.push_back(n.row);
             break;
           }
@@ -123,39 +124,42 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  RecognizerOptions o;
-  o.k = 24;
-  o.window = 6;
-  int64_t lng_votes = 0, frames = 0;
-  for (int ti : {0, 3, 5}) {
-    const auto who = retrieval::identity_of(db, ti);
-    const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameTrial, who);
-    Recognizer rec(db, index, classes, o, excluded);
-    std::vector<std::vector<index::Neighbour>> sets;
-    const auto& t = db.trials[static_cast<size_t>(ti)];
-    for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
-      const FrameResult& fr = rec.push(db.row(r));
-      sets.push_back(
-          index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
-      std::vector<int32_t> knn_counts(2, 0);
-      for (const auto& n : sets.back()) {
-        ASSERT_FALSE(excluded.contains(n.row)) << "a query found its own trial";
-        ++knn_counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])];
+  for (bool zero : {false, true}) {
+    RecognizerOptions o;
+    o.k = 24;
+    o.window = 6;
+    o.allow_zero_step = zero;
+    int64_t lng_votes = 0, frames = 0;
+    for (int ti : {0, 3, 5}) {
+      const auto who = retrieval::identity_of(db, ti);
+      const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameTrial, who);
+      Recognizer rec(db, index, classes, o, excluded);
+      std::vector<std::vector<index::Neighbour>> sets;
+      const auto& t = db.trials[static_cast<size_t>(ti)];
+      for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+        const FrameResult& fr = rec.push(db.row(r));
+        sets.push_back(
+            index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
+        std::vector<int32_t> knn_counts(2, 0);
+        for (const auto& n : sets.back()) {
+          ASSERT_FALSE(excluded.contains(n.row)) << "a query found its own trial";
+          ++knn_counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])];
+        }
+        ASSERT_EQ(fr.knn.counts, knn_counts) << "trial " << ti << " row " << r;
+        ASSERT_EQ(fr.knn.voters, o.k);
+        const auto lng_counts = reference_lng(db, classes, sets, o.window, o.s_max, zero ? 0 : 1);
+        ASSERT_EQ(fr.lng.counts, lng_counts) << "trial " << ti << " row " << r;
+        if (r == t.first_row) {
+          ASSERT_EQ(fr.lng.counts, fr.knn.counts) << "the first frame votes like kNN";
+        }
+        lng_votes += fr.lng.voters;
+        ++frames;
       }
-      ASSERT_EQ(fr.knn.counts, knn_counts) << "trial " << ti << " row " << r;
-      ASSERT_EQ(fr.knn.voters, o.k);
-      const auto lng_counts = reference_lng(db, classes, sets, o.window, o.s_max);
-      ASSERT_EQ(fr.lng.counts, lng_counts) << "trial " << ti << " row " << r;
-      if (r == t.first_row) {
-        ASSERT_EQ(fr.lng.counts, fr.knn.counts) << "the first frame votes like kNN";
-      }
-      lng_votes += fr.lng.voters;
-      ++frames;
     }
+    // The window filters: fewer LNG voters than neighbours on average, but not none.
+    EXPECT_GT(lng_votes, 0);
+    EXPECT_LT(lng_votes, frames * o.k);
   }
-  // The window filters: fewer LNG voters than neighbours on average, but not none.
-  EXPECT_GT(lng_votes, 0);
-  EXPECT_LT(lng_votes, frames * o.k);
 }
 
 TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
@@ -351,6 +355,8 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
   RecognizerOptions o;
   o.k = 32;
   o.window = 6;
+  o.gate_novel_quantile = 0;  // the one-sided gate; the two-sided one is checked below
+  o.allow_zero_step = false;  // the paper's steps, for the path-cost bound below
   auto quantile = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
     return v[static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1)))];
@@ -389,6 +395,50 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
       // A path's cost is a mean over its nodes, each at least its frame's nearest distance.
       EXPECT_GE(g.path_radius, g.radius);
     }
+  }
+  // The two-sided gate: its known side is the one-sided gate; its novel side is the same
+  // recogniser with the trial's class left out too, the 10% quantile per class, the smaller
+  // of the two classes; the radius is the geometric mean when the novel side lies beyond.
+  {
+    RecognizerOptions two = o;
+    two.gate_novel_quantile = 0.1;
+    const double q = 0.99;
+    const GateRadii one = calibrate_gate(db, index, classes, o, retrieval::Exclude::kSameSubject, q);
+    const GateRadii g = calibrate_gate(db, index, classes, two, retrieval::Exclude::kSameSubject, q);
+    EXPECT_DOUBLE_EQ(g.known_radius, one.radius);
+    EXPECT_DOUBLE_EQ(g.known_path_radius, one.path_radius);
+    std::map<std::string, std::vector<double>> novel_nearest, novel_path;  // per left-out class
+    for (size_t ti = 0; ti < db.trials.size(); ++ti) {
+      const auto& t = db.trials[ti];
+      index::RowRanges ex = retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject,
+                                                     retrieval::identity_of(db, static_cast<int>(ti)));
+      for (const auto& u : db.trials)
+        if (u.label == t.label) ex.add(u.first_row, u.first_row + u.num_rows);
+      Recognizer rec(db, index, classes, o, ex);
+      for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
+        const FrameResult& fr = rec.push(db.row(r));
+        novel_nearest[t.label].push_back(fr.nearest);
+        novel_path[t.label].push_back(fr.best_path);
+      }
+    }
+    ASSERT_EQ(novel_nearest.size(), 2u);
+    const double nr = std::min(quantile(novel_nearest["trot"], 0.1), quantile(novel_nearest["walk"], 0.1));
+    EXPECT_DOUBLE_EQ(g.novel_radius, nr);
+    // Between the sides when the novel one lies beyond, else the known side alone.
+    if (g.novel_radius > g.known_radius)
+      EXPECT_NEAR(g.radius, std::sqrt(g.known_radius * g.novel_radius), 1e-9 * g.radius);
+    else
+      EXPECT_DOUBLE_EQ(g.radius, g.known_radius);
+    if (g.novel_path_radius > g.known_path_radius)
+      EXPECT_NEAR(g.path_radius, std::sqrt(g.known_path_radius * g.novel_path_radius), 1e-9 * g.path_radius);
+    else
+      EXPECT_DOUBLE_EQ(g.path_radius, g.known_path_radius);
+    EXPECT_GT(g.novel_radius, 0);
+    two.gate_mix = 0;
+    EXPECT_DOUBLE_EQ(calibrate_gate(db, index, classes, two, retrieval::Exclude::kSameSubject, q).radius,
+                     one.radius);
+    two.gate_novel_quantile = 1;
+    EXPECT_FALSE(two.IsValid(nullptr));
   }
   // One subject hidden: leave-one-subject-out is impossible, no gate.
   const index::RowRanges h1 =

@@ -272,6 +272,67 @@ TEST(Lng, DynamicProgrammeFindsTheCheapestFullPath) {
   EXPECT_GT(full, 4);
 }
 
+// Gap tolerance: a layer whose kNN set lacks the continuation is bridged with max_gap >= 1;
+// the skipped frame counts in the length and adds that layer's farthest distance.
+TEST(Lng, GapBridgesAMissingContinuation) {
+  const auto db = make_db(2, 20, 5);
+  // Layers 0..4 hold frames 2..6 of trial 0 (rows 2..6), except layer 2, which holds only
+  // two rows of trial 1 (20 + 3 and 20 + 9).
+  std::vector<std::vector<qi::Neighbour>> sets(5);
+  for (int i = 0; i < 5; ++i) {
+    if (i == 2)
+      sets[i] = {{23, 4.0f}, {29, 7.5f}};
+    else
+      sets[i] = {{2 + i, 1.0f + i}};
+  }
+  auto newest = [&](int gap) {
+    qr::LngGraphOptions o;
+    o.s_max = 3;
+    o.max_gap = gap;
+    qr::LngGraph g(db, o);
+    for (const auto& set : sets) g.push(set);
+    EXPECT_EQ(g.paths().size(), 1u);
+    return g.paths()[0];
+  };
+  const auto plain = newest(0);
+  EXPECT_EQ(plain.length, 2);  // layers 3 and 4 only
+  EXPECT_EQ(plain.start_row, 5);
+  const auto bridged = newest(1);
+  EXPECT_EQ(bridged.length, 5);
+  EXPECT_EQ(bridged.start_row, 2);
+  EXPECT_DOUBLE_EQ(bridged.total, 1.0 + 2.0 + 7.5 + 4.0 + 5.0);  // layer 2 adds its farthest, 7.5
+  // A gap of two frames needs max_gap 2.
+  sets[3] = {{25, 3.0f}};
+  EXPECT_EQ(newest(1).length, 1);
+  const auto two = newest(2);
+  EXPECT_EQ(two.length, 5);
+  EXPECT_DOUBLE_EQ(two.total, 1.0 + 2.0 + 7.5 + 3.0 + 5.0);
+  qr::LngGraphOptions bad;
+  bad.max_gap = -1;
+  EXPECT_THROW(qr::LngGraph(db, bad), quadmotion::InvalidArgument);
+}
+
+// With every row a node a path never needs a gap: max_gap changes no path.
+TEST(Lng, GapChangesNothingWhenEveryRowIsANode) {
+  const auto db = make_db(4, 80, 1);
+  const auto q = query_from(db, 80 + 10, 12, 2, 3.0, 7);
+  const auto sets = all_rows(db, q);
+  const auto ref = exhaustive(db, sets, 3, false);
+  for (int gap : {1, 2}) {
+    qr::LngGraphOptions o;
+    o.max_gap = gap;
+    qr::LngGraph g(db, o);
+    for (const auto& s : sets) g.push(s);
+    ASSERT_EQ(g.paths().size(), ref.back().size());
+    for (const auto& p : g.paths()) {
+      const auto& r = ref.back().at(p.row);
+      ASSERT_EQ(p.length, r.length) << p.row;
+      ASSERT_EQ(p.start_row, r.start) << p.row;
+      ASSERT_DOUBLE_EQ(p.total, r.total) << p.row;
+    }
+  }
+}
+
 TEST(Lng, SkippedFramesWidenStepsButNeverJoinTrials) {
   // One trial with frames 5 and 6 missing: an edge 4 -> 7 is a step of 3 frames (allowed
   // with s_max 3, not with 2) although the rows are adjacent.
