@@ -16,6 +16,7 @@
 #include "quadmotion/progress.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
+#include "recognition2d_args.hpp"
 
 namespace quadmotion::cli {
 namespace {
@@ -24,8 +25,12 @@ struct EvalRecognition2DArgs {
   std::string db, test, split = "trial", method = "knn,lng", out, views_az = "60:10:120",
                         views_el = "0:10:40", index_az = "0:10:350", index_el = "0:10:90", markerset;
   int k = 256, window = 10, s_max = 3, min_votes = 1, frames = 0, threads = 0;
-  double fps = 30.0, margin = 0.0, noise = 0.0;
+  double fps = 30.0, margin = 0.0, noise = 0.0,
+         likelihood = reconstruction::Recognition2DOptions{}.min_likelihood;
+  std::string noise_model = "none", pipeline = "robust";
+  uint64_t seed = 1;
   bool json = false;
+  Robust2DArgs robust2d;
 };
 
 void run(const EvalRecognition2DArgs& a) {
@@ -52,6 +57,19 @@ void run(const EvalRecognition2DArgs& a) {
   o.noise_mm = a.noise;
   o.frames_per_query = a.frames;
   o.threads = a.threads;
+  if (a.noise_model == "dlc")
+    o.dlc.enabled = true;
+  else if (a.noise_model != "none")
+    throw InvalidArgument("eval recognition-2d: --noise-model: expected none or dlc, found '" +
+                          a.noise_model + "'");
+  if (a.pipeline != "robust" && a.pipeline != "plain")
+    throw InvalidArgument("eval recognition-2d: --pipeline: expected robust or plain, found '" + a.pipeline +
+                          "'");
+  o.robust = a.pipeline == "robust";
+  o.robust2d = robust2d_options(a.robust2d);
+  o.robust2d.recognizer = o.recognition.recognizer;
+  o.robust2d.min_likelihood = a.likelihood;
+  o.seed = a.seed;
   std::string error;
   if (!o.IsValid(&error)) throw InvalidArgument("eval recognition-2d: " + error);
   const Database db = Database::open(a.db, /*read_only=*/true);
@@ -87,6 +105,7 @@ void run(const EvalRecognition2DArgs& a) {
       "in all",
       r.query_trials, r.views.size(), r.query_frames, r.invalid_frames, r.entries, r.index_seconds,
       r.seconds);
+  if (r.tracks > 0) fmt::print("; {} tracks ({} refused: no usable frame)", r.tracks, r.refused_tracks);
   if (!a.out.empty()) fmt::print("; wrote {}/recognition2d.json", a.out);
   fmt::print("\n");
 }
@@ -115,6 +134,20 @@ void add_eval_recognition2d_command(CLI::App& eval) {
   cmd->add_option("--margin", args->margin, "unknown when the lead is below this fraction of the votes")
       ->capture_default_str();
   cmd->add_option("--noise", args->noise, "Gaussian noise per image coordinate, mm")->capture_default_str();
+  cmd->add_option(
+         "--noise-model", args->noise_model,
+         "none (--noise) or dlc: the DeepLabCut stand-in (15 fps tracks of median 56 frames, pixels of "
+         "unknown scale, jitter, dropouts, leg swaps; docs/recognition2d.md)")
+      ->capture_default_str();
+  cmd->add_option("--pipeline", args->pipeline,
+                  "robust (likelihoods, missing points, swaps, smoothing; as recognize --input2d) or plain "
+                  "(every point as given, per-frame votes)")
+      ->capture_default_str();
+  cmd->add_option("--likelihood", args->likelihood,
+                  "robust pipeline: points below this likelihood are missing")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "random seed of the noise")->capture_default_str();
+  add_robust2d_options(cmd, args->robust2d);
   cmd->add_option("--frames", args->frames, "at most this many frames per query and view (0 = all)")
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "index and query rate, Hz")->capture_default_str();

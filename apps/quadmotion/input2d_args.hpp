@@ -22,6 +22,7 @@ struct Input2DArgs {
   std::string input2d, from_trial, map, camera = "ortho", views_az = "0:10:350", views_el = "0:10:90",
                                         exclude;
   std::string markerset;
+  std::string noise_model = "none";  // synthetic input: none or dlc (DeepLabCut-like errors)
   double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
          pixels_per_mm = 0, fps = 30;
   uint64_t seed = 1;
@@ -42,6 +43,11 @@ inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a, bool common = tru
   cmd->add_option("--drop", a.drop, "synthetic input: probability that a point is missing")
       ->capture_default_str();
   cmd->add_option("--seed", a.seed, "synthetic input: random seed")->capture_default_str();
+  cmd->add_option(
+         "--noise-model", a.noise_model,
+         "synthetic input: none (--noise, --drop) or dlc (DeepLabCut-like: 15 fps, pixels of unknown "
+         "scale, jitter, dropouts with low likelihood, left/right leg swaps; docs/recognition2d.md)")
+      ->capture_default_str();
   cmd->add_option(
       "--map", a.map,
       "keypoint map: horse-dlc, roles or a JSON file (default: roles if the file uses role names, "
@@ -104,6 +110,13 @@ inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
     so.noise_mm = a.noise;
     so.drop_rate = a.drop;
     so.seed = a.seed;
+    if (a.noise_model == "dlc") {
+      so.dlc.enabled = true;
+      so.fps = so.dlc.fps;
+      q.scale = 0;  // pixels of unknown scale
+    } else if (a.noise_model != "none") {
+      throw InvalidArgument(command + ": --noise-model: expected none or dlc, found '" + a.noise_model + "'");
+    }
     q.input = reconstruction::synthetic_input(motion, mv.poses().markerset, so);
     q.who = retrieval::identity_of(pts, ti);
     q.exclude = retrieval::Exclude::kSameTrial;  // the trial never finds itself

@@ -23,6 +23,7 @@
 #include "quadmotion/io.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
+#include "recognition2d_args.hpp"
 
 namespace quadmotion::cli {
 namespace {
@@ -34,6 +35,7 @@ struct RecognizeArgs {
   double fps = 30.0, stream_fps = 120.0, margin = 0.0;
   double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0, path_radius = 0.0;
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
+  Robust2DArgs robust2d;
 };
 
 recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
@@ -176,23 +178,28 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
       reconstruction::MultiViewIndex::build(db, multiview_options(in), &progress);
   const Input2DQuery q = load_input2d(in, db, mv, "recognize");
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
-  const double scale = q.scale > 0 ? q.scale : reconstruction::estimate_scale(mv, q.input, 3, &excluded);
-  const features::FeatureMatrix query = reconstruction::features_2d(q.input, scale);
-  const recognition::ClassMap classes = recognition::class_map(mv.entries());
-  const recognition::RecognitionResult result =
-      recognition::recognize(mv.entries(), mv.index(), classes, query, ro, excluded);
+  reconstruction::Recognition2DOptions o = robust2d_options(a.robust2d);
+  o.recognizer = ro;
+  o.min_likelihood = in.likelihood;
+  o.scale = q.scale;
+  // Robust recognition (docs/recognition2d.md); throws a one-line error naming the file when
+  // the input has no usable frame.
+  const reconstruction::Recognition2DResult r = reconstruction::recognize_2d(mv, q.input, o, excluded);
   if (a.json) {
-    fmt::print("{}\n", result.to_json(method));
+    fmt::print("{}\n", r.result.to_json(method));
     return;
   }
   for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   fmt::print(
-      "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz, scale {:.4g} mm per unit): {} "
-      "frames "
-      "of {} ({} with all five points)\n",
+      "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz; input {:g} fps, scale {:.4g} mm "
+      "per "
+      "unit, size trend {:+.3f}/s): {} frames of {} ({} usable: at least {} of the five points at likelihood "
+      ">= "
+      "{:g}; {} with all five; {} matched best through a left/right swap), smoothed over {:g} s\n",
       method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
-      mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid());
-  print_segments(result, method);
+      mv.poses().points.rows(), a.fps, q.input.fps, r.scale, r.size_trend_per_s, r.result.frames.size(),
+      q.input.source, r.usable, o.min_points, o.min_likelihood, r.complete, r.swapped, o.smooth_seconds);
+  print_segments(r.result, method);
 }
 
 void run_recognize(const RecognizeArgs& a) {
@@ -310,7 +317,9 @@ void add_recognize_command(CLI::App& app) {
       "--exclude", args->exclude,
       "rows the query must not find: none, same-trial, same-session, same-subject (default: same-trial "
       "for a database trial, none for a file)");
+  args->in2d.likelihood = reconstruction::Recognition2DOptions{}.min_likelihood;
   add_input2d_options(cmd, args->in2d, /*common=*/false);
+  add_robust2d_options(cmd, args->robust2d);
   cmd->add_flag("--json", args->json, "JSON output (frames with votes, and the summary)");
   cmd->callback([args] { run_recognize(*args); });
 }

@@ -198,9 +198,55 @@ struct Input2D {
   std::vector<std::string> truth_markers;
   std::vector<float> truth;
   std::optional<View> true_view;
+  // Optional detector confidence per point (DeepLabCut likelihood in [0, 1]): frames x 5 in
+  // point order, and frames x 2 for the trunk points; empty = none (every point counts).
+  // Recognition from 2D treats a point below its threshold as missing.
+  std::vector<float> likelihood;
+  std::vector<float> trunk_likelihood;
   std::vector<std::string> warnings;  // e.g. "frame 12: 2 of 5 points, not reconstructed"
   const float* frame(int64_t f) const { return points.data() + f * kDim2D; }
   const float* trunk_frame(int64_t f) const { return trunk.empty() ? nullptr : trunk.data() + f * kDimTrunk; }
+};
+
+// A DeepLabCut-like error model for synthetic 2D input (docs/recognition2d.md), built from
+// the measured statistics of 169 real prediction tracks of walking horses (15 fps; share of
+// frames with likelihood below 0.5 / 0.9 per keypoint; ../shared/data/README.md):
+// - geometry: the horse walks along its heading at `speed_mm_s` past a camera `distance_mm`
+//   away in the direction of the nominal view at the track's middle frame, so a side view
+//   sweeps in azimuth and a front (back) view grows (shrinks) as the horse walks towards
+//   (away from) the camera; per frame an orthographic projection at the current view,
+//   times pixels_per_mm x distance / current distance (weak perspective). The output is in
+//   pixels of unknown scale (Input2D::units "normalised"): the recogniser estimates it.
+// - jitter: Gaussian, `jitter_px` per coordinate for confident points and
+//   `uncertain_jitter_px` for points with likelihood in [0.5, 0.9);
+// - dropouts: per point a two-state Markov chain (mean run `dropout_run` frames) whose
+//   stationary share is `low_rate` (likelihood < 0.5: the position is another leg's point
+//   or lies up to `wild_px` off) and `uncertain_rate` (< 0.9, including the low ones); the
+//   rates are those of the camera-side legs, and the near/far hooves trade rates when the
+//   camera sees the animal's right side;
+// - leg swaps: runs (mean `swap_run` frames) of a left/right exchange of the fore or the
+//   hind pair, in `swap_rate` of the frames, with confident likelihoods (DeepLabCut is sure
+//   of the wrong leg).
+// Deterministic for a seed; the random numbers do not depend on the trial's content.
+struct DlcNoiseOptions {
+  bool enabled = false;
+  double jitter_px = 3.0;
+  double uncertain_jitter_px = 8.0;
+  double wild_px = 120.0;
+  double swap_rate = 0.075;
+  double swap_run = 3.0;
+  double dropout_run = 3.0;
+  // head (Nostril/Poll), LF, RF, LH, RH hooves; then the trunk points Withers and Hip.
+  std::array<double, 5> low_rate = {0.15, 0.03, 0.06, 0.08, 0.10};
+  std::array<double, 5> uncertain_rate = {0.17, 0.15, 0.20, 0.36, 0.34};
+  std::array<double, 2> trunk_low_rate = {0.04, 0.14};
+  std::array<double, 2> trunk_uncertain_rate = {0.10, 0.45};
+  double pixels_per_mm = 0.4;       // at the nominal distance (a 2.5 m horse ~ 1000 px)
+  double distance_mm = 10000.0;     // camera to horse at the track's middle frame
+  double speed_mm_s = 1500.0;       // walking speed past the camera
+  double min_distance_mm = 2500.0;  // the walk towards the camera stops here
+  double fps = 15.0;                // the tracks' rate (the trial is resampled to it)
+  bool IsValid(std::string* error) const;
 };
 
 struct SyntheticInputOptions {
@@ -209,7 +255,11 @@ struct SyntheticInputOptions {
   double noise_mm = 0;   // Gaussian noise per image coordinate (mm in the image plane)
   double drop_rate = 0;  // probability that a point is missing in a frame
   uint64_t seed = 1;
-  bool trunk = true;  // also project the root and heading markers (Input2D::trunk)
+  bool trunk = true;    // also project the root and heading markers (Input2D::trunk)
+  DlcNoiseOptions dlc;  // enabled: the DeepLabCut-like model instead of noise_mm / drop_rate
+  // A track cut from the (resampled) trial: `frames` frames from `first_frame` (0 = to the end).
+  int64_t first_frame = 0;
+  int64_t frames = 0;
   bool IsValid(std::string* error) const;
 };
 // A motion (database trial) seen from `view`: the five points of every frame projected
@@ -457,6 +507,54 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
 
 // ---- recognition from 2D ----
 
+// Robust recognition from real 2D keypoints (DeepLabCut tracks; docs/recognition2d.md):
+// - a point whose likelihood is below `min_likelihood` is missing;
+// - a frame with at least `min_points` of the five points is usable; with a point missing
+//   its neighbours are the k entries nearest under the distance over the points present,
+//   both sides re-centred on those points (= the full distance minimised over the missing
+//   points' positions), found exactly by a scan of every entry (missing_search);
+// - swap_invariant: the distance to an entry is the least over the input and its left/right
+//   swaps of the fore pair, the hind pair and both, so a swapped leg pair in a frame finds
+//   the same neighbours as the right labels (the kNN under that distance, exact);
+// - scale (input of unknown scale): a trend of the frames' size over time (log size linear
+//   in t: the horse walking towards or away from the camera) is divided out, then
+//   estimate_scale on the result; per frame scale = that x the trend;
+// - kNN and LNG voting as recognition::Recognizer does (LNG paths of length min(t, w) over
+//   the merged neighbours; an unusable frame restarts the graph), with s_max scaled by the
+//   index rate over the input rate (the database may still play up to s_max times faster);
+// - temporal smoothing: a frame's label is the class with the largest sum of vote shares
+//   over the usable frames within smooth_seconds / 2 of it (a tie or no votes: unknown).
+struct Recognition2DOptions {
+  // k, window (input frames), s_max, min_votes, margin; the distance gate is not used.
+  recognition::RecognizerOptions recognizer;
+  double min_likelihood = 0.5;
+  int min_points = 4;
+  bool missing_search = true;
+  bool swap_invariant = true;
+  bool size_trend = true;
+  double smooth_seconds = 1.0;  // 0 = per-frame decisions
+  double scale = 0;             // mm per input unit; 0 = estimate (1 for "mm" input)
+  bool IsValid(std::string* error) const;
+};
+struct Recognition2DResult {
+  recognition::RecognitionResult result;  // labels after smoothing; votes as counted per frame
+  recognition::RecognitionResult raw;     // per-frame decisions (no smoothing)
+  double scale = 0;                       // mm per input unit at the track's middle
+  double size_trend_per_s = 0;            // d log(size) / dt divided out (0 = none)
+  int64_t usable = 0, complete = 0;       // usable frames, and those with all five points
+  int64_t swapped = 0;                    // frames whose nearest neighbour came through a swap
+};
+// Throws InvalidArgument naming input.source when no frame is usable.
+Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
+                                 const Recognition2DOptions& options, const index::RowRanges& excluded = {});
+
+// The exact k nearest entries of `query` (10 floats, NaN = missing point; at least two
+// points present, not necessarily centred) under the distance over the points present,
+// both sides centred on them. With swap_invariant the least distance over the four swap
+// variants. A scan of every entry; sorted by (distance, row).
+std::vector<index::Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, int k,
+                                         bool swap_invariant, const index::RowRanges* excluded = nullptr);
+
 struct Recognition2DEvalOptions {
   recognition::EvalOptions recognition;                      // methods, k, window, exclude
   ViewGrid views = ViewGrid::parse("60:10:120", "0:10:40");  // input views (the side half)
@@ -466,6 +564,19 @@ struct Recognition2DEvalOptions {
   // (0 = all); keeps a large grid affordable.
   int frames_per_query = 0;
   int threads = 0;  // 0 = hardware concurrency; results do not depend on it
+  // The stand-in for real DeepLabCut tracks: with dlc.enabled every (query, view) is cut into
+  // consecutive tracks of log-normal length (median track_median_frames, sigma 0.5, within
+  // [track_min_frames, track_max_frames]) at dlc.fps, each with its own noise, camera
+  // distance and pixel scale (x 0.7-1.4 of dlc's); noise_mm and frames_per_query are unused.
+  DlcNoiseOptions dlc;
+  double track_median_frames = 56;
+  int track_min_frames = 11, track_max_frames = 128;
+  // robust: recognize_2d with `robust2d` per track (likelihoods, missing points, swaps,
+  // smoothing; every frame is scored, an unusable or refused one as its label or unknown);
+  // else today's path: features_2d (scale estimated for pixel input) and recognition::recognize.
+  bool robust = false;
+  Recognition2DOptions robust2d;
+  uint64_t seed = 1;  // of the noise (per job and track derived from it)
   bool IsValid(std::string* error) const;
 };
 struct Recognition2DEvalResult {
@@ -478,6 +589,9 @@ struct Recognition2DEvalResult {
   std::map<std::string, std::vector<double>> accuracy;
   std::map<std::string, std::map<std::string, recognition::Score>> per_class;  // method -> class
   std::map<std::string, recognition::Score> overall;                           // method
+  // per_view_class[method][view index][query class]: correct / unknown / wrong frames.
+  std::map<std::string, std::vector<std::map<std::string, recognition::Score>>> per_view_class;
+  int64_t tracks = 0, refused_tracks = 0;  // DeepLabCut stand-in: tracks, and those without a usable frame
   std::string to_json() const;
   std::vector<report::Table> tables() const;
 };

@@ -76,8 +76,170 @@ bool SyntheticInputOptions::IsValid(std::string* error) const {
     return fail("noise must be >= 0 mm, found " + fmt_number(noise_mm));
   if (!(drop_rate >= 0 && drop_rate < 1))
     return fail("the drop rate must lie in [0, 1), found " + fmt_number(drop_rate));
+  if (first_frame < 0 || frames < 0) return fail("first_frame and frames must be >= 0");
+  if (dlc.enabled && !dlc.IsValid(error)) return false;
   return true;
 }
+
+bool DlcNoiseOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& e) {
+    if (error) *error = "DeepLabCut noise model: " + e;
+    return false;
+  };
+  for (double v : {jitter_px, uncertain_jitter_px, wild_px})
+    if (!(v >= 0) || !std::isfinite(v)) return fail("jitter and wild offsets must be finite and >= 0 px");
+  if (!(swap_rate >= 0 && swap_rate < 1))
+    return fail("the swap rate must lie in [0, 1), found " + fmt_number(swap_rate));
+  if (!(swap_run >= 1) || !(dropout_run >= 1)) return fail("mean run lengths must be >= 1 frame");
+  for (size_t k = 0; k < 7; ++k) {
+    const double lo = k < 5 ? low_rate[k] : trunk_low_rate[k - 5];
+    const double un = k < 5 ? uncertain_rate[k] : trunk_uncertain_rate[k - 5];
+    if (!(lo >= 0 && lo < 1 && un >= lo && un < 1))
+      return fail("rates need 0 <= low <= uncertain < 1, found " + fmt_number(lo) + " / " + fmt_number(un));
+  }
+  if (!(pixels_per_mm > 0) || !std::isfinite(pixels_per_mm)) return fail("pixels per mm must be > 0");
+  if (!(min_distance_mm > 0) || !(distance_mm >= min_distance_mm) || !std::isfinite(distance_mm))
+    return fail("need 0 < min distance <= distance");
+  if (!(speed_mm_s >= 0) || !std::isfinite(speed_mm_s)) return fail("the speed must be >= 0 mm/s");
+  return true;
+}
+
+namespace {
+
+// A two-state Markov chain with stationary share `rate` of "on" frames and mean on-run
+// `run` frames: P(on -> off) = 1 / run, P(off -> on) = rate / ((1 - rate) run).
+class RunChain {
+ public:
+  RunChain(double rate, double run)
+      : rate_(rate), off_(1.0 / run), on_(rate >= 1 ? 1 : rate / ((1 - rate) * run)) {}
+  // Draws the next state from one uniform number (the first frame from the stationary share).
+  bool next(double u) {
+    state_ = first_ ? u < rate_ : (state_ ? u >= off_ : u < on_);
+    first_ = false;
+    return state_;
+  }
+
+ private:
+  double rate_, off_, on_;
+  bool state_ = false, first_ = true;
+};
+
+// The DeepLabCut-like model on the normalised five points `pts` (frames x 15) and trunk
+// truth (frames x 2 x 3, may be empty): fills in.points, in.trunk, in.likelihood and
+// in.trunk_likelihood (pixels, x right, y up). See DlcNoiseOptions.
+void apply_dlc_noise(const std::vector<float>& pts, const std::vector<float>& trunk3d,
+                     const SyntheticInputOptions& options, Input2D& in) {
+  const DlcNoiseOptions& d = options.dlc;
+  const int64_t n = in.frames;
+  std::mt19937_64 rng(options.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double kDeg = 3.14159265358979323846 / 180.0;
+  // The camera in the horizontal plane of the animal at the middle frame: position c
+  // (distance along the nominal view), the animal at x(t) = speed (t - t_mid) along +X.
+  const double a0 = options.view.azimuth * kDeg, e0 = options.view.elevation * kDeg;
+  const double cx = d.distance_mm * std::cos(a0), cy = d.distance_mm * std::sin(a0);
+  const double height = d.distance_mm * std::tan(e0);
+  const double t_mid = 0.5 * static_cast<double>(n - 1) / in.fps;
+  // The far-side legs are the uncertain ones: the rates are given for a camera on the
+  // animal's left (azimuth 0-180); on its right side the left and right hooves trade rates.
+  std::array<double, 5> low = d.low_rate, unc = d.uncertain_rate;
+  if (std::sin(a0) < -1e-9) {
+    std::swap(low[1], low[2]), std::swap(low[3], low[4]);
+    std::swap(unc[1], unc[2]), std::swap(unc[3], unc[4]);
+  }
+  std::vector<RunChain> lo_chain, mid_chain;
+  for (int k = 0; k < 7; ++k) {
+    const double l = k < 5 ? low[static_cast<size_t>(k)] : d.trunk_low_rate[static_cast<size_t>(k - 5)];
+    const double u = k < 5 ? unc[static_cast<size_t>(k)] : d.trunk_uncertain_rate[static_cast<size_t>(k - 5)];
+    lo_chain.emplace_back(l, d.dropout_run);
+    // "Uncertain" among the frames that are not low: share (u - l) / (1 - l).
+    mid_chain.emplace_back(l < 1 ? (u - l) / (1 - l) : 0, d.dropout_run);
+  }
+  RunChain swap_chain(d.swap_rate, d.swap_run);
+  bool swapping = false;
+  int swap_pair = 0;  // 0 fore (LF, RF), 1 hind (LH, RH)
+  in.points.assign(static_cast<size_t>(n) * kDim2D, kMissing);
+  in.likelihood.assign(static_cast<size_t>(n) * 5, 0.0f);
+  const bool has_trunk = !trunk3d.empty();
+  if (has_trunk) {
+    in.trunk.assign(static_cast<size_t>(n) * kDimTrunk, kMissing);
+    in.trunk_likelihood.assign(static_cast<size_t>(n) * 2, 0.0f);
+  }
+  for (int64_t f = 0; f < n; ++f) {
+    const double t = static_cast<double>(f) / in.fps - t_mid;
+    const double x = d.speed_mm_s * t;
+    double dx = cx - x, dy = cy, dist_h = std::hypot(dx, dy);
+    if (dist_h < d.min_distance_mm) {  // the horse does not walk through the camera
+      const double s = d.min_distance_mm / std::max(dist_h, 1e-9);
+      dx *= s, dy *= s, dist_h = d.min_distance_mm;
+    }
+    View v{std::atan2(dy, dx) / kDeg, std::atan2(height, dist_h) / kDeg};
+    const double dist = std::hypot(dist_h, height);
+    const double ppm = d.pixels_per_mm * std::hypot(d.distance_mm, height) / dist;
+    const ViewBasis b = view_basis(v);
+    // Random numbers in a fixed order per frame, whatever the data.
+    const bool swap_on = swap_chain.next(uniform(rng));
+    const double pair_u = uniform(rng);
+    if (swap_on && !swapping) swap_pair = pair_u < 0.5 ? 0 : 1;
+    swapping = swap_on;
+    std::array<std::array<double, 2>, 7> xy{};
+    std::array<bool, 7> have{};
+    for (int k = 0; k < 7; ++k) {
+      const float* P = nullptr;
+      if (k < 5)
+        P = pts.data() + f * features::kFeatureDim + k * 3;
+      else if (has_trunk)
+        P = trunk3d.data() + (f * 2 + (k - 5)) * 3;
+      have[static_cast<size_t>(k)] = P && !std::isnan(P[0]);
+      if (!have[static_cast<size_t>(k)]) continue;
+      xy[static_cast<size_t>(k)] = {ppm * (b.right[0] * P[0] + b.right[1] * P[1] + b.right[2] * P[2]),
+                                    ppm * (b.up[0] * P[0] + b.up[1] * P[1] + b.up[2] * P[2])};
+    }
+    if (swapping) {
+      const size_t a = swap_pair == 0 ? 1 : 3;
+      std::swap(xy[a], xy[a + 1]);
+      std::swap(have[a], have[a + 1]);
+    }
+    for (int k = 0; k < 7; ++k) {
+      const double u_lo = uniform(rng), u_mid = uniform(rng), u_lk = uniform(rng), u_kind = uniform(rng);
+      const double g1 = gauss(rng), g2 = gauss(rng), w1 = gauss(rng), w2 = gauss(rng);
+      const bool is_low = lo_chain[static_cast<size_t>(k)].next(u_lo);
+      const bool is_mid = mid_chain[static_cast<size_t>(k)].next(u_mid);
+      if (!have[static_cast<size_t>(k)]) continue;
+      std::array<double, 2> p = xy[static_cast<size_t>(k)];
+      double lk;
+      if (is_low) {
+        // A low-likelihood prediction: the other leg's point of the pair (a hoof), else wild.
+        const int other = k >= 1 && k <= 4 ? (k % 2 == 1 ? k + 1 : k - 1) : -1;
+        if (other >= 0 && have[static_cast<size_t>(other)] && u_kind < 0.5) {
+          p = xy[static_cast<size_t>(other)];
+          p[0] += d.uncertain_jitter_px * g1, p[1] += d.uncertain_jitter_px * g2;
+        } else {
+          p[0] += d.wild_px * w1 / 2, p[1] += d.wild_px * w2 / 2;
+        }
+        lk = 0.5 * u_lk;
+      } else if (is_mid) {
+        p[0] += d.uncertain_jitter_px * g1, p[1] += d.uncertain_jitter_px * g2;
+        lk = 0.5 + 0.4 * u_lk;
+      } else {
+        p[0] += d.jitter_px * g1, p[1] += d.jitter_px * g2;
+        lk = 0.9 + 0.0999 * u_lk;
+      }
+      if (k < 5) {
+        in.points[static_cast<size_t>(f * kDim2D + k * 2)] = static_cast<float>(p[0]);
+        in.points[static_cast<size_t>(f * kDim2D + k * 2 + 1)] = static_cast<float>(p[1]);
+        in.likelihood[static_cast<size_t>(f * 5 + k)] = static_cast<float>(lk);
+      } else {
+        in.trunk[static_cast<size_t>(f * kDimTrunk + (k - 5) * 2)] = static_cast<float>(p[0]);
+        in.trunk[static_cast<size_t>(f * kDimTrunk + (k - 5) * 2 + 1)] = static_cast<float>(p[1]);
+        in.trunk_likelihood[static_cast<size_t>(f * 2 + (k - 5))] = static_cast<float>(lk);
+      }
+    }
+  }
+}
+
+}  // namespace
 
 Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
                         const SyntheticInputOptions& options) {
@@ -89,7 +251,21 @@ Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
     ro.target_fps = options.fps;
     resampled = prepare::resample(motion, ro);
   }
-  const Motion& m = resampled ? *resampled : motion;
+  std::optional<Motion> cut;
+  if (options.first_frame > 0 || options.frames > 0) {
+    const Motion& full = resampled ? *resampled : motion;
+    if (options.first_frame >= full.num_frames)
+      throw InvalidArgument("quadmotion: synthetic 2D input: first frame " +
+                            std::to_string(options.first_frame) + " is past the trial's " +
+                            std::to_string(full.num_frames) + " frames");
+    const int64_t count = options.frames > 0 ? std::min(options.frames, full.num_frames - options.first_frame)
+                                             : full.num_frames - options.first_frame;
+    cut = Motion(count, full.markers, full.fps);
+    cut->meta = full.meta;
+    std::copy_n(full.xyz.begin() + options.first_frame * full.stride(), count * full.stride(),
+                cut->xyz.begin());
+  }
+  const Motion& m = cut ? *cut : resampled ? *resampled : motion;
   const RoleIndices roles = resolve_roles(markerset, m);
   const std::vector<float> pts = features::normalised_points(m, roles);
   Input2D in;
@@ -99,6 +275,29 @@ Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
   in.frames = m.num_frames;
   in.units = "mm";
   in.true_view = options.view;
+  if (options.dlc.enabled) {
+    in.source += " (DeepLabCut noise model)";
+    in.units = "normalised";  // pixels of unknown scale
+    for (const auto& [name, role] : markerset.markers) in.truth_markers.push_back(name);
+    in.truth = normalised_pose(m, markerset);
+    std::vector<float> trunk3d;
+    int root = -1, heading = -1;
+    for (size_t i = 0; i < markerset.markers.size(); ++i) {
+      if (markerset.markers[i].second == Role::kRoot) root = static_cast<int>(i);
+      if (markerset.markers[i].second == Role::kHeading) heading = static_cast<int>(i);
+    }
+    const int nm = static_cast<int>(markerset.markers.size());
+    if (options.trunk && root >= 0 && heading >= 0 &&
+        in.truth.size() == static_cast<size_t>(in.frames * nm * 3)) {
+      trunk3d.assign(static_cast<size_t>(in.frames) * 6, kMissing);
+      for (int64_t f = 0; f < in.frames; ++f)
+        for (int k = 0; k < 2; ++k)
+          std::copy_n(in.truth.data() + (f * nm + (k == 0 ? root : heading)) * 3, 3,
+                      trunk3d.data() + (f * 2 + k) * 3);
+    }
+    apply_dlc_noise(pts, trunk3d, options, in);
+    return in;
+  }
   in.points.assign(static_cast<size_t>(in.frames) * kDim2D, kMissing);
   std::mt19937_64 rng(options.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -268,12 +467,22 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
                             " (that point is missing in every frame)");
   const bool has_trunk = !candidates[5].empty() || !candidates[6].empty();
   if (has_trunk) in.trunk.assign(static_cast<size_t>(in.frames) * kDimTrunk, kMissing);
-  // The first present point of a role's candidates, in input units; false when none is.
-  auto point_of = [&](int64_t f, const std::vector<int>& cands, float* xy) {
+  const bool has_lk = track.likelihood.size() == static_cast<size_t>(track.num_frames * track.num_points());
+  if (has_lk) {
+    in.likelihood.assign(static_cast<size_t>(in.frames) * 5, 0.0f);
+    if (has_trunk) in.trunk_likelihood.assign(static_cast<size_t>(in.frames) * 2, 0.0f);
+  }
+  // The first present point of a role's candidates, in input units, and its likelihood
+  // (into *lk when the track has them); false when none is.
+  auto point_of = [&](int64_t f, const std::vector<int>& cands, float* xy, float* lk) {
     for (int p : cands) {
       if (!track.present(f, p)) continue;
       const float* uv = track.at(f, p);
       if (!std::isfinite(uv[0]) || !std::isfinite(uv[1])) continue;
+      if (has_lk && lk) {
+        const float l = track.likelihood[static_cast<size_t>(f * track.num_points() + p)];
+        *lk = std::isfinite(l) ? l : 0.0f;
+      }
       if (camera.kind == CameraModel::Kind::kPinhole) {
         const auto n = camera.intrinsics.normalise(uv[0], uv[1]);
         xy[0] = static_cast<float>(n[0]);
@@ -291,10 +500,13 @@ Input2D input_from_track(const Track2D& track, const KeypointMap& map, const Cam
     float* out = in.points.data() + f * kDim2D;
     int present = 0;
     for (int k = 0; k < 5; ++k)
-      if (point_of(f, candidates[static_cast<size_t>(k)], out + k * 2)) ++present;
+      if (point_of(f, candidates[static_cast<size_t>(k)], out + k * 2,
+                   has_lk ? in.likelihood.data() + f * 5 + k : nullptr))
+        ++present;
     if (has_trunk)
       for (int k = 0; k < 2; ++k)
-        point_of(f, candidates[static_cast<size_t>(5 + k)], in.trunk.data() + f * kDimTrunk + k * 2);
+        point_of(f, candidates[static_cast<size_t>(5 + k)], in.trunk.data() + f * kDimTrunk + k * 2,
+                 has_lk ? in.trunk_likelihood.data() + f * 2 + k : nullptr);
     if (present < min_points) {
       std::fill(out, out + kDim2D, kMissing);
       if (has_trunk)

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -54,6 +55,104 @@ struct Query {
   std::string label;
 };
 
+// Scores of one (query, view) job: per method, and per method for the job's own class.
+struct JobScores {
+  std::map<std::string, recognition::Score> method;
+  std::map<std::string, recognition::Score> method_class;
+  int64_t frames = 0, invalid = 0, tracks = 0, refused = 0;
+};
+
+// Track lengths of the stand-in: log-normal around the median (sigma 0.5), clamped; the last
+// track takes what is left when that is at least the minimum.
+std::vector<int64_t> track_lengths(int64_t frames, const Recognition2DEvalOptions& o, std::mt19937_64& rng) {
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<int64_t> out;
+  int64_t left = frames;
+  while (left >= o.track_min_frames) {
+    const double len = o.track_median_frames * std::exp(0.5 * g(rng));
+    int64_t n =
+        std::clamp<int64_t>(static_cast<int64_t>(std::lround(len)), o.track_min_frames, o.track_max_frames);
+    n = std::min(n, left);
+    out.push_back(n);
+    left -= n;
+  }
+  return out;
+}
+
+void run_dlc_job_impl(const MultiViewIndex& mv, const recognition::ClassMap& classes, const MarkerSet& set,
+                      const Motion& motion, int truth, const Recognition2DEvalOptions& options,
+                      const View& view, uint64_t seed, const recognition::RecognizerOptions& ro,
+                      const index::RowRanges& excluded, const std::vector<recognition::Method>& methods,
+                      JobScores& s) {
+  std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 17);
+  std::uniform_real_distribution<double> uniform(0.7, 1.4);
+  // The trial at the model's rate, for its length.
+  const int64_t frames = static_cast<int64_t>(std::floor(motion.duration() * options.dlc.fps + 1e-9));
+  const std::vector<int64_t> lengths = track_lengths(frames, options, rng);
+  int64_t first = 0;
+  for (size_t ti = 0; ti < lengths.size(); ++ti) {
+    SyntheticInputOptions so;
+    so.view = view;
+    so.fps = options.dlc.fps;
+    so.dlc = options.dlc;
+    so.dlc.distance_mm *= uniform(rng);
+    so.dlc.min_distance_mm = std::min(so.dlc.min_distance_mm, so.dlc.distance_mm);
+    so.dlc.pixels_per_mm *= uniform(rng);
+    so.seed = seed * 1000003ULL + ti;
+    so.first_frame = first;
+    so.frames = lengths[ti];
+    first += lengths[ti];
+    const Input2D in = synthetic_input(motion, set, so);
+    ++s.tracks;
+    std::vector<int> labels_knn, labels_lng;
+    std::vector<char> valid;
+    if (options.robust) {
+      try {
+        const Recognition2DResult r = recognize_2d(mv, in, options.robust2d, excluded);
+        for (const auto& fr : r.result.frames) {
+          valid.push_back(fr.valid ? 1 : 0);
+          labels_knn.push_back(fr.knn.label);
+          labels_lng.push_back(fr.lng.label);
+        }
+      } catch (const InvalidArgument&) {
+        ++s.refused;  // no usable frame: every frame unknown
+        valid.assign(static_cast<size_t>(in.frames), 0);
+        labels_knn.assign(static_cast<size_t>(in.frames), -1);
+        labels_lng = labels_knn;
+      }
+    } else {
+      // Today's path: every point as given, the scale estimated, plain voting.
+      double scale = 1.0;
+      try {
+        scale = estimate_scale(mv, in, 3, excluded.empty() ? nullptr : &excluded);
+      } catch (const InvalidArgument&) {
+        ++s.refused;
+        s.invalid += in.frames;
+        continue;
+      }
+      const recognition::RecognitionResult rr =
+          recognition::recognize(mv.entries(), mv.index(), classes, features_2d(in, scale), ro, excluded);
+      for (const auto& fr : rr.frames) {
+        valid.push_back(fr.valid ? 1 : 0);
+        labels_knn.push_back(fr.knn.label);
+        labels_lng.push_back(fr.lng.label);
+      }
+    }
+    for (size_t f = 0; f < valid.size(); ++f) {
+      if (!valid[f]) ++s.invalid;
+      // The plain path scores only frames with features, as before; the robust one scores all.
+      if (!valid[f] && !options.robust) continue;
+      ++s.frames;
+      for (recognition::Method m : methods) {
+        const std::string name = recognition::method_name(m);
+        const int label = m == recognition::Method::kKnn ? labels_knn[f] : labels_lng[f];
+        s.method[name].add(truth, label);
+        s.method_class[name].add(truth, label);
+      }
+    }
+  }
+}
+
 }  // namespace
 
 bool Recognition2DEvalOptions::IsValid(std::string* error) const {
@@ -71,6 +170,14 @@ bool Recognition2DEvalOptions::IsValid(std::string* error) const {
     if (error) *error = "frames_per_query and threads must be >= 0";
     return false;
   }
+  if (dlc.enabled) {
+    if (!dlc.IsValid(error)) return false;
+    if (!(track_median_frames >= 1) || track_min_frames < 1 || track_max_frames < track_min_frames) {
+      if (error) *error = "track lengths need a median >= 1 and 1 <= min <= max frames";
+      return false;
+    }
+  }
+  if (robust && !robust2d.IsValid(error)) return false;
   return true;
 }
 
@@ -113,11 +220,7 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
   recognition::RecognizerOptions ro = options.recognition.recognizer;
   ro.lng = std::find(methods.begin(), methods.end(), recognition::Method::kLng) != methods.end();
   // Per (query, view) job: scores per method, per class.
-  struct JobScore {
-    std::map<std::string, recognition::Score> method;
-    std::map<std::string, recognition::Score> method_class;  // only the job's own class
-    int64_t frames = 0, invalid = 0;
-  };
+  using JobScore = JobScores;
   const int64_t jobs = static_cast<int64_t>(queries.size()) * nv;
   std::vector<JobScore> scores(static_cast<size_t>(jobs));
   std::vector<index::RowRanges> excluded(queries.size());
@@ -129,12 +232,16 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
       const auto j = static_cast<int64_t>(job);
       const size_t q = static_cast<size_t>(j / nv);
       const int v = static_cast<int>(j % nv);
-      {
+      if (options.dlc.enabled) {
+        run_dlc_job_impl(mv, classes, set, queries[q].motion, classes.index_of(queries[q].label), options,
+                         options.views.view(v), (options.seed - 1) * 7919ULL + static_cast<uint64_t>(j) + 1,
+                         ro, excluded[q], methods, scores[static_cast<size_t>(j)]);
+      } else {
         SyntheticInputOptions so;
         so.view = options.views.view(v);
         so.fps = mv.options().fps;
         so.noise_mm = options.noise_mm;
-        so.seed = static_cast<uint64_t>(j) + 1;
+        so.seed = (options.seed - 1) * 7919ULL + static_cast<uint64_t>(j) + 1;
         Input2D in = synthetic_input(queries[q].motion, set, so);
         features::FeatureMatrix fm = features_2d(in);
         if (options.frames_per_query > 0 && fm.frames > options.frames_per_query) {
@@ -190,6 +297,9 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
       add(per_view[static_cast<size_t>(j % nv)], it->second);
       add(all, it->second);
       add(result.per_class[name][queries[static_cast<size_t>(j / nv)].label], s.method_class.at(name));
+      auto& pvc = result.per_view_class[name];
+      pvc.resize(static_cast<size_t>(nv));
+      add(pvc[static_cast<size_t>(j % nv)][queries[static_cast<size_t>(j / nv)].label], it->second);
     }
     for (const auto& s : per_view) result.accuracy[name].push_back(s.accuracy());
     result.overall[name] = all;
@@ -197,6 +307,8 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
   for (const auto& s : scores) {
     result.query_frames += s.frames;
     result.invalid_frames += s.invalid;
+    result.tracks += s.tracks;
+    result.refused_tracks += s.refused;
   }
   result.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   return result;
@@ -210,6 +322,8 @@ std::string Recognition2DEvalResult::to_json() const {
   j["query_trials"] = query_trials;
   j["query_frames"] = query_frames;
   j["invalid_frames"] = invalid_frames;
+  j["tracks"] = tracks;
+  j["refused_tracks"] = refused_tracks;
   j["index_seconds"] = index_seconds;
   j["seconds"] = seconds;
   Json v = Json::array();
@@ -219,6 +333,14 @@ std::string Recognition2DEvalResult::to_json() const {
     e["azimuth"] = w.azimuth;
     e["elevation"] = w.elevation;
     for (const auto& [m, acc] : accuracy) e[m] = acc[static_cast<size_t>(i)];
+    Json pc = Json::object();
+    for (const auto& [m, per] : per_view_class) {
+      Json c = Json::object();
+      if (static_cast<size_t>(i) < per.size())
+        for (const auto& [cls, sc] : per[static_cast<size_t>(i)]) c[cls] = score_json(sc);
+      pc[m] = c;
+    }
+    e["per_class"] = pc;
     v.push_back(e);
   }
   j["views"] = v;
@@ -269,6 +391,23 @@ std::vector<report::Table> Recognition2DEvalResult::tables() const {
     views_table.rows.push_back(row);
   }
   out.push_back(views_table);
+  report::Table pvc;
+  pvc.title = "Per view and query class (% of that class's frames: correct / unknown / wrong)";
+  pvc.header = {"azimuth", "elevation", "class", "method", "frames", "correct %", "unknown %", "wrong %"};
+  for (int i = 0; i < views.size(); ++i) {
+    const View w = views.view(i);
+    for (const auto& c : classes)
+      for (const auto& [m, per] : per_view_class) {
+        if (static_cast<size_t>(i) >= per.size()) continue;
+        auto it = per[static_cast<size_t>(i)].find(c);
+        if (it == per[static_cast<size_t>(i)].end() || it->second.frames == 0) continue;
+        const recognition::Score& sc = it->second;
+        pvc.rows.push_back({number(w.azimuth), number(w.elevation), c, m, std::to_string(sc.frames),
+                            percent(sc.accuracy()), percent(sc.unknown_rate()),
+                            percent(static_cast<double>(sc.wrong) / sc.frames)});
+      }
+  }
+  out.push_back(pvc);
   return out;
 }
 

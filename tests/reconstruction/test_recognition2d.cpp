@@ -58,7 +58,7 @@ TEST(Recognition2D, SmallSyntheticCountsAndAccuracy) {
   EXPECT_TRUE(j["overall"]["lng"].contains("accuracy"));
   EXPECT_EQ(j["query_frames"], 720);
   const auto tables = r.tables();
-  ASSERT_EQ(tables.size(), 3u);
+  ASSERT_EQ(tables.size(), 4u);
   EXPECT_EQ(tables[2].rows.size(), 2u);
   // The same result with one thread and with frames_per_query.
   o.threads = 1;
