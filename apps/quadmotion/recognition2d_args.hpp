@@ -10,7 +10,7 @@ namespace quadmotion::cli {
 
 struct Robust2DArgs {
   reconstruction::Recognition2DOptions o;
-  bool no_swap = false, no_missing = false, no_trend = false;
+  bool no_swap = false, no_missing = false, no_trend = false, no_unswap = false, no_withers = false;
 };
 
 inline void add_robust2d_options(CLI::App* cmd, Robust2DArgs& a) {
@@ -27,6 +27,15 @@ inline void add_robust2d_options(CLI::App* cmd, Robust2DArgs& a) {
       "--no-missing-search", a.no_missing,
       "2D recognition: a frame with a missing point is not used (instead of a search over the points "
       "present)");
+  cmd->add_flag(
+      "--no-unswap", a.no_unswap,
+      "2D recognition: do not repair left/right leg swaps over the track (Viterbi over the pair's motion)");
+  cmd->add_option("--unswap-cost", a.o.unswap_cost,
+                  "2D recognition: cost of an exchanged leg pair per frame, in track sizes")
+      ->capture_default_str();
+  cmd->add_flag("--no-withers-scale", a.no_withers,
+                "2D recognition: estimate the scale from the shape only (not from the withers' height over "
+                "the hooves)");
   cmd->add_flag("--no-size-trend", a.no_trend,
                 "2D recognition: one scale for the whole input (no trend of the size over time)");
 }
@@ -36,6 +45,8 @@ inline reconstruction::Recognition2DOptions robust2d_options(const Robust2DArgs&
   o.swap_invariant = !a.no_swap;
   o.missing_search = !a.no_missing;
   o.size_trend = !a.no_trend;
+  o.unswap = !a.no_unswap;
+  o.withers_scale = !a.no_withers;
   return o;
 }
 

@@ -531,7 +531,19 @@ struct Recognition2DOptions {
   int min_points = 4;
   bool missing_search = true;
   bool swap_invariant = true;
+  // Track-level identity repair before matching (unswap_track): per leg pair, the labelling
+  // (as given or exchanged) in every frame that minimises the pair's frame-to-frame motion
+  // plus unswap_cost x (frames exchanged), both in units of the track's median size (RMS
+  // distance of the five points to their centroid). A short left/right swap is two jumps
+  // of a hoof to its partner and back, which costs more than exchanging it back.
+  bool unswap = true;
+  double unswap_cost = 0.1;
   bool size_trend = true;
+  // Input of unknown scale with trunk points: the scale from the height of the withers
+  // (root) over the lowest hoof, against the database's median (a gait-independent length;
+  // at most 3.5% low for elevations up to 15 degrees), with its trend over time; needs 8
+  // frames with the withers and three hooves kept, else the shape-based estimate_scale.
+  bool withers_scale = true;
   double smooth_seconds = 1.0;  // 0 = per-frame decisions
   double scale = 0;             // mm per input unit; 0 = estimate (1 for "mm" input)
   bool IsValid(std::string* error) const;
@@ -543,7 +555,12 @@ struct Recognition2DResult {
   double size_trend_per_s = 0;            // d log(size) / dt divided out (0 = none)
   int64_t usable = 0, complete = 0;       // usable frames, and those with all five points
   int64_t swapped = 0;                    // frames whose nearest neighbour came through a swap
+  int64_t unswapped = 0;                  // (frame, leg pair) labels exchanged by unswap_track
 };
+// The identity repair of Recognition2DOptions::unswap on `points` (frames x 10, NaN =
+// missing; exchanged in place, with `likelihood` frames x 5 when not empty). Returns the
+// number of (frame, pair) exchanges. A Viterbi pass per pair (fore: LF, RF; hind: LH, RH).
+int64_t unswap_track(std::vector<float>& points, std::vector<float>& likelihood, int64_t frames, double cost);
 // Throws InvalidArgument naming input.source when no frame is usable.
 Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
                                  const Recognition2DOptions& options, const index::RowRanges& excluded = {});

@@ -110,6 +110,8 @@ bool Recognition2DOptions::IsValid(std::string* error) const {
     return fail("the smoothing window must be >= 0 s, found " + fmt_number(smooth_seconds));
   if (!(scale >= 0) || !std::isfinite(scale))
     return fail("the scale must be >= 0, found " + fmt_number(scale));
+  if (!(unswap_cost >= 0) || !std::isfinite(unswap_cost))
+    return fail("the unswap cost must be >= 0, found " + fmt_number(unswap_cost));
   return true;
 }
 
@@ -199,6 +201,70 @@ std::vector<Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, 
   return top.sorted();
 }
 
+int64_t unswap_track(std::vector<float>& points, std::vector<float>& likelihood, int64_t frames,
+                     double cost) {
+  if (frames < 2) return 0;
+  // The track's size: the median RMS size of its complete frames.
+  std::vector<double> sizes;
+  for (int64_t f = 0; f < frames; ++f) {
+    const float* p = points.data() + f * kDim2D;
+    bool ok = true;
+    for (int d = 0; d < kDim2D; ++d) ok = ok && std::isfinite(p[d]);
+    if (!ok) continue;
+    double cx = 0, cy = 0, s2 = 0;
+    for (int i = 0; i < 5; ++i) cx += p[i * 2] / 5.0, cy += p[i * 2 + 1] / 5.0;
+    for (int i = 0; i < 5; ++i) s2 += std::pow(p[i * 2] - cx, 2) + std::pow(p[i * 2 + 1] - cy, 2);
+    sizes.push_back(std::sqrt(s2 / 5));
+  }
+  if (sizes.empty()) return 0;
+  std::nth_element(sizes.begin(), sizes.begin() + static_cast<std::ptrdiff_t>(sizes.size() / 2), sizes.end());
+  const double size = sizes[sizes.size() / 2];
+  if (!(size > 0)) return 0;
+  int64_t exchanged = 0;
+  for (int a : {1, 3}) {
+    const int b = a + 1;
+    // Point i of frame f under state s (0 as given, 1 exchanged): NaN when missing.
+    auto at = [&](int64_t f, int i, int s) -> const float* {
+      const int k = s == 0 ? i : (i == a ? b : a);
+      return points.data() + f * kDim2D + k * 2;
+    };
+    auto motion = [&](int64_t f, int s_prev, int s) {
+      double c = 0;
+      for (int i : {a, b}) {
+        const float* p = at(f, i, s);
+        const float* q = at(f - 1, i, s_prev);
+        if (std::isfinite(p[0]) && std::isfinite(q[0])) c += std::hypot(p[0] - q[0], p[1] - q[1]) / size;
+      }
+      return c;
+    };
+    std::vector<std::array<double, 2>> best(static_cast<size_t>(frames));
+    std::vector<std::array<int, 2>> from(static_cast<size_t>(frames));
+    best[0] = {0.0, cost};
+    for (int64_t f = 1; f < frames; ++f)
+      for (int s = 0; s < 2; ++s) {
+        const double c0 = best[static_cast<size_t>(f - 1)][0] + motion(f, 0, s);
+        const double c1 = best[static_cast<size_t>(f - 1)][1] + motion(f, 1, s);
+        // A tie keeps the labels as given.
+        const int prev = c1 < c0 ? 1 : 0;
+        best[static_cast<size_t>(f)][static_cast<size_t>(s)] = std::min(c0, c1) + (s == 1 ? cost : 0.0);
+        from[static_cast<size_t>(f)][static_cast<size_t>(s)] = prev;
+      }
+    int s = best[static_cast<size_t>(frames - 1)][1] < best[static_cast<size_t>(frames - 1)][0] ? 1 : 0;
+    for (int64_t f = frames - 1; f >= 0; --f) {
+      if (s == 1) {
+        float* p = points.data() + f * kDim2D;
+        std::swap(p[a * 2], p[b * 2]);
+        std::swap(p[a * 2 + 1], p[b * 2 + 1]);
+        if (!likelihood.empty())
+          std::swap(likelihood[static_cast<size_t>(f * 5 + a)], likelihood[static_cast<size_t>(f * 5 + b)]);
+        ++exchanged;
+      }
+      if (f > 0) s = from[static_cast<size_t>(f)][static_cast<size_t>(s)];
+    }
+  }
+  return exchanged;
+}
+
 namespace {
 
 double rms_size(const float* q10) {
@@ -228,6 +294,42 @@ double slope(const std::vector<double>& x, const std::vector<double>& y, double*
   const double b = sxx > 0 ? sxy / sxx : 0;
   *intercept = my - b * mx;
   return b;
+}
+
+// Least squares line y = a + b x with one refit without the points far off it (a swapped or
+// wild frame): residuals beyond 3 robust standard deviations (1.4826 x their median).
+void robust_line(const std::vector<double>& x, const std::vector<double>& y, double* a, double* b) {
+  *b = slope(x, y, a);
+  std::vector<double> res;
+  for (size_t i = 0; i < x.size(); ++i) res.push_back(std::abs(y[i] - *a - *b * x[i]));
+  std::vector<double> sorted = res;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
+  const double cut = 3.0 * 1.4826 * sorted[sorted.size() / 2];
+  std::vector<double> x2, y2;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (res[i] <= cut) x2.push_back(x[i]), y2.push_back(y[i]);
+  if (x2.size() >= 8) *b = slope(x2, y2, a);
+}
+
+double median_of(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The database's withers height over its lowest hoof (mm): the median over its frames of
+// -min z of the four hooves in the normalised frame (root = withers at the origin).
+double withers_height(const MultiViewIndex& mv) {
+  const features::FeatureDatabase& pts = mv.poses().points;
+  std::vector<double> h;
+  const int64_t step = std::max<int64_t>(1, pts.rows() / 5000);
+  for (int64_t r = 0; r < pts.rows(); r += step) {
+    const float* P = pts.values.data() + r * features::kFeatureDim;
+    double low = std::numeric_limits<double>::infinity();
+    for (int i = 1; i < 5; ++i) low = std::min(low, static_cast<double>(P[i * 3 + 2]));
+    if (std::isfinite(low)) h.push_back(-low);
+  }
+  return h.empty() ? 1.0 : median_of(h);
 }
 
 // The smoothed decision of one method: sum of the vote shares over the window.
@@ -312,6 +414,11 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
         "quadmotion: 2D input '" + input.source + "': no usable frame: each of its " + std::to_string(n) +
         " frames has fewer than " + std::to_string(need) + " of the five points (head, four hooves)" +
         (has_lk ? " at likelihood >= " + fmt_number(options.min_likelihood) : std::string()));
+  // Identity repair on the points kept (the missing ones stay missing).
+  if (options.unswap) {
+    std::vector<float> lk;
+    out.unswapped = unswap_track(pts, lk, n, options.unswap_cost);
+  }
   // 2. Scale per frame: known, or estimated after dividing out the size trend.
   std::vector<double> frame_scale(static_cast<size_t>(n), 1.0);
   const double t_mid = 0.5 * static_cast<double>(n - 1) / input.fps;
@@ -332,35 +439,55 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
           x.push_back(static_cast<double>(f) / input.fps - t_mid);
           y.push_back(std::log(std::max(1e-9, rms_size(pts.data() + f * kDim2D))));
         }
-      if (x.back() - x.front() >= 1.0) {
-        double a = 0;
-        b = slope(x, y, &a);
-        // One refit without the frames far off the line (a swapped or wild frame).
-        std::vector<double> res;
-        for (size_t i = 0; i < x.size(); ++i) res.push_back(std::abs(y[i] - a - b * x[i]));
-        std::vector<double> sorted = res;
-        std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
-                         sorted.end());
-        const double cut = 3.0 * 1.4826 * sorted[sorted.size() / 2];
-        std::vector<double> x2, y2;
-        for (size_t i = 0; i < x.size(); ++i)
-          if (res[i] <= cut) x2.push_back(x[i]), y2.push_back(y[i]);
-        if (x2.size() >= 8) b = slope(x2, y2, &a);
+      double a = 0;
+      if (x.back() - x.front() >= 1.0) robust_line(x, y, &a, &b);
+    }
+    out.scale = 0;
+    if (options.withers_scale && input.trunk.size() == static_cast<size_t>(n) * kDimTrunk) {
+      // Withers above the lowest hoof, per frame with the withers and >= 3 hooves kept.
+      const bool tlk = input.trunk_likelihood.size() == static_cast<size_t>(n) * 2;
+      std::vector<double> x, y;
+      for (int64_t f = 0; f < n; ++f) {
+        const float* w = input.trunk.data() + f * kDimTrunk;
+        if (!std::isfinite(w[0]) || !std::isfinite(w[1])) continue;
+        if (tlk && !(input.trunk_likelihood[static_cast<size_t>(f * 2)] >= options.min_likelihood)) continue;
+        int hooves = 0;
+        double low = std::numeric_limits<double>::infinity();
+        for (int i = 1; i < 5; ++i) {
+          const float* p = pts.data() + f * kDim2D + i * 2;
+          if (std::isnan(p[1])) continue;
+          ++hooves;
+          low = std::min(low, static_cast<double>(p[1]));
+        }
+        if (hooves < 3 || !(w[1] - low > 0)) continue;
+        x.push_back(static_cast<double>(f) / input.fps - t_mid);
+        y.push_back(std::log(w[1] - low));
+      }
+      if (x.size() >= 8) {
+        double a = 0, bw = 0;
+        if (options.size_trend && x.back() - x.front() >= 1.0)
+          robust_line(x, y, &a, &bw);
+        else
+          a = median_of(y);
+        b = bw;
+        out.scale = withers_height(mv) / std::exp(a);
       }
     }
-    out.size_trend_per_s = b;
-    Input2D flat;
-    flat.source = input.source;
-    flat.fps = input.fps;
-    flat.frames = n;
-    flat.units = input.units;
-    flat.points = pts;
-    for (int64_t f = 0; f < n; ++f) {
-      const double g = std::exp(-b * (static_cast<double>(f) / input.fps - t_mid));
-      for (int d = 0; d < kDim2D; ++d)
-        flat.points[static_cast<size_t>(f * kDim2D + d)] *= static_cast<float>(g);
+    if (out.scale == 0) {
+      Input2D flat;
+      flat.source = input.source;
+      flat.fps = input.fps;
+      flat.frames = n;
+      flat.units = input.units;
+      flat.points = pts;
+      for (int64_t f = 0; f < n; ++f) {
+        const double g = std::exp(-b * (static_cast<double>(f) / input.fps - t_mid));
+        for (int d = 0; d < kDim2D; ++d)
+          flat.points[static_cast<size_t>(f * kDim2D + d)] *= static_cast<float>(g);
+      }
+      out.scale = estimate_scale(mv, flat, 3, excluded.empty() ? nullptr : &excluded);
     }
-    out.scale = estimate_scale(mv, flat, 3, excluded.empty() ? nullptr : &excluded);
+    out.size_trend_per_s = b;
     for (int64_t f = 0; f < n; ++f)
       frame_scale[static_cast<size_t>(f)] =
           out.scale * std::exp(-b * (static_cast<double>(f) / input.fps - t_mid));

@@ -291,6 +291,38 @@ TEST(Recognize2D, SwapInvariantAndMissingPoints) {
   EXPECT_FALSE(nm.raw.frames[0].valid);
 }
 
+TEST(Recognize2D, UnswapRepairsShortSwapsAndLeavesCleanTracks) {
+  for (View view : {View{0, 5}, View{90, 5}, View{180, 5}, View{270, 5}}) {
+    const Input2D in = clean_input(synth::Gait::kWalk, view);
+    std::vector<float> pts = in.points, lk;
+    EXPECT_EQ(unswap_track(pts, lk, in.frames, 0.1), 0) << view.azimuth;  // clean: nothing exchanged
+    // The fore pair swapped in frames 20-22 and the hind pair in 50-53: repaired exactly.
+    std::vector<float> sw = in.points;
+    for (int64_t f = 20; f < 23; ++f) {
+      std::swap(sw[static_cast<size_t>(f * kDim2D + 2)], sw[static_cast<size_t>(f * kDim2D + 4)]);
+      std::swap(sw[static_cast<size_t>(f * kDim2D + 3)], sw[static_cast<size_t>(f * kDim2D + 5)]);
+    }
+    for (int64_t f = 50; f < 54; ++f) {
+      std::swap(sw[static_cast<size_t>(f * kDim2D + 6)], sw[static_cast<size_t>(f * kDim2D + 8)]);
+      std::swap(sw[static_cast<size_t>(f * kDim2D + 7)], sw[static_cast<size_t>(f * kDim2D + 9)]);
+    }
+    std::vector<float> lk5(static_cast<size_t>(in.frames) * 5, 0.9f);
+    lk5[20 * 5 + 1] = 0.95f;
+    const int64_t n = unswap_track(sw, lk5, in.frames, 0.1);
+    if (view.azimuth == 0 || view.azimuth == 180) {
+      // From the front and back the pair's hooves lie apart in the image: every swap is found.
+      EXPECT_EQ(n, 7) << view.azimuth;
+      EXPECT_EQ(sw, in.points) << view.azimuth;
+      EXPECT_FLOAT_EQ(lk5[20 * 5 + 2], 0.95f);  // the likelihoods travel with the points
+    } else {
+      // From the side the left and right hooves project almost onto each other when they
+      // pass; a swap there costs nearly nothing and may stay: at most the 7 swapped frames
+      // are touched, and what is changed is repaired.
+      EXPECT_LE(n, 7) << view.azimuth;
+    }
+  }
+}
+
 TEST(Recognize2D, RefusesATrackWithoutAUsableFrame) {
   const MultiViewIndex& mv = small_index();
   Input2D in = clean_input(synth::Gait::kWalk, {90, 0});
