@@ -27,7 +27,7 @@ struct EvalRecognition2DArgs {
   int k = 256, window = 10, s_max = 3, min_votes = 1, frames = 0, threads = 0;
   double fps = 30.0, margin = 0.0, noise = 0.0,
          likelihood = reconstruction::Recognition2DOptions{}.min_likelihood;
-  std::string noise_model = "none", pipeline = "robust";
+  std::string noise_model = "none", pipeline = "auto";
   uint64_t seed = 1;
   bool json = false;
   Robust2DArgs robust2d;
@@ -62,10 +62,10 @@ void run(const EvalRecognition2DArgs& a) {
   else if (a.noise_model != "none")
     throw InvalidArgument("eval recognition-2d: --noise-model: expected none or dlc, found '" +
                           a.noise_model + "'");
-  if (a.pipeline != "robust" && a.pipeline != "plain")
-    throw InvalidArgument("eval recognition-2d: --pipeline: expected robust or plain, found '" + a.pipeline +
-                          "'");
-  o.robust = a.pipeline == "robust";
+  if (a.pipeline != "robust" && a.pipeline != "plain" && a.pipeline != "auto")
+    throw InvalidArgument("eval recognition-2d: --pipeline: expected auto, robust or plain, found '" +
+                          a.pipeline + "'");
+  o.robust = a.pipeline == "robust" || (a.pipeline == "auto" && o.dlc.enabled);
   o.robust2d = robust2d_options(a.robust2d);
   o.robust2d.recognizer = o.recognition.recognizer;
   o.robust2d.min_likelihood = a.likelihood;
@@ -139,9 +139,10 @@ void add_eval_recognition2d_command(CLI::App& eval) {
          "none (--noise) or dlc: the DeepLabCut stand-in (15 fps tracks of median 56 frames, pixels of "
          "unknown scale, jitter, dropouts, leg swaps; docs/recognition2d.md)")
       ->capture_default_str();
-  cmd->add_option("--pipeline", args->pipeline,
-                  "robust (likelihoods, missing points, swaps, smoothing; as recognize --input2d) or plain "
-                  "(every point as given, per-frame votes)")
+  cmd->add_option(
+         "--pipeline", args->pipeline,
+         "robust (likelihoods, missing points, swaps, smoothing; as recognize --input2d), plain (every "
+         "point as given, per-frame votes) or auto (robust with --noise-model dlc, else plain)")
       ->capture_default_str();
   cmd->add_option("--likelihood", args->likelihood,
                   "robust pipeline: points below this likelihood are missing")

@@ -10,7 +10,7 @@ namespace quadmotion::cli {
 
 struct Robust2DArgs {
   reconstruction::Recognition2DOptions o;
-  bool no_swap = false, no_missing = false, no_trend = false, no_unswap = false, no_withers = false;
+  bool no_swap = false, no_missing = false, no_trend = false, no_unswap = false, withers = false;
 };
 
 inline void add_robust2d_options(CLI::App* cmd, Robust2DArgs& a) {
@@ -33,9 +33,9 @@ inline void add_robust2d_options(CLI::App* cmd, Robust2DArgs& a) {
   cmd->add_option("--unswap-cost", a.o.unswap_cost,
                   "2D recognition: cost of an exchanged leg pair per frame, in track sizes")
       ->capture_default_str();
-  cmd->add_flag("--no-withers-scale", a.no_withers,
-                "2D recognition: estimate the scale from the shape only (not from the withers' height over "
-                "the hooves)");
+  cmd->add_flag("--withers-scale", a.withers,
+                "2D recognition: the scale from the withers' height over the lowest hoof (default: from the "
+                "shape)");
   cmd->add_flag("--no-size-trend", a.no_trend,
                 "2D recognition: one scale for the whole input (no trend of the size over time)");
 }
@@ -46,7 +46,7 @@ inline reconstruction::Recognition2DOptions robust2d_options(const Robust2DArgs&
   o.missing_search = !a.no_missing;
   o.size_trend = !a.no_trend;
   o.unswap = !a.no_unswap;
-  o.withers_scale = !a.no_withers;
+  o.withers_scale = a.withers;
   return o;
 }
 

@@ -192,13 +192,15 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   fmt::print(
       "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz; input {:g} fps, scale {:.4g} mm "
-      "per "
-      "unit, size trend {:+.3f}/s): {} frames of {} ({} usable: at least {} of the five points at likelihood "
-      ">= "
-      "{:g}; {} with all five; {} matched best through a left/right swap), smoothed over {:g} s\n",
+      "per unit, "
+      "size trend {:+.3f}/s): {} frames of {} ({} usable: at least {} of the five points at likelihood >= "
+      "{:g}; "
+      "{} with all five; {} leg-pair labels exchanged by the swap repair; {} frames matched best through a "
+      "left/right swap), smoothed over {:g} s\n",
       method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
       mv.poses().points.rows(), a.fps, q.input.fps, r.scale, r.size_trend_per_s, r.result.frames.size(),
-      q.input.source, r.usable, o.min_points, o.min_likelihood, r.complete, r.swapped, o.smooth_seconds);
+      q.input.source, r.usable, o.min_points, o.min_likelihood, r.complete, r.unswapped, r.swapped,
+      o.smooth_seconds);
   print_segments(r.result, method);
 }
 

@@ -543,7 +543,9 @@ struct Recognition2DOptions {
   // (root) over the lowest hoof, against the database's median (a gait-independent length;
   // at most 3.5% low for elevations up to 15 degrees), with its trend over time; needs 8
   // frames with the withers and three hooves kept, else the shape-based estimate_scale.
-  bool withers_scale = true;
+  // Off: on the DeepLabCut stand-in it made front and back views trot (walk 50% kNN, 66%
+  // LNG against 99% and 91% with the shape-based scale; docs/recognition2d.md).
+  bool withers_scale = false;
   double smooth_seconds = 1.0;  // 0 = per-frame decisions
   double scale = 0;             // mm per input unit; 0 = estimate (1 for "mm" input)
   bool IsValid(std::string* error) const;
@@ -590,7 +592,8 @@ struct Recognition2DEvalOptions {
   int track_min_frames = 11, track_max_frames = 128;
   // robust: recognize_2d with `robust2d` per track (likelihoods, missing points, swaps,
   // smoothing; every frame is scored, an unusable or refused one as its label or unknown);
-  // else today's path: features_2d (scale estimated for pixel input) and recognition::recognize.
+  // else the plain path: features_2d (scale estimated for pixel input) and
+  // recognition::recognize, scoring the frames with all five points.
   bool robust = false;
   Recognition2DOptions robust2d;
   uint64_t seed = 1;  // of the noise (per job and track derived from it)

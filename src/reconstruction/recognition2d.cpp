@@ -242,33 +242,79 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
         so.fps = mv.options().fps;
         so.noise_mm = options.noise_mm;
         so.seed = (options.seed - 1) * 7919ULL + static_cast<uint64_t>(j) + 1;
-        Input2D in = synthetic_input(queries[q].motion, set, so);
-        features::FeatureMatrix fm = features_2d(in);
-        if (options.frames_per_query > 0 && fm.frames > options.frames_per_query) {
-          const int64_t first = (fm.frames - options.frames_per_query) / 2;
-          features::FeatureMatrix cut;
-          cut.layout = fm.layout;
-          cut.fps = fm.fps;
-          cut.frames = options.frames_per_query;
-          cut.values.assign(fm.values.begin() + first * kDim2D,
-                            fm.values.begin() + (first + cut.frames) * kDim2D);
-          cut.valid.assign(fm.valid.begin() + first, fm.valid.begin() + first + cut.frames);
-          fm = std::move(cut);
-        }
-        const recognition::RecognitionResult rr =
-            recognition::recognize(mv.entries(), mv.index(), classes, fm, ro, excluded[q]);
-        const int truth = classes.index_of(queries[q].label);
-        JobScore& s = scores[static_cast<size_t>(j)];
-        for (const auto& fr : rr.frames) {
-          if (!fr.valid) {
-            ++s.invalid;
-            continue;
+        if (options.frames_per_query > 0) {
+          // The same middle cut as below, at the index rate.
+          const int64_t total =
+              static_cast<int64_t>(std::floor(queries[q].motion.duration() * so.fps + 1e-9));
+          if (total > options.frames_per_query) {
+            so.first_frame = (total - options.frames_per_query) / 2;
+            so.frames = options.frames_per_query;
           }
-          ++s.frames;
-          for (recognition::Method m : methods) {
-            const std::string name = recognition::method_name(m);
-            s.method[name].add(truth, fr.votes(m).label);
-            s.method_class[name].add(truth, fr.votes(m).label);
+        }
+        Input2D in = synthetic_input(queries[q].motion, set, so);
+        if (options.robust) {
+          // recognize_2d on the clean projection (mm: no scale to estimate); every frame scored.
+          const int truth = classes.index_of(queries[q].label);
+          JobScore& s = scores[static_cast<size_t>(j)];
+          std::vector<int> kl, ll;
+          std::vector<char> valid;
+          try {
+            const Recognition2DResult r = recognize_2d(mv, in, options.robust2d, excluded[q]);
+            for (const auto& fr : r.result.frames) {
+              valid.push_back(fr.valid ? 1 : 0);
+              kl.push_back(fr.knn.label);
+              ll.push_back(fr.lng.label);
+            }
+          } catch (const InvalidArgument&) {
+            ++s.refused;
+            valid.assign(static_cast<size_t>(in.frames), 0);
+            kl.assign(static_cast<size_t>(in.frames), -1);
+            ll = kl;
+          }
+          ++s.tracks;
+          for (size_t f = 0; f < valid.size(); ++f) {
+            if (!valid[f]) ++s.invalid;
+            ++s.frames;
+            for (recognition::Method m : methods) {
+              const std::string name = recognition::method_name(m);
+              const int label = m == recognition::Method::kKnn ? kl[f] : ll[f];
+              s.method[name].add(truth, label);
+              s.method_class[name].add(truth, label);
+            }
+          }
+        } else {
+          if (so.frames > 0) {  // the plain path cuts the features (the same frames as before)
+            so.first_frame = 0;
+            so.frames = 0;
+            in = synthetic_input(queries[q].motion, set, so);
+          }
+          features::FeatureMatrix fm = features_2d(in);
+          if (options.frames_per_query > 0 && fm.frames > options.frames_per_query) {
+            const int64_t first = (fm.frames - options.frames_per_query) / 2;
+            features::FeatureMatrix cut;
+            cut.layout = fm.layout;
+            cut.fps = fm.fps;
+            cut.frames = options.frames_per_query;
+            cut.values.assign(fm.values.begin() + first * kDim2D,
+                              fm.values.begin() + (first + cut.frames) * kDim2D);
+            cut.valid.assign(fm.valid.begin() + first, fm.valid.begin() + first + cut.frames);
+            fm = std::move(cut);
+          }
+          const recognition::RecognitionResult rr =
+              recognition::recognize(mv.entries(), mv.index(), classes, fm, ro, excluded[q]);
+          const int truth = classes.index_of(queries[q].label);
+          JobScore& s = scores[static_cast<size_t>(j)];
+          for (const auto& fr : rr.frames) {
+            if (!fr.valid) {
+              ++s.invalid;
+              continue;
+            }
+            ++s.frames;
+            for (recognition::Method m : methods) {
+              const std::string name = recognition::method_name(m);
+              s.method[name].add(truth, fr.votes(m).label);
+              s.method_class[name].add(truth, fr.votes(m).label);
+            }
           }
         }
       }

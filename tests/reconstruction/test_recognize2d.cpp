@@ -369,3 +369,74 @@ TEST(Recognize2D, SmoothingFollowsTheWindowMajority) {
 
 }  // namespace
 }  // namespace quadmotion::reconstruction
+
+namespace quadmotion::reconstruction {
+namespace {
+
+// The DeepLabCut stand-in on the VHDC sessions (docs/recognition2d.md): database = one
+// session, queries = the other session's walk and trot trials as 15 fps tracks with the
+// dlc noise model, seen from the left and right side, the front and the back (elevation 5).
+Recognition2DEvalResult vhdc_standin(const std::string& db_session, bool robust) {
+  const auto dir = testing::shared_data() / "horse-vhdc";
+  const auto tmp = testing::temp_dir("recognize2d-vhdc");
+  auto make = [&](const std::string& session) {
+    const auto path = tmp / (session + ".qmdb");
+    if (std::filesystem::exists(path)) return path;
+    Database db = Database::create(path);
+    db::ImportOptions io;
+    io.markerset = "horse-vhdc";
+    io.meta_from_name = "{subject}_{session}_{label}{take}_kinematics";
+    io.fix_swaps = true;
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      if (e.path().extension() == ".csv" &&
+          e.path().filename().string().find("_" + session + "_") != std::string::npos)
+        files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    EXPECT_EQ(files.size(), 6u);
+    db::import_files(db, files, io);
+    return path;
+  };
+  const std::string other = db_session == "M1" ? "M2" : "M1";
+  const Database db = Database::open(make(db_session), true);
+  const Database test = Database::open(make(other), true);
+  Recognition2DEvalOptions o;
+  o.views = ViewGrid::parse("0,90,180,270", "5");
+  o.dlc.enabled = true;
+  o.robust = robust;
+  o.threads = 2;
+  return evaluate_recognition_2d(db, &test, o);
+}
+
+double share(const Recognition2DEvalResult& r, const std::string& method, const std::string& cls, int what) {
+  const recognition::Score& s = r.per_class.at(method).at(cls);
+  const int64_t n = what == 0 ? s.correct : what == 1 ? s.wrong : s.unknown;
+  return static_cast<double>(n) / static_cast<double>(s.frames);
+}
+
+TEST(Recognize2DStandIn, VhdcOtherSessionDlcTracks) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  const auto r = vhdc_standin("M1", true);
+  EXPECT_EQ(r.refused_tracks, 0);
+  EXPECT_GT(r.tracks, 50);
+  // Measured (docs/recognition2d.md, M1 -> M2, seed 1, 4 views): kNN walk frames 98.5% walk,
+  // 1.5% trot; LNG 93.3% walk, 4.1% trot, 2.6% unknown; trot frames kNN 73.9%, LNG 94.4%
+  // trot. The goal on real tracks is >= 90% walk and <= 2% trot: kNN meets it here, LNG
+  // misses the trot share (front and back views).
+  EXPECT_GE(share(r, "knn", "walk", 0), 0.975);
+  EXPECT_LE(share(r, "knn", "walk", 1), 0.02);
+  EXPECT_GE(share(r, "lng", "walk", 0), 0.92);
+  EXPECT_LE(share(r, "lng", "walk", 1), 0.05);
+  EXPECT_GE(share(r, "knn", "trot", 0), 0.70);
+  EXPECT_GE(share(r, "lng", "trot", 0), 0.92);
+  // The side views alone meet the goal with both methods (per view: knn 98.0 / 97.1% walk,
+  // lng 96.2 / 97.5%).
+  for (const std::string m : {"knn", "lng"})
+    for (int v : {1, 3}) {
+      const recognition::Score& s = r.per_view_class.at(m).at(static_cast<size_t>(v)).at("walk");
+      EXPECT_GE(static_cast<double>(s.correct) / s.frames, 0.95) << m << " view " << v;
+    }
+}
+
+}  // namespace
+}  // namespace quadmotion::reconstruction

@@ -55,7 +55,30 @@ TEST(RecognizeCli, Input2dFileRoles) {
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["frames"].size(), 2u);
   EXPECT_NE(j["frames"][0]["label"], "unknown");
-  EXPECT_EQ(j["frames"][1]["label"], "unknown");  // two of five points: no feature vector
+  // Two of five points: not usable, so no votes of its own; the 1 s smoothing gives it the
+  // label of its neighbour (docs/recognition2d.md).
+  EXPECT_EQ(j["frames"][1]["valid"], false);
+  EXPECT_EQ(j["frames"][1]["paths"], 0);
+  EXPECT_EQ(j["frames"][1]["label"], j["frames"][0]["label"]);
+  const auto frame = run_cli("recognize " + db() + " --input2d " + (dir() / "roles.csv").string() +
+                             " --views-az 0:30:330 --views-el 0:30:60 --method knn --smooth 0 --json");
+  ASSERT_EQ(frame.exit_code, 0) << frame.err;
+  EXPECT_EQ(nlohmann::json::parse(frame.out)["frames"][1]["label"], "unknown");
+}
+
+TEST(RecognizeCli, Input2dWithoutAUsableFrameIsRefused) {
+  const auto path = dir() / "two_points.csv";
+  {
+    std::ofstream f(path);
+    f << "Frame,head_x,head_y,hoof_lf_x,hoof_lf_y,hoof_rf_x,hoof_rf_y,hoof_lh_x,hoof_lh_y,hoof_rh_x,hoof_rh_"
+         "y\n"
+      << "0,-900,300,-500,-950,,,,,,\n1,-900,300,,,-480,-960,,,,\n";
+  }
+  const auto r = run_cli("recognize " + db() + " --input2d " + path.string() +
+                         " --views-az 0:30:330 --views-el 0:30:60");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("two_points.csv': no usable frame"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line
 }
 
 TEST(ReconstructCli, BadInput) {
