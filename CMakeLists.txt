@@ -55,6 +55,8 @@ target_link_libraries(quadmotion
   PUBLIC Eigen3::Eigen
   PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt nanoflann::nanoflann Threads::Threads)
 target_compile_options(quadmotion PRIVATE -Wall -Wextra)
+# Position-independent, so that the Python extension module (a shared object) can link it.
+set_target_properties(quadmotion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
@@ -73,6 +75,11 @@ endif()
 if(QUADMOTION_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# ---- the Python module (pybind11) and quadmotion.dask; its pytest suite runs under CTest ----
+option(QUADMOTION_BUILD_PYTHON "Build the Python module (needs python3-dev, python3-pybind11, python3-numpy)" ON)
+if(QUADMOTION_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
 endif()
 if(QUADMOTION_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
