@@ -60,7 +60,7 @@ endforeach()
 # The pytest suite, one CTest test per file so that ctest -j runs them side by side. pytest's
 # exit code 5 (no test collected) fails the test like any other non-zero code.
 if(QUADMOTION_BUILD_TESTS)
-  set(QUADMOTION_PY_TESTS io db index recognition reconstruction video dask)
+  set(QUADMOTION_PY_TESTS io db index recognition reconstruction video dask stubs)
   foreach(t ${QUADMOTION_PY_TESTS})
     add_test(NAME python.${t}
       COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs
