@@ -43,14 +43,22 @@ endforeach()
 add_custom_target(quadmotion_python ALL DEPENDS ${QUADMOTION_PY_OUTPUTS} _quadmotion)
 
 # `cmake --install` puts the package where that Python finds it: its platlib for the install
-# prefix (Debian: /usr/local/lib/python3/dist-packages for the default prefix /usr/local).
+# prefix. Debian's Python keeps /usr/local/lib/python3.X/dist-packages on sys.path (its
+# posix_local scheme, the default prefix /usr/local); any other prefix gets the standard
+# <prefix>/lib/python3.X/site-packages, which goes on PYTHONPATH.
 if(NOT DEFINED QUADMOTION_PYTHON_INSTALL_DIR)
   execute_process(
-    COMMAND ${Python3_EXECUTABLE} -c
-      "import sys, sysconfig; p = sysconfig.get_path('platlib', vars={'base': sys.argv[1], 'platbase': sys.argv[1]}); print(p)"
-      ${CMAKE_INSTALL_PREFIX}
+    COMMAND ${Python3_EXECUTABLE} -c [=[
+import sys, sysconfig
+prefix = sys.argv[1].rstrip("/")
+if "posix_local" in sysconfig.get_scheme_names() and prefix.endswith("/local"):
+    print(sysconfig.get_path("platlib", "posix_local", vars={"base": prefix[:-6], "platbase": prefix[:-6]}))
+else:
+    print(sysconfig.get_path("platlib", "posix_prefix", vars={"base": prefix, "platbase": prefix}))
+]=] ${CMAKE_INSTALL_PREFIX}
     OUTPUT_VARIABLE QUADMOTION_PYTHON_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
+message(STATUS "quadmotion: the Python package installs into ${QUADMOTION_PYTHON_INSTALL_DIR}")
 install(TARGETS _quadmotion LIBRARY DESTINATION ${QUADMOTION_PYTHON_INSTALL_DIR}/quadmotion COMPONENT python)
 foreach(f ${QUADMOTION_PY_FILES})
   install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/${f} DESTINATION ${QUADMOTION_PYTHON_INSTALL_DIR}/quadmotion

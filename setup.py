@@ -1,0 +1,36 @@
+"""Builds the extension quadmotion._quadmotion with the project's CMake for pip.
+
+The CMake build tree defaults to ./build (the one `make build` uses, so an existing build is
+reused incrementally); QUADMOTION_CMAKE_BUILD_DIR names another. The extension is built for
+the Python that runs pip (Python3_EXECUTABLE = sys.executable).
+"""
+import os
+import shutil
+import subprocess
+import sys
+
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+class CMakeBuild(build_ext):
+    def build_extension(self, ext):
+        build_dir = os.environ.get("QUADMOTION_CMAKE_BUILD_DIR", os.path.join(HERE, "build"))
+        gen = ["-G", "Ninja"] if shutil.which("ninja") else []
+        if not os.path.exists(os.path.join(build_dir, "CMakeCache.txt")):
+            subprocess.check_call(["cmake", "-S", HERE, "-B", build_dir, *gen, "-DCMAKE_BUILD_TYPE=Release",
+                                   f"-DPython3_EXECUTABLE={sys.executable}"])
+        else:
+            subprocess.check_call(["cmake", build_dir, f"-DPython3_EXECUTABLE={sys.executable}"])
+        subprocess.check_call(["cmake", "--build", build_dir, "--target", "_quadmotion", "-j", str(os.cpu_count() or 2)])
+        built = os.path.join(build_dir, "python", "quadmotion", os.path.basename(self.get_ext_fullpath(ext.name)))
+        if not os.path.exists(built):
+            raise RuntimeError(f"quadmotion: the CMake build did not produce {built}")
+        dest = self.get_ext_fullpath(ext.name)
+        os.makedirs(os.path.dirname(dest), exist_ok=True)
+        shutil.copyfile(built, dest)
+
+
+setup(ext_modules=[Extension("quadmotion._quadmotion", sources=[])], cmdclass={"build_ext": CMakeBuild})
