@@ -23,7 +23,16 @@ class CMakeBuild(build_ext):
             subprocess.check_call(["cmake", "-S", HERE, "-B", build_dir, *gen, "-DCMAKE_BUILD_TYPE=Release",
                                    f"-DPython3_EXECUTABLE={sys.executable}"])
         else:
-            subprocess.check_call(["cmake", build_dir, f"-DPython3_EXECUTABLE={sys.executable}"])
+            # An existing tree keeps its interpreter when it is this one (a venv's python is a
+            # link to it); another interpreter needs its own tree.
+            cached = ""
+            with open(os.path.join(build_dir, "CMakeCache.txt")) as f:
+                for line in f:
+                    if line.startswith("Python3_EXECUTABLE:"):
+                        cached = line.split("=", 1)[1].strip()
+            if cached and os.path.realpath(cached) != os.path.realpath(sys.executable):
+                raise RuntimeError(f"quadmotion: {build_dir} is configured for {cached}, not {sys.executable}; "
+                                   "set QUADMOTION_CMAKE_BUILD_DIR to another folder")
         subprocess.check_call(["cmake", "--build", build_dir, "--target", "_quadmotion", "-j", str(os.cpu_count() or 2)])
         built = os.path.join(build_dir, "python", "quadmotion", os.path.basename(self.get_ext_fullpath(ext.name)))
         if not os.path.exists(built):

@@ -58,7 +58,12 @@ else:
 ]=] ${CMAKE_INSTALL_PREFIX}
     OUTPUT_VARIABLE QUADMOTION_PYTHON_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
-message(STATUS "quadmotion: the Python package installs into ${QUADMOTION_PYTHON_INSTALL_DIR}")
+# Relative to the prefix, so that `cmake --install build --prefix DIR` moves it along.
+string(FIND "${QUADMOTION_PYTHON_INSTALL_DIR}" "${CMAKE_INSTALL_PREFIX}/" QUADMOTION_PY_AT)
+if(QUADMOTION_PY_AT EQUAL 0)
+  file(RELATIVE_PATH QUADMOTION_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_PREFIX}" "${QUADMOTION_PYTHON_INSTALL_DIR}")
+endif()
+message(STATUS "quadmotion: the Python package installs into <prefix>/${QUADMOTION_PYTHON_INSTALL_DIR}")
 install(TARGETS _quadmotion LIBRARY DESTINATION ${QUADMOTION_PYTHON_INSTALL_DIR}/quadmotion COMPONENT python)
 foreach(f ${QUADMOTION_PY_FILES})
   install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/${f} DESTINATION ${QUADMOTION_PYTHON_INSTALL_DIR}/quadmotion
