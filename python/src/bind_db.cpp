@@ -63,8 +63,9 @@ void bind_db(py::module_& m) {
         return "TrialInfo(id=" + std::to_string(t.id) + ", name='" + t.name + "', label='" + t.label + "')";
       });
 
-  py::class_<Annotation>(m, "Annotation",
-                         "Frames [first, last] (inclusive) of one trial: kind cycle, contact, strike, class, ...")
+  py::class_<Annotation>(
+      m, "Annotation",
+      "Frames [first, last] (inclusive) of one trial: kind cycle, contact, strike, class, ...")
       .def(py::init([](int64_t trial, int64_t first, int64_t last, std::string kind, std::string label,
                        std::string source) {
              Annotation a;
@@ -148,7 +149,8 @@ void bind_db(py::module_& m) {
       py::arg("format") = "auto", py::arg("fps") = 0.0, py::arg("resample_hz") = 0.0,
       py::arg("max_gap_seconds") = 0.1, py::arg("fix_swaps") = false, py::arg("subject") = "",
       py::arg("session") = "", py::arg("label") = "", py::arg("take") = "",
-      "Imports files in one transaction (all or nothing), as `quadmotion db import`; returns one summary dict per "
+      "Imports files in one transaction (all or nothing), as `quadmotion db import`; returns one summary "
+      "dict per "
       "file. `meta_from_name` is a template such as '{subject}_{session}_{label}{take}_kinematics'.");
 
   m.def(
@@ -173,8 +175,8 @@ void bind_db(py::module_& m) {
       },
       py::arg("path"), py::arg("horses") = 5, py::arg("gaits") = std::vector<std::string>{"walk", "trot"},
       py::arg("trials") = 3, py::arg("seconds") = 10.0, py::arg("fps") = 120.0, py::arg("seed") = 1,
-      py::arg("markerset") = "horse14", py::arg("noise_mm") = 0.0, py::arg("gaps") = 0.0, py::arg("session") = "S1",
-      py::arg("overwrite") = false,
+      py::arg("markerset") = "horse14", py::arg("noise_mm") = 0.0, py::arg("gaps") = 0.0,
+      py::arg("session") = "S1", py::arg("overwrite") = false,
       "Creates a synthetic database (as `quadmotion synth`); returns the summary dict.");
   m.def(
       "synth_trial",

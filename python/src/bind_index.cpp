@@ -5,12 +5,12 @@
 #include <limits>
 
 #include "common.hpp"
+#include "pyindex.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/evaluation.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/lng.hpp"
-#include "pyindex.hpp"
 
 namespace quadmotion::python {
 
@@ -28,10 +28,14 @@ index::IndexMethod parse_method(const std::string& s) {
 }
 std::string method_text(index::IndexMethod m) {
   switch (m) {
-    case index::IndexMethod::kAuto: return "auto";
-    case index::IndexMethod::kKdTree: return "kdtree";
-    case index::IndexMethod::kBruteForce: return "brute";
-    case index::IndexMethod::kNanoflann: return "nanoflann";
+    case index::IndexMethod::kAuto:
+      return "auto";
+    case index::IndexMethod::kKdTree:
+      return "kdtree";
+    case index::IndexMethod::kBruteForce:
+      return "brute";
+    case index::IndexMethod::kNanoflann:
+      return "nanoflann";
   }
   return "?";
 }
@@ -85,8 +89,10 @@ py::tuple neighbour_arrays(std::vector<index::Neighbour>&& v) {
   const py::ssize_t n = static_cast<py::ssize_t>(heap->size());
   const py::ssize_t stride = sizeof(index::Neighbour);
   static index::Neighbour dummy;
-  const char* base = heap->empty() ? reinterpret_cast<const char*>(&dummy) : reinterpret_cast<const char*>(heap->data());
-  py::array rows(py::dtype::of<int64_t>(), {n}, {stride}, reinterpret_cast<const int64_t*>(base + offsetof(index::Neighbour, row)), cap);
+  const char* base =
+      heap->empty() ? reinterpret_cast<const char*>(&dummy) : reinterpret_cast<const char*>(heap->data());
+  py::array rows(py::dtype::of<int64_t>(), {n}, {stride},
+                 reinterpret_cast<const int64_t*>(base + offsetof(index::Neighbour, row)), cap);
   py::array dist(py::dtype::of<float>(), {n}, {stride},
                  reinterpret_cast<const float*>(base + offsetof(index::Neighbour, distance)), cap);
   py::detail::array_proxy(rows.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
@@ -111,21 +117,23 @@ py::tuple batch_arrays(const std::vector<std::vector<index::Neighbour>>& res) {
 void bind_index(py::module_& m) {
   // ---- features ----
   m.def("feature_sets", [] { return std::vector<std::string>{"pos", "vel", "acc", "posvel"}; });
-  m.def("feature_dim", [](const std::string& s) { return qf::feature_dim(qf::parse_feature_set(s)); },
-        py::arg("set"));
+  m.def(
+      "feature_dim", [](const std::string& s) { return qf::feature_dim(qf::parse_feature_set(s)); },
+      py::arg("set"));
 
-  py::class_<qf::FeatureMatrix>(m, "FeatureMatrix",
-                                "One motion's features: values (frames, dim) float32, NaN rows where valid == 0.")
+  py::class_<qf::FeatureMatrix>(
+      m, "FeatureMatrix", "One motion's features: values (frames, dim) float32, NaN rows where valid == 0.")
       .def_readonly("fps", &qf::FeatureMatrix::fps)
       .def_readonly("frames", &qf::FeatureMatrix::frames)
       .def_property_readonly("dim", &qf::FeatureMatrix::dim)
       .def_property_readonly("layout", [](const qf::FeatureMatrix& f) { return layout_dict(f.layout); })
-      .def_property_readonly("values",
-                             [](py::object self) {
-                               auto& f = self.cast<qf::FeatureMatrix&>();
-                               return view<float>(f.values.data(), {f.frames, f.dim()}, self);
-                             },
-                             "(frames, dim) float32 view, no copy")
+      .def_property_readonly(
+          "values",
+          [](py::object self) {
+            auto& f = self.cast<qf::FeatureMatrix&>();
+            return view<float>(f.values.data(), {f.frames, f.dim()}, self);
+          },
+          "(frames, dim) float32 view, no copy")
       .def_property_readonly("valid",
                              [](py::object self) {
                                auto& f = self.cast<qf::FeatureMatrix&>();
@@ -175,9 +183,10 @@ void bind_index(py::module_& m) {
                std::to_string(t.first_row) + "+" + std::to_string(t.num_rows) + ")";
       });
 
-  py::class_<qf::FeatureDatabase>(m, "FeatureDatabase",
-                                  "Feature rows of many trials: values (rows, dim) float32 with row_trial and "
-                                  "row_frame maps; build a KnnIndex over `values`.")
+  py::class_<qf::FeatureDatabase>(
+      m, "FeatureDatabase",
+      "Feature rows of many trials: values (rows, dim) float32 with row_trial and "
+      "row_frame maps; build a KnnIndex over `values`.")
       .def_readonly("fps", &qf::FeatureDatabase::fps)
       .def_readonly("trials", &qf::FeatureDatabase::trials)
       .def_property_readonly("dim", &qf::FeatureDatabase::dim)
@@ -188,23 +197,26 @@ void bind_index(py::module_& m) {
           [](py::object self) {
             auto& f = self.cast<qf::FeatureDatabase&>();
             if (f.values.empty() && f.rows() > 0)
-              throw InvalidArgument("this FeatureDatabase holds no values (a multi-view index keeps them in its "
-                                    "index; use MultiViewIndex.entry(row))");
+              throw InvalidArgument(
+                  "this FeatureDatabase holds no values (a multi-view index keeps them in its "
+                  "index; use MultiViewIndex.entry(row))");
             return view<float>(f.values.data(), {f.rows(), f.dim()}, self);
           },
           "(rows, dim) float32 view, no copy")
-      .def_property_readonly("row_trial",
-                             [](py::object self) {
-                               auto& f = self.cast<qf::FeatureDatabase&>();
-                               return view<int32_t>(f.row_trial.data(), {f.rows()}, self);
-                             },
-                             "row -> index into trials")
-      .def_property_readonly("row_frame",
-                             [](py::object self) {
-                               auto& f = self.cast<qf::FeatureDatabase&>();
-                               return view<int32_t>(f.row_frame.data(), {f.rows()}, self);
-                             },
-                             "row -> frame at the feature rate")
+      .def_property_readonly(
+          "row_trial",
+          [](py::object self) {
+            auto& f = self.cast<qf::FeatureDatabase&>();
+            return view<int32_t>(f.row_trial.data(), {f.rows()}, self);
+          },
+          "row -> index into trials")
+      .def_property_readonly(
+          "row_frame",
+          [](py::object self) {
+            auto& f = self.cast<qf::FeatureDatabase&>();
+            return view<int32_t>(f.row_frame.data(), {f.rows()}, self);
+          },
+          "row -> frame at the feature rate")
       .def("trial_index", &qf::FeatureDatabase::trial_index, py::arg("trial_id"))
       .def("find_trial", &qf::FeatureDatabase::find_trial, py::arg("id_or_name"))
       .def("row_of", &qf::FeatureDatabase::row_of, py::arg("trial_index"), py::arg("frame"))
@@ -219,10 +231,12 @@ void bind_index(py::module_& m) {
         return qf::build_feature_database(db, o);
       },
       py::arg("db"), py::arg("set") = "pos", py::arg("fps") = 0.0, py::arg("markerset") = "",
-      "Features of every trial of a Database (resampled to `fps` when > 0), as `quadmotion search` builds them.");
+      "Features of every trial of a Database (resampled to `fps` when > 0), as `quadmotion search` builds "
+      "them.");
   m.def(
       "build_feature_database_from_motions",
-      [](const std::vector<Motion>& motions, const std::string& markerset, const std::string& set, double fps) {
+      [](const std::vector<Motion>& motions, const std::string& markerset, const std::string& set,
+         double fps) {
         auto o = feature_options(set, fps, markerset);
         const MarkerSet ms = resolve_markerset(markerset);
         py::gil_scoped_release release;
@@ -240,10 +254,11 @@ void bind_index(py::module_& m) {
       .def_readonly("ranges", &index::RowRanges::ranges)
       .def("__len__", [](const index::RowRanges& r) { return r.ranges.size(); });
 
-  py::class_<PyIndex>(m, "KnnIndex",
-                      "Exact Euclidean kNN over the rows of a (rows, dim) float32 array; answers sorted by "
-                      "(distance, row), ties to the smaller row, identical for every method. Searches release the "
-                      "GIL and are thread-safe.")
+  py::class_<PyIndex>(
+      m, "KnnIndex",
+      "Exact Euclidean kNN over the rows of a (rows, dim) float32 array; answers sorted by "
+      "(distance, row), ties to the smaller row, identical for every method. Searches release the "
+      "GIL and are thread-safe.")
       .def(py::init([](const py::object& data, const std::string& method, int leaf_size,
                        int64_t brute_force_max_rows) {
              auto a = float32_array(data, "KnnIndex(data)", 2);
@@ -264,27 +279,29 @@ void bind_index(py::module_& m) {
            }),
            py::arg("data"), py::arg("method") = "auto", py::arg("leaf_size") = 64,
            py::arg("brute_force_max_rows") = 40000,
-           "Builds over `data` (float32, any layout: a strided array is copied once); method auto, kdtree, brute "
+           "Builds over `data` (float32, any layout: a strided array is copied once); method auto, kdtree, "
+           "brute "
            "or nanoflann. The index keeps `data` alive.")
       .def_property_readonly("rows", [](const PyIndex& p) { return p.index.rows(); })
       .def_property_readonly("dim", [](const PyIndex& p) { return p.index.dim(); })
       .def_property_readonly("method", [](const PyIndex& p) { return method_text(p.index.method()); })
       .def_property_readonly("data", [](const PyIndex& p) { return p.data; })
       .def("memory_bytes", [](const PyIndex& p) { return p.index.memory_bytes(); })
-      .def("point",
-           [](const PyIndex& p, int64_t row) {
-             std::vector<float> out(static_cast<size_t>(p.index.dim()));
-             p.index.point(row, out.data());
-             return own(std::move(out), {p.index.dim()});
-           },
-           py::arg("row"))
+      .def(
+          "point",
+          [](const PyIndex& p, int64_t row) {
+            std::vector<float> out(static_cast<size_t>(p.index.dim()));
+            p.index.point(row, out.data());
+            return own(std::move(out), {p.index.dim()});
+          },
+          py::arg("row"))
       .def(
           "knn",
           [](const PyIndex& p, const py::object& query, int k, const py::object& excluded) {
             auto q = float32_array(query, "knn(query)", 1);
             if (q.shape(0) != p.index.dim())
-              throw InvalidArgument("knn(query): expected " + std::to_string(p.index.dim()) + " values, found " +
-                                    std::to_string(q.shape(0)));
+              throw InvalidArgument("knn(query): expected " + std::to_string(p.index.dim()) +
+                                    " values, found " + std::to_string(q.shape(0)));
             const index::RowRanges ex = row_ranges(excluded);
             std::vector<index::Neighbour> out;
             {
@@ -319,7 +336,8 @@ void bind_index(py::module_& m) {
       [](const py::object& data, const py::object& query, int k, const py::object& excluded) {
         auto a = float32_array(data, "brute_force_knn(data)", 2);
         auto q = float32_array(query, "brute_force_knn(query)", 1);
-        if (q.shape(0) != a.shape(1)) throw InvalidArgument("brute_force_knn: query and data dimensions differ");
+        if (q.shape(0) != a.shape(1))
+          throw InvalidArgument("brute_force_knn: query and data dimensions differ");
         const index::RowRanges ex = row_ranges(excluded);
         std::vector<index::Neighbour> out;
         {
@@ -365,16 +383,19 @@ void bind_index(py::module_& m) {
 
   m.def(
       "excluded_rows",
-      [](const qf::FeatureDatabase& db, const std::string& exclude, int trial_index, const std::string& session,
-         const std::string& subject) {
+      [](const qf::FeatureDatabase& db, const std::string& exclude, int trial_index,
+         const std::string& session, const std::string& subject) {
         qr::QueryIdentity who;
-        if (trial_index >= 0) who = qr::identity_of(db, trial_index);
-        else who = {-1, session, subject};
+        if (trial_index >= 0)
+          who = qr::identity_of(db, trial_index);
+        else
+          who = {-1, session, subject};
         return qr::excluded_rows(db, qr::parse_exclude(exclude), who);
       },
       py::arg("db"), py::arg("exclude"), py::arg("trial_index") = -1, py::arg("session") = "",
       py::arg("subject") = "",
-      "Rows that `exclude` (none, same-trial, same-session, same-subject) removes for a query from trials[trial_index] "
+      "Rows that `exclude` (none, same-trial, same-session, same-subject) removes for a query from "
+      "trials[trial_index] "
       "(or, with trial_index -1, from an outside recording of that session and subject).");
   m.def(
       "search_pose",
@@ -390,8 +411,8 @@ void bind_index(py::module_& m) {
       "The k nearest database frames of one feature vector, with their trials and own frame numbers.");
   m.def(
       "search_motion",
-      [](const qf::FeatureDatabase& db, const PyIndex& idx, const py::object& query, int k, int top, int s_max,
-         bool allow_zero_step, const std::string& exclude, int min_length, int query_trial_index,
+      [](const qf::FeatureDatabase& db, const PyIndex& idx, const py::object& query, int k, int top,
+         int s_max, bool allow_zero_step, const std::string& exclude, int min_length, int query_trial_index,
          const std::string& session, const std::string& subject) {
         qr::LngOptions o;
         o.k = k, o.top = top, o.s_max = s_max, o.allow_zero_step = allow_zero_step;
@@ -400,8 +421,10 @@ void bind_index(py::module_& m) {
         std::string error;
         if (!o.IsValid(&error)) throw InvalidArgument("search_motion: " + error);
         qr::QueryIdentity who;
-        if (query_trial_index >= 0) who = qr::identity_of(db, query_trial_index);
-        else who = {-1, session, subject};
+        if (query_trial_index >= 0)
+          who = qr::identity_of(db, query_trial_index);
+        else
+          who = {-1, session, subject};
         const qf::FeatureMatrix q = as_query(query, db);
         py::gil_scoped_release release;
         return qr::search_motion(db, idx.index, q, o, who);
@@ -410,7 +433,8 @@ void bind_index(py::module_& m) {
       py::arg("s_max") = 3, py::arg("allow_zero_step") = false, py::arg("exclude") = "none",
       py::arg("min_length") = 0, py::arg("query_trial_index") = -1, py::arg("session") = "",
       py::arg("subject") = "",
-      "LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; every "
+      "LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; "
+      "every "
       "frame valid), as `quadmotion search motion`.");
 
   m.def(
@@ -437,8 +461,9 @@ void bind_index(py::module_& m) {
         d["logical"] = json_loads(e.logical_json());
         return d;
       },
-      py::arg("db"), py::arg("test") = nullptr, py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"},
-      py::arg("fps") = 30.0, py::arg("exclude") = "same-trial", py::arg("hoof") = "lf", py::arg("k_start") = 8,
+      py::arg("db"), py::arg("test") = nullptr,
+      py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"}, py::arg("fps") = 30.0,
+      py::arg("exclude") = "same-trial", py::arg("hoof") = "lf", py::arg("k_start") = 8,
       py::arg("k_growth") = 1.25, py::arg("k_cap") = 4096, py::arg("max_queries_per_class") = 0,
       py::arg("numerical") = true, py::arg("logical") = true, py::arg("logical_k") = 256,
       "The paper's retrieval evaluation (numerical precision/recall and logical similarity) as a dict "

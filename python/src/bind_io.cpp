@@ -16,12 +16,18 @@ void set_meta(MotionMeta& meta, const py::dict& kw) {
   for (auto [k, v] : kw) {
     const std::string key = py::str(k);
     const std::string val = py::str(v);
-    if (key == "name") meta.name = val;
-    else if (key == "subject") meta.subject = val;
-    else if (key == "session") meta.session = val;
-    else if (key == "label") meta.label = val;
-    else if (key == "take") meta.take = val;
-    else if (key == "source") meta.source = val;
+    if (key == "name")
+      meta.name = val;
+    else if (key == "subject")
+      meta.subject = val;
+    else if (key == "session")
+      meta.session = val;
+    else if (key == "label")
+      meta.label = val;
+    else if (key == "take")
+      meta.take = val;
+    else if (key == "source")
+      meta.source = val;
     else
       throw InvalidArgument("unknown metadata field '" + key +
                             "' (expected name, subject, session, label, take or source)");
@@ -58,16 +64,18 @@ void bind_io(py::module_& m) {
                "', label='" + mm.label + "', take='" + mm.take + "')";
       });
 
-  py::class_<Motion>(m, "Motion", py::dynamic_attr(),
-                     "Marker trajectories: positions (frames, markers, 3) float32 in mm, Z up, NaN = missing, "
-                     "at `fps` frames per second.")
+  py::class_<Motion>(
+      m, "Motion", py::dynamic_attr(),
+      "Marker trajectories: positions (frames, markers, 3) float32 in mm, Z up, NaN = missing, "
+      "at `fps` frames per second.")
       .def(py::init([](const py::object& positions, std::vector<std::string> markers, double fps,
                        const py::kwargs& meta) {
              auto a = float32_array(positions, "Motion(positions)", 3);
-             if (a.shape(2) != 3) throw InvalidArgument("Motion(positions): expected shape (frames, markers, 3)");
+             if (a.shape(2) != 3)
+               throw InvalidArgument("Motion(positions): expected shape (frames, markers, 3)");
              if (a.shape(1) != static_cast<py::ssize_t>(markers.size()))
-               throw InvalidArgument("Motion: positions has " + std::to_string(a.shape(1)) + " markers, markers names " +
-                                     std::to_string(markers.size()));
+               throw InvalidArgument("Motion: positions has " + std::to_string(a.shape(1)) +
+                                     " markers, markers names " + std::to_string(markers.size()));
              Motion mo(a.shape(0), std::move(markers), fps);
              std::copy(a.data(), a.data() + a.size(), mo.xyz.begin());
              set_meta(mo.meta, meta);
@@ -88,7 +96,8 @@ void bind_io(py::module_& m) {
             auto& mo = self.cast<Motion&>();
             return view<float>(mo.xyz.data(), {mo.num_frames, mo.num_markers(), 3}, self, true);
           },
-          "(frames, markers, 3) float32 view of the motion's buffer (mm, Z up, NaN = missing); writable, no copy.")
+          "(frames, markers, 3) float32 view of the motion's buffer (mm, Z up, NaN = missing); writable, no "
+          "copy.")
       .def("marker_index", &Motion::marker_index, py::arg("name"), "index of a marker by exact name, or -1")
       .def("missing_fraction", &Motion::missing_fraction)
       .def("duration", &Motion::duration, "seconds")
@@ -100,14 +109,16 @@ void bind_io(py::module_& m) {
                std::to_string(mo.num_markers()) + " markers at " + std::to_string(mo.fps) + " Hz)";
       });
 
-  py::class_<Track2D>(m, "Track2D", py::dynamic_attr(),
-                      "2D keypoint tracks: xy (frames, points, 2) float32, NaN = missing; likelihood (frames, "
-                      "points) or None; fps 0 when unknown.")
+  py::class_<Track2D>(
+      m, "Track2D", py::dynamic_attr(),
+      "2D keypoint tracks: xy (frames, points, 2) float32, NaN = missing; likelihood (frames, "
+      "points) or None; fps 0 when unknown.")
       .def(py::init([](const py::object& xy, std::vector<std::string> points, double fps,
                        const py::object& likelihood, const py::kwargs& meta) {
              auto a = float32_array(xy, "Track2D(xy)", 3);
              if (a.shape(2) != 2 || a.shape(1) != static_cast<py::ssize_t>(points.size()))
-               throw InvalidArgument("Track2D(xy): expected shape (frames, " + std::to_string(points.size()) + ", 2)");
+               throw InvalidArgument("Track2D(xy): expected shape (frames, " + std::to_string(points.size()) +
+                                     ", 2)");
              Track2D t(a.shape(0), std::move(points), fps);
              std::copy(a.data(), a.data() + a.size(), t.xy.begin());
              if (!likelihood.is_none()) {
@@ -153,19 +164,22 @@ void bind_io(py::module_& m) {
   py::class_<MarkerSet>(m, "MarkerSet", "Which marker plays which role (root, heading, head, hoof_lf, ...).")
       .def_readonly("name", &MarkerSet::name)
       .def_property_readonly("up", [](const MarkerSet& s) { return std::string(1, s.up); })
-      .def_property_readonly("markers",
-                             [](const MarkerSet& s) {
-                               std::vector<std::pair<std::string, std::string>> out;
-                               for (const auto& [n, r] : s.markers) out.emplace_back(n, role_name(r));
-                               return out;
-                             },
-                             "[(marker, role)], role '' for a marker without a feature role")
+      .def_property_readonly(
+          "markers",
+          [](const MarkerSet& s) {
+            std::vector<std::pair<std::string, std::string>> out;
+            for (const auto& [n, r] : s.markers) out.emplace_back(n, role_name(r));
+            return out;
+          },
+          "[(marker, role)], role '' for a marker without a feature role")
       .def_readonly("edges", &MarkerSet::edges)
-      .def("with_role", [](const MarkerSet& s, const std::string& r) { return s.with_role(parse_role(r)); },
-           py::arg("role"))
+      .def(
+          "with_role", [](const MarkerSet& s, const std::string& r) { return s.with_role(parse_role(r)); },
+          py::arg("role"))
       .def("to_json", &MarkerSet::to_json)
       .def_static("from_json", &MarkerSet::from_json, py::arg("text"), py::arg("source") = "<json>")
-      .def_static("load", [](const std::string& p) { return MarkerSet::load(p); }, py::arg("path"))
+      .def_static(
+          "load", [](const std::string& p) { return MarkerSet::load(p); }, py::arg("path"))
       .def("__repr__", [](const MarkerSet& s) { return "MarkerSet('" + s.name + "')"; });
   m.def("builtin_markerset_names", &builtin_markerset_names);
   m.def("resolve_markerset", &resolve_markerset, py::arg("name_or_path"),
@@ -173,15 +187,19 @@ void bind_io(py::module_& m) {
   m.def("detect_markerset", &detect_markerset, py::arg("markers"),
         "the built-in marker set whose role markers all appear in `markers`, or None");
 
-  m.def("formats", [] {
-    std::vector<std::string> out;
-    for (auto f : {io::Format::kC3d, io::Format::kBvh, io::Format::kTrc, io::Format::kCsv, io::Format::kDogJoints,
-                   io::Format::kDlc, io::Format::kCsv2d})
-      out.push_back(io::format_name(f));
-    return out;
-  }, "names of the file formats (as on the command line)");
-  m.def("detect_format", [](const std::string& p) { return io::format_name(io::detect_format(p)); },
-        py::arg("path"), "format name detected from the extension and the first bytes");
+  m.def(
+      "formats",
+      [] {
+        std::vector<std::string> out;
+        for (auto f : {io::Format::kC3d, io::Format::kBvh, io::Format::kTrc, io::Format::kCsv,
+                       io::Format::kDogJoints, io::Format::kDlc, io::Format::kCsv2d})
+          out.push_back(io::format_name(f));
+        return out;
+      },
+      "names of the file formats (as on the command line)");
+  m.def(
+      "detect_format", [](const std::string& p) { return io::format_name(io::detect_format(p)); },
+      py::arg("path"), "format name detected from the extension and the first bytes");
 
   m.def(
       "read_motion",
@@ -202,8 +220,10 @@ void bind_io(py::module_& m) {
       },
       py::arg("path"), py::arg("format") = "auto", py::arg("fps") = 0.0, py::arg("unit_mm") = 0.0,
       py::arg("up") = py::none(),
-      "Reads a 3D motion file (C3D, BVH, TRC, marker CSV, dog joint text) into mm, Z up. `fps` gives or overrides "
-      "the frame rate, `unit_mm` the BVH/dog length unit, `up` the source's up axis ('x', 'y', 'z'). The result's "
+      "Reads a 3D motion file (C3D, BVH, TRC, marker CSV, dog joint text) into mm, Z up. `fps` gives or "
+      "overrides "
+      "the frame rate, `unit_mm` the BVH/dog length unit, `up` the source's up axis ('x', 'y', 'z'). The "
+      "result's "
       "`warnings` lists recoverable oddities.");
   m.def(
       "read_c3d_info",
@@ -232,7 +252,8 @@ void bind_io(py::module_& m) {
       py::arg("path"), "Header and parameter facts of a C3D file as a dict (keys as io::C3dInfo).");
   m.def(
       "write_motion", [](const Motion& mo, const std::string& path) { io::write_motion(mo, path); },
-      py::arg("motion"), py::arg("path"), GilRelease(), "Writes by extension: .c3d (Intel float), .trc, .csv.");
+      py::arg("motion"), py::arg("path"), GilRelease(),
+      "Writes by extension: .c3d (Intel float), .trc, .csv.");
   m.def(
       "read_track2d",
       [](const std::string& path, const std::string& format, double likelihood_threshold, double fps) {
@@ -248,12 +269,14 @@ void bind_io(py::module_& m) {
         }
         return with_warnings(std::move(t), std::move(w));
       },
-      py::arg("path"), py::arg("format") = "auto", py::arg("likelihood_threshold") = 0.0, py::arg("fps") = 0.0,
+      py::arg("path"), py::arg("format") = "auto", py::arg("likelihood_threshold") = 0.0,
+      py::arg("fps") = 0.0,
       "Reads a DeepLabCut CSV (labelled or prediction layout) or a generic 2D CSV; predictions below "
       "`likelihood_threshold` become missing.");
   m.def(
       "write_dlc_csv", [](const Track2D& t, const std::string& path) { io::write_dlc_csv(t, path); },
-      py::arg("track"), py::arg("path"), GilRelease(), "Writes a DeepLabCut prediction-layout CSV (scorer quadmotion).");
+      py::arg("track"), py::arg("path"), GilRelease(),
+      "Writes a DeepLabCut prediction-layout CSV (scorer quadmotion).");
 }
 
 }  // namespace quadmotion::python

@@ -38,8 +38,8 @@ void set_gate(rc::RecognizerOptions& o, const qf::FeatureDatabase& fdb, const in
   const int stride = rc::EvalOptions{}.gate_stride;
   rc::GateRadii g = rc::calibrate_gate(fdb, index, classes, o, by, o.gate_quantile, excluded, stride, 0);
   if (g.empty() && by == qr::Exclude::kSameSubject)
-    g = rc::calibrate_gate(fdb, index, classes, o, qr::Exclude::kSameSession, o.gate_quantile, excluded, stride,
-                           0);
+    g = rc::calibrate_gate(fdb, index, classes, o, qr::Exclude::kSameSession, o.gate_quantile, excluded,
+                           stride, 0);
   o.radius = g.radius;
   o.path_radius = g.path_radius;
 }
@@ -85,12 +85,14 @@ struct PyRecognizer {
 }  // namespace
 
 void bind_recognition(py::module_& m) {
-  m.def("class_map", [](const qf::FeatureDatabase& db) { return rc::class_map(db).names; }, py::arg("db"),
-        "the sorted class labels of a feature database");
+  m.def(
+      "class_map", [](const qf::FeatureDatabase& db) { return rc::class_map(db).names; }, py::arg("db"),
+      "the sorted class labels of a feature database");
 
-  py::class_<PyRecognizer>(m, "Recognizer",
-                           "Online recognition: push one feature frame at a time (db.dim floats), get its label "
-                           "and votes. Keeps the last `window` kNN sets (LNG voting).")
+  py::class_<PyRecognizer>(
+      m, "Recognizer",
+      "Online recognition: push one feature frame at a time (db.dim floats), get its label "
+      "and votes. Keeps the last `window` kNN sets (LNG voting).")
       .def(py::init([](py::object db, py::object idx, int k, int window, int s_max, bool allow_zero_step,
                        int min_votes, double margin, bool lng, double radius, double path_radius,
                        double gate_quantile, const py::object& excluded) {
@@ -113,7 +115,8 @@ void bind_recognition(py::module_& m) {
            py::arg("allow_zero_step") = false, py::arg("min_votes") = 1, py::arg("margin") = 0.0,
            py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0,
            py::arg("gate_quantile") = 0.99, py::arg("excluded") = py::none(),
-           "`index` must be a KnnIndex over db.values. With radius = path_radius = 0 and gate_quantile > 0 the "
+           "`index` must be a KnnIndex over db.values. With radius = path_radius = 0 and gate_quantile > 0 "
+           "the "
            "distance gate is calibrated on the database as `quadmotion recognize --stream` does.")
       .def(
           "push",
@@ -121,8 +124,8 @@ void bind_recognition(py::module_& m) {
             auto q = float32_array(feature, "Recognizer.push(feature)", 1);
             const auto& fdb = p.db_ref.cast<const qf::FeatureDatabase&>();
             if (q.shape(0) != fdb.dim())
-              throw InvalidArgument("Recognizer.push: expected " + std::to_string(fdb.dim()) + " values, found " +
-                                    std::to_string(q.shape(0)));
+              throw InvalidArgument("Recognizer.push: expected " + std::to_string(fdb.dim()) +
+                                    " values, found " + std::to_string(q.shape(0)));
             const rc::FrameResult* r;
             {
               py::gil_scoped_release release;
@@ -131,13 +134,15 @@ void bind_recognition(py::module_& m) {
             return frame_dict(*r, p.classes, p.rec->options().lng);
           },
           py::arg("feature"),
-          "Recognises the next frame: {'frame', 'valid', 'label', 'votes': {class: count}, 'paths', 'knn_label', "
+          "Recognises the next frame: {'frame', 'valid', 'label', 'votes': {class: count}, 'paths', "
+          "'knn_label', "
           "'knn_votes', 'neighbours', 'nearest', 'best_path'} (LNG votes when lng is on, else kNN).")
       .def("reset", [](PyRecognizer& p) { p.rec->reset(); })
       .def_property_readonly("frames", [](const PyRecognizer& p) { return p.rec->frames(); })
       .def_property_readonly("classes", [](const PyRecognizer& p) { return p.classes.names; })
       .def_property_readonly("radius", [](const PyRecognizer& p) { return p.rec->options().radius; })
-      .def_property_readonly("path_radius", [](const PyRecognizer& p) { return p.rec->options().path_radius; });
+      .def_property_readonly("path_radius",
+                             [](const PyRecognizer& p) { return p.rec->options().path_radius; });
 
   py::class_<PyRecognitionResult>(m, "RecognitionResult", "Per-frame votes of a recognised query.")
       .def_property_readonly("classes", [](const PyRecognitionResult& r) { return r.result.classes; })
@@ -165,27 +170,36 @@ void bind_recognition(py::module_& m) {
               const auto& counts = r.result.frames[i].votes(mm).counts;
               for (size_t j = 0; j < counts.size() && j < c; ++j) v[i * c + j] = counts[j];
             }
-            return own(std::move(v), {static_cast<py::ssize_t>(r.result.frames.size()), static_cast<py::ssize_t>(c)});
+            return own(std::move(v),
+                       {static_cast<py::ssize_t>(r.result.frames.size()), static_cast<py::ssize_t>(c)});
           },
           py::arg("method") = "lng", "(frames, classes) int32 vote counts")
-      .def("summary", [](const PyRecognitionResult& r, const std::string& method) {
-             return r.result.summary(rc::parse_method(method));
-           }, py::arg("method") = "lng", "fraction of frames per label")
-      .def("to_json", [](const PyRecognitionResult& r, const std::string& method) {
-             return json_loads(r.result.to_json(rc::parse_method(method)));
-           }, py::arg("method") = "lng", "the CLI's `recognize --json` output as a dict");
+      .def(
+          "summary",
+          [](const PyRecognitionResult& r, const std::string& method) {
+            return r.result.summary(rc::parse_method(method));
+          },
+          py::arg("method") = "lng", "fraction of frames per label")
+      .def(
+          "to_json",
+          [](const PyRecognitionResult& r, const std::string& method) {
+            return json_loads(r.result.to_json(rc::parse_method(method)));
+          },
+          py::arg("method") = "lng", "the CLI's `recognize --json` output as a dict");
 
   m.def(
       "recognize",
       [](const qf::FeatureDatabase& db, const PyIndex& idx, const qf::FeatureMatrix& query, int k, int window,
-         int s_max, bool allow_zero_step, int min_votes, double margin, bool lng, double radius, double path_radius,
-         double gate_quantile, const std::string& exclude, int query_trial_index, const std::string& session,
-         const std::string& subject) {
-        auto o = recognizer_options(k, window, s_max, allow_zero_step, min_votes, margin, lng, radius, path_radius,
-                                    gate_quantile);
+         int s_max, bool allow_zero_step, int min_votes, double margin, bool lng, double radius,
+         double path_radius, double gate_quantile, const std::string& exclude, int query_trial_index,
+         const std::string& session, const std::string& subject) {
+        auto o = recognizer_options(k, window, s_max, allow_zero_step, min_votes, margin, lng, radius,
+                                    path_radius, gate_quantile);
         qr::QueryIdentity who;
-        if (query_trial_index >= 0) who = qr::identity_of(db, query_trial_index);
-        else who = {-1, session, subject};
+        if (query_trial_index >= 0)
+          who = qr::identity_of(db, query_trial_index);
+        else
+          who = {-1, session, subject};
         const qr::Exclude ex = qr::parse_exclude(exclude);
         PyRecognitionResult out;
         py::gil_scoped_release release;
@@ -196,23 +210,25 @@ void bind_recognition(py::module_& m) {
         return out;
       },
       py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = 256, py::arg("window") = 10,
-      py::arg("s_max") = 3, py::arg("allow_zero_step") = false, py::arg("min_votes") = 1, py::arg("margin") = 0.0,
-      py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0, py::arg("gate_quantile") = 0.99,
-      py::arg("exclude") = "none", py::arg("query_trial_index") = -1, py::arg("session") = "",
-      py::arg("subject") = "",
-      "Recognises every frame of `query` (a FeatureMatrix of db's feature set and rate) as `quadmotion recognize` "
-      "does: the rows `exclude` removes for the query's identity are skipped and the distance gate is calibrated "
+      py::arg("s_max") = 3, py::arg("allow_zero_step") = false, py::arg("min_votes") = 1,
+      py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0,
+      py::arg("gate_quantile") = 0.99, py::arg("exclude") = "none", py::arg("query_trial_index") = -1,
+      py::arg("session") = "", py::arg("subject") = "",
+      "Recognises every frame of `query` (a FeatureMatrix of db's feature set and rate) as `quadmotion "
+      "recognize` "
+      "does: the rows `exclude` removes for the query's identity are skipped and the distance gate is "
+      "calibrated "
       "unless radius/path_radius are given or gate_quantile is 0.");
 
   m.def(
       "calibrate_gate",
-      [](const qf::FeatureDatabase& db, const PyIndex& idx, int k, int window, int s_max, const std::string& by,
-         double quantile, const py::object& hidden, int stride, int threads) {
+      [](const qf::FeatureDatabase& db, const PyIndex& idx, int k, int window, int s_max,
+         const std::string& by, double quantile, const py::object& hidden, int stride, int threads) {
         auto o = recognizer_options(k, window, s_max, false, 1, 0, true, 0, 0, quantile);
         const index::RowRanges h = row_ranges(hidden);
         py::gil_scoped_release release;
-        const rc::GateRadii g =
-            rc::calibrate_gate(db, idx.index, rc::class_map(db), o, qr::parse_exclude(by), quantile, h, stride, threads);
+        const rc::GateRadii g = rc::calibrate_gate(db, idx.index, rc::class_map(db), o, qr::parse_exclude(by),
+                                                   quantile, h, stride, threads);
         return std::make_pair(g.radius, g.path_radius);
       },
       py::arg("db"), py::arg("index"), py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3,
@@ -221,18 +237,22 @@ void bind_recognition(py::module_& m) {
       "The distance gate's (radius, path_radius) from the database alone (recognition.hpp, calibrate_gate).");
 
   py::class_<PyStream>(m, "StreamFeatures",
-                                 "Live marker frames at input_fps -> feature frames at feature_fps (backward "
-                                 "differences: the stream cannot see the next frame).")
-      .def(py::init([](const std::string& markerset, const std::string& set, double input_fps, double feature_fps) {
+                       "Live marker frames at input_fps -> feature frames at feature_fps (backward "
+                       "differences: the stream cannot see the next frame).")
+      .def(py::init([](const std::string& markerset, const std::string& set, double input_fps,
+                       double feature_fps) {
              const qf::FeatureSet fs = qf::parse_feature_set(set);
-             return std::make_unique<PyStream>(PyStream{
-                 rc::StreamFeatures(resolve_markerset(markerset), fs, input_fps, feature_fps), qf::feature_dim(fs)});
+             return std::make_unique<PyStream>(
+                 PyStream{rc::StreamFeatures(resolve_markerset(markerset), fs, input_fps, feature_fps),
+                          qf::feature_dim(fs)});
            }),
            py::arg("markerset"), py::arg("set"), py::arg("input_fps"), py::arg("feature_fps"))
-      .def_property_readonly("columns", [](const PyStream& p) { return p.stream.columns(); },
-                             "floats per input frame: the marker set's markers x 3 (mm, Z up)")
+      .def_property_readonly(
+          "columns", [](const PyStream& p) { return p.stream.columns(); },
+          "floats per input frame: the marker set's markers x 3 (mm, Z up)")
       .def_property_readonly("marker_names", [](const PyStream& p) { return p.stream.marker_names(); })
-      .def_property_readonly("dim", [](const PyStream& p) { return p.dim; }, "floats per feature frame")
+      .def_property_readonly(
+          "dim", [](const PyStream& p) { return p.dim; }, "floats per feature frame")
       .def(
           "add",
           [](PyStream& p, const py::object& frame) {
@@ -240,14 +260,12 @@ void bind_recognition(py::module_& m) {
             const int fdim = p.dim;
             auto a = float32_array(frame, "StreamFeatures.add(frame)");
             if (a.size() != s.columns())
-              throw InvalidArgument("StreamFeatures.add: expected " + std::to_string(s.columns()) + " values, found " +
-                                    std::to_string(a.size()));
+              throw InvalidArgument("StreamFeatures.add: expected " + std::to_string(s.columns()) +
+                                    " values, found " + std::to_string(a.size()));
             py::list out;
             std::vector<std::vector<float>> emitted;
             std::vector<float> f(a.data(), a.data() + a.size());
-            s.add(f, [&](const float* feature) {
-              emitted.emplace_back(feature, feature + fdim);
-            });
+            s.add(f, [&](const float* feature) { emitted.emplace_back(feature, feature + fdim); });
             for (auto& e : emitted) out.append(own(std::move(e), {fdim}));
             return out;
           },
@@ -258,11 +276,13 @@ void bind_recognition(py::module_& m) {
 
   m.def(
       "evaluate_recognition",
-      [](const Database& db, const Database* test, const std::string& set, double fps, const std::string& markerset,
-         const std::string& methods, const std::string& exclude, int k, int window, int s_max, int min_votes,
-         double margin, double gate_quantile, std::vector<std::string> drop_classes, int threads) {
+      [](const Database& db, const Database* test, const std::string& set, double fps,
+         const std::string& markerset, const std::string& methods, const std::string& exclude, int k,
+         int window, int s_max, int min_votes, double margin, double gate_quantile,
+         std::vector<std::string> drop_classes, int threads) {
         rc::EvalOptions eo;
-        eo.recognizer = recognizer_options(k, window, s_max, false, min_votes, margin, true, 0, 0, gate_quantile);
+        eo.recognizer =
+            recognizer_options(k, window, s_max, false, min_votes, margin, true, 0, 0, gate_quantile);
         eo.methods = rc::parse_methods(methods);
         eo.exclude = qr::parse_exclude(exclude);
         eo.drop_classes = std::move(drop_classes);
@@ -286,9 +306,10 @@ void bind_recognition(py::module_& m) {
       py::arg("db"), py::arg("test") = nullptr, py::arg("set") = "vel", py::arg("fps") = 30.0,
       py::arg("markerset") = "", py::arg("methods") = "knn,lng", py::arg("exclude") = "same-trial",
       py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3, py::arg("min_votes") = 1,
-      py::arg("margin") = 0.0, py::arg("gate_quantile") = 0.99, py::arg("drop_classes") = std::vector<std::string>{},
-      py::arg("threads") = 0,
-      "Recognition evaluation (`quadmotion eval recognition`): recognition.json as a dict (docs/recognition.md).");
+      py::arg("margin") = 0.0, py::arg("gate_quantile") = 0.99,
+      py::arg("drop_classes") = std::vector<std::string>{}, py::arg("threads") = 0,
+      "Recognition evaluation (`quadmotion eval recognition`): recognition.json as a dict "
+      "(docs/recognition.md).");
 }
 
 }  // namespace quadmotion::python

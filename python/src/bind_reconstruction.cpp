@@ -54,19 +54,24 @@ py::array pose_stack(const rs::ReconstructionResult& r, std::vector<float> rs::F
     const auto& v = r.frames[f].*member;
     if (v.size() == dim) std::copy(v.begin(), v.end(), out.begin() + f * dim);
   }
-  return own(std::move(out), {static_cast<py::ssize_t>(r.frames.size()), static_cast<py::ssize_t>(r.markers.size()), 3});
+  return own(std::move(out),
+             {static_cast<py::ssize_t>(r.frames.size()), static_cast<py::ssize_t>(r.markers.size()), 3});
 }
 
 }  // namespace
 
 void bind_reconstruction(py::module_& m) {
-  py::class_<rs::View>(m, "View", "An orthographic view: azimuth and elevation in degrees (90, 0 = the left side).")
-      .def(py::init([](double a, double e) { return rs::View{a, e}; }), py::arg("azimuth") = 0.0,
-           py::arg("elevation") = 0.0)
+  py::class_<rs::View>(m, "View",
+                       "An orthographic view: azimuth and elevation in degrees (90, 0 = the left side).")
+      .def(py::init([](double a, double e) {
+             return rs::View{a, e};
+           }),
+           py::arg("azimuth") = 0.0, py::arg("elevation") = 0.0)
       .def_readwrite("azimuth", &rs::View::azimuth)
       .def_readwrite("elevation", &rs::View::elevation)
       .def("__repr__", [](const rs::View& v) {
-        return "View(azimuth=" + std::to_string(v.azimuth) + ", elevation=" + std::to_string(v.elevation) + ")";
+        return "View(azimuth=" + std::to_string(v.azimuth) + ", elevation=" + std::to_string(v.elevation) +
+               ")";
       });
   py::class_<rs::ViewGrid>(m, "ViewGrid", "Every azimuth x every elevation (azimuth-major view index).")
       .def(py::init([](const std::string& a, const std::string& e) { return rs::ViewGrid::parse(a, e); }),
@@ -83,14 +88,17 @@ void bind_reconstruction(py::module_& m) {
         if (a.size() % 15 != 0) throw InvalidArgument("project_f2d10: expected (frames, 5, 3) points");
         const py::ssize_t n = a.size() / 15;
         std::vector<float> out(static_cast<size_t>(n) * rs::kDim2D);
-        for (py::ssize_t i = 0; i < n; ++i) rs::project_f2d10(a.data() + i * 15, v, out.data() + i * rs::kDim2D);
+        for (py::ssize_t i = 0; i < n; ++i)
+          rs::project_f2d10(a.data() + i * 15, v, out.data() + i * rs::kDim2D);
         return own(std::move(out), {n, rs::kDim2D});
       },
-      py::arg("points"), py::arg("view"), "F_2D10 (frames, 10) of normalised five points (frames, 5, 3) at a view");
+      py::arg("points"), py::arg("view"),
+      "F_2D10 (frames, 10) of normalised five points (frames, 5, 3) at a view");
 
-  py::class_<rs::MultiViewIndex>(m, "MultiViewIndex",
-                                 "Every database frame at every view of a grid as one 10-D entry (F_2D10) in one "
-                                 "kNN index, with the frames' full normalised 3D poses; entries are trial-major.")
+  py::class_<rs::MultiViewIndex>(
+      m, "MultiViewIndex",
+      "Every database frame at every view of a grid as one 10-D entry (F_2D10) in one "
+      "kNN index, with the frames' full normalised 3D poses; entries are trial-major.")
       .def_static(
           "build",
           [](const Database& db, const std::string& azimuths, const std::string& elevations, double fps,
@@ -99,8 +107,9 @@ void bind_reconstruction(py::module_& m) {
             py::gil_scoped_release release;
             return rs::MultiViewIndex::build(db, o);
           },
-          py::arg("db"), py::arg("azimuths") = "0:10:350", py::arg("elevations") = "0:10:90", py::arg("fps") = 30.0,
-          py::arg("markerset") = "", "Builds over every trial of a Database (as `quadmotion reconstruct`).")
+          py::arg("db"), py::arg("azimuths") = "0:10:350", py::arg("elevations") = "0:10:90",
+          py::arg("fps") = 30.0, py::arg("markerset") = "",
+          "Builds over every trial of a Database (as `quadmotion reconstruct`).")
       .def_static(
           "build_from_motions",
           [](const std::vector<Motion>& motions, const std::string& markerset, const std::string& azimuths,
@@ -116,23 +125,28 @@ void bind_reconstruction(py::module_& m) {
       .def_property_readonly("grid", &rs::MultiViewIndex::grid)
       .def_property_readonly("fps", [](const rs::MultiViewIndex& mv) { return mv.options().fps; })
       .def_property_readonly("size", &rs::MultiViewIndex::size, "number of entries (frames x views)")
-      .def_property_readonly("frames", [](const rs::MultiViewIndex& mv) { return mv.poses().points.rows(); },
-                             "database frames (pose rows)")
+      .def_property_readonly(
+          "frames", [](const rs::MultiViewIndex& mv) { return mv.poses().points.rows(); },
+          "database frames (pose rows)")
       .def_property_readonly("markers", [](const rs::MultiViewIndex& mv) { return mv.poses().markers; })
       .def_property_readonly("markerset", [](const rs::MultiViewIndex& mv) { return mv.poses().markerset; })
-      .def_property_readonly("entries", &rs::MultiViewIndex::entries, py::return_value_policy::reference_internal,
-                             "the entries' FeatureDatabase (one pseudo-trial per (trial, view)); holds no values")
-      .def_property_readonly("points", [](const rs::MultiViewIndex& mv) -> const qf::FeatureDatabase& {
-        return mv.poses().points;
-      }, py::return_value_policy::reference_internal, "the database frames' five normalised points (pos features)")
+      .def_property_readonly(
+          "entries", &rs::MultiViewIndex::entries, py::return_value_policy::reference_internal,
+          "the entries' FeatureDatabase (one pseudo-trial per (trial, view)); holds no values")
+      .def_property_readonly(
+          "points",
+          [](const rs::MultiViewIndex& mv) -> const qf::FeatureDatabase& { return mv.poses().points; },
+          py::return_value_policy::reference_internal,
+          "the database frames' five normalised points (pos features)")
       .def("memory_bytes", &rs::MultiViewIndex::memory_bytes)
       .def_property_readonly("build_seconds", &rs::MultiViewIndex::build_seconds)
-      .def("entry",
-           [](const rs::MultiViewIndex& mv, int64_t row) {
-             auto e = mv.entry(row);
-             return own(std::vector<float>(e.begin(), e.end()), {rs::kDim2D});
-           },
-           py::arg("row"))
+      .def(
+          "entry",
+          [](const rs::MultiViewIndex& mv, int64_t row) {
+            auto e = mv.entry(row);
+            return own(std::vector<float>(e.begin(), e.end()), {rs::kDim2D});
+          },
+          py::arg("row"))
       .def("pose_row", &rs::MultiViewIndex::pose_row, py::arg("entry"))
       .def("view_of", &rs::MultiViewIndex::view_of, py::arg("entry"))
       .def(
@@ -147,7 +161,8 @@ void bind_reconstruction(py::module_& m) {
           "knn",
           [](const rs::MultiViewIndex& mv, const py::object& query, int k, const py::object& excluded) {
             auto q = float32_array(query, "MultiViewIndex.knn(query)", 1);
-            if (q.shape(0) != rs::kDim2D) throw InvalidArgument("MultiViewIndex.knn: expected 10 values (F_2D10)");
+            if (q.shape(0) != rs::kDim2D)
+              throw InvalidArgument("MultiViewIndex.knn: expected 10 values (F_2D10)");
             const index::RowRanges ex = row_ranges(excluded);
             std::vector<index::Neighbour> out;
             {
@@ -162,7 +177,8 @@ void bind_reconstruction(py::module_& m) {
           "knn_batch",
           [](const rs::MultiViewIndex& mv, const py::object& queries, int k, const py::object& excluded) {
             auto q = float32_array(queries, "MultiViewIndex.knn_batch(queries)", 2);
-            if (q.shape(1) != rs::kDim2D) throw InvalidArgument("MultiViewIndex.knn_batch: expected (n, 10) queries");
+            if (q.shape(1) != rs::kDim2D)
+              throw InvalidArgument("MultiViewIndex.knn_batch: expected (n, 10) queries");
             const index::RowRanges ex = row_ranges(excluded);
             std::vector<std::vector<index::Neighbour>> res;
             {
@@ -187,11 +203,12 @@ void bind_reconstruction(py::module_& m) {
           py::arg("exclude"), py::arg("trial") = "", py::arg("session") = "", py::arg("subject") = "",
           "Entry rows a query from `trial` (name or id) or from an outside recording may not find.");
 
-  py::class_<rs::Input2D>(m, "Input2D", py::dynamic_attr(),
-                          "2D input: the five points (head, LF, RF, LH, RH) per frame, x right, y up; optional "
-                          "trunk points (root, heading); units 'mm' or 'normalised'.")
-      .def(py::init([](const py::object& points, double fps, const py::object& trunk, const std::string& units,
-                       const std::string& source) {
+  py::class_<rs::Input2D>(
+      m, "Input2D", py::dynamic_attr(),
+      "2D input: the five points (head, LF, RF, LH, RH) per frame, x right, y up; optional "
+      "trunk points (root, heading); units 'mm' or 'normalised'.")
+      .def(py::init([](const py::object& points, double fps, const py::object& trunk,
+                       const std::string& units, const std::string& source) {
              auto a = float32_array(points, "Input2D(points)");
              if (a.ndim() != 3 || a.shape(1) != 5 || a.shape(2) != 2)
                throw InvalidArgument("Input2D(points): expected shape (frames, 5, 2)");
@@ -220,26 +237,36 @@ void bind_reconstruction(py::module_& m) {
       .def_readonly("warnings", &rs::Input2D::warnings)
       .def_readonly("truth_markers", &rs::Input2D::truth_markers)
       .def_readonly("true_view", &rs::Input2D::true_view)
-      .def_property_readonly("points", [](py::object self) {
-        auto& in = self.cast<rs::Input2D&>();
-        return view<float>(in.points.data(), {in.frames, 5, 2}, self);
-      }, "(frames, 5, 2) float32 view")
-      .def_property_readonly("trunk", [](py::object self) -> py::object {
-        auto& in = self.cast<rs::Input2D&>();
-        if (in.trunk.empty()) return py::none();
-        return view<float>(in.trunk.data(), {in.frames, 2, 2}, self);
-      }, "(frames, 2, 2) float32 view or None")
-      .def_property_readonly("truth", [](py::object self) -> py::object {
-        auto& in = self.cast<rs::Input2D&>();
-        if (in.truth.empty()) return py::none();
-        return view<float>(in.truth.data(), {in.frames, static_cast<py::ssize_t>(in.truth_markers.size()), 3}, self);
-      }, "(frames, markers, 3) true normalised pose (synthetic input) or None")
+      .def_property_readonly(
+          "points",
+          [](py::object self) {
+            auto& in = self.cast<rs::Input2D&>();
+            return view<float>(in.points.data(), {in.frames, 5, 2}, self);
+          },
+          "(frames, 5, 2) float32 view")
+      .def_property_readonly(
+          "trunk",
+          [](py::object self) -> py::object {
+            auto& in = self.cast<rs::Input2D&>();
+            if (in.trunk.empty()) return py::none();
+            return view<float>(in.trunk.data(), {in.frames, 2, 2}, self);
+          },
+          "(frames, 2, 2) float32 view or None")
+      .def_property_readonly(
+          "truth",
+          [](py::object self) -> py::object {
+            auto& in = self.cast<rs::Input2D&>();
+            if (in.truth.empty()) return py::none();
+            return view<float>(in.truth.data(),
+                               {in.frames, static_cast<py::ssize_t>(in.truth_markers.size()), 3}, self);
+          },
+          "(frames, markers, 3) true normalised pose (synthetic input) or None")
       .def("__len__", [](const rs::Input2D& in) { return in.frames; });
 
   m.def(
       "input_from_trial",
-      [](const rs::MultiViewIndex& mv, const Database& db, const std::string& trial, double azimuth, double elevation,
-         double noise_mm, double drop_rate, uint64_t seed) {
+      [](const rs::MultiViewIndex& mv, const Database& db, const std::string& trial, double azimuth,
+         double elevation, double noise_mm, double drop_rate, uint64_t seed) {
         const auto& pts = mv.poses().points;
         const int ti = pts.find_trial(trial);
         if (ti < 0) throw InvalidArgument("input_from_trial: '" + trial + "' is not a trial of the database");
@@ -262,13 +289,15 @@ void bind_reconstruction(py::module_& m) {
       },
       py::arg("mv"), py::arg("db"), py::arg("trial"), py::arg("azimuth") = 90.0, py::arg("elevation") = 0.0,
       py::arg("noise_mm") = 0.0, py::arg("drop_rate") = 0.0, py::arg("seed") = 1,
-      "A database trial projected at a view (as `--from-trial`); its `excluded` entries (the trial itself) are used "
+      "A database trial projected at a view (as `--from-trial`); its `excluded` entries (the trial itself) "
+      "are used "
       "by reconstruct() and recognize_2d() unless they are given others.");
   m.def(
       "input_from_file",
-      [](const std::string& path, const std::string& map, const std::string& camera, double fx, double fy, double cx,
-         double cy, double pixels_per_mm, double likelihood) {
-        if (!std::filesystem::exists(path)) throw InvalidArgument("input_from_file: '" + path + "' does not exist");
+      [](const std::string& path, const std::string& map, const std::string& camera, double fx, double fy,
+         double cx, double cy, double pixels_per_mm, double likelihood) {
+        if (!std::filesystem::exists(path))
+          throw InvalidArgument("input_from_file: '" + path + "' does not exist");
         io::Read2DOptions ro;
         ro.likelihood_threshold = likelihood;
         io::Warnings warnings;
@@ -304,9 +333,11 @@ void bind_reconstruction(py::module_& m) {
         o.attr("subject") = track.meta.subject;
         return o;
       },
-      py::arg("path"), py::arg("map") = "", py::arg("camera") = "ortho", py::arg("fx") = 0.0, py::arg("fy") = 0.0,
-      py::arg("cx") = 0.0, py::arg("cy") = 0.0, py::arg("pixels_per_mm") = 0.0, py::arg("likelihood") = 0.0,
-      "2D input from a DeepLabCut or 2D CSV file as `--input2d` reads it (keypoint map horse-dlc, roles or a JSON "
+      py::arg("path"), py::arg("map") = "", py::arg("camera") = "ortho", py::arg("fx") = 0.0,
+      py::arg("fy") = 0.0, py::arg("cx") = 0.0, py::arg("cy") = 0.0, py::arg("pixels_per_mm") = 0.0,
+      py::arg("likelihood") = 0.0,
+      "2D input from a DeepLabCut or 2D CSV file as `--input2d` reads it (keypoint map horse-dlc, roles or a "
+      "JSON "
       "file; camera ortho or pinhole; an unknown scale is estimated by reconstruct()).");
   m.def(
       "estimate_scale",
@@ -318,11 +349,13 @@ void bind_reconstruction(py::module_& m) {
       py::arg("mv"), py::arg("input"), py::arg("iterations") = 3, py::arg("excluded") = py::none(),
       "mm per input unit for input of unknown scale.");
   m.def(
-      "features_2d", [](const rs::Input2D& in, double scale) { return rs::features_2d(in, scale); }, py::arg("input"),
-      py::arg("scale") = 1.0, "F_2D10 rows of an input as a FeatureMatrix (for recognition against mv.entries).");
+      "features_2d", [](const rs::Input2D& in, double scale) { return rs::features_2d(in, scale); },
+      py::arg("input"), py::arg("scale") = 1.0,
+      "F_2D10 rows of an input as a FeatureMatrix (for recognition against mv.entries).");
 
-  py::class_<rs::ReconstructionResult>(m, "ReconstructionResult",
-                                       "Per frame: the reconstructed pose, both baselines, the view and the energies.")
+  py::class_<rs::ReconstructionResult>(
+      m, "ReconstructionResult",
+      "Per frame: the reconstructed pose, both baselines, the view and the energies.")
       .def_readonly("markers", &rs::ReconstructionResult::markers)
       .def_readonly("fps", &rs::ReconstructionResult::fps)
       .def_readonly("warnings", &rs::ReconstructionResult::warnings)
@@ -330,46 +363,58 @@ void bind_reconstruction(py::module_& m) {
       .def_readonly("errors", &rs::ReconstructionResult::errors,
                     "mean error (cm) against the truth: {'full'|'nn'|'mean': {'head+hooves'|'all': cm}}")
       .def_property_readonly("frames", [](const rs::ReconstructionResult& r) { return r.frames.size(); })
-      .def_property_readonly("poses", [](const rs::ReconstructionResult& r) {
-        return pose_stack(r, &rs::FrameReconstruction::pose);
-      }, "(frames, markers, 3) float32, normalised mm; NaN for invalid frames")
-      .def_property_readonly("nn_poses", [](const rs::ReconstructionResult& r) {
-        return pose_stack(r, &rs::FrameReconstruction::nn_pose);
-      })
-      .def_property_readonly("mean_poses", [](const rs::ReconstructionResult& r) {
-        return pose_stack(r, &rs::FrameReconstruction::mean_pose);
-      })
-      .def_property_readonly("valid", [](const rs::ReconstructionResult& r) {
-        std::vector<uint8_t> v;
-        for (const auto& f : r.frames) v.push_back(f.valid ? 1 : 0);
-        return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size())});
-      })
-      .def_property_readonly("views", [](const rs::ReconstructionResult& r) {
-        std::vector<double> v;
-        for (const auto& f : r.frames) v.push_back(f.view.azimuth), v.push_back(f.view.elevation);
-        return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size()), 2});
-      }, "(frames, 2): estimated azimuth, elevation (degrees)")
-      .def_property_readonly("scales", [](const rs::ReconstructionResult& r) {
-        std::vector<double> v;
-        for (const auto& f : r.frames) v.push_back(f.scale);
-        return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size())});
-      })
-      .def_property_readonly("energies", [](const rs::ReconstructionResult& r) {
-        std::vector<double> v;
-        for (const auto& f : r.frames) v.push_back(f.e_prior), v.push_back(f.e_control), v.push_back(f.e_smooth);
-        return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size()), 3});
-      }, "(frames, 3): e_prior, e_control, e_smooth")
+      .def_property_readonly(
+          "poses",
+          [](const rs::ReconstructionResult& r) { return pose_stack(r, &rs::FrameReconstruction::pose); },
+          "(frames, markers, 3) float32, normalised mm; NaN for invalid frames")
+      .def_property_readonly(
+          "nn_poses",
+          [](const rs::ReconstructionResult& r) { return pose_stack(r, &rs::FrameReconstruction::nn_pose); })
+      .def_property_readonly("mean_poses",
+                             [](const rs::ReconstructionResult& r) {
+                               return pose_stack(r, &rs::FrameReconstruction::mean_pose);
+                             })
+      .def_property_readonly("valid",
+                             [](const rs::ReconstructionResult& r) {
+                               std::vector<uint8_t> v;
+                               for (const auto& f : r.frames) v.push_back(f.valid ? 1 : 0);
+                               return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size())});
+                             })
+      .def_property_readonly(
+          "views",
+          [](const rs::ReconstructionResult& r) {
+            std::vector<double> v;
+            for (const auto& f : r.frames) v.push_back(f.view.azimuth), v.push_back(f.view.elevation);
+            return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size()), 2});
+          },
+          "(frames, 2): estimated azimuth, elevation (degrees)")
+      .def_property_readonly("scales",
+                             [](const rs::ReconstructionResult& r) {
+                               std::vector<double> v;
+                               for (const auto& f : r.frames) v.push_back(f.scale);
+                               return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size())});
+                             })
+      .def_property_readonly(
+          "energies",
+          [](const rs::ReconstructionResult& r) {
+            std::vector<double> v;
+            for (const auto& f : r.frames)
+              v.push_back(f.e_prior), v.push_back(f.e_control), v.push_back(f.e_smooth);
+            return own(std::move(v), {static_cast<py::ssize_t>(r.frames.size()), 3});
+          },
+          "(frames, 3): e_prior, e_control, e_smooth")
       .def("to_motion", &rs::ReconstructionResult::to_motion)
       .def("mean_view", &rs::ReconstructionResult::mean_view)
-      .def("write", [](const rs::ReconstructionResult& r, const std::string& p) { r.write(p); }, py::arg("path"),
-           "CSV (columns in docs/reconstruction.md) or .c3d")
+      .def(
+          "write", [](const rs::ReconstructionResult& r, const std::string& p) { r.write(p); },
+          py::arg("path"), "CSV (columns in docs/reconstruction.md) or .c3d")
       .def("summary", [](const rs::ReconstructionResult& r) { return json_loads(r.summary_json()); });
 
   m.def(
       "reconstruct",
-      [](const rs::MultiViewIndex& mv, const py::object& input, int k, double alpha, double beta, double gamma,
-         double scale, bool refine_view, bool distinct_frames, bool static_camera, bool trunk_points,
-         double placement_sigma, const py::object& excluded) {
+      [](const rs::MultiViewIndex& mv, const py::object& input, int k, double alpha, double beta,
+         double gamma, double scale, bool refine_view, bool distinct_frames, bool static_camera,
+         bool trunk_points, double placement_sigma, const py::object& excluded) {
         rs::ReconstructionOptions ro;
         ro.k = k;
         if (alpha >= 0) ro.alpha = alpha;
@@ -415,15 +460,17 @@ void bind_reconstruction(py::module_& m) {
         return out;
       },
       py::arg("mv"), py::arg("input"), py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3,
-      py::arg("min_votes") = 1, py::arg("margin") = 0.0, py::arg("scale") = 0.0, py::arg("excluded") = py::none(),
-      "Recognition from 2D (kNN and LNG voting over the multi-view entries), as `quadmotion recognize --input2d`.");
+      py::arg("min_votes") = 1, py::arg("margin") = 0.0, py::arg("scale") = 0.0,
+      py::arg("excluded") = py::none(),
+      "Recognition from 2D (kNN and LNG voting over the multi-view entries), as `quadmotion recognize "
+      "--input2d`.");
 
   m.def(
       "evaluate_reconstruction",
       [](const Database& db, const Database* test, const std::string& azimuths, const std::string& elevations,
          const std::string& index_azimuths, const std::string& index_elevations, double fps, int k,
-         const std::string& exclude, double noise_mm, int frames_per_query, int max_queries_per_class, bool refine_view,
-         int threads) {
+         const std::string& exclude, double noise_mm, int frames_per_query, int max_queries_per_class,
+         bool refine_view, int threads) {
         rs::EvalOptions eo;
         eo.views = rs::ViewGrid::parse(azimuths, elevations);
         eo.index.grid = rs::ViewGrid::parse(index_azimuths, index_elevations);
@@ -444,16 +491,18 @@ void bind_reconstruction(py::module_& m) {
         }
         return json_loads(r);
       },
-      py::arg("db"), py::arg("test") = nullptr, py::arg("azimuths") = "0:5:180", py::arg("elevations") = "0:10:60",
-      py::arg("index_azimuths") = "0:10:350", py::arg("index_elevations") = "0:10:90", py::arg("fps") = 30.0,
-      py::arg("k") = 64, py::arg("exclude") = "same-trial", py::arg("noise_mm") = 0.0, py::arg("frames_per_query") = 0,
+      py::arg("db"), py::arg("test") = nullptr, py::arg("azimuths") = "0:5:180",
+      py::arg("elevations") = "0:10:60", py::arg("index_azimuths") = "0:10:350",
+      py::arg("index_elevations") = "0:10:90", py::arg("fps") = 30.0, py::arg("k") = 64,
+      py::arg("exclude") = "same-trial", py::arg("noise_mm") = 0.0, py::arg("frames_per_query") = 0,
       py::arg("max_queries_per_class") = 0, py::arg("refine_view") = true, py::arg("threads") = 0,
       "The paper's figure 6 evaluation (`quadmotion eval reconstruction`): reconstruction.json as a dict.");
   m.def(
       "evaluate_recognition_2d",
       [](const Database& db, const Database* test, const std::string& views_az, const std::string& views_el,
-         const std::string& index_azimuths, const std::string& index_elevations, double fps, const std::string& methods,
-         int k, int window, const std::string& exclude, double noise_mm, int frames_per_query, int threads) {
+         const std::string& index_azimuths, const std::string& index_elevations, double fps,
+         const std::string& methods, int k, int window, const std::string& exclude, double noise_mm,
+         int frames_per_query, int threads) {
         rs::Recognition2DEvalOptions o;
         o.recognition.methods = rc::parse_methods(methods);
         o.recognition.recognizer.k = k;
@@ -474,9 +523,10 @@ void bind_reconstruction(py::module_& m) {
         }
         return json_loads(r);
       },
-      py::arg("db"), py::arg("test") = nullptr, py::arg("views_az") = "60:10:120", py::arg("views_el") = "0:10:40",
-      py::arg("index_azimuths") = "0:10:350", py::arg("index_elevations") = "0:10:90", py::arg("fps") = 30.0,
-      py::arg("methods") = "knn,lng", py::arg("k") = 256, py::arg("window") = 10, py::arg("exclude") = "same-trial",
+      py::arg("db"), py::arg("test") = nullptr, py::arg("views_az") = "60:10:120",
+      py::arg("views_el") = "0:10:40", py::arg("index_azimuths") = "0:10:350",
+      py::arg("index_elevations") = "0:10:90", py::arg("fps") = 30.0, py::arg("methods") = "knn,lng",
+      py::arg("k") = 256, py::arg("window") = 10, py::arg("exclude") = "same-trial",
       py::arg("noise_mm") = 0.0, py::arg("frames_per_query") = 0, py::arg("threads") = 0,
       "Recognition from synthetic 2D views (`quadmotion eval recognition-2d`) as a dict.");
 }

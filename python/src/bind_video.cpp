@@ -36,7 +36,8 @@ void bind_video(py::module_& m) {
   m.def(
       "render_synthetic_video",
       [](const std::string& path, const std::string& gait, int horse, int take, uint64_t seed, double seconds,
-         int width, int height, double fps, const std::string& markerset, int64_t keyframe_every, double noise_sigma) {
+         int width, int height, double fps, const std::string& markerset, int64_t keyframe_every,
+         double noise_sigma) {
         video::RenderOptions ro;
         ro.width = width, ro.height = height, ro.fps = fps, ro.seed = seed, ro.noise_sigma = noise_sigma;
         std::string error;
@@ -68,22 +69,29 @@ void bind_video(py::module_& m) {
         d["camera"] = cam;
         return d;
       },
-      py::arg("path"), py::arg("gait") = "walk", py::arg("horse") = 0, py::arg("take") = 1, py::arg("seed") = 1,
-      py::arg("seconds") = 4.0, py::arg("width") = 640, py::arg("height") = 360, py::arg("fps") = 30.0,
-      py::arg("markerset") = "horse-vhdc", py::arg("keyframe_every") = 0, py::arg("noise_sigma") = 3.0,
+      py::arg("path"), py::arg("gait") = "walk", py::arg("horse") = 0, py::arg("take") = 1,
+      py::arg("seed") = 1, py::arg("seconds") = 4.0, py::arg("width") = 640, py::arg("height") = 360,
+      py::arg("fps") = 30.0, py::arg("markerset") = "horse-vhdc", py::arg("keyframe_every") = 0,
+      py::arg("noise_sigma") = 3.0,
       "Renders a synthetic trial to a video file (as `quadmotion track --render`); returns the ground truth: "
       "truth2d / truth_roles (Track2D), truth3d (Motion), keyframes (list of dicts), camera (dict).");
 
   py::class_<video::TrackResult>(m, "TrackResult", "Role tracks of a video and the tracker's summary.")
-      .def_readonly("roles", &video::TrackResult::roles, "Track2D, one part per role with a key frame (pixels, y down)")
-      .def_property_readonly("summary", [](const video::TrackResult& r) { return json_loads(r.summary.to_json()); },
-                             "the summary dict (`quadmotion track --json`, keys in docs/video.md)")
+      .def_readonly("roles", &video::TrackResult::roles,
+                    "Track2D, one part per role with a key frame (pixels, y down)")
+      .def_property_readonly(
+          "summary", [](const video::TrackResult& r) { return json_loads(r.summary.to_json()); },
+          "the summary dict (`quadmotion track --json`, keys in docs/video.md)")
       .def_readonly("num_tracks", &video::TrackResult::num_tracks)
-      .def_property_readonly("tracks_xy", [](py::object self) {
-        auto& r = self.cast<video::TrackResult&>();
-        const int64_t frames = r.num_tracks ? static_cast<int64_t>(r.tracks_xy.size()) / (r.num_tracks * 2) : 0;
-        return view<float>(r.tracks_xy.data(), {frames, r.num_tracks, 2}, self);
-      }, "(frames, tracks, 2) every track (NaN outside its life)");
+      .def_property_readonly(
+          "tracks_xy",
+          [](py::object self) {
+            auto& r = self.cast<video::TrackResult&>();
+            const int64_t frames =
+                r.num_tracks ? static_cast<int64_t>(r.tracks_xy.size()) / (r.num_tracks * 2) : 0;
+            return view<float>(r.tracks_xy.data(), {frames, r.num_tracks, 2}, self);
+          },
+          "(frames, tracks, 2) every track (NaN outside its life)");
 
   m.def(
       "track_video",
@@ -103,9 +111,10 @@ void bind_video(py::module_& m) {
         py::gil_scoped_release release;
         return video::track_video(path, o, keys);
       },
-      py::arg("path"), py::arg("keyframes") = py::none(), py::arg("detector") = "blob", py::arg("threshold") = 170,
-      py::arg("min_area") = 4.0, py::arg("max_area") = 600.0, py::arg("min_circularity") = 0.2,
-      py::arg("gate_px") = 0.0, py::arg("max_coast_frames") = 15, py::arg("repairs") = true,
+      py::arg("path"), py::arg("keyframes") = py::none(), py::arg("detector") = "blob",
+      py::arg("threshold") = 170, py::arg("min_area") = 4.0, py::arg("max_area") = 600.0,
+      py::arg("min_circularity") = 0.2, py::arg("gate_px") = 0.0, py::arg("max_coast_frames") = 15,
+      py::arg("repairs") = true,
       "Tracks the markers of a video (as `quadmotion track`); keyframes: a key-frame JSON path or a list of "
       "{'frame', 'role', 'x', 'y'} dicts.");
   m.def(

@@ -46,9 +46,10 @@ py::array own(std::vector<T>&& v, std::vector<py::ssize_t> shape) {
 // A float32 array of the expected number of dimensions, C-contiguous (copied only when the
 // caller's array is strided). Any other dtype is refused rather than converted silently.
 inline py::array_t<float, py::array::c_style> float32_array(const py::handle& obj, const std::string& what,
-                                                           int ndim = -1) {
+                                                            int ndim = -1) {
   py::array a = py::array::ensure(obj);
-  if (!a) throw InvalidArgument(what + ": expected a numpy array, found " + std::string(py::str(obj.get_type())));
+  if (!a)
+    throw InvalidArgument(what + ": expected a numpy array, found " + std::string(py::str(obj.get_type())));
   if (!a.dtype().is(py::dtype::of<float>()))
     throw InvalidArgument(what + ": expected dtype float32, found " + std::string(py::str(a.dtype())) +
                           " (convert with .astype(numpy.float32))");
@@ -66,15 +67,17 @@ inline index::RowRanges row_ranges(const py::object& obj) {
   for (const auto& item : obj) {
     auto pair = item.cast<std::pair<int64_t, int64_t>>();
     if (pair.second < pair.first)
-      throw InvalidArgument("excluded: range [" + std::to_string(pair.first) + ", " + std::to_string(pair.second) +
-                            ") ends before it starts");
+      throw InvalidArgument("excluded: range [" + std::to_string(pair.first) + ", " +
+                            std::to_string(pair.second) + ") ends before it starts");
     r.add(pair.first, pair.second);
   }
   return r;
 }
 
 // json text from the library -> Python dict (through the json module: exact doubles).
-inline py::object json_loads(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+inline py::object json_loads(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
+}
 
 void bind_io(py::module_& m);
 void bind_db(py::module_& m);

@@ -22,7 +22,8 @@ PYBIND11_MODULE(_quadmotion, m) {
   static PyObject* error = make_exception(m, "Error", PyExc_RuntimeError,
                                           "Base class of every error quadmotion raises on purpose.");
   static PyObject* format_error = make_exception(
-      m, "FormatError", error, "An input file is malformed (the message names the file, the place and what was expected).");
+      m, "FormatError", error,
+      "An input file is malformed (the message names the file, the place and what was expected).");
   PyObject* bases = PyTuple_Pack(2, error, PyExc_ValueError);
   static PyObject* invalid = make_exception(m, "InvalidArgument", bases, "An invalid option or argument.");
   Py_DECREF(bases);
