@@ -108,7 +108,9 @@ void run_check(const CheckArgs& a) {
     io::ReadOptions o;
     o.format = io::parse_format(a.format);
     o.fps = a.fps;
-    Motion m = io::read_motion(a.input, o);
+    io::Warnings warnings;
+    Motion m = io::read_motion(a.input, o, &warnings);
+    for (const auto& w : warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
     MarkerSet set = set_for(a.markerset, "", m, a.input);
     auto r = prepare::check_quality(m, set, qo);
     if (r.trial.empty()) r.trial = m.meta.name;
@@ -136,7 +138,9 @@ void add_check_command(CLI::App& app) {
   c->add_option("--markerset", a->markerset,
                 "Marker set: built-in name or JSON file (default: stored or detected)");
   c->add_option("--format", a->format, "Input format of a motion file")->capture_default_str();
-  c->add_option("--fps", a->fps, "Frame rate for files that do not state one");
+  c->add_option(
+      "--input-fps,--fps", a->fps,
+      "Frame rate of the file, Hz: for files that state none, or wins over the file's with a warning");
   c->add_option("--max-speed", a->max_speed, "Speed (mm/s) above which a jump is a spike")
       ->capture_default_str();
   c->callback([a] { run_check(*a); });

@@ -283,7 +283,8 @@ void add_db_command(CLI::App& app) {
     c->add_option("--session", o.session, "Session (overrides the template)");
     c->add_option("--label", o.label, "Class label (overrides the template)");
     c->add_option("--take", o.take, "Take (overrides the template)");
-    c->add_option("--fps", o.fps, "Frame rate for files without one (or an override)");
+    c->add_option("--input-fps,--fps", o.fps,
+                  "Frame rate of the files, Hz: for files without one, or wins over a file's with a warning");
     c->add_option("--resample", o.resample_hz, "Resample every trial to this rate in Hz (0 = no)");
     c->add_option("--max-gap", o.max_gap_seconds, "Fill gaps up to this many seconds")->capture_default_str();
     c->add_flag("--fix-swaps", o.fix_swaps,

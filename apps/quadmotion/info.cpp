@@ -78,7 +78,8 @@ void run_info(const InfoArgs& a) {
   }
   fmt::print("{:<18}{}\n", "file", a.file);
   fmt::print("{:<18}{}\n", "format", io::format_name(fmt));
-  fmt::print("{:<18}{}\n", "fps", fps > 0 ? fmt::format("{:g}", fps) : std::string("unknown"));
+  fmt::print("{:<18}{}\n", "fps",
+             fps > 0 ? fmt::format("{:g}", fps) : std::string("unknown (set it with --input-fps)"));
   fmt::print("{:<18}{}\n", "frames", frames);
   fmt::print("{:<18}{:.3f} s\n", "duration", duration);
   fmt::print("{:<18}{:.2f} %\n", "missing", missing * 100.0);
@@ -102,7 +103,9 @@ void add_info_command(CLI::App& app) {
               "Print JSON (keys: format, fps, frames, markers|points, missing_fraction, ...)");
   c->add_option("--format", args->format, "Input format: auto|c3d|bvh|trc|csv|dog-joints|dlc|csv2d")
       ->capture_default_str();
-  c->add_option("--fps", args->fps, "Frame rate for files that do not state one");
+  c->add_option(
+      "--input-fps,--fps", args->fps,
+      "Frame rate of the file, Hz: for files that state none, or wins over the file's with a warning");
   c->callback([args] { run_info(*args); });
 }
 

@@ -14,16 +14,21 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/lng.hpp"
+#include "quadmotion/prepare.hpp"
 #include "quadmotion/reconstruction.hpp"
 
 namespace quadmotion::cli {
+
+// The rate taken for a 2D file that states none (DeepLabCut CSV without a sidecar) when
+// --input-fps is not given; a warning says so.
+inline constexpr double kAssumedInputFps = 30.0;
 
 struct Input2DArgs {
   std::string input2d, from_trial, map, camera = "ortho", views_az = "0:10:350", views_el = "0:10:90",
                                         exclude;
   std::string markerset;
   double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
-         pixels_per_mm = 0, fps = 30;
+         pixels_per_mm = 0, fps = 30, input_fps = 0;
   uint64_t seed = 1;
 };
 
@@ -58,6 +63,10 @@ inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a, bool common = tru
   cmd->add_option("--views-az", a.views_az, "index azimuths first:step:last or a list, degrees")
       ->capture_default_str();
   cmd->add_option("--views-el", a.views_el, "index elevations, degrees")->capture_default_str();
+  cmd->add_option("--input-fps", a.input_fps,
+                  "frame rate of the input file, Hz (2D files, and 3D files without one); wins over the "
+                  "file's own with a warning (default: the file's Time column or sidecar, else " +
+                      fmt::format("{:g}", kAssumedInputFps) + " with a warning)");
   if (!common) return;
   cmd->add_option("--fps", a.fps, "index rate, Hz (database trials and synthetic input are resampled)")
       ->capture_default_str();
@@ -82,11 +91,26 @@ struct Input2DQuery {
   retrieval::Exclude exclude = retrieval::Exclude::kNone;
   // mm per input unit: 1 for synthetic input or a known pixel scale; 0 = unknown (estimate).
   double scale = 1.0;
+  double file_fps = 0;  // the input file's rate as read (or assumed); 0 for --from-trial
 };
 
+// The rate of a 2D track: the file's (read_track2d took --input-fps, the Time column or the
+// sidecar), else kAssumedInputFps with a warning that names the option.
+inline void settle_track_rate(Track2D& track, const std::string& file, io::Warnings& warnings) {
+  if (track.fps > 0) return;
+  track.fps = kAssumedInputFps;
+  warnings.push_back(fmt::format(
+      "{}: the file states no frame rate (no Time column, no sidecar {}); {:g} fps assumed, set it with "
+      "--input-fps",
+      file, io::sidecar_path(file).filename().string(), kAssumedInputFps));
+}
+
 // The input the options describe, against the index built from `db`.
+// resample_fps > 0: a file's track is resampled to that rate first (recognition votes at
+// the index rate, so a 15 or 120 fps track must be brought to it).
 inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
-                                 const reconstruction::MultiViewIndex& mv, const std::string& command) {
+                                 const reconstruction::MultiViewIndex& mv, const std::string& command,
+                                 double resample_fps = 0) {
   if (a.input2d.empty() == a.from_trial.empty())
     throw InvalidArgument(command + ": give exactly one of --input2d FILE and --from-trial TRIAL");
   Input2DQuery q;
@@ -110,11 +134,21 @@ inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
   } else {
     if (!std::filesystem::exists(a.input2d))
       throw InvalidArgument(command + ": --input2d '" + a.input2d + "' does not exist");
+    if (!(a.input_fps >= 0) || !std::isfinite(a.input_fps))
+      throw InvalidArgument(fmt::format("{}: --input-fps must be > 0, found {:g}", command, a.input_fps));
     io::Read2DOptions ro;
     ro.likelihood_threshold = a.likelihood;
+    ro.fps = a.input_fps;
     io::Warnings warnings;
     Track2D track = io::read_track2d(a.input2d, ro, &warnings);
     if (track.meta.source.empty()) track.meta.source = a.input2d;
+    settle_track_rate(track, a.input2d, warnings);
+    q.file_fps = track.fps;
+    if (resample_fps > 0 && std::abs(track.fps - resample_fps) > 1e-9 * resample_fps) {
+      prepare::ResampleOptions rs;
+      rs.target_fps = resample_fps;
+      track = prepare::resample_track(track, rs);
+    }
     reconstruction::KeypointMap map;
     if (!a.map.empty()) {
       map = reconstruction::resolve_keypoint_map(a.map);

@@ -8,6 +8,7 @@
 // over the multi-view 2D index of DB; the same JSON.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -31,7 +32,7 @@ struct RecognizeArgs {
   std::string db, input, markerset, method = "lng", features = "vel", exclude;
   bool stream = false, json = false;
   int k = 256, window = 10, s_max = 3, min_votes = 1;
-  double fps = 30.0, stream_fps = 120.0, margin = 0.0;
+  double fps = 30.0, stream_fps = 0.0, margin = 0.0;
   double gate_quantile = recognition::RecognizerOptions{}.gate_quantile, radius = 0.0, path_radius = 0.0;
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
 };
@@ -74,6 +75,49 @@ void set_gate(recognition::RecognizerOptions& o, const features::FeatureDatabase
   o.path_radius = g.path_radius;
 }
 
+// The rate taken for a stream without --stream-fps and without a Time column (a warning says so).
+constexpr double kAssumedStreamFps = 120.0;
+
+// The Time column of a stream: checks that stamps increase, and compares the rate they give
+// (over the first kRateLines stamps) with --stream-fps once, warning when they disagree.
+struct StreamClock {
+  static constexpr int kRateLines = 10;
+  explicit StreamClock(double given) : given_fps(given) {}
+  // Takes the stamp of a parsed line; false (with the reason) when it is missing or does not increase.
+  bool stamp(const std::vector<float>& values, int column, std::string* error) {
+    time_error = false;
+    const double t = column < static_cast<int>(values.size()) ? values[static_cast<size_t>(column)] : NAN;
+    if (!std::isfinite(t)) {
+      *error = fmt::format("field {} (time, seconds) is empty or not a number", column + 1);
+      return time_error = true, false;
+    }
+    if (count > 0 && !(t > last)) {
+      *error = fmt::format("time {:g} s does not increase (previous line: {:g} s)", t, last);
+      return time_error = true, false;
+    }
+    if (count == 0) first = t;
+    last = t;
+    if (++count == kRateLines) check();
+    return true;
+  }
+  // The rate of the stamps seen so far, 0 with fewer than two.
+  double rate() const { return count >= 2 ? static_cast<double>(count - 1) / (last - first) : 0.0; }
+  void finish() {
+    if (count < kRateLines) check();
+  }
+  void check() {
+    const double r = rate();
+    if (given_fps > 0 && r > 0 && std::abs(r - given_fps) > 0.01 * given_fps)
+      std::fprintf(stderr,
+                   "quadmotion: warning: <stdin>: the Time column gives %.4g fps, --stream-fps is %g; "
+                   "--stream-fps wins\n",
+                   r, given_fps);
+  }
+  double given_fps = 0, first = 0, last = 0;
+  int64_t count = 0;
+  bool time_error = false;
+};
+
 // Consecutive frames with the same decision, for people.
 void print_segments(const recognition::RecognitionResult& r, recognition::Method m) {
   fmt::print("{:>7}  {:>7}  {:<10}  {:>9}\n", "first", "last", "label", "mean paths");
@@ -100,17 +144,36 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
   std::string set_name = a.markerset;
   if (set_name.empty()) set_name = db.trials().front().markerset;
   const MarkerSet set = resolve_markerset(set_name);
-  recognition::StreamFeatures feeder(set, features::parse_feature_set(a.features), a.stream_fps, a.fps);
+  if (a.stream_fps < 0 || !std::isfinite(a.stream_fps))
+    throw InvalidArgument(fmt::format("recognize: --stream-fps must be > 0, found {:g}", a.stream_fps));
+  // The stream's rate: --stream-fps when given (it wins over a Time column, with a warning
+  // when they disagree), else the Time column's stamps, else kAssumedStreamFps with a warning.
+  const bool fps_given = a.stream_fps > 0;
+  recognition::StreamFeatures feeder(set, features::parse_feature_set(a.features),
+                                     fps_given ? a.stream_fps : kAssumedStreamFps, a.fps);
+  StreamClock clock(fps_given ? a.stream_fps : 0.0);
   recognition::Recognizer rec(fdb, index, classes, ro);
   std::string line;
   std::vector<float> values, mapped(static_cast<size_t>(feeder.columns()));
   std::vector<int> column_of;
+  int time_col = -1;
   int64_t line_no = 0;
+  bool first_data = true;
   nlohmann::json last;  // the latest frame's decision, repeated until the next feature frame
   while (std::getline(std::cin, line)) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-    if (line_no == 1 && recognition::parse_stream_header(line, feeder.marker_names(), column_of)) continue;
+    if (line_no == 1 && recognition::parse_stream_header(line, feeder.marker_names(), column_of)) {
+      time_col = recognition::stream_time_column(line);
+      continue;
+    }
+    if (first_data && !fps_given && time_col < 0)
+      std::fprintf(
+          stderr,
+          "quadmotion: warning: <stdin>: the stream states no rate (no Time column in a header line) "
+          "and --stream-fps is not given; %g fps assumed, set it with --stream-fps\n",
+          kAssumedStreamFps);
+    first_data = false;
     std::string error;
     bool ok;
     if (column_of.empty()) {
@@ -130,6 +193,8 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
           }
           mapped[i] = values[static_cast<size_t>(column_of[i])];
         }
+      clock.time_error = false;
+      if (ok && time_col >= 0) ok = clock.stamp(values, time_col, &error);
     }
     bool fresh = false;
     if (!ok) {
@@ -141,11 +206,18 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
       // The frame is there but unusable: its time passes with every marker missing.
       std::fill(mapped.begin(), mapped.end(), kMissing);
     }
-    feeder.add(mapped, [&](const float* feature) {
+    // Without a usable stamp the frame's time is unknown: it is left out, not counted as a gap.
+    const bool stamped = time_col >= 0 && !fps_given;
+    if (!ok && (clock.time_error || stamped)) continue;
+    const auto emit = [&](const float* feature) {
       const recognition::FrameResult& r = rec.push(feature);
       last = nlohmann::json::parse(recognition::frame_json(r, classes, method));
       fresh = true;
-    });
+    };
+    if (stamped)
+      feeder.add_at(clock.last, mapped, emit);
+    else
+      feeder.add(mapped, emit);
     if (!ok) continue;
     nlohmann::json out = last.is_null() ? nlohmann::json{{"frame", -1},
                                                          {"label", "unknown"},
@@ -158,6 +230,7 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
     std::fprintf(stdout, "%s\n", out.dump().c_str());
     std::fflush(stdout);
   }
+  clock.finish();
 }
 
 // Recognition from 2D: kNN / LNG voting over the multi-view index's entries.
@@ -174,7 +247,9 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   Progress progress("multi-view index", static_cast<int64_t>(db.trials().size()));
   const reconstruction::MultiViewIndex mv =
       reconstruction::MultiViewIndex::build(db, multiview_options(in), &progress);
-  const Input2DQuery q = load_input2d(in, db, mv, "recognize");
+  // Votes follow LNG paths at the index rate, so a file's track is resampled to it.
+  const Input2DQuery q = load_input2d(in, db, mv, "recognize", mv.options().fps);
+  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
   const double scale = q.scale > 0 ? q.scale : reconstruction::estimate_scale(mv, q.input, 3, &excluded);
   const features::FeatureMatrix query = reconstruction::features_2d(q.input, scale);
@@ -185,13 +260,15 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
     fmt::print("{}\n", result.to_json(method));
     return;
   }
-  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   fmt::print(
       "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz, scale {:.4g} mm per unit): {} "
       "frames "
-      "of {} ({} with all five points)\n",
+      "of {} ({} with all five points{})\n",
       method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
-      mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid());
+      mv.poses().points.rows(), a.fps, scale, result.frames.size(), q.input.source, query.num_valid(),
+      q.file_fps > 0 && std::abs(q.file_fps - a.fps) > 1e-9 * a.fps
+          ? fmt::format("; input at {:g} fps resampled to {:g}", q.file_fps, a.fps)
+          : std::string());
   print_segments(result, method);
 }
 
@@ -238,7 +315,13 @@ void run_recognize(const RecognizeArgs& a) {
   } else {
     if (!std::filesystem::exists(a.input))
       throw InvalidArgument("recognize: --input '" + a.input + "' is neither a file nor a trial of " + a.db);
-    const Motion motion = io::read_motion(a.input);
+    if (!(a.in2d.input_fps >= 0) || !std::isfinite(a.in2d.input_fps))
+      throw InvalidArgument(fmt::format("recognize: --input-fps must be > 0, found {:g}", a.in2d.input_fps));
+    io::ReadOptions rd;
+    rd.fps = a.in2d.input_fps;
+    io::Warnings warnings;
+    const Motion motion = io::read_motion(a.input, rd, &warnings);
+    for (const auto& w : warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
     std::string set_name = a.markerset;
     if (set_name.empty()) {
       auto detected = detect_markerset(motion.markers);
@@ -287,8 +370,10 @@ void add_recognize_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--fps", args->fps, "feature rate in Hz (database and query are resampled to it)")
       ->capture_default_str();
-  cmd->add_option("--stream-fps", args->stream_fps, "rate of the lines on stdin with --stream, Hz")
-      ->capture_default_str();
+  cmd->add_option(
+      "--stream-fps", args->stream_fps,
+      "rate of the lines on stdin with --stream, Hz (default: from a header's Time column, else " +
+          fmt::format("{:g}", kAssumedStreamFps) + " with a warning)");
   cmd->add_option("--features", args->features, "pos, vel, acc or posvel (vel: see docs/recognition.md)")
       ->capture_default_str();
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();

@@ -185,10 +185,13 @@ void run_reconstruct(const ReconstructArgs& a) {
   if (!a.figure.empty()) write_figure(a, mv, q, r);
   int64_t valid = 0;
   for (const auto& f : r.frames) valid += f.valid ? 1 : 0;
+  // Warnings (an assumed frame rate, missing points) go to stderr with --json too.
+  for (const auto& w : r.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   if (a.json) {
     nlohmann::ordered_json j = nlohmann::ordered_json::parse(r.summary_json());
     j["input"] = {{"source", q.input.source},
                   {"frames", q.input.frames},
+                  {"fps", q.input.fps},
                   {"units", q.input.units},
                   {"scale_mm_per_unit", mean_scale(r)},
                   {"exclude", retrieval::exclude_name(q.exclude)}};
@@ -196,7 +199,6 @@ void run_reconstruct(const ReconstructArgs& a) {
     fmt::print("{}\n", j.dump(2));
     return;
   }
-  for (const auto& w : r.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   fmt::print(
       "{}: {} frames, {} reconstructed (k = {}, alpha {:g}, beta {:g}, gamma {:g}) in {:.2f} s; index {} "
       "entries ({} views) built in {:.2f} s\n",

@@ -5,7 +5,9 @@
 // round(sf * fps / own fps), and a found feature frame f back to round(f * own fps / fps).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -29,7 +31,7 @@ namespace qr = quadmotion::retrieval;
 struct SearchArgs {
   std::string db, query, features = "pos", exclude = "none", markerset;
   int k = 256, top = 20, s_max = 3;
-  double fps = 0.0;
+  double fps = 0.0, input_fps = 0.0;
   bool zero_step = false, json = false;
 };
 
@@ -111,7 +113,10 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
     }
   } else {
     io::Warnings warnings;
-    const Motion motion = io::read_motion(spec.file, {}, &warnings);
+    io::ReadOptions rd;
+    rd.fps = a.input_fps;
+    const Motion motion = io::read_motion(spec.file, rd, &warnings);
+    for (const auto& w : warnings) std::fprintf(stderr, "quadmotion: warning: %s\n", w.c_str());
     std::optional<MarkerSet> set;
     if (!a.markerset.empty())
       set = resolve_markerset(a.markerset);
@@ -153,16 +158,46 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
 struct Loaded {
   qf::FeatureDatabase fdb;
   std::unique_ptr<index::KnnIndex> index;
+  double fps = 0;          // the rate searched at (database and query resampled to it)
+  std::string fps_source;  // "option", or "database" (all trials' rate), or "common" (their lowest)
 };
+
+// The search rate: --fps when given, else the trials' rate, or with trials at several rates
+// the lowest of them (LNG steps count database frames per query frame, so every trial and
+// the query must share one rate; the lowest needs no trial upsampled). Said on stderr when
+// it is a choice.
+void choose_rate(const Database& db, const SearchArgs& a, Loaded* l) {
+  if (a.fps > 0) {
+    l->fps = a.fps, l->fps_source = "option";
+    return;
+  }
+  std::vector<double> rates;
+  for (const auto& t : db.trials())
+    if (t.fps > 0 && std::find(rates.begin(), rates.end(), t.fps) == rates.end()) rates.push_back(t.fps);
+  if (rates.empty()) fail("the database '" + a.db + "' has no trials with a frame rate");
+  std::sort(rates.begin(), rates.end());
+  l->fps = rates.front();
+  l->fps_source = rates.size() == 1 ? "database" : "common";
+  if (rates.size() > 1) {
+    std::string list;
+    for (size_t i = 0; i < rates.size(); ++i)
+      list += fmt::format("{}{:g}", i == 0 ? "" : (i + 1 == rates.size() ? " and " : ", "), rates[i]);
+    std::fprintf(stderr,
+                 "quadmotion: search: the database's trials are at %s Hz; searching at their common rate "
+                 "%g Hz (set --fps to choose another)\n",
+                 list.c_str(), l->fps);
+  }
+}
 
 Loaded load(const SearchArgs& a) {
   if (a.k < 1) fail("--k must be >= 1, found " + std::to_string(a.k));
   if (a.fps < 0 || !std::isfinite(a.fps)) fail("--fps must be > 0, found " + std::to_string(a.fps));
-  qf::FeatureOptions fo;
-  fo.set = qf::parse_feature_set(a.features);
-  fo.fps = a.fps;
   const Database db = Database::open(a.db, /*read_only=*/true);
   Loaded l;
+  choose_rate(db, a, &l);
+  qf::FeatureOptions fo;
+  fo.set = qf::parse_feature_set(a.features);
+  fo.fps = l.fps;
   l.fdb = qf::build_feature_database(db, fo);
   if (l.fdb.rows() == 0) fail("the database '" + a.db + "' has no frames with feature vectors");
   l.index = std::make_unique<index::KnnIndex>(l.fdb.values.data(), l.fdb.rows(), l.fdb.dim());
@@ -179,7 +214,8 @@ void run_pose(const SearchArgs& a) {
     j["query"] = {{"source", q.name}, {"frame", q.start}};
     j["features"] = qf::feature_set_name(l.fdb.layout.set);
     j["unit"] = l.fdb.layout.unit;
-    j["fps"] = a.fps > 0 ? nlohmann::json(a.fps) : nlohmann::json(nullptr);
+    j["fps"] = l.fps;
+    j["fps_source"] = l.fps_source;
     j["k"] = a.k;
     j["neighbours"] = nlohmann::json::array();
     for (const auto& m : matches)
@@ -190,9 +226,9 @@ void run_pose(const SearchArgs& a) {
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%zu nearest frames to %s frame %lld (%s features, distance in %s)\n", matches.size(),
+  std::printf("%zu nearest frames to %s frame %lld (%s features at %g Hz, distance in %s)\n", matches.size(),
               q.name.c_str(), static_cast<long long>(q.start), qf::feature_set_name(l.fdb.layout.set).c_str(),
-              l.fdb.layout.unit.c_str());
+              l.fps, l.fdb.layout.unit.c_str());
   std::printf("%5s  %-40s %7s %12s\n", "rank", "trial", "frame", "distance");
   for (size_t i = 0; i < matches.size(); ++i)
     std::printf("%5zu  %-40s %7lld %12.3f\n", i + 1,
@@ -217,7 +253,8 @@ void run_motion(const SearchArgs& a) {
     nlohmann::json j;
     j["query"] = {{"source", q.name}, {"start", q.start}, {"end", q.end}, {"frames", q.features.frames}};
     j["features"] = qf::feature_set_name(l.fdb.layout.set);
-    j["fps"] = a.fps > 0 ? nlohmann::json(a.fps) : nlohmann::json(nullptr);
+    j["fps"] = l.fps;
+    j["fps_source"] = l.fps_source;
     j["k"] = o.k;
     j["s_max"] = o.s_max;
     j["exclude"] = qr::exclude_name(o.exclude);
@@ -232,10 +269,11 @@ void run_motion(const SearchArgs& a) {
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
-  std::printf("%zu matches for %s frames %lld-%lld (%lld feature frames, %s, k = %d, %lld full paths)\n",
-              res.matches.size(), q.name.c_str(), static_cast<long long>(q.start),
-              static_cast<long long>(q.end), static_cast<long long>(q.features.frames),
-              qf::feature_set_name(l.fdb.layout.set).c_str(), o.k, static_cast<long long>(res.full_paths));
+  std::printf(
+      "%zu matches for %s frames %lld-%lld (%lld feature frames at %g Hz, %s, k = %d, %lld full paths)\n",
+      res.matches.size(), q.name.c_str(), static_cast<long long>(q.start), static_cast<long long>(q.end),
+      static_cast<long long>(q.features.frames), l.fps, qf::feature_set_name(l.fdb.layout.set).c_str(), o.k,
+      static_cast<long long>(res.full_paths));
   std::printf("%5s  %-40s %-8s %7s %7s %12s\n", "rank", "trial", "label", "start", "end", "cost");
   for (size_t i = 0; i < res.matches.size(); ++i) {
     const auto& m = res.matches[i];
@@ -249,8 +287,12 @@ void add_common(CLI::App* sub, SearchArgs& a) {
   sub->add_option("db", a.db, "database file (.qmdb)")->required();
   sub->add_option("--k", a.k, "nearest neighbours (per query frame)")->capture_default_str();
   sub->add_option("--features", a.features, "feature set: pos, vel or acc")->capture_default_str();
-  sub->add_option("--fps", a.fps, "resample database and query to this rate first (0 = own rates)")
-      ->capture_default_str();
+  sub->add_option(
+      "--fps", a.fps,
+      "resample database and query to this rate first, Hz (default: the trials' rate; with trials "
+      "at several rates the lowest of them)");
+  sub->add_option("--input-fps", a.input_fps,
+                  "frame rate of a FILE query without one, Hz (wins over the file's)");
   sub->add_option("--markerset", a.markerset, "marker set of a FILE query (default: detected)");
   sub->add_flag("--json", a.json, "machine-readable output");
 }

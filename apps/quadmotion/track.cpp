@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -28,7 +29,7 @@ struct TrackArgs {
   std::string render, gait = "walk", markerset = "horse-vhdc", size = "640x360";
   int horse = 0, take = 1, keyframe_every = 0;
   uint64_t seed = 1;
-  double seconds = 4.0;
+  double seconds = 4.0, input_fps = 0;
   video::RenderOptions render_options;
 };
 
@@ -73,7 +74,10 @@ void run_render(TrackArgs& a) {
     p.replace_filename(out.stem().string() + suffix);
     return p;
   };
-  io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"));
+  io::TrackSidecar side;
+  side.width = ro.width, side.height = ro.height, side.video = out.string();
+  side.generator = "quadmotion track --render";
+  io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"), side);
   io::write_marker_csv(gt.to_motion(), beside(".truth3d.csv"));
   write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.first_keyframes(a.keyframe_every)));
   // The weak-perspective scale a reconstruction needs (mm per normalised image unit): the
@@ -120,10 +124,26 @@ void run_track(TrackArgs& a) {
   io.preview = a.preview, io.preview_png = a.preview_png, io.preview_png_frame = a.preview_png_frame;
   // The frame count from the container is an estimate; the bar only needs to be close.
   Progress progress("track", std::max<int64_t>(1, video::video_frame_count(a.video)));
-  const video::TrackResult res = video::track_video(a.video, a.options, keys, io, &progress);
+  video::TrackResult res = video::track_video(a.video, a.options, keys, io, &progress);
   progress.finish();
-  io::write_dlc_csv(res.roles, a.out);
-  const auto& s = res.summary;
+  auto& s = res.summary;
+  if (a.input_fps > 0) {
+    // The video's rate given by hand: it wins over the container's (whose "none, 30 assumed"
+    // warning no longer applies), with a warning when the container states another.
+    if (std::erase_if(s.warnings, [](const std::string& w) { return w.find("no frame rate") != w.npos; }) ==
+            0 &&
+        std::abs(s.fps - a.input_fps) > 5e-3 * a.input_fps)
+      s.warnings.push_back(
+          fmt::format("the video states {:g} fps, --input-fps {:g} wins", s.fps, a.input_fps));
+    s.fps = res.roles.fps = a.input_fps;
+  } else if (!(a.input_fps >= 0) || !std::isfinite(a.input_fps)) {
+    throw InvalidArgument(fmt::format("track: --input-fps must be > 0, found {:g}", a.input_fps));
+  }
+  // The rate, image size and video go into the sidecar TRACKS.csv.json (docs/formats.md),
+  // which the 2D readers pick up.
+  io::TrackSidecar side;
+  side.width = s.width, side.height = s.height, side.video = s.source, side.generator = "quadmotion track";
+  io::write_dlc_csv(res.roles, a.out, side);
   if (a.json) {
     std::printf("%s\n", s.to_json().c_str());
     return;
@@ -186,6 +206,8 @@ void add_track_command(CLI::App& app) {
   cmd->add_flag("--no-repairs", a->no_repairs,
                 "Leave role tracks as labelled: no stitching of ended tracks, no fore/hind ordering repair");
   cmd->add_flag("--json", a->json, "Print the summary as JSON (keys in docs/video.md)");
+  cmd->add_option("--input-fps", a->input_fps,
+                  "frame rate of VIDEO, Hz (default: the container's; wins over it with a warning)");
   auto* r = cmd->add_option("--render", a->render,
                             "Render a synthetic test video to this file (plus .truth2d.csv, .truth3d.csv, "
                             ".keyframes.json, .camera.json beside it); tracks it too when VIDEO is given");

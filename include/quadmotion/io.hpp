@@ -100,15 +100,37 @@ void write_motion(const Motion& motion, const std::filesystem::path& path);
 struct Read2DOptions {
   Format format = Format::kAuto;      // kDlc or kCsv2d
   double likelihood_threshold = 0.0;  // DLC predictions below it become missing
+  // The track's rate (the CLI's --input-fps); 0 = the file's own (Time column, else sidecar).
+  // A given rate wins over the file's, with a warning when they disagree.
   double fps = 0.0;
 };
 
+// The sidecar of a 2D track file: `<file>.json` beside it (tracks.csv -> tracks.csv.json).
+// DeepLabCut CSV has no place for the frame rate, so the tracker (and write_dlc_csv whenever
+// the rate is known) keeps it there, and read_track2d reads it. JSON keys (docs/formats.md):
+// "fps" (Hz, > 0, required), "frames", "width", "height" (image size in pixels), "video"
+// (the source video), "generator"; unknown keys are ignored.
+struct TrackSidecar {
+  double fps = 0.0;
+  int64_t frames = -1;        // -1 = not stated
+  int width = 0, height = 0;  // 0 = not stated
+  std::string video, generator;
+};
+std::filesystem::path sidecar_path(const std::filesystem::path& track_file);
+// The sidecar of `track_file`, or nullopt when there is none. Throws FormatError naming the
+// sidecar when it is not such JSON.
+std::optional<TrackSidecar> read_track_sidecar(const std::filesystem::path& track_file);
+void write_track_sidecar(const TrackSidecar& sidecar, const std::filesystem::path& track_file);
+
 // DeepLabCut CSV (labelled layout: three index columns and x, y; prediction layout: one
 // index column and x, y, likelihood) or a generic 2D CSV (<Name>_x,<Name>_y or <Name>X,<Name>Y
-// columns, optional Frame/Time). Empty cells become missing.
+// columns, optional Frame/Time). Empty cells become missing. The rate: options.fps, else the
+// Time column, else the sidecar, else 0 (unknown; the caller assumes one and says so).
 Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options = {},
                      Warnings* warnings = nullptr);
-// Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion").
-void write_dlc_csv(const Track2D& track, const std::filesystem::path& path);
+// Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion"). When track.fps > 0 it
+// also writes the sidecar (fps and frames from the track, the rest from `info`); otherwise it
+// removes a sidecar left from an earlier file of that name, which would state a wrong rate.
+void write_dlc_csv(const Track2D& track, const std::filesystem::path& path, const TrackSidecar& info = {});
 
 }  // namespace quadmotion::io

@@ -50,6 +50,13 @@ struct ResampleOptions {
 // an invalid motion.
 Motion resample(const Motion& motion, const ResampleOptions& options);
 
+// The same for 2D keypoint tracks: x, y and the likelihood (1 where the track has none) of
+// each point are resampled as resample() does a marker's three axes, so a run of present
+// samples is resampled on its own and a gap stays a gap; the likelihood is clamped to [0, 1]
+// and kept only when the track had one. Frame names are dropped (output frames are new
+// times). Throws InvalidArgument when track.fps is not > 0.
+Track2D resample_track(const Track2D& track, const ResampleOptions& options);
+
 // Output frames of resample(): floor((frames - 1) * target_fps / fps) + 1 (0 for no frames),
 // i.e. every output time j / target_fps that lies within the input's time span.
 int64_t resampled_frame_count(int64_t frames, double fps, double target_fps);

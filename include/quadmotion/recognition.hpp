@@ -233,6 +233,10 @@ class StreamFeatures {
   // Adds the next input frame (columns() floats) and calls emit(feature) for each feature
   // frame that became due (zero, one or more; features::feature_dim(features) floats each).
   void add(std::span<const float> frame, const std::function<void(const float*)>& emit);
+  // The same with the frame's own time stamp in seconds (a stream's Time column): feature
+  // frames are interpolated at the stamped times instead of at i / input_fps. Stamps must
+  // increase; one that does not is taken as the previous stamp plus 1 / input_fps.
+  void add_at(double seconds, std::span<const float> frame, const std::function<void(const float*)>& emit);
   int64_t input_frames() const { return inputs_; }
   int64_t feature_frames() const { return outputs_; }
 
@@ -241,8 +245,9 @@ class StreamFeatures {
   RoleIndices roles_;
   features::FeatureSet set_;
   double input_fps_, feature_fps_;
-  std::vector<float> previous_;              // the last input frame
-  std::vector<std::vector<float>> history_;  // the last two normalised feature frames
+  std::vector<float> previous_;                // the last input frame
+  double first_time_ = 0, previous_time_ = 0;  // stamp of input frame 0; time of the last, from 0
+  std::vector<std::vector<float>> history_;    // the last two normalised feature frames
   int64_t inputs_ = 0, outputs_ = 0;
 };
 
@@ -258,6 +263,9 @@ bool parse_stream_line(const std::string& line, int columns, std::vector<float>&
 // Throws InvalidArgument when it is a header but a marker column is missing.
 bool parse_stream_header(const std::string& line, const std::vector<std::string>& markers,
                          std::vector<int>& column_of);
+// The field of a header line that holds time in seconds ("Time", "time", "t", "Time (s)",
+// "seconds", any case), or -1.
+int stream_time_column(const std::string& line);
 
 // ---- evaluation ----
 

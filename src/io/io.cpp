@@ -134,6 +134,16 @@ Format detect_format(const std::filesystem::path& path) {
       " from its extension or content; pass --format (c3d, bvh, trc, csv, dog-joints, dlc, csv2d)");
 }
 
+namespace {
+// A given rate wins over the file's own; a disagreement is reported, never silent.
+void override_rate(Motion* m, double fps, const std::filesystem::path& path, Warnings* warnings) {
+  if (!(fps > 0)) return;
+  if (m->fps > 0 && detail::rates_differ(m->fps, fps) && warnings)
+    warnings->push_back(detail::rate_override_warning(path.string(), "file", m->fps, fps));
+  m->fps = fps;
+}
+}  // namespace
+
 Motion read_motion(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
   if (!(options.fps >= 0) || !std::isfinite(options.fps))
     throw InvalidArgument("fps must be positive (or 0 for the file's own), found " +
@@ -151,14 +161,14 @@ Motion read_motion(const std::filesystem::path& path, const ReadOptions& options
       // These readers take no options: the up axis and a forced rate are applied here.
       m = f == Format::kC3d ? read_c3d(path, warnings) : read_trc(path, warnings);
       if (options.up) detail::rotate_to_z_up(&m, *options.up);
-      if (options.fps > 0) m.fps = options.fps;
+      override_rate(&m, options.fps, path, warnings);
       if (options.unit_mm > 0 && warnings)
         warnings->push_back(path.string() + ": the unit option is ignored for " + format_name(f) +
                             " (the file states its units)");
       break;
     case Format::kBvh:
       m = read_bvh(path, options, warnings);
-      if (options.fps > 0) m.fps = options.fps;
+      override_rate(&m, options.fps, path, warnings);
       break;
     case Format::kCsv:
       m = read_marker_csv(path, options, warnings);

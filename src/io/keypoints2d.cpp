@@ -7,6 +7,7 @@
 // whose "coords" cell is empty: three in labelled data (labeled-data, video, image), one in
 // predictions (the frame number). Coordinates come as x, y or x, y, likelihood per part.
 #include <cmath>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -123,7 +124,7 @@ Track2D read_rows(const std::string& file, detail::Lines* lines, char delim, con
   bool any_name = false;
   for (const auto& n : frame_names) any_name |= !n.empty();
   if (any_name) track.frame_names = std::move(frame_names);
-  track.fps = options.fps > 0 ? options.fps : detail::estimate_rate(times, index);
+  track.fps = detail::estimate_rate(times, index);  // the file's own; read_track2d resolves the rest
   return track;
 }
 
@@ -281,6 +282,9 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
   if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
     throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
                           std::to_string(options.likelihood_threshold));
+  if (!(options.fps >= 0) || !std::isfinite(options.fps))
+    throw InvalidArgument("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
+                          detail::fmt_rate(options.fps));
   const std::string file = path.string();
   const std::string text = detail::slurp(path);
   Format f = options.format;
@@ -288,10 +292,29 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
   Track2D track =
       f == Format::kDlc ? read_dlc(file, text, options, warnings) : read_csv2d(file, text, options, warnings);
   detail::set_meta_from_path(&track.meta, path);
+  // The rate: the option, else the Time column, else the sidecar; disagreements are warned.
+  const std::optional<TrackSidecar> sidecar = read_track_sidecar(path);
+  std::string own_from = track.fps > 0 ? "Time column" : "";
+  if (sidecar) {
+    const std::string side = sidecar_path(path).string();
+    if (track.fps > 0 && detail::rates_differ(track.fps, sidecar->fps) && warnings)
+      warnings->push_back(file + ": the Time column gives " + detail::fmt_rate(track.fps) +
+                          " fps, the sidecar " + side + " " + detail::fmt_rate(sidecar->fps) +
+                          " fps; the Time column wins");
+    if (!(track.fps > 0)) track.fps = sidecar->fps, own_from = "sidecar " + side;
+    if (sidecar->frames >= 0 && sidecar->frames != track.num_frames && warnings)
+      warnings->push_back(side + ": states " + std::to_string(sidecar->frames) + " frames, " + file +
+                          " has " + std::to_string(track.num_frames));
+  }
+  if (options.fps > 0) {
+    if (track.fps > 0 && detail::rates_differ(track.fps, options.fps) && warnings)
+      warnings->push_back(detail::rate_override_warning(file, own_from, track.fps, options.fps));
+    track.fps = options.fps;
+  }
   return track;
 }
 
-void write_dlc_csv(const Track2D& track, const std::filesystem::path& path) {
+void write_dlc_csv(const Track2D& track, const std::filesystem::path& path, const TrackSidecar& info) {
   track.validate();
   const bool names = track.frame_names.size() == static_cast<size_t>(track.num_frames);
   const bool have_lk = track.likelihood.size() == static_cast<size_t>(track.num_frames) * track.points.size();
@@ -333,6 +356,15 @@ void write_dlc_csv(const Track2D& track, const std::filesystem::path& path) {
     out.push_back('\n');
   }
   detail::write_atomically(path, out);
+  if (track.fps > 0) {
+    TrackSidecar side = info;
+    side.fps = track.fps;
+    side.frames = track.num_frames;
+    write_track_sidecar(side, path);
+  } else {
+    std::error_code ec;
+    std::filesystem::remove(sidecar_path(path), ec);
+  }
 }
 
 }  // namespace quadmotion::io

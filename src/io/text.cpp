@@ -23,6 +23,9 @@ using detail::line_col_place;
 using detail::line_place;
 using detail::shown;
 
+// The MANN capture's rate (data README); the joint text itself states none.
+constexpr double kDogJointFps = 60.0;
+
 // MANN joint order (data README): BVH traversal order with end sites, named as read_bvh
 // names them so that the two readers can be compared joint by joint.
 const std::array<const char*, 27> kDogJointNames = {
@@ -200,15 +203,20 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
     ++rows;
   }
 
+  // The Time column's rate; a given rate wins over it, with a warning when they disagree.
+  const double own = time_col >= 0 ? detail::estimate_rate(times, index) : 0.0;
   double fps = options.fps;
-  if (!(fps > 0)) {
+  if (fps > 0) {
+    if (own > 0 && detail::rates_differ(own, fps) && warnings)
+      warnings->push_back(detail::rate_override_warning(file, "Time column", own, fps));
+  } else {
     if (time_col < 0)
-      throw FormatError(file, "", "frame rate unknown: the file has no Time column; pass --fps");
-    fps = detail::estimate_rate(times, index);
+      throw FormatError(file, "", "frame rate unknown: the file has no Time column; pass --input-fps");
+    fps = own;
     if (!(fps > 0))
       throw FormatError(
           file, "",
-          "frame rate unknown: the Time column does not increase over two or more rows; pass --fps");
+          "frame rate unknown: the Time column does not increase over two or more rows; pass --input-fps");
   }
   Motion m = make_motion(std::move(names), std::move(data), fps);
   if (options.up) detail::rotate_to_z_up(&m, *options.up);
@@ -258,7 +266,11 @@ Motion read_dog_joints(const std::filesystem::path& path, const ReadOptions& opt
     }
   }
   std::vector<std::string> names(kDogJointNames.begin(), kDogJointNames.end());
-  Motion m = make_motion(std::move(names), std::move(data), options.fps > 0 ? options.fps : 60.0);
+  // The text holds no rate; the MANN capture's 60 fps is assumed, and said so.
+  if (!(options.fps > 0) && warnings)
+    warnings->push_back(file + ": dog joint text carries no frame rate; " + detail::fmt_rate(kDogJointFps) +
+                        " fps assumed (the MANN capture's rate; set it with --input-fps)");
+  Motion m = make_motion(std::move(names), std::move(data), options.fps > 0 ? options.fps : kDogJointFps);
   detail::set_meta_from_path(&m.meta, path);
   return m;
 }

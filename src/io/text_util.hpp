@@ -218,6 +218,24 @@ inline double estimate_rate(std::span<const double> times, std::span<const doubl
   return period > 0 ? snap_rate(1.0 / period) : 0.0;
 }
 
+// Two frame rates disagree when they differ by more than 0.5% (estimated rates are snapped
+// to round ones, so a real file's Time column matches its nominal rate well within that).
+inline bool rates_differ(double a, double b) { return std::abs(a - b) > 5e-3 * std::max(a, b); }
+
+// A rate as people read it: "60", "29.97".
+inline std::string fmt_rate(double fps) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", fps);
+  return buf;
+}
+
+// The one warning for a rate option that overrides the file's own (the option wins).
+inline std::string rate_override_warning(const std::string& file, const std::string& where, double own,
+                                         double given) {
+  return file + ": the " + where + " gives " + fmt_rate(own) + " fps, the given rate is " + fmt_rate(given) +
+         " fps; the given rate (--input-fps) wins";
+}
+
 // Rotates a point given with `up` as the vertical axis into the library's Z-up frame. Both
 // are proper rotations (right-handed frames stay right-handed):
 //   Y up: (x, y, z) -> (x, -z, y)  (+90 degrees about X)

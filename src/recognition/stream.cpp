@@ -120,18 +120,26 @@ StreamFeatures::StreamFeatures(const MarkerSet& set, features::FeatureSet featur
 }
 
 void StreamFeatures::add(std::span<const float> frame, const std::function<void(const float*)>& emit) {
+  add_at(static_cast<double>(inputs_) / input_fps_, frame, emit);
+}
+
+void StreamFeatures::add_at(double seconds, std::span<const float> frame,
+                            const std::function<void(const float*)>& emit) {
   const size_t cols = static_cast<size_t>(columns());
   const int64_t i = inputs_++;
   std::vector<float> current(frame.begin(),
                              frame.begin() + static_cast<std::ptrdiff_t>(std::min(cols, frame.size())));
   current.resize(cols, kMissing);
+  // Times count from the first input frame; a time that does not increase is taken as the
+  // previous one plus one nominal input period (the caller reports such lines).
+  if (i == 0) first_time_ = seconds;
+  double ti = seconds - first_time_;
+  if (i > 0 && !(ti > previous_time_)) ti = previous_time_ + 1.0 / input_fps_;
   // Feature frames j with time in (t_{i-1}, t_i]; the first input frame gives frame 0.
-  const double ti = static_cast<double>(i) / input_fps_;
   Motion one(1, names_, feature_fps_);
   while (static_cast<double>(outputs_) / feature_fps_ <= ti + 1e-9) {
     const double tj = static_cast<double>(outputs_) / feature_fps_;
-    const double u =
-        i == 0 ? 1.0 : std::clamp((tj - static_cast<double>(i - 1) / input_fps_) * input_fps_, 0.0, 1.0);
+    const double u = i == 0 ? 1.0 : std::clamp((tj - previous_time_) / (ti - previous_time_), 0.0, 1.0);
     for (size_t c = 0; c < cols; ++c) {
       const float a = i == 0 ? current[c] : previous_[c];
       one.xyz[c] = u >= 1.0 ? current[c] : static_cast<float>(a + u * (current[c] - a));
@@ -172,6 +180,18 @@ void StreamFeatures::add(std::span<const float> frame, const std::function<void(
     emit(out.data());
   }
   previous_ = std::move(current);
+  previous_time_ = ti;
+}
+
+int stream_time_column(const std::string& line) {
+  const auto fields = split_fields(line);
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const std::string s = simplify(fields[i]);
+    if (s == "time" || s == "t" || s == "times" || s == "timesec" || s == "timeseconds" || s == "seconds" ||
+        s == "sec")
+      return static_cast<int>(i);
+  }
+  return -1;
 }
 
 }  // namespace quadmotion::recognition

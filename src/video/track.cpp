@@ -648,7 +648,7 @@ TrackResult track_video(const std::filesystem::path& path, const TrackOptions& o
   s.source = path.string();
   s.fps = cap.get(cv::CAP_PROP_FPS);
   if (!(s.fps > 0) || !std::isfinite(s.fps))
-    s.fps = 30.0, s.warnings.push_back("the video gives no frame rate; 30 assumed");
+    s.fps = 30.0, s.warnings.push_back("the video gives no frame rate; 30 assumed (set it with --input-fps)");
   const auto t0 = Clock::now();
   std::unique_ptr<Tracker> tracker;
   cv::Mat frame;

@@ -148,7 +148,7 @@ TEST_F(TextFiles, CsvBadHeaderNamesColumn) {
 
 TEST_F(TextFiles, CsvWithoutTimeNeedsFps) {
   const auto p = file("notime.csv", "\"AX\",\"AY\",\"AZ\"\n1,2,3\n,,\n4,5,6\n");
-  expect_format_error([&] { read_marker_csv(p); }, {"frame rate unknown", "--fps"});
+  expect_format_error([&] { read_marker_csv(p); }, {"frame rate unknown", "--input-fps"});
   ReadOptions o;
   o.fps = 25;
   const Motion m = read_marker_csv(p, o);
@@ -213,7 +213,11 @@ TEST(DogJoints, AllClipsRead) {
     EXPECT_EQ(m.num_frames, frames) << clip;
     EXPECT_EQ(m.num_markers(), 27);
     EXPECT_DOUBLE_EQ(m.fps, 60.0);
-    EXPECT_TRUE(w.empty()) << clip;
+    // The text states no rate: the one warning says 60 is assumed and how to set another.
+    ASSERT_EQ(w.size(), 1u) << clip;
+    EXPECT_NE(w[0].find("60 fps assumed (the MANN capture's rate; set it with --input-fps)"),
+              std::string::npos)
+        << w[0];
     EXPECT_EQ(m.missing_fraction(), 0.0);
   }
 }
