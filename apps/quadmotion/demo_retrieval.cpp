@@ -28,7 +28,7 @@ void demo_step_retrieval(DemoContext& ctx) {
     }
   for (const auto& f : ev.logical)
     for (const auto& c : f.classes)
-      ctx.add_headline("retrieval, logical search (k = 256)",
+      ctx.add_headline(fmt::format("retrieval, logical search (k = {})", f.k),
                        fmt::format("{} {}: iterations / found / false positives",
                                    features::feature_set_name(f.set), c.label),
                        fmt::format("{:.1f} / {:.0f}% / {}", c.mean_iterations, 100 * c.mean_found_fraction,

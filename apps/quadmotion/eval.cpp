@@ -21,6 +21,9 @@ struct EvalRetrievalArgs {
   std::string db, test, features = "pos,vel,acc", exclude, out, hoof = "lf", markerset;
   double fps = 30.0;
   int k_cap = 4096, logical_k = 256, queries = 0, s_max = 3;
+  double logical_cost_ratio = retrieval::EvalOptions{}.logical_cost_ratio,
+         logical_k_per_cycle = retrieval::EvalOptions{}.logical_k_per_cycle;
+  std::string logical_zero_step = retrieval::EvalOptions{}.logical_zero_step ? "on" : "off";
   bool json = false, no_numerical = false, no_logical = false, no_figures = false;
 };
 
@@ -32,6 +35,12 @@ void run_eval_retrieval(const EvalRetrievalArgs& a) {
   o.hoof = a.hoof;
   o.k_cap = a.k_cap;
   o.logical_k = a.logical_k;
+  o.logical_cost_ratio = a.logical_cost_ratio;
+  o.logical_k_per_cycle = a.logical_k_per_cycle;
+  if (a.logical_zero_step != "on" && a.logical_zero_step != "off")
+    throw InvalidArgument("eval retrieval: --logical-zero-step: expected on or off, found '" +
+                          a.logical_zero_step + "'");
+  o.logical_zero_step = a.logical_zero_step == "on";
   o.max_queries_per_class = a.queries;
   o.s_max = a.s_max;
   o.numerical = !a.no_numerical;
@@ -89,7 +98,19 @@ void add_eval_retrieval_command(CLI::App& eval) {
       ->capture_default_str();
   cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
   cmd->add_option("--k-cap", args->k_cap, "largest k of the growing search")->capture_default_str();
-  cmd->add_option("--logical-k", args->logical_k, "k of the logical search")->capture_default_str();
+  cmd->add_option("--logical-k", args->logical_k,
+                  "fixed k of the logical search (with --logical-k-per-cycle 0)")
+      ->capture_default_str();
+  cmd->add_option("--logical-k-per-cycle", args->logical_k_per_cycle,
+                  "logical search: k = this x the database's stride cycles (0 = the fixed --logical-k)")
+      ->capture_default_str();
+  cmd->add_option("--logical-cost-ratio", args->logical_cost_ratio,
+                  "logical search: accept a full path only when its cost is at most this multiple of the "
+                  "query's cheapest (0 = every full path)")
+      ->capture_default_str();
+  cmd->add_option("--logical-zero-step", args->logical_zero_step,
+                  "logical search: on = the database may stay on a frame (time-warp tolerance), off")
+      ->capture_default_str();
   cmd->add_option("--queries", args->queries, "at most this many query cycles per class (0 = all)")
       ->capture_default_str();
   cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")

@@ -61,9 +61,27 @@ struct EvalOptions {
   bool numerical = true;
   bool logical = true;
   int logical_k = 256;
+  // k of the logical search per stride cycle of the database (0 = the fixed logical_k). A
+  // pose's true neighbours are the same phase of every cycle of its class, so a fixed k covers
+  // less of each cycle the larger the database: k = 256 is 3.9 frames per cycle on one VHDC
+  // session (66 cycles), 1.9 on both (133), 0.8 on the synthetic DB_quad (318). Scaling k with
+  // the cycles keeps the neighbourhood's share of every cycle. Default chosen by
+  // cross-validation (docs/evaluation.md, "Logical search in a new session").
+  double logical_k_per_cycle = 3;
   int logical_max_iterations = 50;
+  // Time-warp tolerance of the logical search: also let the database stay on a frame (a
+  // database motion faster than the query, e.g. a new session's slower walk).
+  bool logical_zero_step = false;
+  // Per-query acceptance of the logical search: a full-length path is a match only when its
+  // cost is at most this multiple of the query's cheapest full-length path (0 = every full
+  // path, the paper's fixed-k rule). Relative to the query's own costs, so it adapts to how
+  // far the query's session is from the database.
+  double logical_cost_ratio = 0;
 
   bool IsValid(std::string* error) const;
+  // The logical search's k for a database of `cycles` stride cycles and `rows` feature rows:
+  // round(logical_k_per_cycle x cycles) (at least 1), or logical_k; never more than rows.
+  int logical_k_for(int64_t cycles, int64_t rows) const;
 };
 
 // One stride cycle: where it is and what class it belongs to.
@@ -131,10 +149,12 @@ struct ClassLogical {
   double mean_found_fraction = 0, min_found_fraction = 0;  // found / class_cycles
   int seeds_with_false_positives = 0;
   int total_false_positives = 0;
+  std::vector<LogicalRun> runs;  // every seed's run, in query order
 };
 
 struct FeatureLogical {
   features::FeatureSet set = features::FeatureSet::kPos;
+  int k = 0;  // the logical search's k (EvalOptions::logical_k_for)
   std::vector<ClassLogical> classes;
   double seconds = 0;
 };
@@ -157,9 +177,11 @@ struct RetrievalEvaluation {
   //   "curve":[{"k","precision","recall","retrieved","relevant","matches"}]}]}]}]}
   // (NaN is written as null).
   std::string retrieval_json() const;
-  // logical.json: {"database","test_database","k","feature_sets":[{"features","seconds",
+  // logical.json: {"database","test_database","k","exclude","fps","s_max","zero_step",
+  //  "cost_ratio","k_per_cycle","feature_sets":[{"features","k" (the k used),"seconds",
   //  "classes":[{"label","seeds","mean_iterations","max_iterations","mean_found_fraction",
   //   "min_found_fraction","seeds_with_false_positives","total_false_positives",
+  //   "seeds_found":[[trial, first frame, cycles of its class found, false positives], ...],
   //   "representative":{"trial","first","last","new_cycles":[..],"new_false":[..],"found",
   //   "false_positives","class_cycles","iterations","converged"}}]}]}
   std::string logical_json() const;

@@ -144,17 +144,35 @@ struct Retrieved {
 // returned as match", which the top-N overlap suppression of search_motion would prevent
 // (it keeps non-overlapping matches only, so misaligned neighbours can hide cycles). The
 // database cycles that some match covers by at least `overlap` are retrieved.
-Retrieved retrieve(const SearchSpace& s, const Query& q, int k, const EvalOptions& o) {
+// How a search accepts matches: the numerical curve takes every full path; the logical
+// search may allow zero steps and accept by cost relative to the query's cheapest full path.
+struct Acceptance {
+  bool zero_step = false;
+  double cost_ratio = 0;  // 0 = every full path
+};
+
+Retrieved retrieve(const SearchSpace& s, const Query& q, int k, const EvalOptions& o,
+                   const Acceptance& accept = {}) {
   LngGraphOptions go;
   go.s_max = o.s_max;
+  go.allow_zero_step = accept.zero_step;
   LngGraph graph(s.fdb, go);
   for (const auto& set : q.knn)
     graph.push(
         std::span<const index::Neighbour>(set.data(), std::min<size_t>(static_cast<size_t>(k), set.size())));
   const int full = static_cast<int>(q.knn.size());
+  // The cheapest full path the query may see sets its own cost scale.
+  double limit = std::numeric_limits<double>::infinity();
+  if (accept.cost_ratio > 0) {
+    double best = limit;
+    for (const auto& p : graph.paths())
+      if (p.length >= full && q.allowed[static_cast<size_t>(s.fdb.row_trial[static_cast<size_t>(p.row)])])
+        best = std::min(best, p.cost());
+    limit = best * accept.cost_ratio;
+  }
   Retrieved r;
   for (const auto& p : graph.paths()) {
-    if (p.length < full) continue;
+    if (p.length < full || p.cost() > limit) continue;
     ++r.matches;
     const int ti = s.fdb.row_trial[static_cast<size_t>(p.row)];
     if (!q.allowed[static_cast<size_t>(ti)]) {
@@ -286,9 +304,20 @@ bool EvalOptions::IsValid(std::string* error) const {
   if (!(recall_level > 0 && recall_level <= 1)) return fail("recall_level must be in (0, 1]");
   if (max_queries_per_class < 0) return fail("max_queries_per_class must be >= 0");
   if (logical_k < 1) return fail("logical_k must be >= 1");
+  if (!(logical_k_per_cycle >= 0) || !std::isfinite(logical_k_per_cycle))
+    return fail("logical_k_per_cycle must be >= 0 (0 = the fixed logical_k)");
   if (logical_max_iterations < 1) return fail("logical_max_iterations must be >= 1");
+  if (!(logical_cost_ratio == 0 || logical_cost_ratio >= 1))
+    return fail("logical_cost_ratio must be 0 (off) or >= 1");
   if (!numerical && !logical) return fail("nothing to do: neither numerical nor logical");
   return true;
+}
+
+int EvalOptions::logical_k_for(int64_t cycles, int64_t rows) const {
+  const double k = logical_k_per_cycle > 0
+                       ? std::max(1.0, std::round(logical_k_per_cycle * static_cast<double>(cycles)))
+                       : static_cast<double>(logical_k);
+  return static_cast<int>(std::min<double>(k, static_cast<double>(std::max<int64_t>(rows, 1))));
 }
 
 std::vector<CycleRef> database_cycles(const Database& db, const std::string& hoof) {
@@ -346,9 +375,9 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
 
     // Queries with all their frames; kNN sets at the largest k needed.
     const int cap = static_cast<int>(std::min<int64_t>(options.k_cap, s.fdb.rows()));
-    const int kmax =
-        std::max(options.numerical ? cap : 0,
-                 options.logical ? static_cast<int>(std::min<int64_t>(options.logical_k, s.fdb.rows())) : 0);
+    const int kmax = std::max(
+        options.numerical ? cap : 0,
+        options.logical ? options.logical_k_for(static_cast<int64_t>(dbc.cycles.size()), s.fdb.rows()) : 0);
     std::vector<Query> queries;
     int skipped = 0;
     for (int qi : picked) {
@@ -391,7 +420,8 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
 
     if (options.logical) {
       const auto t0 = std::chrono::steady_clock::now();
-      const int lk = static_cast<int>(std::min<int64_t>(options.logical_k, s.fdb.rows()));
+      const int lk = options.logical_k_for(static_cast<int64_t>(dbc.cycles.size()), s.fdb.rows());
+      const Acceptance accept{options.logical_zero_step, options.logical_cost_ratio};
       // Results of database cycles as queries, computed on first use and shared by all seeds.
       std::vector<int8_t> have(dbc.cycles.size(), 0);
       std::vector<std::vector<int>> memo(dbc.cycles.size());
@@ -401,13 +431,15 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
           const auto rows = query_rows(s.fdb, c);
           if (!rows.empty())
             memo[static_cast<size_t>(ci)] =
-                retrieve(s, prepare_query(s, s.fdb, c, true, options.exclude, lk, rows), lk, options).cycles;
+                retrieve(s, prepare_query(s, s.fdb, c, true, options.exclude, lk, rows), lk, options, accept)
+                    .cycles;
           have[static_cast<size_t>(ci)] = 1;
         }
         return memo[static_cast<size_t>(ci)];
       };
       FeatureLogical fl;
       fl.set = set;
+      fl.k = lk;
       std::map<std::string, ClassLogical> by_class;
       for (const auto& q : queries) {
         LogicalRun run;
@@ -421,7 +453,7 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
         }
         std::vector<int> frontier;
         {
-          std::vector<int> first = retrieve(s, q, lk, options).cycles;
+          std::vector<int> first = retrieve(s, q, lk, options, accept).cycles;
           for (int ci : first)
             if (!found[static_cast<size_t>(ci)]) frontier.push_back(ci);
         }
@@ -468,6 +500,7 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
                                 ? (&qc.cycles[static_cast<size_t>(rs->second)] == q.cycle)
                                 : c.seeds == 1;
         if (is_rep) c.representative = run;
+        c.runs.push_back(run);
         if (progress) progress->update(++done);
       }
       for (auto& [label, c] : by_class) {
@@ -543,13 +576,31 @@ std::string RetrievalEvaluation::retrieval_json() const {
   return j.dump(1);
 }
 
+namespace {
+// Per seed: [trial, first frame, found of its class, false positives], compact for the JSON.
+nlohmann::json seed_summary(const std::vector<LogicalRun>& runs) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& r : runs)
+    a.push_back({r.seed.trial_name, r.seed.first, r.found - r.false_positives, r.false_positives});
+  return a;
+}
+}  // namespace
+
 std::string RetrievalEvaluation::logical_json() const {
   using nlohmann::json;
-  json j = {{"database", database},   {"test_database", test_database},
-            {"k", options.logical_k}, {"exclude", exclude_name(options.exclude)},
-            {"fps", options.fps},     {"feature_sets", json::array()}};
+  json j = {{"database", database},
+            {"test_database", test_database},
+            {"k", options.logical_k},
+            {"exclude", exclude_name(options.exclude)},
+            {"fps", options.fps},
+            {"s_max", options.s_max},
+            {"zero_step", options.logical_zero_step},
+            {"cost_ratio", options.logical_cost_ratio},
+            {"k_per_cycle", options.logical_k_per_cycle},
+            {"feature_sets", json::array()}};
   for (const auto& fl : logical) {
     json f = {{"features", features::feature_set_name(fl.set)},
+              {"k", fl.k},
               {"seconds", fl.seconds},
               {"classes", json::array()}};
     for (const auto& c : fl.classes) {
@@ -562,6 +613,7 @@ std::string RetrievalEvaluation::logical_json() const {
                               {"min_found_fraction", c.min_found_fraction},
                               {"seeds_with_false_positives", c.seeds_with_false_positives},
                               {"total_false_positives", c.total_false_positives},
+                              {"seeds_found", seed_summary(c.runs)},
                               {"representative",
                                {{"trial", r.seed.trial_name},
                                 {"first", r.seed.first},
@@ -694,7 +746,7 @@ void write_evaluation(const RetrievalEvaluation& ev, const std::filesystem::path
     int block = 0;
     script += fmt::format(
         "set multiplot layout 1,{} title 'Logical search: new cycles per iteration (k = {}, {})'\n", panels,
-        ev.options.logical_k, where);
+        ev.logical.front().k, where);
     script +=
         "set xlabel 'iteration'\nset ylabel 'new cycles'\nset key top right\nset grid\nset xtics 1\n"
         "set yrange [0:*]\n";
@@ -742,7 +794,8 @@ RetrievalEvaluation add_retrieval_evaluation(const Database& db, const std::file
       "precision up to 97% recall for walk, better trot results with velocity and acceleration features than "
       "with "
       "positions, and convergence of the logical search after about four iterations without false positives.",
-      ev.query_cycles, o.hoof, exclude_name(o.exclude), o.fps, o.logical_k));
+      ev.query_cycles, o.hoof, exclude_name(o.exclude), o.fps,
+      ev.logical.empty() ? 0 : ev.logical.front().k));
   report.add_table(ev.headline());
   const auto rel = std::filesystem::relative(dir, report_dir);
   if (!ev.numerical.empty())
