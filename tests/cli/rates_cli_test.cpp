@@ -154,6 +154,34 @@ TEST(RatesCli, DbImportTakesInputFpsForAFileWithoutARate) {
   EXPECT_EQ(nlohmann::json::parse(r.out)[0]["fps"], 50.0);
 }
 
+// A 3D marker CSV without a Time column: refused without a rate, resampled from the given one.
+TEST(RatesCli, RecognizeInputTakesInputFpsForA3dFileWithoutARate) {
+  const Database db = Database::open(small_db(), true);
+  const Motion m = db.load(db.find_trial("H1_walk_1")->id);  // 480 frames at 120 Hz
+  const auto csv = dir() / "walk_no_time.csv";
+  {
+    std::ofstream f(csv);
+    for (int k = 0; k < m.num_markers(); ++k)
+      f << (k ? "," : "") << m.markers[static_cast<size_t>(k)] << "X," << m.markers[static_cast<size_t>(k)]
+        << "Y," << m.markers[static_cast<size_t>(k)] << "Z";
+    f << "\n";
+    for (int64_t fr = 0; fr < m.num_frames; ++fr)
+      for (int c = 0; c < m.num_markers() * 3; ++c)
+        f << (c ? "," : "") << m.xyz[static_cast<size_t>(fr * m.num_markers() * 3 + c)]
+          << (c + 1 == m.num_markers() * 3 ? "\n" : "");
+  }
+  const std::string cmd = "recognize " + small_db().string() + " --input " + csv.string() + " --k 32 --json";
+  auto r = run_cli(cmd);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("pass --input-fps"), std::string::npos) << r.err;
+  r = run_cli(cmd + " --input-fps 120");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"].size(), 120u);  // 4 s at 30 Hz
+  r = run_cli(cmd + " --input-fps 60");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames"].size(), 240u);  // the same frames as 8 s
+}
+
 // The tracker keeps the video's rate and image size in TRACKS.csv.json, which readers take.
 TEST(RatesCli, TrackWritesASidecarThatReadersTake) {
   const auto v = dir() / "walk.mp4";
