@@ -137,8 +137,8 @@ TEST(Headline, VhdcWithoutSwapRepair) {
 }
 
 // The synthetic default (two gaits) leave-one-horse-out with the default configuration:
-// velocity features and the gate. The gate costs 0.5% of the known frames, where the first
-// gate (one pooled quantile of nearest-neighbour distances, position features) cost 20%.
+// velocity features and the two-sided gate, which costs 0.07% of the known frames (the
+// one-sided gate 0.6%, the first gate, a pooled nearest-neighbour quantile on positions, 20%).
 TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   const FeatureDatabase db =
       testing::synthetic_features(synth::SynthOptions{}, 30.0, features::FeatureSet::kVel);
@@ -146,19 +146,19 @@ TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   const EvalResult r = loho(db);
   EXPECT_EQ(r.query_frames, 30 * 300);
   const MethodEval* lng = r.find(Method::kLng);
-  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.39%
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.93% (99.39% with the one-sided gate)
   EXPECT_EQ(r.radius.size(), 5u);          // one calibration per held-out horse
   EXPECT_EQ(r.knn_radius.size(), 5u);
   for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.95) << group;
   for (const auto& [group, radius] : r.radius) {
     EXPECT_GT(radius, 200) << group;  // mm/s, the feature distance of vel features
-    EXPECT_LT(radius, 2000) << group;
+    EXPECT_LT(radius, 3000) << group;  // between the known (about 800) and novel (about 5,000) sides
   }
   // Without the gate nothing is unknown: the gate's whole cost is the unknown share.
   const EvalResult plain = loho(db, {}, 0.0);
   EXPECT_TRUE(plain.radius.empty());
   EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), 0.995);  // measured 99.93%
-  EXPECT_GT(plain.find(Method::kLng)->known.accuracy(), lng->known.accuracy());
+  EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), lng->known.accuracy());
 }
 
 TEST(Headline, SixGaitsLeaveOneHorseOut) {
