@@ -11,6 +11,7 @@ PACKAGES=(
   libceres-dev libopencv-dev libopencv-contrib-dev
   clang libclang-rt-14-dev
   gnuplot-nox ccache
+  libhdf5-dev python3-tables python3-pandas
 )
 
 missing=()

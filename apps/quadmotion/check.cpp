@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/import.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/prepare.hpp"
@@ -25,6 +26,7 @@ struct CheckArgs {
   std::string markerset;
   std::string format = "auto";
   double fps = 0;
+  std::string unit;
   double max_speed = prepare::QualityOptions{}.max_speed_mm_s;
 };
 
@@ -43,10 +45,17 @@ MarkerSet set_for(const std::string& option, const std::string& stored, const Mo
     for (const auto& n : builtin_markerset_names())
       if (n == stored) return builtin_markerset(n);
   }
-  auto d = detect_markerset(m.markers);
-  if (!d)
-    throw InvalidArgument(where + ": no built-in marker set fits its markers; give --markerset NAME|FILE");
-  return *d;
+  if (auto d = detect_markerset(m.markers)) return *d;
+  // No roles: gaps and spikes are still checked; the quadruped checks need a marker set.
+  return db::other_markerset(m.markers);
+}
+
+// The line that says which checks a report without roles lacks.
+void note_roles(const std::string& trial, const MarkerSet& set, std::vector<std::string>* notes) {
+  if (db::has_no_roles(set))
+    notes->push_back(trial +
+                     ": no marker set with roles fits (marker set 'other'): gaps and spikes only; the "
+                     "quadruped checks (rigid distances, left/right swaps) need --markerset NAME|FILE");
 }
 
 int64_t longest_gap(const prepare::GapFillSummary& g) {
@@ -92,6 +101,7 @@ void run_check(const CheckArgs& a) {
   if (!(a.max_speed > 0)) throw InvalidArgument("--max-speed must be positive");
   qo.max_speed_mm_s = a.max_speed;
   std::vector<prepare::QualityReport> reports;
+  std::vector<std::string> notes;
   if (is_sqlite_file(a.input)) {
     Database db = Database::open(a.input, true);
     auto trials = db.trials();
@@ -99,6 +109,7 @@ void run_check(const CheckArgs& a) {
     for (const auto& t : trials) {
       Motion m = db.load(t.id);
       MarkerSet set = set_for(a.markerset, t.markerset, m, a.input + ": trial '" + t.name + "'");
+      note_roles(t.name, set, &notes);
       auto r = prepare::check_quality(m, set, qo);
       r.trial = t.name;
       reports.push_back(std::move(r));
@@ -108,12 +119,15 @@ void run_check(const CheckArgs& a) {
     io::ReadOptions o;
     o.format = io::parse_format(a.format);
     o.fps = a.fps;
+    if (!a.unit.empty()) o.unit_mm = io::parse_length_unit(a.unit);
     Motion m = io::read_motion(a.input, o);
     MarkerSet set = set_for(a.markerset, "", m, a.input);
+    note_roles(m.meta.name, set, &notes);
     auto r = prepare::check_quality(m, set, qo);
     if (r.trial.empty()) r.trial = m.meta.name;
     reports.push_back(std::move(r));
   }
+  for (const auto& n : notes) fmt::print(stderr, "note: {}\n", n);
   if (a.json) {
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& r : reports) arr.push_back(nlohmann::json::parse(r.to_json()));
@@ -137,6 +151,7 @@ void add_check_command(CLI::App& app) {
                 "Marker set: built-in name or JSON file (default: stored or detected)");
   c->add_option("--format", a->format, "Input format of a motion file")->capture_default_str();
   c->add_option("--fps", a->fps, "Frame rate for files that do not state one");
+  c->add_option("--unit", a->unit, "Length unit of a file that states none (BVH, dog joints, CSV): mm|cm|m");
   c->add_option("--max-speed", a->max_speed, "Speed (mm/s) above which a jump is a spike")
       ->capture_default_str();
   c->callback([a] { run_check(*a); });

@@ -6,14 +6,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
+#include "quadmotion/cycle_events.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/io.hpp"
 
 namespace quadmotion::cli {
 namespace {
@@ -25,6 +28,7 @@ struct CyclesArgs {
   bool json = false;
   bool no_store = false;
   bool overground = false;
+  std::string c3d_dir;  // --c3d DIR: one C3D per trial with the hoof events
 };
 
 void run_cycles(const CyclesArgs& a) {
@@ -41,6 +45,20 @@ void run_cycles(const CyclesArgs& a) {
   if (ids.empty() && db.trials().empty())
     throw InvalidArgument("cycles: database " + a.db + " has no trials");
   const auto results = retrieval::detect_cycles(db, options, ids, !a.no_store);
+  if (!a.c3d_dir.empty()) {
+    // Each trial's markers with its strikes and lift-offs as C3D events (Foot Strike / Foot
+    // Off, contexts Left / Right), for other C3D tools.
+    std::error_code ec;
+    std::filesystem::create_directories(a.c3d_dir, ec);
+    if (ec) throw Error("cycles: --c3d: cannot create the folder " + a.c3d_dir + ": " + ec.message());
+    for (const auto& r : results) {
+      Motion m = db.load(r.trial_id);
+      m.events = retrieval::hoof_events(r, m.first_frame);
+      const auto path = std::filesystem::path(a.c3d_dir) / (r.trial + ".c3d");
+      io::write_c3d(m, path);
+      if (!a.json) fmt::print(stderr, "wrote {} ({} events)\n", path.string(), m.events.size());
+    }
+  }
 
   if (a.json) {
     nlohmann::json j;
@@ -93,6 +111,9 @@ void add_cycles_command(CLI::App& app) {
                 "JSON output (per trial and hoof: contacts, strikes, cycles, statistics)");
   cmd->add_flag("--no-store", args->no_store, "do not write annotations (opens the database read-only)");
   cmd->add_flag("--overground", args->overground, "the ground does not move (no belt velocity estimate)");
+  cmd->add_option("--c3d", args->c3d_dir,
+                  "write DIR/<trial>.c3d per trial: its markers with the hoof events (Foot Strike / Foot "
+                  "Off, Left / Right)");
   cmd->callback([args] { run_cycles(*args); });
 }
 

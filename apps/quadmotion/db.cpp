@@ -222,23 +222,15 @@ void run_export(const ExportArgs& a) {
   Database db = Database::open(a.db, true);
   TrialInfo t = find_or_fail(db, a.trial);
   Motion m = db.load(t.id);
-  // Written beside the target and renamed, so a failure never leaves a half-written file.
-  const std::filesystem::path out(a.out);
-  const std::filesystem::path tmp =
-      out.parent_path() / (out.filename().string() + ".tmp-" + std::to_string(::getpid()) + "." + fmt_name);
-  try {
-    if (fmt_name == "csv")
-      io::write_marker_csv(m, tmp);
-    else if (fmt_name == "trc")
-      io::write_trc(m, tmp);
-    else
-      io::write_c3d(m, tmp);
-    std::filesystem::rename(tmp, out);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
-  }
+  // The writers write beside the target and rename, so a failure never leaves a half-written
+  // file; a missing folder is made under the current directory or named in the error.
+  const std::filesystem::path out = io::prepare_output_path(a.out);
+  if (fmt_name == "csv")
+    io::write_marker_csv(m, out);
+  else if (fmt_name == "trc")
+    io::write_trc(m, out);
+  else
+    io::write_c3d(m, out);
   fmt::print("exported trial {} ({}, {} frames, {} markers) to {}\n", t.id, t.name, t.frames,
              t.markers.size(), a.out);
 }
@@ -284,6 +276,9 @@ void add_db_command(CLI::App& app) {
     c->add_option("--label", o.label, "Class label (overrides the template)");
     c->add_option("--take", o.take, "Take (overrides the template)");
     c->add_option("--fps", o.fps, "Frame rate for files without one (or an override)");
+    c->add_option_function<std::string>(
+        "--unit", [a](const std::string& u) { a->options.unit_mm = io::parse_length_unit(u); },
+        "Length unit of files that state none (BVH, dog joints, CSV): mm|cm|m");
     c->add_option("--resample", o.resample_hz, "Resample every trial to this rate in Hz (0 = no)");
     c->add_option("--max-gap", o.max_gap_seconds, "Fill gaps up to this many seconds")->capture_default_str();
     c->add_flag("--fix-swaps", o.fix_swaps,

@@ -22,6 +22,7 @@ struct Input2DArgs {
   std::string input2d, from_trial, map, camera = "ortho", views_az = "0:10:350", views_el = "0:10:90",
                                         exclude;
   std::string markerset;
+  std::string individual;  // multi-animal DeepLabCut: the animal to use
   double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
          pixels_per_mm = 0, fps = 30;
   uint64_t seed = 1;
@@ -30,7 +31,8 @@ struct Input2DArgs {
 // `common` = false leaves out --fps, --markerset and --exclude (for a command that has its own).
 inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a, bool common = true) {
   cmd->add_option("--input2d", a.input2d,
-                  "2D keypoint file: DeepLabCut CSV (labelled or predicted) or 2D CSV");
+                  "2D keypoint file: DeepLabCut CSV or .h5 (labelled or predicted) or 2D CSV");
+  cmd->add_option("--individual", a.individual, "multi-animal DeepLabCut --input2d: use this individual");
   cmd->add_option("--from-trial", a.from_trial,
                   "synthetic 2D input: this database trial (name or id) projected at --az/--el");
   cmd->add_option("--az", a.az, "azimuth of the synthetic view, degrees (90 = the animal's left side)")
@@ -112,6 +114,7 @@ inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
       throw InvalidArgument(command + ": --input2d '" + a.input2d + "' does not exist");
     io::Read2DOptions ro;
     ro.likelihood_threshold = a.likelihood;
+    ro.individual = a.individual;
     io::Warnings warnings;
     Track2D track = io::read_track2d(a.input2d, ro, &warnings);
     if (track.meta.source.empty()) track.meta.source = a.input2d;

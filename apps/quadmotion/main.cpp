@@ -2,6 +2,7 @@
 // stderr and give exit code 1; usage errors give CLI11's message and exit code 2.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "commands.hpp"
 #include "quadmotion/error.hpp"
@@ -22,6 +23,21 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_reconstruct_command(app);
   quadmotion::cli::add_calibrate_command(app);
   quadmotion::cli::add_track_command(app);
+  quadmotion::cli::add_convert_command(app);
+  // An unknown first word is named (CLI11 alone would say "A subcommand is required").
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->check_name(argv[1]);
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "quadmotion: unknown command '%s'; the commands are: %s (see quadmotion --help)\n",
+                   argv[1], names.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

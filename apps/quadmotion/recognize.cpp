@@ -28,7 +28,7 @@ namespace quadmotion::cli {
 namespace {
 
 struct RecognizeArgs {
-  std::string db, input, markerset, method = "lng", features = "vel", exclude;
+  std::string db, input, markerset, method = "lng", features = "vel", exclude, unit;
   bool stream = false, json = false;
   int k = 256, window = 10, s_max = 3, min_votes = 1;
   double fps = 30.0, stream_fps = 120.0, margin = 0.0;
@@ -238,7 +238,9 @@ void run_recognize(const RecognizeArgs& a) {
   } else {
     if (!std::filesystem::exists(a.input))
       throw InvalidArgument("recognize: --input '" + a.input + "' is neither a file nor a trial of " + a.db);
-    const Motion motion = io::read_motion(a.input);
+    io::ReadOptions ro;
+    if (!a.unit.empty()) ro.unit_mm = io::parse_length_unit(a.unit);
+    const Motion motion = io::read_motion(a.input, ro);
     std::string set_name = a.markerset;
     if (set_name.empty()) {
       auto detected = detect_markerset(motion.markers);
@@ -276,6 +278,7 @@ void add_recognize_command(CLI::App& app) {
       app.add_subcommand("recognize", "Recognise the class (gait) of every frame by kNN or LNG voting");
   cmd->add_option("db", args->db, "labelled database file (the trials' labels are the classes)")->required();
   cmd->add_option("--input", args->input, "motion file, or a trial name or id of the database");
+  cmd->add_option("--unit", args->unit, "length unit of an --input file that states none (BVH, dog joints, CSV): mm|cm|m");
   cmd->add_flag("--stream", args->stream,
                 "read frames as CSV lines on stdin (the marker set's markers, x y z each, mm) and write one "
                 "JSON line per frame");

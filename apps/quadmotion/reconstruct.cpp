@@ -152,10 +152,12 @@ double mean_scale(const reconstruction::ReconstructionResult& r) {
 }
 
 void run_reconstruct(const ReconstructArgs& a) {
-  if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.c3d is required");
+  if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.trc|.c3d is required");
   const std::string ext = std::filesystem::path(a.out).extension().string();
-  if (ext != ".csv" && ext != ".c3d")
-    throw InvalidArgument("reconstruct: -o: expected a .csv or .c3d file, found '" + a.out + "'");
+  if (ext != ".csv" && ext != ".c3d" && ext != ".trc")
+    throw InvalidArgument("reconstruct: -o: expected a .csv, .trc or .c3d file, found '" + a.out + "'");
+  // Checked before the work: a missing folder is made only under the current directory.
+  io::prepare_output_path(a.out);
   reconstruction::ReconstructionOptions ro;
   ro.k = a.k;
   if (a.alpha >= 0) ro.alpha = a.alpha;
@@ -180,7 +182,6 @@ void run_reconstruct(const ReconstructArgs& a) {
   ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
   reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
   // reconstruct() carries the input's warnings into r.warnings.
-  std::filesystem::create_directories(std::filesystem::absolute(a.out).parent_path());
   r.write(a.out);
   if (!a.figure.empty()) write_figure(a, mv, q, r);
   int64_t valid = 0;
@@ -255,7 +256,7 @@ void add_reconstruct_command(CLI::App& app) {
                 "the input has them)");
   cmd->add_flag("--no-distinct", args->no_distinct,
                 "neighbours are the k nearest entries (default: k distinct database frames)");
-  cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame) or .c3d")
+  cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame), .trc or .c3d")
       ->required();
   cmd->add_option("--figure", args->figure,
                   "stick figure of a few frames next to the 2D input (.svg, and .png)");

@@ -27,7 +27,7 @@ namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
 
 struct SearchArgs {
-  std::string db, query, features = "pos", exclude = "none", markerset;
+  std::string db, query, features = "pos", exclude = "none", markerset, unit;
   int k = 256, top = 20, s_max = 3;
   double fps = 0.0;
   bool zero_step = false, json = false;
@@ -111,7 +111,9 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
     }
   } else {
     io::Warnings warnings;
-    const Motion motion = io::read_motion(spec.file, {}, &warnings);
+    io::ReadOptions ro;
+    if (!a.unit.empty()) ro.unit_mm = io::parse_length_unit(a.unit);
+    const Motion motion = io::read_motion(spec.file, ro, &warnings);
     std::optional<MarkerSet> set;
     if (!a.markerset.empty())
       set = resolve_markerset(a.markerset);
@@ -252,6 +254,7 @@ void add_common(CLI::App* sub, SearchArgs& a) {
   sub->add_option("--fps", a.fps, "resample database and query to this rate first (0 = own rates)")
       ->capture_default_str();
   sub->add_option("--markerset", a.markerset, "marker set of a FILE query (default: detected)");
+  sub->add_option("--unit", a.unit, "length unit of a FILE query that states none (BVH, dog joints, CSV): mm|cm|m");
   sub->add_flag("--json", a.json, "machine-readable output");
 }
 

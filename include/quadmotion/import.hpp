@@ -32,8 +32,9 @@ struct ImportOptions {
   std::string meta_from_name;
   // Overrides applied after the template (empty = keep).
   std::string subject, session, label, take;
-  double fps = 0.0;              // frame rate for files without one, or an override; 0 = from the file
-  double resample_hz = 0.0;      // resample every trial to this rate (prepare::resample); 0 = no
+  double fps = 0.0;          // frame rate for files without one, or an override; 0 = from the file
+  double unit_mm = 0.0;      // length unit of files that state none (BVH, dog joints, CSV); 0 = the format's
+  double resample_hz = 0.0;  // resample every trial to this rate (prepare::resample); 0 = no
   double max_gap_seconds = 0.1;  // gaps up to this long are filled (prepare::fill_gaps); 0 = none
   bool fix_swaps = false;        // repair left/right label swaps, recorded as "swap-fix" annotations
 
@@ -74,6 +75,14 @@ struct NameFields {
 // Matches `name` (a file stem) against `templ`; false when it does not match. Throws
 // InvalidArgument on a template with an unknown or unclosed placeholder.
 bool match_name_template(const std::string& templ, const std::string& name, NameFields* fields);
+
+// The marker set named "other": every marker without a role. Imports use it when no built-in
+// set fits and none is given, so any motion (humans, OpenSim trials) can be stored and checked
+// for gaps and spikes; the quadruped features, cycles and reconstruction need roles and say so
+// (trial_markerset throws for a trial stored with it).
+MarkerSet other_markerset(const std::vector<std::string>& markers);
+// True when no marker of the set has a role (such as other_markerset()).
+bool has_no_roles(const MarkerSet& set);
 
 // Reads and prepares one file (everything import_files does except writing).
 PreparedTrial prepare_file(const std::filesystem::path& file, const ImportOptions& options);

@@ -19,9 +19,10 @@ namespace quadmotion::io {
 
 using Warnings = std::vector<std::string>;
 
-enum class Format { kAuto, kC3d, kBvh, kTrc, kCsv, kDogJoints, kDlc, kCsv2d };
+enum class Format { kAuto, kC3d, kBvh, kTrc, kCsv, kDogJoints, kDlc, kCsv2d, kDlcH5 };
 
-// Format name as used on the command line: "c3d", "bvh", "trc", "csv", "dog-joints", "dlc", "csv2d".
+// Format name as used on the command line: "c3d", "bvh", "trc", "csv", "dog-joints", "dlc",
+// "csv2d", "dlc-h5".
 std::string format_name(Format f);
 // Parses a format name (also "auto"); throws InvalidArgument on an unknown name.
 Format parse_format(const std::string& name);
@@ -43,6 +44,12 @@ struct ReadOptions {
   // Up axis of the source; default per format (BVH and dog joints: Y; others: Z).
   std::optional<UpAxis> up;
 };
+
+// Millimetres per unit for a --unit option: "mm", "cm", "m" (also "in"); throws InvalidArgument
+// naming the accepted units otherwise.
+double parse_length_unit(const std::string& name);
+// True for the 2D keypoint formats (dlc, dlc-h5, csv2d).
+bool is_2d_format(Format f);
 
 // Reads any supported 3D motion file (C3D, BVH, TRC, marker CSV, dog joint text).
 Motion read_motion(const std::filesystem::path& path, const ReadOptions& options = {},
@@ -72,6 +79,12 @@ struct C3dInfo {
   int64_t frames = 0;               // whole frames the data section holds (what read_c3d returns)
   int64_t data_start = 0;           // byte offset of the data section
   std::vector<std::string> labels;  // point labels as read_c3d names the markers
+  // Analog channels (names, units, descriptions, rate, force platforms; `samples` left empty),
+  // and the samples per channel that the data section holds.
+  AnalogData analog;
+  int64_t analog_samples = 0;
+  // EVENT group (or, when it is absent, the header's event block), times in seconds.
+  std::vector<MotionEvent> events;
 };
 // Parses the header and parameter section; does not require point data (an analog-only
 // file gives points = 0). Throws FormatError like read_c3d.
@@ -91,16 +104,26 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
 Motion read_dog_joints(const std::filesystem::path& path, const ReadOptions& options = {},
                        Warnings* warnings = nullptr);
 
-void write_c3d(const Motion& motion, const std::filesystem::path& path);  // Intel float
+// Intel float. Keeps first_frame, meta.length_unit (mm, cm or m), the analog channels and
+// force platforms (rate an integer multiple of fps) and the events (at most 255, the
+// C3D parameter limit); throws InvalidArgument naming what does not fit.
+void write_c3d(const Motion& motion, const std::filesystem::path& path);
 void write_trc(const Motion& motion, const std::filesystem::path& path);
 void write_marker_csv(const Motion& motion, const std::filesystem::path& path);
 // Writes by extension (.c3d, .trc, .csv).
 void write_motion(const Motion& motion, const std::filesystem::path& path);
+// Makes sure the folder of an output file exists: returns `path` when it does; creates it
+// when `create_dirs` and it lies under the current directory; otherwise throws
+// InvalidArgument naming the missing folder (never a temporary file name).
+std::filesystem::path prepare_output_path(const std::filesystem::path& path, bool create_dirs = true);
 
 struct Read2DOptions {
-  Format format = Format::kAuto;      // kDlc or kCsv2d
+  Format format = Format::kAuto;      // kDlc, kDlcH5 or kCsv2d
   double likelihood_threshold = 0.0;  // DLC predictions below it become missing
   double fps = 0.0;
+  // Multi-animal DeepLabCut (an `individuals` header level): keep only this individual, its
+  // points named by body part. Empty: every individual, points named <individual>_<bodypart>.
+  std::string individual;
 };
 
 // DeepLabCut CSV (labelled layout: three index columns and x, y; prediction layout: one
@@ -108,7 +131,15 @@ struct Read2DOptions {
 // columns, optional Frame/Time). Empty cells become missing.
 Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options = {},
                      Warnings* warnings = nullptr);
-// Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion").
+// DeepLabCut .h5 (pandas "table" or "fixed" layout, read with libhdf5); gives the same track
+// as read_track2d on the CSV of the same predictions. read_track2d calls it for kDlcH5.
+Track2D read_dlc_h5(const std::filesystem::path& path, const Read2DOptions& options = {},
+                    Warnings* warnings = nullptr);
+// Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion"; the individuals header row
+// when the points carry names from track.individuals).
 void write_dlc_csv(const Track2D& track, const std::filesystem::path& path);
+// Writes a generic 2D CSV: Frame (the file's frame numbers or names), Time when fps > 0,
+// then <name>_x, <name>_y (and <name>_likelihood when the track has likelihoods).
+void write_csv2d(const Track2D& track, const std::filesystem::path& path);
 
 }  // namespace quadmotion::io

@@ -8,6 +8,7 @@
 // image coordinates) used by DeepLabCut input, video tracks and reconstruction.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -28,6 +29,50 @@ struct MotionMeta {
   std::string label;    // class label, e.g. "walk"
   std::string take;     // e.g. "1"
   std::string source;   // path of the file it was read from
+  // Length unit the source file stated ("mm", "cm", "m"; empty = mm or unknown). The data are
+  // always millimetres; writers of formats that carry a unit (C3D, TRC) write in this one, so a
+  // conversion keeps the file's unit.
+  std::string length_unit;
+};
+
+// A force platform as C3D's FORCE_PLATFORM group describes it: its type (1-4, 6, 7, ...),
+// the 1-based analog channel numbers of its signals, the four corners and the origin
+// offset, in millimetres in the world frame of the points (C3D axes, before any up-axis turn).
+struct ForcePlatform {
+  int type = 0;
+  std::vector<int> channels;
+  std::array<float, 12> corners{};  // corner k at [3k, 3k + 3)
+  std::array<float, 3> origin{};
+};
+
+// Analog channels recorded with the markers (force plates, EMG), as C3D stores them.
+// `rate` is samples per second (C3D requires an integer multiple of the point rate); values
+// are in each channel's own unit after the file's scale and offset. Sample s of channel c is
+// samples[s * names.size() + c]; NaN is a missing sample.
+struct AnalogData {
+  double rate = 0.0;
+  std::vector<std::string> names;
+  std::vector<std::string> units;         // one per channel (may be empty text)
+  std::vector<std::string> descriptions;  // one per channel (may be empty text)
+  int64_t num_samples = 0;
+  std::vector<float> samples;
+  std::vector<ForcePlatform> platforms;
+
+  int num_channels() const { return static_cast<int>(names.size()); }
+  bool empty() const { return names.empty(); }
+  float at(int64_t s, int c) const { return samples[static_cast<size_t>(s) * names.size() + static_cast<size_t>(c)]; }
+};
+
+// A labelled instant (C3D EVENT), such as label "Foot Strike" in context "Left". Times follow
+// the C3D convention (BTK, ezc3d, Vicon): seconds from the file's frame number 1, so the frame
+// numbered n by the file lies at (n - 1) / fps and the motion's frame index f at
+// (first_frame - 1 + f) / fps.
+struct MotionEvent {
+  std::string label;
+  std::string context;      // "Left", "Right", "General", ...
+  std::string description;  // free text
+  std::string subject;      // optional subject name
+  double time_s = 0.0;
 };
 
 struct Motion {
@@ -36,6 +81,11 @@ struct Motion {
   int64_t num_frames = 0;
   std::vector<float> xyz;  // num_frames * markers.size() * 3, mm, Z up, NaN = missing
   MotionMeta meta;
+  // Number the source file gives its first frame (C3D and TRC count from 1; a trimmed
+  // recording starts later). Frame index f is the file's frame first_frame + f.
+  int64_t first_frame = 1;
+  AnalogData analog;                // empty unless the source has analog channels (C3D)
+  std::vector<MotionEvent> events;  // in file order
 
   Motion() = default;
   // Allocates a motion of `frames` frames filled with NaN.
@@ -60,7 +110,13 @@ struct Motion {
   double missing_fraction() const;
   // Duration in seconds (num_frames / fps).
   double duration() const { return fps > 0 ? static_cast<double>(num_frames) / fps : 0.0; }
-  // Throws InvalidArgument when the buffer size, fps or marker names are inconsistent.
+  // Time in seconds (C3D convention, see MotionEvent) of frame index f.
+  double time_of(int64_t f) const { return static_cast<double>(first_frame - 1 + f) / fps; }
+  // Frame index nearest to an event time (may lie outside [0, num_frames)).
+  int64_t frame_of(double time_s) const {
+    return static_cast<int64_t>(std::llround(time_s * fps)) - (first_frame - 1);
+  }
+  // Throws InvalidArgument when the buffer size, fps, marker names or analog data are inconsistent.
   void validate() const;
 };
 
@@ -73,6 +129,8 @@ struct Track2D {
   std::vector<float> xy;
   std::vector<float> likelihood;
   std::vector<std::string> frame_names;  // optional per-frame ids (image file names)
+  // Multi-animal DeepLabCut: the individuals of the file, in order (empty for one animal).
+  std::vector<std::string> individuals;
   MotionMeta meta;
 
   Track2D() = default;

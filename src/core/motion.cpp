@@ -1,5 +1,6 @@
 #include "quadmotion/motion.hpp"
 
+#include <algorithm>
 #include <set>
 
 #include "quadmotion/error.hpp"
@@ -39,6 +40,22 @@ void Motion::validate() const {
     if (!seen.insert(m).second)
       throw InvalidArgument("motion '" + meta.name + "': marker name '" + m + "' appears twice");
   }
+  const size_t channels = analog.names.size();
+  if (analog.samples.size() != static_cast<size_t>(analog.num_samples) * channels || analog.num_samples < 0)
+    throw InvalidArgument(
+        "motion '" + meta.name + "': analog buffer holds " + std::to_string(analog.samples.size()) +
+        " floats, expected samples x channels = " +
+        std::to_string(static_cast<size_t>(std::max<int64_t>(analog.num_samples, 0)) * channels));
+  if ((!analog.units.empty() && analog.units.size() != channels) ||
+      (!analog.descriptions.empty() && analog.descriptions.size() != channels))
+    throw InvalidArgument("motion '" + meta.name + "': analog units or descriptions do not match the " +
+                          std::to_string(channels) + " channels");
+  if (channels > 0 && (!(analog.rate > 0) || !std::isfinite(analog.rate)))
+    throw InvalidArgument("motion '" + meta.name + "': analog rate must be positive, found " +
+                          std::to_string(analog.rate));
+  for (const auto& e : events)
+    if (!std::isfinite(e.time_s))
+      throw InvalidArgument("motion '" + meta.name + "': event '" + e.label + "' has no finite time");
 }
 
 Track2D::Track2D(int64_t frames, std::vector<std::string> point_names, double frames_per_second)

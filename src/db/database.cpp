@@ -530,7 +530,7 @@ Motion Database::load(int64_t id) const {
   m.fps = t.fps;
   m.markers = std::move(t.markers);
   m.num_frames = t.frames;
-  m.meta = MotionMeta{t.name, t.subject, t.session, t.label, t.take, t.source};
+  m.meta = MotionMeta{t.name, t.subject, t.session, t.label, t.take, t.source, ""};
   const size_t expected = static_cast<size_t>(t.frames) * m.markers.size() * 3;
   sqlite3_blob* blob = nullptr;
   if (sqlite3_blob_open(im.db, "main", "trial_data", "xyz", id, 0, &blob) != SQLITE_OK)

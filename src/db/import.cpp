@@ -145,6 +145,19 @@ bool match_name_template(const std::string& templ, const std::string& name, Name
   return true;
 }
 
+MarkerSet other_markerset(const std::vector<std::string>& markers) {
+  MarkerSet s;
+  s.name = "other";
+  for (const auto& m : markers) s.markers.emplace_back(m, Role::kOther);
+  return s;
+}
+
+bool has_no_roles(const MarkerSet& set) {
+  for (const auto& [name, role] : set.markers)
+    if (role != Role::kOther) return false;
+  return true;
+}
+
 namespace {
 PreparedTrial prepare_motion_impl(Motion motion, const ImportOptions& options, const std::string& file) {
   std::string why;
@@ -176,15 +189,17 @@ PreparedTrial prepare_motion_impl(Motion motion, const ImportOptions& options, c
 
   if (!options.markerset.empty()) {
     out.markerset = resolve_markerset(options.markerset);
-  } else {
-    auto detected = detect_markerset(motion.markers);
-    if (!detected)
-      throw InvalidArgument(where + ": no built-in marker set (" + join(builtin_markerset_names(), ", ") +
-                            ") fits the markers " + join(motion.markers, ", ") +
-                            "; give --markerset NAME|FILE");
+  } else if (auto detected = detect_markerset(motion.markers)) {
     out.markerset = *detected;
+  } else {
+    // Stored as markers without roles: search, recognition and cycles refuse such a trial
+    // by name (trial_markerset) until a marker set with roles is given.
+    out.markerset = other_markerset(motion.markers);
+    sum.warnings.push_back(where + ": no built-in marker set (" + join(builtin_markerset_names(), ", ") +
+                           ") fits its markers; stored with marker set 'other' (no roles): the quadruped "
+                           "features need roles, give --markerset NAME|FILE for them");
   }
-  resolve_roles(out.markerset, motion);  // throws naming the missing roles
+  if (!has_no_roles(out.markerset)) resolve_roles(out.markerset, motion);  // throws naming the missing roles
 
   if (options.max_gap_seconds > 0) {
     prepare::GapFillOptions g;
@@ -261,8 +276,9 @@ PreparedTrial prepare_file(const std::filesystem::path& file, const ImportOption
     io::ReadOptions ro;
     ro.format = options.format;
     ro.fps = options.fps;
+    ro.unit_mm = options.unit_mm;
     io::Format fmt = options.format == io::Format::kAuto ? io::detect_format(file) : options.format;
-    if (fmt == io::Format::kDlc || fmt == io::Format::kCsv2d)
+    if (io::is_2d_format(fmt))
       throw InvalidArgument("holds 2D keypoints (" + io::format_name(fmt) + "), not 3D motion");
     std::optional<MarkerSet> explicit_set;
     if (!options.markerset.empty()) {

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <unordered_map>
@@ -301,7 +302,172 @@ struct Layout {
   C3dInfo info;
   size_t frame_bytes = 0;
   size_t point_bytes = 0;
+  // Analog decoding: value = (raw - offset[c]) * scale[c] * gen_scale, `per_point` samples
+  // of every channel per 3D frame (0: no analog data read).
+  int analog_per_point = 0;
+  bool analog_unsigned = false;
+  std::vector<double> analog_scale, analog_offset;
+  double analog_gen_scale = 1.0;
 };
+
+// Strings of PARAM, PARAM2, PARAM3, ... (the convention for more than 255 labels), cleaned,
+// the first `n` of them (padded with empty strings).
+std::vector<std::string> string_list(const Bytes& in, const Parameters& P, const std::string& key, size_t n) {
+  std::vector<std::string> raw = strings(in, P.find(key));
+  for (int k = 2; raw.size() < n && k < 1000; ++k) {
+    const Param* more = P.find(key + std::to_string(k));
+    if (!more) break;
+    for (auto& s : strings(in, more)) raw.push_back(std::move(s));
+  }
+  raw.resize(n);
+  for (auto& s : raw) s = clean_text(s);
+  return raw;
+}
+
+// Names made unique with _2, _3, ... suffixes; blank names become <prefix><number>. Returns
+// the renamings ("old -> new") for a warning.
+std::vector<std::string> make_unique_names(std::vector<std::string>* names, const std::string& prefix) {
+  std::unordered_set<std::string> taken;
+  taken.reserve(names->size() * 2);
+  std::unordered_map<std::string, int> next_suffix;
+  std::vector<std::string> renamed;
+  for (size_t i = 0; i < names->size(); ++i) {
+    std::string name = (*names)[i];
+    if (name.empty()) name = prefix + std::to_string(i + 1);
+    if (taken.count(name)) {
+      int& k = next_suffix[name];
+      if (k < 2) k = 2;
+      std::string unique;
+      do unique = name + "_" + std::to_string(k++);
+      while (taken.count(unique));
+      renamed.push_back(name + " -> " + unique);
+      name = unique;
+    }
+    taken.insert(name);
+    (*names)[i] = std::move(name);
+  }
+  return renamed;
+}
+
+std::string renamed_list(const std::vector<std::string>& renamed) {
+  std::string list;
+  for (size_t i = 0; i < renamed.size() && i < kMaxLabelsShown; ++i) list += (i ? ", " : "") + renamed[i];
+  if (renamed.size() > kMaxLabelsShown) list += ", ...";
+  return list;
+}
+
+// ANALOG group: channel names, units, scales and how many samples each frame holds. A layout
+// the data cannot be decoded by (samples per frame not a multiple of the channels) is skipped
+// with a warning; the points still read.
+void parse_analog(const Bytes& in, const Parameters& P, Layout* L,
+                  const std::function<void(const std::string&)>& warn) {
+  C3dInfo& info = L->info;
+  const int channels = info.analog_channels, per_frame = info.analog_per_frame;
+  if (per_frame <= 0) return;
+  if (channels <= 0) {
+    warn("the data hold " + std::to_string(per_frame) + " analog samples per frame but ANALOG:USED is " +
+         std::to_string(channels) + "; analog data ignored");
+    return;
+  }
+  if (per_frame % channels != 0) {
+    warn("analog samples per frame (" + std::to_string(per_frame) + ") are not a multiple of ANALOG:USED (" +
+         std::to_string(channels) + "); analog data ignored");
+    return;
+  }
+  L->analog_per_point = per_frame / channels;
+  AnalogData& a = info.analog;
+  a.rate = info.rate * L->analog_per_point;
+  if (info.analog_rate > 0 && std::abs(info.analog_rate - a.rate) > 1e-3 * a.rate)
+    warn("ANALOG:RATE is " + std::to_string(info.analog_rate) + " Hz but the data hold " +
+         std::to_string(L->analog_per_point) + " samples per frame at " + std::to_string(info.rate) +
+         " Hz; using " + std::to_string(a.rate) + " Hz");
+  const auto n = static_cast<size_t>(channels);
+  a.names = string_list(in, P, "ANALOG:LABELS", n);
+  const auto renamed = make_unique_names(&a.names, "A");
+  if (!renamed.empty())
+    warn(std::to_string(renamed.size()) + " duplicate analog labels made unique: " + renamed_list(renamed));
+  a.units = string_list(in, P, "ANALOG:UNITS", n);
+  a.descriptions = string_list(in, P, "ANALOG:DESCRIPTIONS", n);
+  L->analog_scale = numbers(in, P.find("ANALOG:SCALE"));
+  L->analog_scale.resize(n, 1.0);
+  L->analog_offset = numbers(in, P.find("ANALOG:OFFSET"));
+  L->analog_offset.resize(n, 0.0);
+  for (auto& v : L->analog_scale)
+    if (!std::isfinite(v)) v = 1.0;
+  for (auto& v : L->analog_offset)
+    if (!std::isfinite(v)) v = 0.0;
+  if (auto g = first_number(in, P.find("ANALOG:GEN_SCALE")); g && *g != 0.0) L->analog_gen_scale = *g;
+  const auto format = strings(in, P.find("ANALOG:FORMAT"));
+  L->analog_unsigned = !format.empty() && upper(trim(format.front())) == "UNSIGNED";
+  if (L->analog_unsigned) {  // offsets of unsigned data are unsigned words too
+    L->analog_offset = numbers(in, P.find("ANALOG:OFFSET"), true);
+    L->analog_offset.resize(n, 0.0);
+  }
+
+  // Force platforms: their channels, corners and origin (in the point unit, here to mm).
+  const auto used = first_number(in, P.find("FORCE_PLATFORM:USED"), true);
+  if (!used || *used <= 0) return;
+  const auto count = static_cast<size_t>(std::min(*used, 1000.0));
+  const auto types = numbers(in, P.find("FORCE_PLATFORM:TYPE"));
+  const Param* ch = P.find("FORCE_PLATFORM:CHANNEL");
+  const auto chans = numbers(in, ch);
+  const size_t per =
+      ch && ch->dims.size() >= 2 ? static_cast<size_t>(ch->dims[0]) : (count ? chans.size() / count : 0);
+  const auto corners = numbers(in, P.find("FORCE_PLATFORM:CORNERS"));
+  const auto origin = numbers(in, P.find("FORCE_PLATFORM:ORIGIN"));
+  for (size_t k = 0; k < count; ++k) {
+    ForcePlatform fp;
+    fp.type = k < types.size() && std::isfinite(types[k]) ? static_cast<int>(types[k]) : 0;
+    for (size_t c = 0; c < per && k * per + c < chans.size(); ++c)
+      fp.channels.push_back(static_cast<int>(chans[k * per + c]));
+    for (size_t c = 0; c < 12; ++c)
+      if (k * 12 + c < corners.size()) fp.corners[c] = static_cast<float>(corners[k * 12 + c] * info.unit_mm);
+    for (size_t c = 0; c < 3; ++c)
+      if (k * 3 + c < origin.size()) fp.origin[c] = static_cast<float>(origin[k * 3 + c] * info.unit_mm);
+    a.platforms.push_back(std::move(fp));
+  }
+}
+
+// Events: the EVENT group (ezc3d/BTK layout: USED, TIMES as (minutes, seconds) pairs, LABELS,
+// CONTEXTS, DESCRIPTIONS, SUBJECTS), else the header's event block (words 150-234: up to 18
+// times in seconds and 4-character labels).
+std::vector<MotionEvent> parse_events(const Bytes& in, const Parameters& P,
+                                      const std::function<void(const std::string&)>& warn) {
+  std::vector<MotionEvent> out;
+  const auto used = first_number(in, P.find("EVENT:USED"), true);
+  if (used && *used > 0) {
+    const Param* tp = P.find("EVENT:TIMES");
+    const auto times = numbers(in, tp);
+    size_t n = static_cast<size_t>(*used);
+    if (times.size() / 2 < n) {
+      warn("EVENT:USED is " + std::to_string(n) + " but EVENT:TIMES holds " +
+           std::to_string(times.size() / 2) + " times; reading those");
+      n = times.size() / 2;
+    }
+    const auto labels = string_list(in, P, "EVENT:LABELS", n);
+    const auto contexts = string_list(in, P, "EVENT:CONTEXTS", n);
+    const auto descriptions = string_list(in, P, "EVENT:DESCRIPTIONS", n);
+    const auto subjects = string_list(in, P, "EVENT:SUBJECTS", n);
+    for (size_t i = 0; i < n; ++i) {
+      const double t = times[2 * i] * 60.0 + times[2 * i + 1];
+      if (!std::isfinite(t)) {
+        warn("event " + std::to_string(i + 1) + " (" + labels[i] + ") has no finite time; skipped");
+        continue;
+      }
+      out.push_back({labels[i], contexts[i], descriptions[i], subjects[i], t});
+    }
+    return out;
+  }
+  if (in.u16(298) != 12345) return out;  // header word 150: the event block's key
+  const int n = std::min<int>(in.u16(300), 18);
+  for (int i = 0; i < n; ++i) {
+    const double t = in.f32(304 + 4 * static_cast<size_t>(i));
+    if (!std::isfinite(t)) continue;
+    std::string label(reinterpret_cast<const char*>(in.ptr(396 + 4 * static_cast<size_t>(i))), 4);
+    out.push_back({clean_text(label), "", "", "", t});
+  }
+  return out;
+}
 
 // `always_labels`: build the label list even when the data section holds no whole frame
 // (read_c3d rejects such files, so it skips the work on damaged headers with 65535 points).
@@ -466,39 +632,13 @@ Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
   if (info.frames == 0 && !always_labels) return L;
 
   // Labels: POINT:LABELS, LABELS2, LABELS3, ... in order, the first `points` of them.
-  std::vector<std::string> raw = strings(in, P.find("POINT:LABELS"));
-  for (int k = 2; raw.size() < static_cast<size_t>(info.points) && k < 1000; ++k) {
-    const Param* more = P.find("POINT:LABELS" + std::to_string(k));
-    if (!more) break;
-    for (auto& s : strings(in, more)) raw.push_back(std::move(s));
-  }
-  raw.resize(static_cast<size_t>(info.points));
-  std::unordered_set<std::string> taken;
-  taken.reserve(raw.size() * 2);
-  std::unordered_map<std::string, int> next_suffix;
-  std::vector<std::string> renamed;
-  info.labels.reserve(raw.size());
-  for (size_t i = 0; i < raw.size(); ++i) {
-    std::string name = clean_text(raw[i]);
-    if (name.empty()) name = "M" + std::to_string(i + 1);
-    if (taken.count(name)) {
-      int& k = next_suffix[name];
-      if (k < 2) k = 2;
-      std::string unique;
-      do unique = name + "_" + std::to_string(k++);
-      while (taken.count(unique));
-      renamed.push_back(name + " -> " + unique);
-      name = unique;
-    }
-    taken.insert(name);
-    info.labels.push_back(std::move(name));
-  }
-  if (!renamed.empty()) {
-    std::string list;
-    for (size_t i = 0; i < renamed.size() && i < kMaxLabelsShown; ++i) list += (i ? ", " : "") + renamed[i];
-    if (renamed.size() > kMaxLabelsShown) list += ", ...";
-    warn(std::to_string(renamed.size()) + " duplicate point labels made unique: " + list);
-  }
+  info.labels = string_list(in, P, "POINT:LABELS", static_cast<size_t>(info.points));
+  const auto renamed = make_unique_names(&info.labels, "M");
+  if (!renamed.empty())
+    warn(std::to_string(renamed.size()) + " duplicate point labels made unique: " + renamed_list(renamed));
+  parse_analog(in, P, &L, warn);
+  info.analog_samples = L.analog_per_point > 0 ? info.frames * L.analog_per_point : 0;
+  info.events = parse_events(in, P, warn);
   return L;
 }
 
@@ -591,6 +731,43 @@ void write_record(Writer& w, const Record& r, bool last) {
   w.u8(0);  // description length
 }
 
+// The analog samples of every frame (after the points of that frame), scaled to the
+// channels' units. The caller has checked that the frames lie in the file.
+void read_analog(const Bytes& in, const Layout& L, Motion* m) {
+  const C3dInfo& info = L.info;
+  if (L.analog_per_point <= 0) return;
+  AnalogData& a = m->analog;
+  a.rate = info.analog.rate;
+  a.names = info.analog.names;
+  a.units = info.analog.units;
+  a.descriptions = info.analog.descriptions;
+  a.platforms = info.analog.platforms;
+  const size_t channels = a.names.size(), per = static_cast<size_t>(L.analog_per_point);
+  a.num_samples = info.frames * L.analog_per_point;
+  a.samples.resize(static_cast<size_t>(a.num_samples) * channels);
+  std::vector<double> mul(channels);
+  for (size_t c = 0; c < channels; ++c) mul[c] = L.analog_scale[c] * L.analog_gen_scale;
+  float* out = a.samples.data();
+  for (int64_t f = 0; f < info.frames; ++f) {
+    const uint8_t* p =
+        in.ptr(static_cast<size_t>(info.data_start) + static_cast<size_t>(f) * L.frame_bytes + L.point_bytes);
+    for (size_t s = 0; s < per; ++s) {
+      for (size_t c = 0; c < channels; ++c, ++out) {
+        double raw;
+        if (info.float_storage) {
+          raw = in.f32_unchecked(p), p += 4;
+        } else {
+          const uint16_t w = in.u16_unchecked(p);
+          raw = L.analog_unsigned ? static_cast<double>(w) : static_cast<double>(static_cast<int16_t>(w));
+          p += 2;
+        }
+        const double v = (raw - L.analog_offset[c]) * mul[c];
+        *out = std::isfinite(v) && std::abs(v) < 3e38 ? static_cast<float>(v) : kMissing;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name, Warnings* warnings) {
@@ -653,6 +830,13 @@ Motion read_c3d_bytes(std::span<const std::byte> bytes, const std::string& name,
       out[2] = z;
     }
   }
+  read_analog(in, L, &m);
+  m.first_frame = info.first_frame;
+  m.events = info.events;
+  m.meta.length_unit = info.unit_mm == 1.0      ? "mm"
+                       : info.unit_mm == 10.0   ? "cm"
+                       : info.unit_mm == 1000.0 ? "m"
+                                                : "";
   if (warnings) warnings->insert(warnings->end(), local.begin(), local.end());
   return m;
 }
@@ -671,29 +855,87 @@ C3dInfo read_c3d_info(const std::filesystem::path& path, Warnings* warnings) {
 
 void write_c3d(const Motion& motion, const std::filesystem::path& path) {
   motion.validate();
+  const std::string where = "write_c3d " + path.string() + ": ";
   const size_t M = motion.markers.size();
-  if (M == 0) throw InvalidArgument("write_c3d " + path.string() + ": a C3D file needs at least one marker");
-  if (M > 65535)
-    throw InvalidArgument("write_c3d " + path.string() + ": C3D holds at most 65535 points, found " +
-                          std::to_string(M));
-  if (motion.num_frames == 0)
-    throw InvalidArgument("write_c3d " + path.string() + ": a C3D file needs at least one frame");
-  if (motion.num_frames > 0xffffffffLL)
-    throw InvalidArgument("write_c3d " + path.string() + ": too many frames for C3D");
-  size_t label_len = 1;
-  for (const auto& n : motion.markers) {
-    if (n.size() > 255)
-      throw InvalidArgument("write_c3d " + path.string() +
-                            ": marker name longer than 255 bytes: " + n.substr(0, 40) + "...");
-    label_len = std::max(label_len, n.size());
-  }
+  if (M == 0) throw InvalidArgument(where + "a C3D file needs at least one marker");
+  if (M > 65535) throw InvalidArgument(where + "C3D holds at most 65535 points, found " + std::to_string(M));
+  if (motion.num_frames == 0) throw InvalidArgument(where + "a C3D file needs at least one frame");
+  if (motion.num_frames > 0xffffffffLL) throw InvalidArgument(where + "too many frames for C3D");
+  if (motion.first_frame < 0 || motion.first_frame + motion.num_frames - 1 > 0xffffffffLL)
+    throw InvalidArgument(where + "first frame number " + std::to_string(motion.first_frame) +
+                          " does not fit C3D (0 .. 2^32 - 1)");
+  auto check_names = [&](const std::vector<std::string>& names, const char* what) {
+    size_t len = 1;
+    for (const auto& n : names) {
+      if (n.size() > 255)
+        throw InvalidArgument(where + what + " longer than 255 bytes: " + n.substr(0, 40) + "...");
+      len = std::max(len, n.size());
+    }
+    return len;
+  };
+  const size_t label_len = check_names(motion.markers, "marker name");
   const int64_t frames = motion.num_frames;
   const float rate = static_cast<float>(motion.fps);
-  constexpr float kScale = -1.0f;  // negative: float storage; 1 mm per residual unit
+  constexpr float kScale = -1.0f;  // negative: float storage; 1 unit per residual unit
+  const std::string& lu = motion.meta.length_unit;
+  const std::string unit = lu == "cm" || lu == "m" ? lu : "mm";
+  const double unit_mm = unit == "cm" ? 10.0 : unit == "m" ? 1000.0 : 1.0;
+
+  // Analog channels: C3D stores `per` samples of every channel after each frame's points.
+  const AnalogData& an = motion.analog;
+  const size_t C = an.names.size();
+  int64_t per = 0;
+  if (C > 0) {
+    per = std::llround(an.rate / motion.fps);
+    if (per < 1 || std::abs(static_cast<double>(per) * motion.fps - an.rate) > 1e-6 * an.rate)
+      throw InvalidArgument(where + "the analog rate (" + std::to_string(an.rate) +
+                            " Hz) must be an integer multiple of the frame rate (" +
+                            std::to_string(motion.fps) + " Hz)");
+    if (C * static_cast<size_t>(per) > 0xffffffu)
+      throw InvalidArgument(where + "too many analog samples per frame for C3D");
+    if (C > 65535) throw InvalidArgument(where + "C3D holds at most 65535 analog channels");
+  }
+  if (motion.events.size() > 255)
+    throw InvalidArgument(where + "C3D's EVENT parameters hold at most 255 events, found " +
+                          std::to_string(motion.events.size()));
+  if (an.platforms.size() > 255)
+    throw InvalidArgument(where + "at most 255 force platforms fit, found " +
+                          std::to_string(an.platforms.size()));
 
   // Parameter records. Frame counts above 65535 go to POINT:FRAMES as a float and to
   // TRIAL:ACTUAL_*_FIELD as two 16-bit words (low, high), as Vicon and ezc3d do.
   std::vector<Record> recs;
+  // Lists longer than 255 go to NAME, NAME2, NAME3, ... (dimensions are single bytes).
+  auto add_strings = [&](const std::string& name, int group, const std::vector<std::string>& v) {
+    const size_t len = check_names(v, (name + " entry").c_str());
+    if (v.empty()) {
+      recs.push_back(strings_param(name, group, {}, 1));
+      return;
+    }
+    for (size_t start = 0, k = 1; start < v.size(); start += 255, ++k) {
+      std::vector<std::string> chunk(
+          v.begin() + static_cast<std::ptrdiff_t>(start),
+          v.begin() + static_cast<std::ptrdiff_t>(std::min(v.size(), start + 255)));
+      recs.push_back(strings_param(k == 1 ? name : name + std::to_string(k), group, chunk, len));
+    }
+  };
+  auto float_array = [](const std::string& name, int group, const std::vector<float>& v,
+                        std::vector<int> dims) {
+    Record r{name, group, false, 4, std::move(dims), {}};
+    for (float x : v) {
+      const auto b = std::bit_cast<uint32_t>(x);
+      for (int k = 0; k < 4; ++k) r.data += static_cast<char>(b >> (8 * k));
+    }
+    return r;
+  };
+  auto int_array = [](const std::string& name, int group, const std::vector<int>& v, std::vector<int> dims) {
+    Record r{name, group, false, 2, std::move(dims), {}};
+    for (int x : v) {
+      const auto u = static_cast<uint16_t>(x);
+      r.data += std::string{static_cast<char>(u & 0xff), static_cast<char>(u >> 8)};
+    }
+    return r;
+  };
   recs.push_back(group_record("POINT", 1));
   recs.push_back(int_param("USED", 1, static_cast<uint16_t>(M)));
   recs.push_back(float_param("SCALE", 1, kScale));
@@ -710,14 +952,80 @@ void write_c3d(const Motion& motion, const std::filesystem::path& path) {
         motion.markers.begin() + static_cast<std::ptrdiff_t>(std::min(M, start + 255)));
     recs.push_back(strings_param(k == 1 ? "LABELS" : "LABELS" + std::to_string(k), 1, chunk, label_len));
   }
-  recs.push_back(string_param("UNITS", 1, "mm"));
+  recs.push_back(string_param("UNITS", 1, unit));
   recs.push_back(group_record("ANALOG", 2));
-  recs.push_back(int_param("USED", 2, 0));
-  recs.push_back(float_param("RATE", 2, rate));
+  recs.push_back(int_param("USED", 2, static_cast<uint16_t>(C)));
+  recs.push_back(float_param("RATE", 2, C > 0 ? static_cast<float>(an.rate) : rate));
+  if (C > 0) {
+    add_strings("LABELS", 2, an.names);
+    std::vector<std::string> units = an.units, descriptions = an.descriptions;
+    units.resize(C), descriptions.resize(C);
+    add_strings("UNITS", 2, units);
+    add_strings("DESCRIPTIONS", 2, descriptions);
+    // Float storage: the values are written in their units, so every scale is 1 and offset 0.
+    for (size_t start = 0, k = 1; start < C; start += 255, ++k) {
+      const size_t n = std::min(C, start + 255) - start;
+      const std::string sfx = k == 1 ? "" : std::to_string(k);
+      recs.push_back(float_array("SCALE" + sfx, 2, std::vector<float>(n, 1.0f), {static_cast<int>(n)}));
+      recs.push_back(int_array("OFFSET" + sfx, 2, std::vector<int>(n, 0), {static_cast<int>(n)}));
+    }
+    recs.push_back(float_param("GEN_SCALE", 2, 1.0f));
+    recs.push_back(string_param("FORMAT", 2, "SIGNED"));
+  }
+  if (!an.platforms.empty()) {
+    const size_t n = an.platforms.size();
+    size_t per_plate = 1;
+    for (const auto& fp : an.platforms) per_plate = std::max(per_plate, fp.channels.size());
+    if (per_plate > 255) throw InvalidArgument(where + "a force platform has more than 255 channels");
+    std::vector<int> types, chans;
+    std::vector<float> corners, origin;
+    for (const auto& fp : an.platforms) {
+      types.push_back(fp.type);
+      for (size_t c = 0; c < per_plate; ++c) chans.push_back(c < fp.channels.size() ? fp.channels[c] : 0);
+      for (float v : fp.corners) corners.push_back(static_cast<float>(v / unit_mm));
+      for (float v : fp.origin) origin.push_back(static_cast<float>(v / unit_mm));
+    }
+    const int ni = static_cast<int>(n);
+    recs.push_back(group_record("FORCE_PLATFORM", 4));
+    recs.push_back(int_param("USED", 4, static_cast<uint16_t>(n)));
+    recs.push_back(int_array("TYPE", 4, types, {ni}));
+    recs.push_back(int_array("ZERO", 4, {1, 0}, {2}));
+    recs.push_back(int_array("CHANNEL", 4, chans, {static_cast<int>(per_plate), ni}));
+    recs.push_back(float_array("CORNERS", 4, corners, {3, 4, ni}));
+    recs.push_back(float_array("ORIGIN", 4, origin, {3, ni}));
+  }
+  if (!motion.events.empty()) {
+    // The ezc3d/BTK layout: TIMES as (minutes, seconds) float pairs, one label, context,
+    // description and subject per event.
+    const int n = static_cast<int>(motion.events.size());
+    std::vector<std::string> labels, contexts, descriptions, subjects;
+    std::vector<float> times;
+    for (const auto& e : motion.events) {
+      labels.push_back(e.label), contexts.push_back(e.context), descriptions.push_back(e.description);
+      subjects.push_back(e.subject);
+      const double minutes = std::floor(e.time_s / 60.0);
+      times.push_back(static_cast<float>(minutes));
+      times.push_back(static_cast<float>(e.time_s - minutes * 60.0));
+    }
+    recs.push_back(group_record("EVENT", 5));
+    recs.push_back(int_param("USED", 5, static_cast<uint16_t>(n)));
+    recs.push_back(float_array("TIMES", 5, times, {2, n}));
+    add_strings("CONTEXTS", 5, contexts);
+    add_strings("LABELS", 5, labels);
+    add_strings("DESCRIPTIONS", 5, descriptions);
+    add_strings("SUBJECTS", 5, subjects);
+    recs.push_back(int_array("ICON_IDS", 5, std::vector<int>(static_cast<size_t>(n), 0), {n}));
+    recs.push_back(int_array("GENERIC_FLAGS", 5, std::vector<int>(static_cast<size_t>(n), 0), {n}));
+  }
+  const int64_t first = motion.first_frame, last = first + frames - 1;
   recs.push_back(group_record("TRIAL", 3));
-  recs.push_back(int_array_param("ACTUAL_START_FIELD", 3, {1, 0}));
   recs.push_back(int_array_param(
-      "ACTUAL_END_FIELD", 3, {static_cast<uint16_t>(frames & 0xffff), static_cast<uint16_t>(frames >> 16)}));
+      "ACTUAL_START_FIELD", 3, {static_cast<uint16_t>(first & 0xffff), static_cast<uint16_t>(first >> 16)}));
+  recs.push_back(int_array_param("ACTUAL_END_FIELD", 3,
+                                 {static_cast<uint16_t>(last & 0xffff), static_cast<uint16_t>(last >> 16)}));
+  for (const auto& r : recs)
+    if (r.name.size() + r.dims.size() + r.data.size() + 8 > 32767)
+      throw InvalidArgument(where + "parameter " + r.name + " is too large for one C3D record");
 
   auto encode_params = [&](uint16_t data_block) {
     recs[data_start_index] = int_param("DATA_START", 1, data_block);
@@ -734,27 +1042,33 @@ void write_c3d(const Motion& motion, const std::filesystem::path& path) {
   std::string params = encode_params(0);
   const size_t param_blocks = params.size() / kBlock;
   if (param_blocks > 255 || 2 + param_blocks > 65535)
-    throw InvalidArgument("write_c3d " + path.string() + ": parameter section too large for C3D");
+    throw InvalidArgument(where + "parameter section too large for C3D");
   const auto data_block = static_cast<uint16_t>(2 + param_blocks);
   params = encode_params(data_block);
   params[2] = static_cast<char>(param_blocks);
 
+  // Header: a first frame above 65535 keeps its low word here and the whole number in
+  // TRIAL:ACTUAL_START_FIELD; a last frame above 65535 is written as 65535 (readers then take
+  // POINT:FRAMES or the TRIAL fields).
+  const uint16_t hdr_first = static_cast<uint16_t>(first & 0xffff);
+  const uint16_t hdr_last = last > 65535 ? 65535 : static_cast<uint16_t>(last);
   Writer h;
   h.u8(2);  // parameter section starts at block 2
   h.u8(kKey);
   h.u16(static_cast<uint16_t>(M));
-  h.u16(0);  // analog samples per frame
-  h.u16(1);  // first frame
-  h.u16(static_cast<uint16_t>(std::min<int64_t>(frames, 65535)));
+  h.u16(static_cast<uint16_t>((C * static_cast<size_t>(per)) & 0xffff));  // analog samples per frame
+  h.u16(hdr_first);
+  h.u16(first > 65535 ? static_cast<uint16_t>(65535) : hdr_last);
   h.u16(0);  // max interpolation gap
   h.f32(kScale);
   h.u16(data_block);
-  h.u16(0);  // analog samples per 3D frame
+  h.u16(static_cast<uint16_t>(per));  // analog samples per 3D frame
   h.f32(rate);
   h.pad_to_block();
 
   Writer d;
-  d.buf.reserve(static_cast<size_t>(frames) * M * 16);
+  d.buf.reserve(static_cast<size_t>(frames) * (M * 16 + C * static_cast<size_t>(per) * 4));
+  const float inv = static_cast<float>(1.0 / unit_mm);
   for (int64_t f = 0; f < frames; ++f) {
     for (size_t k = 0; k < M; ++k) {
       const float* p = motion.at(f, static_cast<int>(k));
@@ -764,11 +1078,15 @@ void write_c3d(const Motion& motion, const std::filesystem::path& path) {
         d.f32(0);
         d.f32(-1.0f);  // residual -1: missing
       } else {
-        d.f32(p[0]);
-        d.f32(p[1]);
-        d.f32(p[2]);
+        d.f32(unit_mm == 1.0 ? p[0] : p[0] * inv);
+        d.f32(unit_mm == 1.0 ? p[1] : p[1] * inv);
+        d.f32(unit_mm == 1.0 ? p[2] : p[2] * inv);
         d.f32(0.0f);
       }
+    }
+    for (int64_t s = 0; s < per; ++s) {
+      const int64_t at = f * per + s;
+      for (size_t c = 0; c < C; ++c) d.f32(at < an.num_samples ? an.at(at, static_cast<int>(c)) : 0.0f);
     }
   }
   d.pad_to_block();
@@ -778,7 +1096,12 @@ void write_c3d(const Motion& motion, const std::filesystem::path& path) {
   tmp += ".tmp-qm";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("write_c3d: cannot open " + tmp.string() + " for writing");
+    if (!out) {
+      const auto parent = path.parent_path();
+      if (!parent.empty() && !std::filesystem::is_directory(parent))
+        throw Error(path.string() + ": cannot write: the folder " + parent.string() + " does not exist");
+      throw Error(path.string() + ": cannot open the file for writing");
+    }
     out.write(h.buf.data(), static_cast<std::streamsize>(h.buf.size()));
     out.write(params.data(), static_cast<std::streamsize>(params.size()));
     out.write(d.buf.data(), static_cast<std::streamsize>(d.buf.size()));

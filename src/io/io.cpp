@@ -6,6 +6,7 @@
 #include "quadmotion/io.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -99,16 +100,28 @@ std::string format_name(Format f) {
       return "dlc";
     case Format::kCsv2d:
       return "csv2d";
+    case Format::kDlcH5:
+      return "dlc-h5";
   }
   return "unknown";
 }
 
+bool is_2d_format(Format f) { return f == Format::kDlc || f == Format::kDlcH5 || f == Format::kCsv2d; }
+
+double parse_length_unit(const std::string& name) {
+  if (detail::iequals(name, "mm")) return 1.0;
+  if (detail::iequals(name, "cm")) return 10.0;
+  if (detail::iequals(name, "m")) return 1000.0;
+  if (detail::iequals(name, "in")) return 25.4;
+  throw InvalidArgument("unknown length unit '" + name + "'; expected mm, cm, m or in");
+}
+
 Format parse_format(const std::string& name) {
   for (Format f : {Format::kAuto, Format::kC3d, Format::kBvh, Format::kTrc, Format::kCsv, Format::kDogJoints,
-                   Format::kDlc, Format::kCsv2d})
+                   Format::kDlc, Format::kCsv2d, Format::kDlcH5})
     if (detail::iequals(name, format_name(f))) return f;
   throw InvalidArgument("unknown format '" + name +
-                        "'; expected auto, c3d, bvh, trc, csv, dog-joints, dlc or csv2d");
+                        "'; expected auto, c3d, bvh, trc, csv, dog-joints, dlc, dlc-h5 or csv2d");
 }
 
 Format detect_format(const std::filesystem::path& path) {
@@ -116,7 +129,9 @@ Format detect_format(const std::filesystem::path& path) {
   if (ext == ".c3d") return Format::kC3d;
   if (ext == ".bvh") return Format::kBvh;
   if (ext == ".trc") return Format::kTrc;
+  if (ext == ".h5" || ext == ".hdf5" || ext == ".hdf") return Format::kDlcH5;
   const std::string text = head(path, 8192);
+  if (text.rfind("\x89HDF\r\n\x1a\n", 0) == 0) return Format::kDlcH5;  // the HDF5 signature
   if (ext == ".csv") return sniff_csv(text);
   if (ext == ".txt") {
     if (looks_like_dog_joints(text)) return Format::kDogJoints;
@@ -131,7 +146,7 @@ Format detect_format(const std::filesystem::path& path) {
   if (looks_like_dog_joints(text)) return Format::kDogJoints;
   throw InvalidArgument(
       "cannot tell the format of " + path.string() +
-      " from its extension or content; pass --format (c3d, bvh, trc, csv, dog-joints, dlc, csv2d)");
+      " from its extension or content; pass --format (c3d, bvh, trc, csv, dog-joints, dlc, dlc-h5, csv2d)");
 }
 
 Motion read_motion(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
@@ -153,7 +168,7 @@ Motion read_motion(const std::filesystem::path& path, const ReadOptions& options
       if (options.up) detail::rotate_to_z_up(&m, *options.up);
       if (options.fps > 0) m.fps = options.fps;
       if (options.unit_mm > 0 && warnings)
-        warnings->push_back(path.string() + ": the unit option is ignored for " + format_name(f) +
+        warnings->push_back(path.string() + ": --unit is ignored for " + format_name(f) +
                             " (the file states its units)");
       break;
     case Format::kBvh:
@@ -168,8 +183,10 @@ Motion read_motion(const std::filesystem::path& path, const ReadOptions& options
       break;
     case Format::kDlc:
     case Format::kCsv2d:
+    case Format::kDlcH5:
       throw InvalidArgument(path.string() + " is a 2D keypoint file (" + format_name(f) +
-                            "), not 3D motion: use the 2D input (read_track2d, the --2d options of the CLI)");
+                            "), not 3D motion: give it as 2D input (--input2d of recognize and reconstruct; "
+                            "read_track2d in the library)");
     case Format::kAuto:
       break;
   }
@@ -184,6 +201,27 @@ void write_motion(const Motion& motion, const std::filesystem::path& path) {
   if (ext == ".trc") return write_trc(motion, path);
   if (ext == ".csv") return write_marker_csv(motion, path);
   throw InvalidArgument("cannot write " + path.string() + ": the extension must be .c3d, .trc or .csv");
+}
+
+std::filesystem::path prepare_output_path(const std::filesystem::path& path, bool create_dirs) {
+  const std::filesystem::path parent = path.parent_path();
+  if (parent.empty() || std::filesystem::is_directory(parent)) return path;
+  std::error_code ec;
+  if (std::filesystem::exists(parent, ec))
+    throw InvalidArgument(path.string() + ": " + parent.string() + " exists and is not a folder");
+  // Only folders under the current directory are made; elsewhere a missing folder is more
+  // likely a typo than a wish.
+  const auto cwd = std::filesystem::current_path(ec);
+  const auto abs = std::filesystem::weakly_canonical(std::filesystem::absolute(parent, ec), ec);
+  const auto rel = abs.lexically_relative(cwd);
+  const bool inside = !rel.empty() && *rel.begin() != "..";
+  if (!create_dirs || !inside)
+    throw InvalidArgument(
+        path.string() + ": the folder " + parent.string() + " does not exist" +
+        (inside ? "" : " (folders are created only under the current directory; create it first)"));
+  std::filesystem::create_directories(parent, ec);
+  if (ec) throw Error(path.string() + ": cannot create the folder " + parent.string() + ": " + ec.message());
+  return path;
 }
 
 }  // namespace quadmotion::io

@@ -6,11 +6,13 @@
 // "individuals" after scorer), then one row per frame. The leading index columns are those
 // whose "coords" cell is empty: three in labelled data (labeled-data, video, image), one in
 // predictions (the frame number). Coordinates come as x, y or x, y, likelihood per part.
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "io/dlc_columns.hpp"
 #include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -179,8 +181,15 @@ Track2D read_dlc(const std::string& file, std::string_view text, const Read2DOpt
           file, line_col_place(coords_line, c + 1),
           "expected 'y' of body part " + shown(bodyparts[c]) + ", found " +
               (c + 1 < coords.size() ? shown(coords[c + 1]) : std::string("the end of the row")));
-    std::string name =
-        individuals.empty() || individuals[c].empty() ? bodyparts[c] : individuals[c] + "_" + bodyparts[c];
+    if (!individuals.empty() && !options.individual.empty() && individuals[c] != options.individual) {
+      t.columns[c] = t.columns[c + 1] = {-3, 0};  // another animal's columns
+      c += 2;
+      if (c < coords.size() && coords[c] == "likelihood") t.columns[c++] = {-3, 0};
+      continue;
+    }
+    std::string name = individuals.empty() || individuals[c].empty() || !options.individual.empty()
+                           ? bodyparts[c]
+                           : individuals[c] + "_" + bodyparts[c];
     if (name.empty()) throw FormatError(file, line_col_place(coords_line, c), "body part without a name");
     for (const auto& p : t.points)
       if (p == name)
@@ -193,9 +202,21 @@ Track2D read_dlc(const std::string& file, std::string_view text, const Read2DOpt
     c += 2;
     if (c < coords.size() && coords[c] == "likelihood") t.columns[c++] = {p, 2}, t.has_likelihood = true;
   }
+  std::vector<std::string> animals;
+  for (size_t c = t.index_cols; c < individuals.size() && c < coords.size(); ++c)
+    if (!individuals[c].empty() && std::find(animals.begin(), animals.end(), individuals[c]) == animals.end())
+      animals.push_back(individuals[c]);
+  if (!options.individual.empty()) {
+    if (individuals.empty())
+      throw InvalidArgument(file + ": --individual " + options.individual +
+                            ": the file holds one animal (no 'individuals' header row)");
+    if (std::find(animals.begin(), animals.end(), options.individual) == animals.end())
+      detail::unknown_individual(file, options.individual, animals);
+  }
   if (t.points.empty()) throw FormatError(file, line_place(coords_line), "no body parts in the header");
   t.columns.resize(coords.size());
   Track2D track = read_rows(file, &lines, ',', t, options, warnings);
+  track.individuals = std::move(animals);
   return track;
 }
 
@@ -276,19 +297,182 @@ bool looks_like_dlc(std::string_view text) {
 }  // namespace
 
 Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options, Warnings* warnings) {
-  if (options.format != Format::kAuto && options.format != Format::kDlc && options.format != Format::kCsv2d)
-    throw InvalidArgument("2D input format must be dlc or csv2d, found " + format_name(options.format));
+  if (options.format != Format::kAuto && !is_2d_format(options.format))
+    throw InvalidArgument("2D input format must be dlc, dlc-h5 or csv2d, found " +
+                          format_name(options.format));
   if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
     throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
                           std::to_string(options.likelihood_threshold));
   const std::string file = path.string();
-  const std::string text = detail::slurp(path);
   Format f = options.format;
+  if (f == Format::kDlcH5 || (f == Format::kAuto && detect_format(path) == Format::kDlcH5))
+    return read_dlc_h5(path, options, warnings);
+  const std::string text = detail::slurp(path);
   if (f == Format::kAuto) f = looks_like_dlc(text) ? Format::kDlc : Format::kCsv2d;
+  if (f == Format::kCsv2d && !options.individual.empty())
+    throw InvalidArgument(file +
+                          ": --individual applies to multi-animal DeepLabCut files, not a generic 2D CSV");
   Track2D track =
       f == Format::kDlc ? read_dlc(file, text, options, warnings) : read_csv2d(file, text, options, warnings);
   detail::set_meta_from_path(&track.meta, path);
   return track;
+}
+
+namespace detail {
+
+void unknown_individual(const std::string& file, const std::string& name,
+                        const std::vector<std::string>& individuals) {
+  std::string list;
+  for (const auto& i : individuals) list += (list.empty() ? "" : ", ") + i;
+  throw InvalidArgument(file + ": --individual " + name +
+                        " is not in the file; it holds: " + (list.empty() ? std::string("none") : list));
+}
+
+DlcLevels dlc_levels(const std::string& file, const std::string& where, const DlcTable& t) {
+  DlcLevels L;
+  size_t n = t.columns.empty() ? 0 : t.columns.front().size();
+  for (const auto& c : t.columns)
+    if (c.size() != n) throw FormatError(file, where, "column labels have different numbers of levels");
+  auto level = [&](const char* name) {
+    for (size_t k = 0; k < t.level_names.size(); ++k)
+      if (t.level_names[k] == name) return static_cast<int>(k);
+    return -1;
+  };
+  if (level("bodyparts") >= 0 && level("coords") >= 0) {
+    L.bodypart = level("bodyparts"), L.coord = level("coords"), L.individual = level("individuals");
+  } else if (n == 3) {
+    L = {-1, 1, 2};
+  } else if (n == 4) {
+    L = {1, 2, 3};
+  } else {
+    throw FormatError(
+        file, where,
+        "expected column labels (scorer, bodyparts, coords) or (scorer, individuals, bodyparts, "
+        "coords), found " +
+            std::to_string(n) + " levels");
+  }
+  if (static_cast<size_t>(std::max({L.individual, L.bodypart, L.coord})) >= n)
+    throw FormatError(file, where, "the column level names do not match the labels");
+  return L;
+}
+
+std::vector<std::string> dlc_individuals(const DlcTable& t, const DlcLevels& L) {
+  std::vector<std::string> out;
+  if (L.individual < 0) return out;
+  for (const auto& c : t.columns) {
+    const auto& i = c[static_cast<size_t>(L.individual)];
+    if (!i.empty() && std::find(out.begin(), out.end(), i) == out.end()) out.push_back(i);
+  }
+  return out;
+}
+
+Track2D dlc_columns_to_track(const std::string& file, const std::string& where, const DlcTable& t,
+                             const Read2DOptions& options, Warnings*) {
+  const DlcLevels L = dlc_levels(file, where, t);
+  const auto animals = dlc_individuals(t, L);
+  if (!options.individual.empty()) {
+    if (L.individual < 0)
+      throw InvalidArgument(file + ": --individual " + options.individual +
+                            ": the file holds one animal (no 'individuals' column level)");
+    if (std::find(animals.begin(), animals.end(), options.individual) == animals.end())
+      unknown_individual(file, options.individual, animals);
+  }
+  // Point of each column and its coordinate (0 x, 1 y, 2 likelihood), -1 = not used.
+  std::vector<std::string> points;
+  std::vector<int> point_of(t.columns.size(), -1), axis_of(t.columns.size(), -1);
+  bool has_likelihood = false;
+  for (size_t c = 0; c < t.columns.size(); ++c) {
+    const auto& lab = t.columns[c];
+    const std::string ind = L.individual >= 0 ? lab[static_cast<size_t>(L.individual)] : "";
+    if (!options.individual.empty() && ind != options.individual) continue;
+    const std::string& part = lab[static_cast<size_t>(L.bodypart)];
+    const std::string& coord = lab[static_cast<size_t>(L.coord)];
+    const int axis = coord == "x" ? 0 : coord == "y" ? 1 : coord == "likelihood" ? 2 : -1;
+    if (axis < 0)
+      throw FormatError(
+          file, where,
+          "body part '" + part + "': expected coordinate x, y or likelihood, found '" + coord + "'");
+    const std::string name = ind.empty() || !options.individual.empty() ? part : ind + "_" + part;
+    int p = -1;
+    for (size_t k = 0; k < points.size(); ++k)
+      if (points[k] == name) p = static_cast<int>(k);
+    if (p < 0) p = static_cast<int>(points.size()), points.push_back(name);
+    point_of[c] = p, axis_of[c] = axis;
+    has_likelihood |= axis == 2;
+  }
+  if (points.empty()) throw FormatError(file, where, "no body parts in the column labels");
+  const size_t np = points.size();
+  Track2D track(t.rows, points, options.fps > 0 ? options.fps : 0.0);
+  std::vector<double> row(np * 3);
+  if (has_likelihood) track.likelihood.assign(static_cast<size_t>(t.rows) * np, kMissing);
+  for (int64_t r = 0; r < t.rows; ++r) {
+    std::fill(row.begin(), row.end(), std::numeric_limits<double>::quiet_NaN());
+    for (size_t c = 0; c < t.columns.size(); ++c)
+      if (point_of[c] >= 0)
+        row[static_cast<size_t>(point_of[c]) * 3 + static_cast<size_t>(axis_of[c])] =
+            t.values[static_cast<size_t>(r) * t.columns.size() + c];
+    for (size_t p = 0; p < np; ++p) {
+      double x = row[p * 3], y = row[p * 3 + 1];
+      const double l = row[p * 3 + 2];
+      if (has_likelihood) track.likelihood[static_cast<size_t>(r) * np + p] = static_cast<float>(l);
+      if (has_likelihood && options.likelihood_threshold > 0 && !(l >= options.likelihood_threshold))
+        x = y = std::numeric_limits<double>::quiet_NaN();
+      float* q = track.at(r, static_cast<int>(p));
+      if (std::isnan(x) || std::isnan(y)) {
+        q[0] = q[1] = kMissing;
+      } else {
+        q[0] = static_cast<float>(x), q[1] = static_cast<float>(y);
+      }
+    }
+  }
+  bool any_name = false;
+  for (const auto& n : t.frame_names) any_name |= !n.empty();
+  if (any_name && t.frame_names.size() == static_cast<size_t>(t.rows)) track.frame_names = t.frame_names;
+  track.individuals = animals;
+  return track;
+}
+
+}  // namespace detail
+
+void write_csv2d(const Track2D& track, const std::filesystem::path& path) {
+  track.validate();
+  const bool names = track.frame_names.size() == static_cast<size_t>(track.num_frames);
+  const bool have_lk = track.likelihood.size() == static_cast<size_t>(track.num_frames) * track.points.size();
+  for (const auto& p : track.points)
+    if (p.find_first_of(",\"\r\n") != std::string::npos)
+      throw InvalidArgument("point name " + shown(p) +
+                            " cannot be written to a 2D CSV (holds a comma or quote)");
+  std::string out = "frame";
+  if (track.fps > 0) out += ",time";
+  for (const auto& p : track.points) {
+    out += "," + p + "_x," + p + "_y";
+    if (have_lk) out += "," + p + "_likelihood";
+  }
+  out.push_back('\n');
+  for (int64_t f = 0; f < track.num_frames; ++f) {
+    const std::string& n = names ? track.frame_names[static_cast<size_t>(f)] : std::string();
+    if (!n.empty() && n.find_first_of(",\"\r\n") == std::string::npos)
+      out += n;
+    else
+      out += std::to_string(f);
+    if (track.fps > 0) out.push_back(','), detail::append_double(&out, static_cast<double>(f) / track.fps);
+    for (int p = 0; p < track.num_points(); ++p) {
+      const float* q = track.at(f, p);
+      const bool present = !std::isnan(q[0]) && !std::isnan(q[1]);
+      out.push_back(',');
+      if (present) detail::append_float(&out, q[0]);
+      out.push_back(',');
+      if (present) detail::append_float(&out, q[1]);
+      if (have_lk) {
+        out.push_back(',');
+        const float l =
+            track.likelihood[static_cast<size_t>(f) * track.points.size() + static_cast<size_t>(p)];
+        if (!std::isnan(l)) detail::append_float(&out, l);
+      }
+    }
+    out.push_back('\n');
+  }
+  detail::write_atomically(path, out);
 }
 
 void write_dlc_csv(const Track2D& track, const std::filesystem::path& path) {
@@ -304,10 +488,23 @@ void write_dlc_csv(const Track2D& track, const std::filesystem::path& path) {
     }
     out->push_back('"');
   };
+  // Multi-animal: points named <individual>_<bodypart> go back to the two header levels.
+  std::vector<std::string> ind(track.points.size()), part = track.points;
+  bool multi = false;
+  for (size_t p = 0; p < track.points.size(); ++p)
+    for (const auto& i : track.individuals)
+      if (track.points[p].size() > i.size() + 1 && track.points[p].compare(0, i.size() + 1, i + "_") == 0 &&
+          i.size() >= ind[p].size())
+        ind[p] = i, part[p] = track.points[p].substr(i.size() + 1), multi = true;
   std::string out = "scorer";
   for (size_t p = 0; p < track.points.size(); ++p) out += ",quadmotion,quadmotion,quadmotion";
+  if (multi) {
+    out += "\nindividuals";
+    for (const auto& i : ind)
+      for (int k = 0; k < 3; ++k) out.push_back(','), cell_text(&out, i);
+  }
   out += "\nbodyparts";
-  for (const auto& p : track.points)
+  for (const auto& p : part)
     for (int k = 0; k < 3; ++k) out.push_back(','), cell_text(&out, p);
   out += "\ncoords";
   for (size_t p = 0; p < track.points.size(); ++p) out += ",x,y,likelihood";

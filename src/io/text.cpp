@@ -89,6 +89,14 @@ bool split_axis(std::string_view col, std::string_view* name, int* axis) {
   return true;
 }
 
+// First frame number of a Frame column: the first row's value when it is a whole number.
+int64_t first_frame_of(const std::vector<double>& frame_numbers) {
+  if (frame_numbers.empty()) return 1;
+  const double v = frame_numbers.front();
+  if (std::isfinite(v) && v == std::floor(v) && v >= 0 && v < 1e12) return static_cast<int64_t>(v);
+  return 1;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -111,9 +119,21 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
   std::vector<int> role(cells.size(), -3);
   std::vector<std::string> names;
   int frame_col = -1, time_col = -1;
+  // Columns after the markers that are not markers (a reconstruction's azimuth, scale, ...)
+  // are ignored together with everything after them, and named in a warning.
+  std::vector<std::string> ignored;
   for (size_t c = 0; c < cells.size(); ++c) {
     const std::string_view h = cells[c];
     if (h.empty() && c + 1 == cells.size()) continue;  // trailing delimiter
+    {
+      std::string_view b;
+      int ax = 0;
+      if (!ignored.empty() ||
+          (!names.empty() && !is_frame_column(h) && !is_time_column(h) && !split_axis(h, &b, &ax))) {
+        ignored.emplace_back(h);
+        continue;
+      }
+    }
     if (is_frame_column(h) && frame_col < 0) {
       role[c] = -1, frame_col = static_cast<int>(c);
       continue;
@@ -147,6 +167,13 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
   }
   if (names.empty())
     throw FormatError(file, line_place(header_line), "no <Name>X,<Name>Y,<Name>Z marker columns");
+  if (!ignored.empty() && warnings) {
+    std::string list;
+    for (size_t i = 0; i < ignored.size() && i < 6; ++i) list += (i ? ", " : "") + ignored[i];
+    if (ignored.size() > 6) list += ", ...";
+    warnings->push_back(file + ": " + std::to_string(ignored.size()) +
+                        " columns after the markers are not marker coordinates and were ignored: " + list);
+  }
   const std::vector<std::string> header(cells.begin(), cells.end());
   size_t needed = cells.size();  // cells a complete row has (a trailing empty header cell may be absent)
   while (needed > 0 && role[needed - 1] == -3) --needed;
@@ -157,7 +184,7 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
   data.reserve(text.size() / (stride * 8 + 8) * stride + stride);
   std::vector<double> times, index;
   std::vector<double> row(stride);
-  int64_t rows = 0;
+  int64_t rows = 0, first_frame = 1;
   while (lines.next(&line)) {
     if (detail::is_blank(line)) continue;
     detail::split_cells(line, delim, &cells);
@@ -173,7 +200,7 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
           file, line_place(lines.number()),
           "expected " + std::to_string(needed) + " cells, found " + std::to_string(cells.size()));
     }
-    for (size_t c = needed; c < cells.size(); ++c)
+    for (size_t c = ignored.empty() ? needed : header.size(); c < cells.size(); ++c)
       if (!cells[c].empty())
         throw FormatError(file, line_col_place(lines.number(), c),
                           "expected " + std::to_string(needed) + " cells, found more: " + shown(cells[c]));
@@ -197,6 +224,7 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
     for (size_t m = 0; m < names.size(); ++m)
       store(data.data() + at + m * 3, row[m * 3], row[m * 3 + 1], row[m * 3 + 2], scale);
     if (time_col >= 0 && !std::isnan(t)) times.push_back(t), index.push_back(frame_no);
+    if (rows == 0 && frame_col >= 0) first_frame = first_frame_of({frame_no});
     ++rows;
   }
 
@@ -213,6 +241,10 @@ Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& opt
   Motion m = make_motion(std::move(names), std::move(data), fps);
   if (options.up) detail::rotate_to_z_up(&m, *options.up);
   detail::set_meta_from_path(&m.meta, path);
+  m.first_frame = first_frame;
+  // A unit given by option is the file's unit; CSV itself names none (mm by default).
+  if (options.unit_mm == 10.0) m.meta.length_unit = "cm";
+  if (options.unit_mm == 1000.0) m.meta.length_unit = "m";
   return m;
 }
 
@@ -422,6 +454,8 @@ Motion read_trc(const std::filesystem::path& path, Warnings* warnings) {
                       "frame rate unknown: DataRate is not positive and no Time column helps");
   Motion m = make_motion(std::move(names), std::move(data), fps);
   detail::set_meta_from_path(&m.meta, path);
+  m.first_frame = first_frame_of(index);
+  m.meta.length_unit = unit_mm == 1.0 ? "mm" : unit_mm == 10.0 ? "cm" : "m";
   return m;
 }
 
@@ -444,13 +478,16 @@ void append_csv_name(std::string* out, const std::string& name) {
   out->push_back('"');
 }
 
-// Data rows shared by the CSV and TRC writers: 1-based frame number, time in seconds from
-// frame 0, then x, y, z per marker; a missing marker writes `missing` in its three cells.
-void append_data_rows(std::string* out, const Motion& motion, char sep, const char* missing) {
+// Data rows shared by the CSV and TRC writers: the file's frame number (first_frame + f),
+// time in seconds (Motion::time_of), then x, y, z per marker in units of `unit_mm`; a missing
+// marker writes `missing` in its three cells.
+void append_data_rows(std::string* out, const Motion& motion, char sep, const char* missing,
+                      double unit_mm = 1.0) {
+  const float inv = static_cast<float>(1.0 / unit_mm);
   for (int64_t f = 0; f < motion.num_frames; ++f) {
-    *out += std::to_string(f + 1);
+    *out += std::to_string(motion.first_frame + f);
     out->push_back(sep);
-    detail::append_double(out, static_cast<double>(f) / motion.fps);
+    detail::append_double(out, motion.time_of(f));
     for (int m = 0; m < motion.num_markers(); ++m) {
       const float* p = motion.at(f, m);
       for (int a = 0; a < 3; ++a) {
@@ -458,7 +495,7 @@ void append_data_rows(std::string* out, const Motion& motion, char sep, const ch
         if (std::isnan(p[0]))
           *out += missing;
         else
-          detail::append_float(out, p[a]);
+          detail::append_float(out, unit_mm == 1.0 ? p[a] : p[a] * inv);
       }
     }
     out->push_back('\n');
@@ -500,10 +537,14 @@ void write_trc(const Motion& motion, const std::filesystem::path& path) {
   detail::append_double(&rate, motion.fps);
   const std::string frames = std::to_string(motion.num_frames),
                     markers = std::to_string(motion.num_markers());
+  const std::string& lu = motion.meta.length_unit;
+  const std::string unit = lu == "cm" || lu == "m" ? lu : "mm";
+  const double unit_mm = unit == "cm" ? 10.0 : unit == "m" ? 1000.0 : 1.0;
   out += "PathFileType\t4\t(X/Y/Z)\t" + path.filename().string() + "\n";
   out +=
       "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames\n";
-  out += rate + "\t" + rate + "\t" + frames + "\t" + markers + "\tmm\t" + rate + "\t1\t" + frames + "\n";
+  out += rate + "\t" + rate + "\t" + frames + "\t" + markers + "\t" + unit + "\t" + rate + "\t" +
+         std::to_string(motion.first_frame) + "\t" + frames + "\n";
   out += "Frame#\tTime";
   for (const auto& n : motion.markers) out += "\t" + n + "\t\t";
   out += "\n\t";
@@ -512,7 +553,7 @@ void write_trc(const Motion& motion, const std::filesystem::path& path) {
     out += "\tX" + k + "\tY" + k + "\tZ" + k;
   }
   out += "\n\n";
-  append_data_rows(&out, motion, '\t', "NaN");
+  append_data_rows(&out, motion, '\t', "NaN", unit_mm);
   detail::write_atomically(path, out);
 }
 

@@ -261,7 +261,12 @@ inline void write_atomically(const std::filesystem::path& path, std::string_view
   std::filesystem::path tmp = path;
   tmp += ".tmp-" + std::to_string(::getpid());
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw Error(path.string() + ": cannot open the file for writing");
+  if (!f) {
+    const auto parent = path.parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent))
+      throw Error(path.string() + ": cannot write: the folder " + parent.string() + " does not exist");
+    throw Error(path.string() + ": cannot open the file for writing");
+  }
   const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size();
   const bool closed = std::fclose(f) == 0;
   std::error_code ec;

@@ -295,6 +295,12 @@ MarkerSet resolve_markerset(const std::string& name_or_path) {
 
 MarkerSet trial_markerset(const std::string& trial, const std::string& stored,
                           const std::vector<std::string>& markers) {
+  // "other": markers without roles (db::other_markerset), stored by an import that found no set.
+  if (stored == "other" && !detect_markerset(markers))
+    throw InvalidArgument("quadmotion: trial '" + trial +
+                          "' was stored with marker set 'other' (markers without roles): the quadruped "
+                          "features need root, heading, head and hoof roles; give --markerset NAME|FILE "
+                          "or remove the trial (db rm)");
   std::optional<MarkerSet> found;
   try {
     found = resolve_markerset(stored);

@@ -139,21 +139,25 @@ void ReconstructionResult::write(const std::filesystem::path& path) const {
     io::write_c3d(to_motion(), path);
     return;
   }
+  if (ext == ".trc") {
+    io::write_trc(to_motion(), path);
+    return;
+  }
   if (ext != ".csv")
     throw InvalidArgument("quadmotion: reconstruct: output " + path.string() +
-                          ": expected .csv or .c3d, found " +
+                          ": expected .csv, .trc or .c3d, found " +
                           (ext.empty() ? std::string("no extension") : ext));
   // Written to a temporary file and renamed, so a failure leaves no half-written output.
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp);
     if (!out) throw Error("quadmotion: reconstruct: cannot write " + path.string());
-    out << "frame";
+    out << "frame,time";
     for (const std::string& m : markers) out << ',' << m << "_x," << m << "_y," << m << "_z";
     out << ",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours,offset_x,offset_y,offset_"
            "z\n";
     for (const FrameReconstruction& fr : frames) {
-      out << fr.frame;
+      out << fr.frame << ',' << fmt_num(static_cast<double>(fr.frame) / fps);
       if (!fr.valid) {
         // Invalid frames: empty cells (never NaN); the warning names the frame.
         for (size_t i = 0; i < markers.size() * 3 + 6; ++i) out << ',';

@@ -8,6 +8,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "quadmotion/cycle_events.hpp"
 #include "quadmotion/error.hpp"
 
 namespace quadmotion::retrieval {
@@ -408,6 +409,23 @@ std::vector<Annotation> stored_cycles(const Database& db, int64_t trial_id, cons
   std::sort(all.begin(), all.end(),
             [](const Annotation& a, const Annotation& b) { return a.first < b.first; });
   return all;
+}
+
+std::vector<MotionEvent> hoof_events(const TrialCycles& c, int64_t first_frame) {
+  std::vector<MotionEvent> out;
+  if (!(c.fps > 0)) return out;
+  auto time = [&](int64_t f) { return static_cast<double>(first_frame - 1 + f) / c.fps; };
+  for (size_t h = 0; h < c.hooves.size(); ++h) {
+    const HoofCycles& hc = c.hooves[h];
+    const std::string context = (h == 0 || h == 2) ? "Left" : "Right";
+    const std::string description = std::string("hoof ") + kHoofNames[h];
+    for (int64_t s : hc.strikes) out.push_back({"Foot Strike", context, description, "", time(s)});
+    for (const FrameSpan& k : hc.contacts)
+      if (k.last + 1 < c.frames) out.push_back({"Foot Off", context, description, "", time(k.last + 1)});
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const MotionEvent& a, const MotionEvent& b) { return a.time_s < b.time_s; });
+  return out;
 }
 
 }  // namespace quadmotion::retrieval

@@ -32,6 +32,17 @@ std::vector<std::byte> written_seed() {
   Motion m(30, names, 100.0);
   for (size_t i = 0; i < m.xyz.size(); ++i) m.xyz[i] = static_cast<float>(i % 97) * 3.5f;
   for (int a = 0; a < 3; ++a) m.at(4, 2)[a] = kMissing;
+  // Analog channels, a force platform and events, so that their parameters get damaged too.
+  m.analog.rate = 200.0;
+  m.analog.names = {"Fz", "EMG"};
+  m.analog.units = {"N", "V"};
+  m.analog.num_samples = 60;
+  m.analog.samples.assign(120, 1.5f);
+  ForcePlatform fp;
+  fp.type = 2;
+  fp.channels = {1, 2};
+  m.analog.platforms.push_back(fp);
+  m.events = {{"Foot Strike", "Left", "hoof lf", "", 0.05}, {"Foot Off", "Right", "hoof rf", "", 0.21}};
   const auto dir = quadmotion::testing::temp_dir("c3d-mutation");
   write_c3d(m, dir / "seed.c3d");
   auto b = load(dir / "seed.c3d");
