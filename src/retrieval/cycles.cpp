@@ -373,8 +373,10 @@ std::vector<TrialCycles> detect_cycles(Database& db, const CycleOptions& options
       }
     }
     if (!found)
-      throw InvalidArgument("cycles: trial '" + info.name + "' has marker set '" + info.markerset +
-                            "', which is neither built in nor detectable from its markers");
+      throw InvalidArgument(
+          "cycles: trial '" + info.name + "' has marker set '" + info.markerset +
+          "', which is neither built in nor detectable from its markers" +
+          (info.markerset == "other" ? " (markers without roles: cycles need the hoof roles)" : ""));
     TrialCycles r = detect_cycles(motion, resolve_roles(set, motion), options);
     r.trial_id = id;
     r.trial = info.name;
