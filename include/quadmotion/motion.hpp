@@ -60,7 +60,9 @@ struct AnalogData {
 
   int num_channels() const { return static_cast<int>(names.size()); }
   bool empty() const { return names.empty(); }
-  float at(int64_t s, int c) const { return samples[static_cast<size_t>(s) * names.size() + static_cast<size_t>(c)]; }
+  float at(int64_t s, int c) const {
+    return samples[static_cast<size_t>(s) * names.size() + static_cast<size_t>(c)];
+  }
 };
 
 // A labelled instant (C3D EVENT), such as label "Foot Strike" in context "Left". Times follow

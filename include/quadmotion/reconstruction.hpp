@@ -368,9 +368,9 @@ struct ReconstructionResult {
   // frames) and the mean placement offset (mm; the reconstructor's running estimate).
   std::optional<View> mean_view() const;
   std::array<double, 3> mean_offset() const;
-  // CSV: frame, <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
+  // CSV: frame, time (s), <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
   // e_smooth, points, neighbours, offset_x, _y, _z (keys documented in docs/reconstruction.md).
-  // .c3d: markers only.
+  // .c3d and .trc: markers only.
   void write(const std::filesystem::path& path) const;
   std::string summary_json() const;
 };
