@@ -79,7 +79,7 @@ TEST(ReconstructCli, BadInput) {
   EXPECT_NE(trial.err.find("'nosuch' is not a trial"), std::string::npos) << trial.err;
   const auto ext = run_cli("reconstruct " + db() + " --from-trial 1 -o " + (dir() / "out.txt").string());
   EXPECT_EQ(ext.exit_code, 1);
-  EXPECT_NE(ext.err.find(".csv or .c3d"), std::string::npos) << ext.err;
+  EXPECT_NE(ext.err.find(".csv, .trc or .c3d"), std::string::npos) << ext.err;
   const auto map = run_cli("reconstruct " + db() + " --input2d " + (dir() / "roles.csv").string() +
                            " --map nosuch.json -o " + (dir() / "out.csv").string());
   EXPECT_EQ(map.exit_code, 1);
