@@ -32,7 +32,7 @@ namespace quadmotion::cli {
 namespace {
 
 struct RecognizeArgs {
-  std::string db, input, markerset, method = "lng", features = "vel", exclude;
+  std::string db, input, markerset, method = "lng", features = "vel", exclude, unit;
   std::string segments_out, frames_csv;  // --segments FILE (.csv or .json), --csv FILE
   recognition::SegmentOptions segments;
   bool stream = false, json = false;
@@ -442,6 +442,7 @@ void run_recognize(const RecognizeArgs& a) {
       throw InvalidArgument(fmt::format("recognize: --input-fps must be > 0, found {:g}", a.in2d.input_fps));
     io::ReadOptions rd;
     rd.fps = a.in2d.input_fps;
+    if (!a.unit.empty()) rd.unit_mm = io::parse_length_unit(a.unit);
     io::Warnings warnings;
     const Motion motion = io::read_motion(a.input, rd, &warnings);
     for (const auto& w : warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
@@ -493,6 +494,7 @@ void add_recognize_command(CLI::App& app) {
       app.add_subcommand("recognize", "Recognise the class (gait) of every frame by kNN or LNG voting");
   cmd->add_option("db", args->db, "labelled database file (the trials' labels are the classes)")->required();
   cmd->add_option("--input", args->input, "motion file, or a trial name or id of the database");
+  cmd->add_option("--unit", args->unit, "length unit of an --input file that states none (BVH, dog joints, CSV): mm|cm|m");
   cmd->add_flag("--stream", args->stream,
                 "read frames as CSV lines on stdin (the marker set's markers, x y z each, mm) and write one "
                 "JSON line per frame");

@@ -29,7 +29,7 @@ namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
 
 struct SearchArgs {
-  std::string db, query, features = "pos", exclude = "none", markerset;
+  std::string db, query, features = "pos", exclude = "none", markerset, unit;
   int k = 256, top = 20, s_max = 3;
   double fps = 0.0, input_fps = 0.0;
   bool zero_step = false, json = false;
@@ -115,6 +115,7 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
     io::Warnings warnings;
     io::ReadOptions rd;
     rd.fps = a.input_fps;
+    if (!a.unit.empty()) rd.unit_mm = io::parse_length_unit(a.unit);
     const Motion motion = io::read_motion(spec.file, rd, &warnings);
     for (const auto& w : warnings) std::fprintf(stderr, "quadmotion: warning: %s\n", w.c_str());
     std::optional<MarkerSet> set;
@@ -294,6 +295,7 @@ void add_common(CLI::App* sub, SearchArgs& a) {
   sub->add_option("--input-fps", a.input_fps,
                   "frame rate of a FILE query without one, Hz (wins over the file's)");
   sub->add_option("--markerset", a.markerset, "marker set of a FILE query (default: detected)");
+  sub->add_option("--unit", a.unit, "length unit of a FILE query that states none (BVH, dog joints, CSV): mm|cm|m");
   sub->add_flag("--json", a.json, "machine-readable output");
 }
 
