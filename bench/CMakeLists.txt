@@ -12,6 +12,7 @@ endfunction()
 # One fragment per benchmark binary (it finds its peers' packages and calls quadmotion_bench).
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_synth.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_index.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_index_grid.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_lng.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_db.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_recognition.cmake OPTIONAL)

@@ -1,8 +1,9 @@
 // Exact Euclidean k-nearest-neighbour search over row-major float32 data (the paper's
 // pose kNN, section 4.2). Three methods give identical answers: quadmotion's kd-tree, a
-// SIMD brute-force scan, which is faster for small databases (k = 256 of 9,000 rows in 15-D
-// visits most of the tree anyway), and nanoflann's kd-tree as the library reference;
-// IndexMethod::kAuto chooses between the first two by the number of rows. The kd-tree and
+// SIMD brute-force scan, which is faster for small databases and large k (k = 256 of 9,000
+// rows in 15-D visits most of the tree anyway), and nanoflann's kd-tree as the library
+// reference; IndexMethod::kAuto builds the kd-tree and chooses per query between searching it
+// and scanning its blocks, by rows, k and dimension. The kd-tree and
 // the scan keep their own copy of the rows in a 16-row SIMD block layout (read a row back
 // with point()); nanoflann keeps a pointer to the caller's data, which must then outlive the
 // index and must not change. Passing data that outlives the index is always safe.
@@ -32,6 +33,10 @@ int set_simd_cap_for_testing(int level);
 int simd_level_in_use();
 }  // namespace detail
 
+// kAuto's measured rule: true when scanning all `rows` rows of dimension `dim` for k
+// neighbours is faster than the kd-tree (bench/bench_index_grid, docs/retrieval.md).
+bool scan_is_faster(int64_t rows, int dim, int k);
+
 struct Neighbour {
   int64_t row = 0;
   float distance = 0.0f;  // Euclidean, not squared
@@ -49,11 +54,11 @@ struct IndexOptions {
   // fastest for kKdTree at 1M rows of 15-D and 3.24M of 10-D (bench_index,
   // bench_reconstruction); nanoflann is best near 10-16.
   int leaf_size = 64;
-  // kAuto uses the brute-force scan up to this many rows, the kd-tree above. Measured
-  // (bench/bench_index, docs/retrieval.md, 256-NN of synthetic pos features, 15 Dec 2026):
-  // scan 14 / 42 / 72 us against the leaf-64 tree's 41 / 46 / 45 us at 9,000 / 36,000 /
-  // 65,536 rows, so they cross near 40,000 rows; the scan also builds 30x faster.
-  int64_t brute_force_max_rows = 40000;
+  // kAuto builds the kd-tree and, per query, either searches it or scans its blocks: -1 (the
+  // default) by rows, k and dimension (scan_is_faster(), fitted to bench/bench_index_grid:
+  // e.g. 9,000 x 15 rows scan for k >= 64 and search the tree for k <= 16, 36,000 x 15
+  // scan for k = 256 only); a value >= 0 scans up to that many rows for every k.
+  int64_t brute_force_max_rows = -1;
   bool IsValid(std::string* error) const;
 };
 
@@ -87,8 +92,12 @@ class KnnIndex {
 
   int64_t rows() const { return rows_; }
   int dim() const { return dim_; }
-  // The method in use (kAuto resolved).
+  // The structure built: kAuto builds the kd-tree (and reports kKdTree), whose blocks the scan
+  // can also run over.
   IndexMethod method() const { return method_; }
+  // The method a query for k neighbours uses: method(), or for kAuto the scan or the tree,
+  // whichever IndexOptions::brute_force_max_rows (or the measured rule) says.
+  IndexMethod method_for(int k) const;
   // Bytes held by the index beyond the data it points to.
   size_t memory_bytes() const;
   // Copies row `row`'s dim values into out. kKdTree and kBruteForce read their own copy, so
@@ -101,9 +110,12 @@ class KnnIndex {
   std::vector<Neighbour> knn(const float* query, int k, const RowRanges* excluded = nullptr) const;
   // Same, into `out` (reused storage: no allocation once it has grown).
   void knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded = nullptr) const;
-  // `n` queries of dim floats each (row-major); result i belongs to query i.
+  // `n` queries of dim floats each (row-major); result i belongs to query i and equals
+  // knn(query i). Runs on `threads` threads (0: one per core; batches under 16 queries on the
+  // calling thread); 1,000 256-NN queries run 1.9x the single-query loop on 2 cores
+  // (bench_index knn_batch, docs/retrieval.md).
   std::vector<std::vector<Neighbour>> knn_batch(const float* queries, int64_t n, int k,
-                                                const RowRanges* excluded = nullptr) const;
+                                                const RowRanges* excluded = nullptr, int threads = 0) const;
 
  private:
   struct Tree;
@@ -111,6 +123,7 @@ class KnnIndex {
   int64_t rows_ = 0;
   int dim_ = 0;
   IndexMethod method_ = IndexMethod::kBruteForce;
+  bool auto_ = false;  // kAuto: method_ is kKdTree, method_for(k) chooses per query
   IndexOptions options_;
   std::unique_ptr<Tree> tree_;          // kNanoflann
   std::unique_ptr<detail::KdTree> kd_;  // kKdTree

@@ -16,6 +16,7 @@
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/index.hpp"
+#include "quadmotion/parallel.hpp"
 
 namespace quadmotion::index {
 
@@ -25,8 +26,9 @@ bool IndexOptions::IsValid(std::string* error) const {
     return false;
   };
   if (leaf_size < 1) return fail("leaf size must be >= 1, found " + std::to_string(leaf_size));
-  if (brute_force_max_rows < 0)
-    return fail("brute_force_max_rows must be >= 0, found " + std::to_string(brute_force_max_rows));
+  if (brute_force_max_rows < -1)
+    return fail("brute_force_max_rows must be -1 (by rows, k and dimension) or >= 0, found " +
+                std::to_string(brute_force_max_rows));
   return true;
 }
 
@@ -465,8 +467,14 @@ thread_local ScanBuffers tl_scan;
 // (docs/retrieval.md, 10.9 us CPU): the distance pass 5.6 us, which is the floor of this
 // layout; the thresholds with the collection 3.3 us and the sort of the ~500 candidates
 // 2.8 us.
+//
+// The scan also runs over the kd-tree's blocks (kAuto, when the scan is the faster way for
+// this k): then block positions are not rows, row_of maps a position to its row and pos_of a
+// row to its position (both null for the scan's own row-order blocks). Candidates are mapped
+// to rows before they are ordered, so the answer is the same (distance, row) order.
 void brute_select(const float* blocks, int64_t rows, int dim, const float* q, int k,
-                  const RowRanges* excluded, std::vector<Neighbour>& out) {
+                  const RowRanges* excluded, std::vector<Neighbour>& out, const uint32_t* row_of = nullptr,
+                  const uint32_t* pos_of = nullptr) {
   auto& b = tl_scan;
   const int64_t nb = (rows + kBlock - 1) / kBlock;
   const auto padded = static_cast<size_t>(nb * kBlock);
@@ -477,7 +485,11 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
   if (excluded)
     for (const auto& [first, last] : excluded->ranges) {
       if (first >= rows) break;
-      std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
+      if (pos_of) {
+        for (int64_t r = std::max<int64_t>(first, 0); r < std::min(last, rows); ++r) b.d2[pos_of[r]] = kInf;
+      } else {
+        std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
+      }
     }
   // Thresholds from every stride-th distance: (an upper bound within 255 ulps of) the j-th
   // smallest of the sample, with j about 1.25x the expected share of the k nearest plus a
@@ -509,6 +521,8 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
     n = collect(b.d2.data(), nb * kBlock, threshold, b.key.data(), b.row.data());
     if (n >= static_cast<size_t>(k) || threshold == kMax) break;
   }
+  if (row_of)
+    for (size_t i = 0; i < n; ++i) b.row[i] = row_of[b.row[i]];
   b.keys.resize(n);
   const size_t n_out =
       bucket_sort_smallest(b.key.data(), b.row.data(), n, static_cast<size_t>(k), b.keys.data());
@@ -846,6 +860,19 @@ struct KnnIndex::Tree {
   }
 };
 
+// kAuto's choice between the scan and the kd-tree: two cost models in microseconds, fitted
+// to bench_index_grid's grid (rows 1,000-131,072 x dim 10, 15, 30 x k 1-256, synthetic
+// features; docs/retrieval.md). The scan streams every float once (about 0.073 ns each, with
+// a floor of about 4 us for the thresholds and the sort); the tree's cost grows with k (about
+// k^0.85) and slowly with the rows (about rows^0.2) and hardly with the dimension in this
+// range. Where the two are within 10% of each other either choice is within 10% of the best.
+bool scan_is_faster(int64_t rows, int dim, int k) {
+  const double scan_us = std::max(4.0, 7.3e-5 * static_cast<double>(rows) * dim);
+  const double tree_us = 0.25 * std::pow(static_cast<double>(std::max(k, 1)), 0.85) *
+                         std::pow(std::max<double>(static_cast<double>(rows), 1.0) / 1000.0, 0.2);
+  return scan_us < tree_us;
+}
+
 KnnIndex::KnnIndex() = default;
 
 KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions& options)
@@ -861,8 +888,10 @@ KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions&
   if (rows > 0 && !data)
     throw InvalidArgument("quadmotion: index: no data for " + std::to_string(rows) + " rows");
   method_ = options.method;
-  if (method_ == IndexMethod::kAuto)
-    method_ = rows <= options.brute_force_max_rows ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
+  // kAuto builds the kd-tree and decides per query (by k) whether to search it or to scan its
+  // blocks, so one copy of the rows serves both.
+  auto_ = method_ == IndexMethod::kAuto;
+  if (auto_) method_ = IndexMethod::kKdTree;
   if (method_ == IndexMethod::kNanoflann && rows > 0)
     tree_ = std::make_unique<Tree>(data, rows, dim, options.leaf_size);
   if (method_ == IndexMethod::kKdTree && rows > 0)
@@ -898,10 +927,22 @@ size_t KnnIndex::memory_bytes() const {
   return bytes;
 }
 
+IndexMethod KnnIndex::method_for(int k) const {
+  if (!auto_) return method_;
+  const bool scan = options_.brute_force_max_rows >= 0 ? rows_ <= options_.brute_force_max_rows
+                                                       : scan_is_faster(rows_, dim_, k);
+  return scan ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
+}
+
 void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   TopK top(k, tl_heap);
   if (rows_ > 0) {
+    if (kd_ && auto_ && method_for(k) == IndexMethod::kBruteForce) {
+      brute_select(kd_->blocks.data(), rows_, dim_, query, k, excluded, out, kd_->row_of.data(),
+                   kd_->pos_of.data());
+      return;
+    }
     if (kd_) {
       kd_search(*kd_, query, top, excluded);
     } else if (tree_) {
@@ -921,11 +962,26 @@ std::vector<Neighbour> KnnIndex::knn(const float* query, int k, const RowRanges*
   return out;
 }
 
+// Queries go out in chunks of kBatchChunk to the threads of parallel_for (an atomic cursor,
+// so a chunk of slow queries does not hold the others back); each result has its own slot
+// and each thread its own scratch (the thread_local buffers), so the answers are those of the
+// single-query loop whatever the thread count. Small batches stay on the calling thread:
+// starting a thread costs about as much as a few 256-NN searches.
 std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, int64_t n, int k,
-                                                        const RowRanges* excluded) const {
+                                                        const RowRanges* excluded, int threads) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   std::vector<std::vector<Neighbour>> out(static_cast<size_t>(std::max<int64_t>(n, 0)));
-  for (int64_t i = 0; i < n; ++i) knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
+  if (n <= 0) return out;
+  constexpr int64_t kBatchChunk = 8;
+  const auto chunks = static_cast<size_t>((n + kBatchChunk - 1) / kBatchChunk);
+  const int workers = n < 2 * kBatchChunk ? 1 : worker_count(threads, chunks);
+  parallel_for(chunks, workers, [&] {
+    return [&](size_t c) {
+      const int64_t first = static_cast<int64_t>(c) * kBatchChunk, last = std::min(n, first + kBatchChunk);
+      for (int64_t i = first; i < last; ++i)
+        knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
+    };
+  });
   return out;
 }
 

@@ -38,15 +38,22 @@ void expect_same(const std::vector<qi::Neighbour>& got, const std::vector<qi::Ne
 
 void compare_all(const std::vector<float>& data, int64_t rows, int dim, const std::vector<int>& ks,
                  const std::vector<float>& queries, int nq, const qi::RowRanges* excluded = nullptr) {
-  for (qi::IndexMethod method :
-       {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
+  // kAuto with a row threshold above the database: the scan over the kd-tree's blocks.
+  for (qi::IndexMethod method : {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce,
+                                 qi::IndexMethod::kNanoflann, qi::IndexMethod::kAuto}) {
     for (int leaf : {1, 16, 40, 64}) {
       if (method == qi::IndexMethod::kBruteForce && leaf != 16) continue;
       qi::IndexOptions o;
       o.method = method;
       o.leaf_size = leaf;
+      if (method == qi::IndexMethod::kAuto) o.brute_force_max_rows = rows;
       qi::KnnIndex index(data.data(), rows, dim, o);
-      EXPECT_EQ(index.method(), method);
+      if (method == qi::IndexMethod::kAuto && rows > 0) {
+        EXPECT_EQ(index.method(), qi::IndexMethod::kKdTree);
+        EXPECT_EQ(index.method_for(1), qi::IndexMethod::kBruteForce);
+      } else {
+        EXPECT_EQ(index.method(), method);
+      }
       for (int k : ks) {
         for (int q = 0; q < nq; ++q) {
           const float* qp = queries.data() + q * dim;
@@ -56,6 +63,7 @@ void compare_all(const std::vector<float>& data, int64_t rows, int dim, const st
                           std::to_string(leaf) +
                           (method == qi::IndexMethod::kKdTree      ? " tree"
                            : method == qi::IndexMethod::kNanoflann ? " nanoflann"
+                           : method == qi::IndexMethod::kAuto      ? " scan over tree blocks"
                                                                    : " brute") +
                           " query " + std::to_string(q));
         }
@@ -146,19 +154,47 @@ TEST(KnnIndex, EmptyDatabaseAndBadArguments) {
                quadmotion::InvalidArgument);
 }
 
-TEST(KnnIndex, AutoChoosesBruteForceForSmallDatabases) {
-  const auto data = make_random(5000, 15, 8);
-  EXPECT_EQ(qi::KnnIndex(data.data(), 5000, 15, {qi::IndexMethod::kAuto, 16, 4096}).method(),
-            qi::IndexMethod::kKdTree);
-  EXPECT_EQ(qi::KnnIndex(data.data(), 4096, 15, {qi::IndexMethod::kAuto, 16, 4096}).method(),
-            qi::IndexMethod::kBruteForce);
+// The default rule (by rows, k and dimension): small k searches the tree, large k on small
+// databases scans, large databases always search the tree; answers exact either way,
+// including exclusions (the scan over the tree's blocks maps excluded rows to positions).
+TEST(KnnIndex, AutoDefaultChoosesByRowsAndKAndIsExact) {
+  const auto data = make_random(9000, 15, 9);
+  const qi::KnnIndex index(data.data(), 9000, 15);
+  EXPECT_EQ(index.method(), qi::IndexMethod::kKdTree);
+  EXPECT_EQ(index.method_for(1), qi::IndexMethod::kKdTree);
+  EXPECT_EQ(index.method_for(16), qi::IndexMethod::kKdTree);
+  EXPECT_EQ(index.method_for(256), qi::IndexMethod::kBruteForce);
+  EXPECT_FALSE(qi::scan_is_faster(1000000, 15, 256));
+  EXPECT_FALSE(qi::scan_is_faster(36000, 30, 256));
+  EXPECT_TRUE(qi::scan_is_faster(36000, 10, 256));
+  for (int64_t rows : {1000, 9000, 36000, 131072})
+    for (int dim : {10, 15, 30})
+      for (int k = 2; k <= 4096; k *= 2)  // monotone: a larger k never turns a scan into a tree search
+        if (qi::scan_is_faster(rows, dim, k / 2)) EXPECT_TRUE(qi::scan_is_faster(rows, dim, k));
+  const auto queries = make_random(6, 15, 10);
+  qi::RowRanges ex;
+  ex.add(100, 2100);
+  ex.add(5000, 5001);
+  for (int k : {1, 16, 64, 256, 1000})
+    for (const qi::RowRanges* e :
+         {static_cast<const qi::RowRanges*>(nullptr), static_cast<const qi::RowRanges*>(&ex)})
+      for (int q = 0; q < 6; ++q)
+        expect_same(index.knn(queries.data() + q * 15, k, e),
+                    qi::brute_force_knn(data.data(), 9000, 15, queries.data() + q * 15, k, e),
+                    "auto k " + std::to_string(k) + " query " + std::to_string(q));
 }
 
-TEST(KnnIndex, AutoDefaultScansThePapersDatabaseSizes) {
-  // DB_quad at 30 Hz (9,000 frames) and at 120 Hz (36,000) go to the scan by default.
-  const auto data = make_random(36000, 15, 9);
-  EXPECT_EQ(qi::KnnIndex(data.data(), 36000, 15).method(), qi::IndexMethod::kBruteForce);
-  EXPECT_EQ(qi::KnnIndex(data.data(), 9000, 15).method(), qi::IndexMethod::kBruteForce);
+TEST(KnnIndex, AutoWithAFixedRowThresholdScansSmallDatabases) {
+  const auto data = make_random(5000, 15, 8);
+  const qi::KnnIndex large(data.data(), 5000, 15, {qi::IndexMethod::kAuto, 16, 4096});
+  const qi::KnnIndex small(data.data(), 4096, 15, {qi::IndexMethod::kAuto, 16, 4096});
+  EXPECT_EQ(large.method(), qi::IndexMethod::kKdTree);
+  EXPECT_EQ(small.method(), qi::IndexMethod::kKdTree);  // kAuto always builds the tree
+  for (int k : {1, 16, 256}) {
+    EXPECT_EQ(large.method_for(k), qi::IndexMethod::kKdTree);
+    EXPECT_EQ(small.method_for(k), qi::IndexMethod::kBruteForce);
+  }
+  EXPECT_FALSE((qi::IndexOptions{qi::IndexMethod::kAuto, 16, -2}.IsValid(nullptr)));
 }
 
 // The scan takes its candidate threshold from a strided sample of the distances. Rows where
@@ -232,6 +268,39 @@ TEST(KnnIndex, BatchEqualsSingleQueries) {
   const auto batch = index.knn_batch(queries.data(), 20, 256);
   ASSERT_EQ(batch.size(), 20u);
   for (int i = 0; i < 20; ++i) expect_same(batch[i], index.knn(queries.data() + i * 15, 256), "batch");
+}
+
+// The threaded batch: every method, 1 to 3 threads and one per core, with and without
+// exclusions, a batch that is not a multiple of the chunk size; every answer equals the
+// single query's, in the query's slot.
+TEST(KnnIndex, ThreadedBatchEqualsSingleQueriesForEveryMethod) {
+  const int64_t rows = 20000;
+  const int nq = 1003;
+  const auto data = make_random(rows, 15, 33);
+  auto queries = make_random(nq, 15, 34);
+  std::copy_n(data.begin() + 700 * 15, 15, queries.begin() + 5 * 15);  // a database row
+  qi::RowRanges ex;
+  ex.add(600, 900);
+  for (qi::IndexMethod method :
+       {qi::IndexMethod::kKdTree, qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
+    qi::IndexOptions o;
+    o.method = method;
+    const qi::KnnIndex index(data.data(), rows, 15, o);
+    for (const qi::RowRanges* excluded :
+         {static_cast<const qi::RowRanges*>(nullptr), static_cast<const qi::RowRanges*>(&ex)}) {
+      std::vector<std::vector<qi::Neighbour>> want(nq);
+      for (int i = 0; i < nq; ++i) want[i] = index.knn(queries.data() + i * 15, 64, excluded);
+      for (int threads : {1, 2, 3, 0}) {
+        const auto got = index.knn_batch(queries.data(), nq, 64, excluded, threads);
+        ASSERT_EQ(got.size(), static_cast<size_t>(nq));
+        for (int i = 0; i < nq; ++i)
+          expect_same(got[i], want[i], "threads " + std::to_string(threads) + " query " + std::to_string(i));
+      }
+    }
+    EXPECT_EQ(index.knn_batch(queries.data(), 5, 64, nullptr, 2)[4].size(), 64u);
+    EXPECT_TRUE(index.knn_batch(queries.data(), 0, 64).empty());
+    EXPECT_THROW(index.knn_batch(queries.data(), 100, 0, nullptr, 2), quadmotion::InvalidArgument);
+  }
 }
 
 TEST(KnnIndex, RealVhdcFeaturesMatchBruteForce) {
