@@ -589,7 +589,7 @@ struct KdTree {
     bounds(0, static_cast<uint32_t>(n), lo.data(), hi.data());
     {
       Scratch sc;
-      build(0, static_cast<uint32_t>(n), nodes, 0, sc);
+      build(0, static_cast<uint32_t>(n), nodes, 0, sc, lo.data(), hi.data());
     }
     // Row-major -> dimension-major, block by block, in place.
     std::vector<float> tmp(static_cast<size_t>(kBlock * d));
@@ -619,14 +619,18 @@ struct KdTree {
     }
   }
 
-  // Builds the subtree over rows [begin, end) into `out` (its root at the returned index).
-  // The two halves of the top levels are built on two threads, each into its own vector.
+  // Builds the subtree over rows [begin, end) into `out` (its root at the returned index);
+  // mn/mx are the bounds of those rows (the parent computes them while it partitions, so no
+  // level needs a pass of its own for them). The two halves of the top levels are built on
+  // two threads, each into its own vector.
   // Per building thread, freed when the build is done.
   struct Scratch {
-    std::vector<uint64_t> keys;
+    std::vector<uint32_t> vals, bucket;  // the split dimension's values as orderable bits
+    std::vector<uint8_t> left;           // per row: goes to the left child
   };
 
-  int32_t build(uint32_t begin, uint32_t end, std::vector<KdNode>& out, int depth, Scratch& sc) {
+  int32_t build(uint32_t begin, uint32_t end, std::vector<KdNode>& out, int depth, Scratch& sc,
+                const float* mn, const float* mx) {
     const auto id = static_cast<int32_t>(out.size());
     out.push_back({});
     KdNode node;
@@ -634,20 +638,23 @@ struct KdTree {
     node.end = end;
     const uint32_t n = end - begin;
     if (n > static_cast<uint32_t>(leaf_rows)) {
-      std::vector<float> mn(static_cast<size_t>(dim)), mx(static_cast<size_t>(dim));
-      bounds(begin, end, mn.data(), mx.data());
       int best = 0;
       float spread = -1.0f;
       for (int j = 0; j < dim; ++j)
-        if (mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)] > spread) {
-          spread = mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)];
+        if (mx[j] - mn[j] > spread) {
+          spread = mx[j] - mn[j];
           best = j;
         }
       // spread == 0: every row is the same point (or NaN); nothing to split.
       if (spread > 0.0f) {
         const uint32_t blocks_in = (n + kBlock - 1) / kBlock;
         const uint32_t mid = begin + (blocks_in / 2) * kBlock;
-        split(begin, end, mid, best, node, sc);
+        std::vector<float> child(static_cast<size_t>(4 * dim));  // left mn, mx, right mn, mx
+        float* lmn = child.data();
+        float* lmx = lmn + dim;
+        float* rmn = lmx + dim;
+        float* rmx = rmn + dim;
+        split(begin, end, mid, best, node, sc, lmn, lmx, rmn, rmx);
         node.dim = best;
         out[static_cast<size_t>(id)] = node;
         constexpr uint32_t kParallelRows = 1u << 17;
@@ -655,12 +662,12 @@ struct KdTree {
           std::vector<KdNode> right_nodes;
           std::thread worker([&] {
             Scratch own;
-            build(mid, end, right_nodes, depth + 1, own);
+            build(mid, end, right_nodes, depth + 1, own, rmn, rmx);
           });
           std::exception_ptr error;
           int32_t left = -1;
           try {
-            left = build(begin, mid, out, depth + 1, sc);
+            left = build(begin, mid, out, depth + 1, sc, lmn, lmx);
           } catch (...) {
             error = std::current_exception();
           }
@@ -675,8 +682,8 @@ struct KdTree {
           out[static_cast<size_t>(id)].left = left;
           out[static_cast<size_t>(id)].right = offset;
         } else {
-          const int32_t left = build(begin, mid, out, depth + 1, sc);
-          const int32_t right = build(mid, end, out, depth + 1, sc);
+          const int32_t left = build(begin, mid, out, depth + 1, sc, lmn, lmx);
+          const int32_t right = build(mid, end, out, depth + 1, sc, rmn, rmx);
           out[static_cast<size_t>(id)].left = left;
           out[static_cast<size_t>(id)].right = right;
         }
@@ -687,31 +694,86 @@ struct KdTree {
     return id;
   }
 
-  // Puts the (mid - begin) rows smallest in dimension d (ties by position) first, sets the
-  // node's low/high.
-  void split(uint32_t begin, uint32_t end, uint32_t mid, int d, KdNode& node, Scratch& sc) {
+  // The rank-th smallest (from 0) of the n values v[] (orderable bits): one counting pass
+  // spreads them over at most 4,096 buckets between their minimum and maximum, then only the
+  // bucket holding rank is selected exactly (a selection over all n 64-bit keys was most of
+  // the build).
+  static uint32_t select_value(const uint32_t* v, uint32_t n, uint32_t rank, std::vector<uint32_t>& bucket) {
+    if (n <= 1024) {
+      bucket.assign(v, v + n);
+      std::nth_element(bucket.begin(), bucket.begin() + rank, bucket.end());
+      return bucket[rank];
+    }
+    uint32_t lo = v[0], hi = v[0];
+    for (uint32_t i = 1; i < n; ++i) {
+      lo = std::min(lo, v[i]);
+      hi = std::max(hi, v[i]);
+    }
+    const uint32_t range = hi - lo;
+    const int shift = range >> 12 == 0 ? 0 : 20 - __builtin_clz(range);  // (range >> shift) < 4096
+    uint32_t count[4096] = {};
+    for (uint32_t i = 0; i < n; ++i) ++count[(v[i] - lo) >> shift];
+    uint32_t b = 0, below = 0;
+    while (below + count[b] <= rank) below += count[b++];
+    bucket.clear();
+    for (uint32_t i = 0; i < n; ++i)
+      if (((v[i] - lo) >> shift) == b) bucket.push_back(v[i]);
+    const uint32_t r = rank - below;
+    std::nth_element(bucket.begin(), bucket.begin() + r, bucket.end());
+    return bucket[r];
+  }
+
+  // Puts (mid - begin) rows smallest in dimension d first (ties: the first ones by position),
+  // sets the node's low/high and fills the two children's bounds.
+  void split(uint32_t begin, uint32_t end, uint32_t mid, int d, KdNode& node, Scratch& sc, float* lmn,
+             float* lmx, float* rmn, float* rmx) {
     const uint32_t n = end - begin, rank = mid - begin;
-    std::vector<uint64_t>& keys = sc.keys;
-    auto key = [&](uint32_t i) {
-      return (static_cast<uint64_t>(orderable(row_ptr(begin + i)[d])) << 32) | i;
+    sc.vals.resize(n);
+    uint32_t* vals = sc.vals.data();
+    for (uint32_t i = 0; i < n; ++i) vals[i] = orderable(row_ptr(begin + i)[d]);
+    const uint32_t pivot = select_value(vals, n, rank, sc.bucket);  // the smallest value on the right
+    uint32_t less = 0;
+    for (uint32_t i = 0; i < n; ++i) less += vals[i] < pivot;
+    // Rows equal to the pivot: the first (rank - less) by position go left.
+    uint32_t equal_left = rank - less;
+    sc.left.resize(n);
+    uint8_t* left = sc.left.data();
+    uint32_t low = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+      bool l = vals[i] < pivot;
+      if (!l && vals[i] == pivot && equal_left > 0) {
+        l = true;
+        --equal_left;
+      }
+      left[i] = l;
+      if (l) low = std::max(low, vals[i]);
+    }
+    node.low = from_orderable(low);
+    node.high = from_orderable(pivot);
+    for (int j = 0; j < dim; ++j) {
+      lmn[j] = rmn[j] = std::numeric_limits<float>::infinity();
+      lmx[j] = rmx[j] = -std::numeric_limits<float>::infinity();
+    }
+    auto grow = [&](const float* p, float* bmn, float* bmx) {
+      for (int j = 0; j < dim; ++j) {
+        bmn[j] = std::min(bmn[j], p[j]);
+        bmx[j] = std::max(bmx[j], p[j]);
+      }
     };
-    keys.resize(n);
-    for (uint32_t i = 0; i < n; ++i) keys[i] = key(i);
-    std::nth_element(keys.begin(), keys.begin() + rank, keys.begin() + n);
-    const uint64_t pivot = keys[rank];  // the smallest key of the right side
-    uint64_t low_key = 0;
-    for (uint32_t i = 0; i < rank; ++i) low_key = std::max(low_key, keys[i]);
-    node.low = from_orderable(static_cast<uint32_t>(low_key >> 32));
-    node.high = from_orderable(static_cast<uint32_t>(pivot >> 32));
-    // Hoare partition of the rows by key < pivot. A position is tested before anything is
-    // swapped into it, so its key is still computed from its original position.
+    // Hoare partition by the flags. Every position is tested once, before anything is
+    // swapped into it, so the flags never move; each row's final side is known when it is
+    // tested, so the children's bounds come out of the same pass.
     uint32_t i = 0, j = n;
     for (;;) {
-      while (i < j && key(i) < pivot) ++i;
-      while (i < j && !(key(j - 1) < pivot)) --j;
+      while (i < j && left[i]) grow(row_ptr(begin + i++), lmn, lmx);
+      while (i < j && !left[j - 1]) grow(row_ptr(begin + --j), rmn, rmx);
       if (i + 1 >= j) break;
-      std::swap_ranges(row_ptr(begin + i), row_ptr(begin + i) + dim, row_ptr(begin + j - 1));
+      float* a = row_ptr(begin + i);
+      float* b = row_ptr(begin + j - 1);
+      std::swap_ranges(a, a + dim, b);
       std::swap(row_of[begin + i], row_of[begin + j - 1]);
+      grow(a, lmn, lmx);
+      grow(b, rmn, rmx);
       ++i;
       --j;
     }
