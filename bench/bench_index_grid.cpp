@@ -231,7 +231,7 @@ int main(int argc, char** argv) {
   if (large) grid_rows.push_back(2000000);
   for (int64_t rows : grid_rows)
     for (int dim : {10, 15, 30})
-      for (int k : {1, 16, 64, 256}) {
+      for (int k : {1, 16, 64, 256, 1024}) {
         const std::string name =
             "grid/" + std::to_string(rows) + "/d" + std::to_string(dim) + "/k" + std::to_string(k);
         benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) { bm_grid(s, rows, dim, k); })

@@ -86,6 +86,11 @@ class KnnIndex {
   // Builds over `rows` rows of `dim` floats at `data` (kept by pointer). rows may be 0.
   // Throws InvalidArgument for dim < 1, rows < 0 or invalid options.
   KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions& options = {});
+  // Builds over rows it takes over (data.size() / dim rows): the kd-tree (kKdTree, kAuto)
+  // builds in that storage itself, so the build holds one copy of the rows instead of two
+  // (the multi-view 2D index's hundreds of millions of entries). data is left empty. Throws
+  // InvalidArgument when data.size() is not a multiple of dim.
+  KnnIndex(std::vector<float>&& data, int dim, const IndexOptions& options = {});
   KnnIndex(KnnIndex&&) noexcept;
   KnnIndex& operator=(KnnIndex&&) noexcept;
   ~KnnIndex();
@@ -128,6 +133,8 @@ class KnnIndex {
   std::unique_ptr<Tree> tree_;          // kNanoflann
   std::unique_ptr<detail::KdTree> kd_;  // kKdTree
   std::vector<float> blocks_;           // brute force: the rows copied in 16-row dimension-major blocks
+  std::vector<float> owned_;            // kNanoflann built from a moved-in vector: the rows
+  void init(std::vector<float>* adopt);
 };
 
 }  // namespace quadmotion::index

@@ -577,10 +577,13 @@ struct KdTree {
   std::vector<KdNode> nodes;     // nodes[0] is the root
   std::vector<float> lo, hi;     // bounding box of all rows
 
-  KdTree(const float* data, int64_t n, int d, int leaf) : dim(d), rows(n) {
+  // `rows_major`: the n x d rows, which become the tree's own storage (row-major while
+  // building, then blocked in place); a caller that has no further use for its rows moves them
+  // in, so the build never holds two copies.
+  KdTree(std::vector<float> row_major, int64_t n, int d, int leaf) : dim(d), rows(n) {
     leaf_rows = std::max(kBlock, (leaf + kBlock - 1) / kBlock * kBlock);
     const int64_t nb = (n + kBlock - 1) / kBlock;
-    blocks.assign(data, data + n * d);  // row-major while building
+    blocks = std::move(row_major);
     blocks.resize(static_cast<size_t>(nb * kBlock * d), 0.0f);
     row_of.resize(static_cast<size_t>(n));
     for (int64_t r = 0; r < n; ++r) row_of[static_cast<size_t>(r)] = static_cast<uint32_t>(r);
@@ -939,6 +942,26 @@ KnnIndex::KnnIndex() = default;
 
 KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions& options)
     : data_(data), rows_(rows), dim_(dim), options_(options) {
+  init(nullptr);
+}
+
+KnnIndex::KnnIndex(std::vector<float>&& data, int dim, const IndexOptions& options)
+    : dim_(dim), options_(options) {
+  if (dim < 1)
+    throw InvalidArgument("quadmotion: index: dimension must be >= 1, found " + std::to_string(dim));
+  if (data.size() % static_cast<size_t>(dim) != 0)
+    throw InvalidArgument("quadmotion: index: " + std::to_string(data.size()) +
+                          " values are not whole rows of dimension " + std::to_string(dim));
+  rows_ = static_cast<int64_t>(data.size() / static_cast<size_t>(dim));
+  data_ = data.data();
+  init(&data);
+}
+
+void KnnIndex::init(std::vector<float>* adopt) {
+  const float* data = data_;
+  const int64_t rows = rows_;
+  const int dim = dim_;
+  const IndexOptions& options = options_;
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: index: " + error);
   if (dim < 1)
@@ -954,11 +977,22 @@ KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions&
   // blocks, so one copy of the rows serves both.
   auto_ = method_ == IndexMethod::kAuto;
   if (auto_) method_ = IndexMethod::kKdTree;
-  if (method_ == IndexMethod::kNanoflann && rows > 0)
+  if (method_ == IndexMethod::kNanoflann && rows > 0) {
     tree_ = std::make_unique<Tree>(data, rows, dim, options.leaf_size);
+    if (adopt) {  // point() reads the caller's rows: keep them
+      owned_ = std::move(*adopt);
+      data_ = owned_.data();
+    }
+  }
   if (method_ == IndexMethod::kKdTree && rows > 0)
-    kd_ = std::make_unique<KdTree>(data, rows, dim, options.leaf_size);
+    kd_ = std::make_unique<KdTree>(adopt ? std::move(*adopt) : std::vector<float>(data, data + rows * dim),
+                                   rows, dim, options.leaf_size);
   if (method_ == IndexMethod::kBruteForce) blocks_ = to_blocks(data, rows, dim);
+  if (adopt && method_ != IndexMethod::kNanoflann) {
+    adopt->clear();
+    adopt->shrink_to_fit();
+    data_ = nullptr;
+  }
 }
 
 void KnnIndex::point(int64_t row, float* out) const {
@@ -985,7 +1019,7 @@ size_t KnnIndex::memory_bytes() const {
     bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree) + tree_->ordered.size() * sizeof(float) +
              tree_->row_of.size() * sizeof(uint32_t);
   if (kd_) bytes += sizeof(KdTree) + kd_->memory_bytes();
-  bytes += blocks_.size() * sizeof(float);
+  bytes += (blocks_.size() + owned_.capacity()) * sizeof(float);
   return bytes;
 }
 

@@ -148,6 +148,9 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Fe
   entries = features::FeatureDatabase{};
   entries.layout = detail::layout_2d();
   entries.fps = poses.points.fps;
+  // Room for the kd-tree's padding to whole 16-row blocks: the index takes this vector over
+  // and builds in it, which must not reallocate (a second copy of every entry).
+  entries.values.reserve(static_cast<size_t>((total + 15) / 16 * 16) * kDim2D);
   entries.values.resize(static_cast<size_t>(total) * kDim2D);
   entries.row_trial.resize(static_cast<size_t>(total));
   entries.row_frame.resize(static_cast<size_t>(total));
@@ -220,7 +223,7 @@ MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions&
         "quadmotion: multi-view index: the database has no frames with the feature markers");
   mv.poses_ = std::move(builder.db);
   build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(mv.entries_.values.data(), mv.entries_.rows(), kDim2D, options.index);
+  mv.index_ = index::KnnIndex(std::move(mv.entries_.values), kDim2D, options.index);
   mv.release_values();
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
@@ -251,19 +254,17 @@ MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const Mark
     throw InvalidArgument("quadmotion: multi-view index: no frames with the feature markers");
   mv.poses_ = std::move(builder.db);
   build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(mv.entries_.values.data(), mv.entries_.rows(), kDim2D, options.index);
+  mv.index_ = index::KnnIndex(std::move(mv.entries_.values), kDim2D, options.index);
   mv.release_values();
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
 }
 
-// The KnnIndex keeps the entries in its own SIMD layout; a second copy here would double the
-// memory (2.5x the raw features instead of 1.5x), so the FeatureDatabase keeps only the row
-// metadata and entry() reads values back from the index. The nanoflann method reads the
-// caller's data in place, so for it the values stay.
+// The KnnIndex takes the entries' values over (it builds its kd-tree in that storage), so
+// one copy of every entry exists, during the build and after; the FeatureDatabase keeps only
+// the row metadata and entry() reads values back from the index.
 void MultiViewIndex::release_values() {
-  if (index_.method() == index::IndexMethod::kNanoflann) return;
   entries_.values.clear();
   entries_.values.shrink_to_fit();
 }

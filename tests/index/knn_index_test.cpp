@@ -184,6 +184,34 @@ TEST(KnnIndex, AutoDefaultChoosesByRowsAndKAndIsExact) {
                     "auto k " + std::to_string(k) + " query " + std::to_string(q));
 }
 
+// An index built over a moved-in vector answers like one over a pointer, reads its rows
+// back, and leaves the vector empty; values that are not whole rows are refused.
+TEST(KnnIndex, BuiltFromAMovedVectorEqualsBuiltFromAPointer) {
+  const int64_t rows = 5000;
+  const auto data = make_random(rows, 10, 41);
+  const auto queries = make_random(4, 10, 42);
+  for (qi::IndexMethod method : {qi::IndexMethod::kAuto, qi::IndexMethod::kKdTree,
+                                 qi::IndexMethod::kBruteForce, qi::IndexMethod::kNanoflann}) {
+    qi::IndexOptions o;
+    o.method = method;
+    const qi::KnnIndex by_pointer(data.data(), rows, 10, o);
+    std::vector<float> moved = data;
+    const qi::KnnIndex by_vector(std::move(moved), 10, o);
+    EXPECT_TRUE(moved.empty());
+    ASSERT_EQ(by_vector.rows(), rows);
+    EXPECT_EQ(by_vector.method(), by_pointer.method());
+    for (int k : {1, 16, 256})
+      for (int q = 0; q < 4; ++q)
+        expect_same(by_vector.knn(queries.data() + q * 10, k), by_pointer.knn(queries.data() + q * 10, k),
+                    "moved vector k " + std::to_string(k));
+    float row[10];
+    by_vector.point(1234, row);
+    for (int j = 0; j < 10; ++j) EXPECT_EQ(row[j], data[1234 * 10 + j]);
+  }
+  EXPECT_THROW(qi::KnnIndex(std::vector<float>(25), 10), quadmotion::InvalidArgument);
+  EXPECT_EQ(qi::KnnIndex(std::vector<float>(), 10).rows(), 0);
+}
+
 TEST(KnnIndex, AutoWithAFixedRowThresholdScansSmallDatabases) {
   const auto data = make_random(5000, 15, 8);
   const qi::KnnIndex large(data.data(), 5000, 15, {qi::IndexMethod::kAuto, 16, 4096});
