@@ -117,8 +117,8 @@ class KnnIndex {
   void knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded = nullptr) const;
   // `n` queries of dim floats each (row-major); result i belongs to query i and equals
   // knn(query i). Runs on `threads` threads (0: one per core; batches under 16 queries on the
-  // calling thread); 1,000 256-NN queries run 1.9x the single-query loop on 2 cores
-  // (bench_index knn_batch, docs/retrieval.md).
+  // calling thread); the same CPU time as the loop of knn() (bench_index_grid batch/,
+  // docs/retrieval.md).
   std::vector<std::vector<Neighbour>> knn_batch(const float* queries, int64_t n, int k,
                                                 const RowRanges* excluded = nullptr, int threads = 0) const;
 
