@@ -9,8 +9,8 @@
 // synthetic features (generated at 30 Hz). Queries: 256 database rows plus 5 mm noise.
 // Each data set is built once per process (the first benchmark that needs it).
 //
-// Also the scan against the kd-tree at 36,000, 65,536 and 131,072 frames (the crossover that
-// IndexOptions::brute_force_max_rows is set from).
+// Also the scan against the kd-tree at 36,000, 65,536 and 131,072 frames at k = 256 (kAuto's
+// rule by rows, k and dimension comes from the finer grid of bench_index_grid).
 //
 //   bench_index [--benchmark_filter=9k]  QM_BENCH_LARGE=0 skips the 1M and 10M sets.
 #include <benchmark/benchmark.h>
@@ -244,7 +244,7 @@ QuadmotionPeer qm(qi::IndexMethod m, int leaf = 16) {
   return p;
 }
 
-// Where the scan and the kd-tree cross (IndexOptions::brute_force_max_rows): both at a few
+// Where the scan and the kd-tree cross at k = 256: both at a few
 // sizes between the paper's two databases (9,000 and 36,000 frames) and 1M.
 void register_crossover(int64_t frames) {
   const std::string n = label(frames);
