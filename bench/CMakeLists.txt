@@ -12,10 +12,12 @@ endfunction()
 # One fragment per benchmark binary (it finds its peers' packages and calls quadmotion_bench).
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_synth.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_index.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_index_grid.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_lng.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_db.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_recognition.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_reconstruction.cmake OPTIONAL)
+include(${CMAKE_CURRENT_SOURCE_DIR}/bench_multiview_scale.cmake OPTIONAL)
 include(${CMAKE_CURRENT_SOURCE_DIR}/bench_video.cmake OPTIONAL)
 
 # Cross-validation of the recognition defaults (prints a table; not a timing benchmark).

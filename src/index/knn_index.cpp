@@ -16,6 +16,7 @@
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/index.hpp"
+#include "quadmotion/parallel.hpp"
 
 namespace quadmotion::index {
 
@@ -25,8 +26,9 @@ bool IndexOptions::IsValid(std::string* error) const {
     return false;
   };
   if (leaf_size < 1) return fail("leaf size must be >= 1, found " + std::to_string(leaf_size));
-  if (brute_force_max_rows < 0)
-    return fail("brute_force_max_rows must be >= 0, found " + std::to_string(brute_force_max_rows));
+  if (brute_force_max_rows < -1)
+    return fail("brute_force_max_rows must be -1 (by rows, k and dimension) or >= 0, found " +
+                std::to_string(brute_force_max_rows));
   return true;
 }
 
@@ -465,8 +467,14 @@ thread_local ScanBuffers tl_scan;
 // (docs/retrieval.md, 10.9 us CPU): the distance pass 5.6 us, which is the floor of this
 // layout; the thresholds with the collection 3.3 us and the sort of the ~500 candidates
 // 2.8 us.
+//
+// The scan also runs over the kd-tree's blocks (kAuto, when the scan is the faster way for
+// this k): then block positions are not rows, row_of maps a position to its row and pos_of a
+// row to its position (both null for the scan's own row-order blocks). Candidates are mapped
+// to rows before they are ordered, so the answer is the same (distance, row) order.
 void brute_select(const float* blocks, int64_t rows, int dim, const float* q, int k,
-                  const RowRanges* excluded, std::vector<Neighbour>& out) {
+                  const RowRanges* excluded, std::vector<Neighbour>& out, const uint32_t* row_of = nullptr,
+                  const uint32_t* pos_of = nullptr) {
   auto& b = tl_scan;
   const int64_t nb = (rows + kBlock - 1) / kBlock;
   const auto padded = static_cast<size_t>(nb * kBlock);
@@ -477,7 +485,11 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
   if (excluded)
     for (const auto& [first, last] : excluded->ranges) {
       if (first >= rows) break;
-      std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
+      if (pos_of) {
+        for (int64_t r = std::max<int64_t>(first, 0); r < std::min(last, rows); ++r) b.d2[pos_of[r]] = kInf;
+      } else {
+        std::fill(b.d2.begin() + std::max<int64_t>(first, 0), b.d2.begin() + std::min(last, rows), kInf);
+      }
     }
   // Thresholds from every stride-th distance: (an upper bound within 255 ulps of) the j-th
   // smallest of the sample, with j about 1.25x the expected share of the k nearest plus a
@@ -509,6 +521,8 @@ void brute_select(const float* blocks, int64_t rows, int dim, const float* q, in
     n = collect(b.d2.data(), nb * kBlock, threshold, b.key.data(), b.row.data());
     if (n >= static_cast<size_t>(k) || threshold == kMax) break;
   }
+  if (row_of)
+    for (size_t i = 0; i < n; ++i) b.row[i] = row_of[b.row[i]];
   b.keys.resize(n);
   const size_t n_out =
       bucket_sort_smallest(b.key.data(), b.row.data(), n, static_cast<size_t>(k), b.keys.data());
@@ -563,10 +577,13 @@ struct KdTree {
   std::vector<KdNode> nodes;     // nodes[0] is the root
   std::vector<float> lo, hi;     // bounding box of all rows
 
-  KdTree(const float* data, int64_t n, int d, int leaf) : dim(d), rows(n) {
+  // `rows_major`: the n x d rows, which become the tree's own storage (row-major while
+  // building, then blocked in place); a caller that has no further use for its rows moves them
+  // in, so the build never holds two copies.
+  KdTree(std::vector<float> row_major, int64_t n, int d, int leaf) : dim(d), rows(n) {
     leaf_rows = std::max(kBlock, (leaf + kBlock - 1) / kBlock * kBlock);
     const int64_t nb = (n + kBlock - 1) / kBlock;
-    blocks.assign(data, data + n * d);  // row-major while building
+    blocks = std::move(row_major);
     blocks.resize(static_cast<size_t>(nb * kBlock * d), 0.0f);
     row_of.resize(static_cast<size_t>(n));
     for (int64_t r = 0; r < n; ++r) row_of[static_cast<size_t>(r)] = static_cast<uint32_t>(r);
@@ -575,7 +592,7 @@ struct KdTree {
     bounds(0, static_cast<uint32_t>(n), lo.data(), hi.data());
     {
       Scratch sc;
-      build(0, static_cast<uint32_t>(n), nodes, 0, sc);
+      build(0, static_cast<uint32_t>(n), nodes, 0, sc, lo.data(), hi.data());
     }
     // Row-major -> dimension-major, block by block, in place.
     std::vector<float> tmp(static_cast<size_t>(kBlock * d));
@@ -605,14 +622,18 @@ struct KdTree {
     }
   }
 
-  // Builds the subtree over rows [begin, end) into `out` (its root at the returned index).
-  // The two halves of the top levels are built on two threads, each into its own vector.
+  // Builds the subtree over rows [begin, end) into `out` (its root at the returned index);
+  // mn/mx are the bounds of those rows (the parent computes them while it partitions, so no
+  // level needs a pass of its own for them). The two halves of the top levels are built on
+  // two threads, each into its own vector.
   // Per building thread, freed when the build is done.
   struct Scratch {
-    std::vector<uint64_t> keys;
+    std::vector<uint32_t> vals, bucket;  // the split dimension's values as orderable bits
+    std::vector<uint8_t> left;           // per row: goes to the left child
   };
 
-  int32_t build(uint32_t begin, uint32_t end, std::vector<KdNode>& out, int depth, Scratch& sc) {
+  int32_t build(uint32_t begin, uint32_t end, std::vector<KdNode>& out, int depth, Scratch& sc,
+                const float* mn, const float* mx) {
     const auto id = static_cast<int32_t>(out.size());
     out.push_back({});
     KdNode node;
@@ -620,20 +641,23 @@ struct KdTree {
     node.end = end;
     const uint32_t n = end - begin;
     if (n > static_cast<uint32_t>(leaf_rows)) {
-      std::vector<float> mn(static_cast<size_t>(dim)), mx(static_cast<size_t>(dim));
-      bounds(begin, end, mn.data(), mx.data());
       int best = 0;
       float spread = -1.0f;
       for (int j = 0; j < dim; ++j)
-        if (mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)] > spread) {
-          spread = mx[static_cast<size_t>(j)] - mn[static_cast<size_t>(j)];
+        if (mx[j] - mn[j] > spread) {
+          spread = mx[j] - mn[j];
           best = j;
         }
       // spread == 0: every row is the same point (or NaN); nothing to split.
       if (spread > 0.0f) {
         const uint32_t blocks_in = (n + kBlock - 1) / kBlock;
         const uint32_t mid = begin + (blocks_in / 2) * kBlock;
-        split(begin, end, mid, best, node, sc);
+        std::vector<float> child(static_cast<size_t>(4 * dim));  // left mn, mx, right mn, mx
+        float* lmn = child.data();
+        float* lmx = lmn + dim;
+        float* rmn = lmx + dim;
+        float* rmx = rmn + dim;
+        split(begin, end, mid, best, node, sc, lmn, lmx, rmn, rmx);
         node.dim = best;
         out[static_cast<size_t>(id)] = node;
         constexpr uint32_t kParallelRows = 1u << 17;
@@ -641,12 +665,12 @@ struct KdTree {
           std::vector<KdNode> right_nodes;
           std::thread worker([&] {
             Scratch own;
-            build(mid, end, right_nodes, depth + 1, own);
+            build(mid, end, right_nodes, depth + 1, own, rmn, rmx);
           });
           std::exception_ptr error;
           int32_t left = -1;
           try {
-            left = build(begin, mid, out, depth + 1, sc);
+            left = build(begin, mid, out, depth + 1, sc, lmn, lmx);
           } catch (...) {
             error = std::current_exception();
           }
@@ -661,8 +685,8 @@ struct KdTree {
           out[static_cast<size_t>(id)].left = left;
           out[static_cast<size_t>(id)].right = offset;
         } else {
-          const int32_t left = build(begin, mid, out, depth + 1, sc);
-          const int32_t right = build(mid, end, out, depth + 1, sc);
+          const int32_t left = build(begin, mid, out, depth + 1, sc, lmn, lmx);
+          const int32_t right = build(mid, end, out, depth + 1, sc, rmn, rmx);
           out[static_cast<size_t>(id)].left = left;
           out[static_cast<size_t>(id)].right = right;
         }
@@ -673,31 +697,86 @@ struct KdTree {
     return id;
   }
 
-  // Puts the (mid - begin) rows smallest in dimension d (ties by position) first, sets the
-  // node's low/high.
-  void split(uint32_t begin, uint32_t end, uint32_t mid, int d, KdNode& node, Scratch& sc) {
+  // The rank-th smallest (from 0) of the n values v[] (orderable bits): one counting pass
+  // spreads them over at most 4,096 buckets between their minimum and maximum, then only the
+  // bucket holding rank is selected exactly (a selection over all n 64-bit keys was most of
+  // the build).
+  static uint32_t select_value(const uint32_t* v, uint32_t n, uint32_t rank, std::vector<uint32_t>& bucket) {
+    if (n <= 1024) {
+      bucket.assign(v, v + n);
+      std::nth_element(bucket.begin(), bucket.begin() + rank, bucket.end());
+      return bucket[rank];
+    }
+    uint32_t lo = v[0], hi = v[0];
+    for (uint32_t i = 1; i < n; ++i) {
+      lo = std::min(lo, v[i]);
+      hi = std::max(hi, v[i]);
+    }
+    const uint32_t range = hi - lo;
+    const int shift = range >> 12 == 0 ? 0 : 20 - __builtin_clz(range);  // (range >> shift) < 4096
+    uint32_t count[4096] = {};
+    for (uint32_t i = 0; i < n; ++i) ++count[(v[i] - lo) >> shift];
+    uint32_t b = 0, below = 0;
+    while (below + count[b] <= rank) below += count[b++];
+    bucket.clear();
+    for (uint32_t i = 0; i < n; ++i)
+      if (((v[i] - lo) >> shift) == b) bucket.push_back(v[i]);
+    const uint32_t r = rank - below;
+    std::nth_element(bucket.begin(), bucket.begin() + r, bucket.end());
+    return bucket[r];
+  }
+
+  // Puts (mid - begin) rows smallest in dimension d first (ties: the first ones by position),
+  // sets the node's low/high and fills the two children's bounds.
+  void split(uint32_t begin, uint32_t end, uint32_t mid, int d, KdNode& node, Scratch& sc, float* lmn,
+             float* lmx, float* rmn, float* rmx) {
     const uint32_t n = end - begin, rank = mid - begin;
-    std::vector<uint64_t>& keys = sc.keys;
-    auto key = [&](uint32_t i) {
-      return (static_cast<uint64_t>(orderable(row_ptr(begin + i)[d])) << 32) | i;
+    sc.vals.resize(n);
+    uint32_t* vals = sc.vals.data();
+    for (uint32_t i = 0; i < n; ++i) vals[i] = orderable(row_ptr(begin + i)[d]);
+    const uint32_t pivot = select_value(vals, n, rank, sc.bucket);  // the smallest value on the right
+    uint32_t less = 0;
+    for (uint32_t i = 0; i < n; ++i) less += vals[i] < pivot;
+    // Rows equal to the pivot: the first (rank - less) by position go left.
+    uint32_t equal_left = rank - less;
+    sc.left.resize(n);
+    uint8_t* left = sc.left.data();
+    uint32_t low = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+      bool l = vals[i] < pivot;
+      if (!l && vals[i] == pivot && equal_left > 0) {
+        l = true;
+        --equal_left;
+      }
+      left[i] = l;
+      if (l) low = std::max(low, vals[i]);
+    }
+    node.low = from_orderable(low);
+    node.high = from_orderable(pivot);
+    for (int j = 0; j < dim; ++j) {
+      lmn[j] = rmn[j] = std::numeric_limits<float>::infinity();
+      lmx[j] = rmx[j] = -std::numeric_limits<float>::infinity();
+    }
+    auto grow = [&](const float* p, float* bmn, float* bmx) {
+      for (int j = 0; j < dim; ++j) {
+        bmn[j] = std::min(bmn[j], p[j]);
+        bmx[j] = std::max(bmx[j], p[j]);
+      }
     };
-    keys.resize(n);
-    for (uint32_t i = 0; i < n; ++i) keys[i] = key(i);
-    std::nth_element(keys.begin(), keys.begin() + rank, keys.begin() + n);
-    const uint64_t pivot = keys[rank];  // the smallest key of the right side
-    uint64_t low_key = 0;
-    for (uint32_t i = 0; i < rank; ++i) low_key = std::max(low_key, keys[i]);
-    node.low = from_orderable(static_cast<uint32_t>(low_key >> 32));
-    node.high = from_orderable(static_cast<uint32_t>(pivot >> 32));
-    // Hoare partition of the rows by key < pivot. A position is tested before anything is
-    // swapped into it, so its key is still computed from its original position.
+    // Hoare partition by the flags. Every position is tested once, before anything is
+    // swapped into it, so the flags never move; each row's final side is known when it is
+    // tested, so the children's bounds come out of the same pass.
     uint32_t i = 0, j = n;
     for (;;) {
-      while (i < j && key(i) < pivot) ++i;
-      while (i < j && !(key(j - 1) < pivot)) --j;
+      while (i < j && left[i]) grow(row_ptr(begin + i++), lmn, lmx);
+      while (i < j && !left[j - 1]) grow(row_ptr(begin + --j), rmn, rmx);
       if (i + 1 >= j) break;
-      std::swap_ranges(row_ptr(begin + i), row_ptr(begin + i) + dim, row_ptr(begin + j - 1));
+      float* a = row_ptr(begin + i);
+      float* b = row_ptr(begin + j - 1);
+      std::swap_ranges(a, a + dim, b);
       std::swap(row_of[begin + i], row_of[begin + j - 1]);
+      grow(a, lmn, lmx);
+      grow(b, rmn, rmx);
       ++i;
       --j;
     }
@@ -846,10 +925,43 @@ struct KnnIndex::Tree {
   }
 };
 
+// kAuto's choice between the scan and the kd-tree: two cost models in microseconds, fitted
+// to bench_index_grid's grid (rows 1,000-131,072 x dim 10, 15, 30 x k 1-256, synthetic
+// features; docs/retrieval.md). The scan streams every float once (about 0.073 ns each, with
+// a floor of about 4 us for the thresholds and the sort); the tree's cost grows with k (about
+// k^0.85) and slowly with the rows (about rows^0.2) and hardly with the dimension in this
+// range. Where the two are within 10% of each other either choice is within 10% of the best.
+bool scan_is_faster(int64_t rows, int dim, int k) {
+  const double scan_us = std::max(4.0, 7.3e-5 * static_cast<double>(rows) * dim);
+  const double tree_us = 0.25 * std::pow(static_cast<double>(std::max(k, 1)), 0.85) *
+                         std::pow(std::max<double>(static_cast<double>(rows), 1.0) / 1000.0, 0.2);
+  return scan_us < tree_us;
+}
+
 KnnIndex::KnnIndex() = default;
 
 KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions& options)
     : data_(data), rows_(rows), dim_(dim), options_(options) {
+  init(nullptr);
+}
+
+KnnIndex::KnnIndex(std::vector<float>&& data, int dim, const IndexOptions& options)
+    : dim_(dim), options_(options) {
+  if (dim < 1)
+    throw InvalidArgument("quadmotion: index: dimension must be >= 1, found " + std::to_string(dim));
+  if (data.size() % static_cast<size_t>(dim) != 0)
+    throw InvalidArgument("quadmotion: index: " + std::to_string(data.size()) +
+                          " values are not whole rows of dimension " + std::to_string(dim));
+  rows_ = static_cast<int64_t>(data.size() / static_cast<size_t>(dim));
+  data_ = data.data();
+  init(&data);
+}
+
+void KnnIndex::init(std::vector<float>* adopt) {
+  const float* data = data_;
+  const int64_t rows = rows_;
+  const int dim = dim_;
+  const IndexOptions& options = options_;
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: index: " + error);
   if (dim < 1)
@@ -861,13 +973,26 @@ KnnIndex::KnnIndex(const float* data, int64_t rows, int dim, const IndexOptions&
   if (rows > 0 && !data)
     throw InvalidArgument("quadmotion: index: no data for " + std::to_string(rows) + " rows");
   method_ = options.method;
-  if (method_ == IndexMethod::kAuto)
-    method_ = rows <= options.brute_force_max_rows ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
-  if (method_ == IndexMethod::kNanoflann && rows > 0)
+  // kAuto builds the kd-tree and decides per query (by k) whether to search it or to scan its
+  // blocks, so one copy of the rows serves both.
+  auto_ = method_ == IndexMethod::kAuto;
+  if (auto_) method_ = IndexMethod::kKdTree;
+  if (method_ == IndexMethod::kNanoflann && rows > 0) {
     tree_ = std::make_unique<Tree>(data, rows, dim, options.leaf_size);
+    if (adopt) {  // point() reads the caller's rows: keep them
+      owned_ = std::move(*adopt);
+      data_ = owned_.data();
+    }
+  }
   if (method_ == IndexMethod::kKdTree && rows > 0)
-    kd_ = std::make_unique<KdTree>(data, rows, dim, options.leaf_size);
+    kd_ = std::make_unique<KdTree>(adopt ? std::move(*adopt) : std::vector<float>(data, data + rows * dim),
+                                   rows, dim, options.leaf_size);
   if (method_ == IndexMethod::kBruteForce) blocks_ = to_blocks(data, rows, dim);
+  if (adopt && method_ != IndexMethod::kNanoflann) {
+    adopt->clear();
+    adopt->shrink_to_fit();
+    data_ = nullptr;
+  }
 }
 
 void KnnIndex::point(int64_t row, float* out) const {
@@ -894,14 +1019,26 @@ size_t KnnIndex::memory_bytes() const {
     bytes += sizeof(Tree) + tree_->tree.usedMemory(tree_->tree) + tree_->ordered.size() * sizeof(float) +
              tree_->row_of.size() * sizeof(uint32_t);
   if (kd_) bytes += sizeof(KdTree) + kd_->memory_bytes();
-  bytes += blocks_.size() * sizeof(float);
+  bytes += (blocks_.size() + owned_.capacity()) * sizeof(float);
   return bytes;
+}
+
+IndexMethod KnnIndex::method_for(int k) const {
+  if (!auto_) return method_;
+  const bool scan = options_.brute_force_max_rows >= 0 ? rows_ <= options_.brute_force_max_rows
+                                                       : scan_is_faster(rows_, dim_, k);
+  return scan ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
 }
 
 void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   TopK top(k, tl_heap);
   if (rows_ > 0) {
+    if (kd_ && auto_ && method_for(k) == IndexMethod::kBruteForce) {
+      brute_select(kd_->blocks.data(), rows_, dim_, query, k, excluded, out, kd_->row_of.data(),
+                   kd_->pos_of.data());
+      return;
+    }
     if (kd_) {
       kd_search(*kd_, query, top, excluded);
     } else if (tree_) {
@@ -921,11 +1058,26 @@ std::vector<Neighbour> KnnIndex::knn(const float* query, int k, const RowRanges*
   return out;
 }
 
+// Queries go out in chunks of kBatchChunk to the threads of parallel_for (an atomic cursor,
+// so a chunk of slow queries does not hold the others back); each result has its own slot
+// and each thread its own scratch (the thread_local buffers), so the answers are those of the
+// single-query loop whatever the thread count. Small batches stay on the calling thread:
+// starting a thread costs about as much as a few 256-NN searches.
 std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, int64_t n, int k,
-                                                        const RowRanges* excluded) const {
+                                                        const RowRanges* excluded, int threads) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   std::vector<std::vector<Neighbour>> out(static_cast<size_t>(std::max<int64_t>(n, 0)));
-  for (int64_t i = 0; i < n; ++i) knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
+  if (n <= 0) return out;
+  constexpr int64_t kBatchChunk = 8;
+  const auto chunks = static_cast<size_t>((n + kBatchChunk - 1) / kBatchChunk);
+  const int workers = n < 2 * kBatchChunk ? 1 : worker_count(threads, chunks);
+  parallel_for(chunks, workers, [&] {
+    return [&](size_t c) {
+      const int64_t first = static_cast<int64_t>(c) * kBatchChunk, last = std::min(n, first + kBatchChunk);
+      for (int64_t i = first; i < last; ++i)
+        knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
+    };
+  });
   return out;
 }
 
