@@ -8,3 +8,11 @@ foreach(reader c3d bvh)
     target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
   endif()
 endforeach()
+
+# The JSON API's request parsing (apps/quadmotion/server), seeded with fuzz/serve_corpus.
+if(TARGET quadmotion_server)
+  add_executable(fuzz_serve serve_fuzz.cpp)
+  target_link_libraries(fuzz_serve PRIVATE quadmotion_server quadmotion::quadmotion)
+  target_compile_options(fuzz_serve PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_serve PRIVATE -fsanitize=fuzzer,address,undefined)
+endif()

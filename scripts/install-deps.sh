@@ -11,7 +11,12 @@ PACKAGES=(
   libceres-dev libopencv-dev libopencv-contrib-dev
   clang libclang-rt-14-dev
   gnuplot-nox ccache
+  libcpp-httplib-dev nodejs chromium
 )
+
+# `quadmotion serve`'s viewer is bundled with npm (web/package-lock.json). Debian's nodejs
+# needs Debian's npm beside it; a nodejs that brings its own npm (NodeSource) conflicts with it.
+if ! command -v npm >/dev/null 2>&1; then PACKAGES+=(npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -16,7 +16,7 @@ function(quadmotion_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report cli)
+foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report cli server web)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

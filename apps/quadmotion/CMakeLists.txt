@@ -18,7 +18,9 @@ add_executable(quadmotion_cli
   demo_reconstruction.cpp
   calibrate.cpp
   track.cpp
-  demo_video.cpp)
+  demo_video.cpp
+  serve.cpp)
 set_target_properties(quadmotion_cli PROPERTIES OUTPUT_NAME quadmotion RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(quadmotion_cli PRIVATE quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+include(server/server.cmake)
+target_link_libraries(quadmotion_cli PRIVATE quadmotion_server quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(quadmotion_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

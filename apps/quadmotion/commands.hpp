@@ -23,5 +23,6 @@ void add_eval_reconstruction_command(CLI::App& eval);
 void add_reconstruct_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_track_command(CLI::App& app);
+void add_serve_command(CLI::App& app);  // serve.cpp
 
 }  // namespace quadmotion::cli

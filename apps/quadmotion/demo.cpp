@@ -295,6 +295,14 @@ void add_demo_command(CLI::App& app) {
     html.write(ctx.out / "report.html");
     std::printf("%s", headline.to_text().c_str());
     std::printf("report: %s\n", (ctx.out / "report.html").string().c_str());
+    // The next thing a user does: watch the database in the browser (docs/server.md).
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    fs::path shown_exe = ec ? fs::path("quadmotion") : fs::relative(exe, ec);
+    if (shown_exe.empty()) shown_exe = exe;
+    std::printf("browse it: %s%s serve %s   (then open http://127.0.0.1:8080/)\n",
+                shown_exe.has_parent_path() && shown_exe.is_relative() ? "./" : "",
+                shown_exe.string().c_str(), ctx.database.string().c_str());
   });
 }
 

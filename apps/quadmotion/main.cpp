@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_reconstruct_command(app);
   quadmotion::cli::add_calibrate_command(app);
   quadmotion::cli::add_track_command(app);
+  quadmotion::cli::add_serve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -87,6 +87,16 @@ Motion read_trc(const std::filesystem::path& path, Warnings* warnings = nullptr)
 // VHDC layout). fps from the Time column, else from options.fps, else an error.
 Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& options = {},
                        Warnings* warnings = nullptr);
+// The text readers over text in memory (the server's uploads, tests): `name` stands for the
+// file in messages and meta.source, its stem becomes meta.name.
+Motion read_marker_csv_text(std::string_view text, const std::string& name, const ReadOptions& options = {},
+                            Warnings* warnings = nullptr);
+Motion read_trc_text(std::string_view text, const std::string& name, Warnings* warnings = nullptr);
+// Any 3D motion file held in memory (an upload): the format from options.format, else from
+// the extension of `name` (.c3d, .bvh, .trc, .csv); the rest as read_motion. Throws
+// InvalidArgument for a 2D file, a dog joint file or an unknown extension.
+Motion read_motion_bytes(std::span<const std::byte> bytes, const std::string& name,
+                         const ReadOptions& options = {}, Warnings* warnings = nullptr);
 // MANN dog joint positions: 27 joints x 3 per line, metres, Y up, 60 fps.
 Motion read_dog_joints(const std::filesystem::path& path, const ReadOptions& options = {},
                        Warnings* warnings = nullptr);
@@ -108,6 +118,10 @@ struct Read2DOptions {
 // columns, optional Frame/Time). Empty cells become missing.
 Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options = {},
                      Warnings* warnings = nullptr);
+// The same from text in memory (the server's uploads); `name` stands for the file in
+// messages and meta.source, its stem becomes meta.name.
+Track2D read_track2d_text(std::string_view text, const std::string& name, const Read2DOptions& options = {},
+                          Warnings* warnings = nullptr);
 // Writes a DeepLabCut prediction-layout CSV (scorer "quadmotion").
 void write_dlc_csv(const Track2D& track, const std::filesystem::path& path);
 

@@ -178,6 +178,55 @@ Motion read_motion(const std::filesystem::path& path, const ReadOptions& options
   return m;
 }
 
+Motion read_motion_bytes(std::span<const std::byte> bytes, const std::string& name,
+                         const ReadOptions& options, Warnings* warnings) {
+  if (!(options.fps >= 0) || !std::isfinite(options.fps))
+    throw InvalidArgument("fps must be positive (or 0 for the file's own), found " +
+                          std::to_string(options.fps));
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  Format f = options.format;
+  if (f == Format::kAuto) {
+    const std::string ext = lower_extension(name);
+    if (ext == ".c3d")
+      f = Format::kC3d;
+    else if (ext == ".bvh")
+      f = Format::kBvh;
+    else if (ext == ".trc")
+      f = Format::kTrc;
+    else if (ext == ".csv")
+      f = sniff_csv(text.substr(0, 8192));
+    else
+      throw InvalidArgument("cannot tell the format of " + name +
+                            " from its extension: expected .c3d, .bvh, .trc or .csv");
+  }
+  Motion m;
+  switch (f) {
+    case Format::kC3d:
+      m = read_c3d_bytes(bytes, name, warnings);
+      break;
+    case Format::kTrc:
+      m = read_trc_text(text, name, warnings);
+      break;
+    case Format::kBvh:
+      m = read_bvh_text(text, name, options, warnings);
+      break;
+    case Format::kCsv:
+      m = read_marker_csv_text(text, name, options, warnings);
+      break;
+    default:
+      throw InvalidArgument(
+          name + " is " + format_name(f) +
+          ", which is not read from memory: expected C3D, BVH, TRC or marker CSV 3D motion");
+  }
+  if (f != Format::kCsv) {
+    if (options.up && f != Format::kBvh) detail::rotate_to_z_up(&m, *options.up);
+    if (options.fps > 0) m.fps = options.fps;
+  }
+  if (m.meta.name.empty()) m.meta.name = std::filesystem::path(name).stem().string();
+  if (m.meta.source.empty()) m.meta.source = name;
+  return m;
+}
+
 void write_motion(const Motion& motion, const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
   if (ext == ".c3d") return write_c3d(motion, path);

@@ -281,8 +281,18 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
   if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
     throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
                           std::to_string(options.likelihood_threshold));
-  const std::string file = path.string();
-  const std::string text = detail::slurp(path);
+  return read_track2d_text(detail::slurp(path), path.string(), options, warnings);
+}
+
+Track2D read_track2d_text(std::string_view text, const std::string& name, const Read2DOptions& options,
+                          Warnings* warnings) {
+  if (options.format != Format::kAuto && options.format != Format::kDlc && options.format != Format::kCsv2d)
+    throw InvalidArgument("2D input format must be dlc or csv2d, found " + format_name(options.format));
+  if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
+    throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
+                          std::to_string(options.likelihood_threshold));
+  const std::string& file = name;
+  const std::filesystem::path path(name);
   Format f = options.format;
   if (f == Format::kAuto) f = looks_like_dlc(text) ? Format::kDlc : Format::kCsv2d;
   Track2D track =

@@ -95,8 +95,13 @@ bool split_axis(std::string_view col, std::string_view* name, int* axis) {
 // Marker CSV
 
 Motion read_marker_csv(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
-  const std::string file = path.string();
-  const std::string text = detail::slurp(path);
+  return read_marker_csv_text(detail::slurp(path), path.string(), options, warnings);
+}
+
+Motion read_marker_csv_text(std::string_view text, const std::string& name, const ReadOptions& options,
+                            Warnings* warnings) {
+  const std::string& file = name;
+  const std::filesystem::path path(name);
   detail::Lines lines(text);
   std::string_view line;
   while (lines.next(&line) && detail::is_blank(line)) {
@@ -293,8 +298,12 @@ double trc_unit_mm(std::string_view u) {
 }  // namespace
 
 Motion read_trc(const std::filesystem::path& path, Warnings* warnings) {
-  const std::string file = path.string();
-  const std::string text = detail::slurp(path);
+  return read_trc_text(detail::slurp(path), path.string(), warnings);
+}
+
+Motion read_trc_text(std::string_view text, const std::string& name, Warnings* warnings) {
+  const std::string& file = name;
+  const std::filesystem::path path(name);
   detail::Lines lines(text);
   std::string_view line;
   std::vector<std::string_view> cells, keys;

@@ -1,0 +1,2 @@
+quadmotion_test(test_server_api api_test.cpp)
+target_link_libraries(test_server_api PRIVATE quadmotion_server PkgConfig::CPPHTTPLIB)
