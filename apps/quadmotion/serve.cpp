@@ -62,6 +62,13 @@ void run_serve(const ServeArgs& a) {
   ho.threads = a.threads;
   ho.max_body_bytes = ao.max_body_bytes;
   ho.viewer_dir = a.viewer.empty() ? default_viewer_dir() : fs::path(a.viewer);
+  if (a.viewer.empty() && !fs::is_directory(ho.viewer_dir)) {
+    std::fprintf(
+        stderr,
+        "quadmotion: serve: warning: no viewer at %s (build the `viewer` target): serving the API only\n",
+        ho.viewer_dir.c_str());
+    ho.viewer_dir.clear();
+  }
 
   // Block the stop signals before any thread exists, so that only the waiter sees them.
   sigset_t stop_signals;

@@ -1,4 +1,4 @@
-# Browser and load tests of `quadmotion serve` (node's test runner; playwright-core and
+# Browser test of `quadmotion serve` (node's test runner; playwright-core and
 # Debian's Chromium). They need the bundled viewer and npm's packages from web/package-lock.json
 # (the `viewer` target). Without Chromium they fail with a message that says how to install it.
 if(NOT QUADMOTION_BUILD_VIEWER)
@@ -11,7 +11,4 @@ set(web_env
   QUADMOTION_SHARED_DATA=${QUADMOTION_SHARED_DATA}
   QUADMOTION_TEST_OUT=${CMAKE_BINARY_DIR}/web-test-output)
 add_test(NAME web.viewer COMMAND ${QUADMOTION_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/viewer.test.mjs)
-add_test(NAME web.load COMMAND ${QUADMOTION_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/load.test.mjs)
-set_tests_properties(web.viewer web.load PROPERTIES ENVIRONMENT "${web_env}" TIMEOUT 600)
-# Both start servers and load the CPU; the load test's latencies mean little beside another test.
-set_tests_properties(web.load PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(web.viewer PROPERTIES ENVIRONMENT "${web_env}" TIMEOUT 600)

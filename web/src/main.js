@@ -333,7 +333,7 @@ async function playMatch(m, range, li) {
   for (const x of $('matches').children) x.classList.toggle('active', x === li);
   S.match = { trial: m.trial, start: m.start, end: m.end, data, nMarkers: meta.markers.length, range };
   matchFigure = new Figure(scene, meta.edges, meta.markers.length, { color: 0x2f9a4f });
-  matchFigure.offset = [0, 1.5, 0];  // beside the query, 1.5 m to its left
+  matchFigure.offset = [2.8, 0, 0];  // beside the query on screen: 2.8 m ahead of it
   S.frame = range[0];
   setPlaying(true);
   showFrame();

@@ -104,19 +104,40 @@ export class Timeline {
       for (const s of hv.strikes) g.fillRect(this.xOf(s) - 0.75, y + 1, 1.5, rowH - 2);
     });
     this.background = off;
+    const ctx = this.canvas.getContext('2d');
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.drawImage(off, 0, 0);
   }
 
+  // Per animation frame only two absolutely placed elements move (the cursor and the range),
+  // so playback never repaints the canvas.
   draw() {
-    const g = this.canvas.getContext('2d');
-    g.setTransform(1, 0, 0, 1, 0, 0);
-    if (this.background) g.drawImage(this.background, 0, 0);
-    g.scale(this.dpr, this.dpr);
-    if (this.range) {
-      const [a, b] = this.range;
-      g.fillStyle = 'rgba(60, 110, 230, 0.18)';
-      g.fillRect(this.xOf(a), 0, Math.max(1, this.xOf(b) - this.xOf(a)), this.height);
+    if (!this.cursorEl) {
+      const parent = this.canvas.parentElement;
+      this.cursorEl = document.createElement('div');
+      this.cursorEl.className = 'tl-cursor';
+      this.rangeEl = document.createElement('div');
+      this.rangeEl.className = 'tl-range';
+      parent.append(this.rangeEl, this.cursorEl);
     }
-    g.fillStyle = '#d01c1c';
-    g.fillRect(this.xOf(this.cursor) - 1, 0, 2, this.height);
+    const top = this.canvas.offsetTop, left = this.canvas.offsetLeft;
+    const x = left + this.xOf(this.cursor);
+    if (x !== this.lastX || top !== this.lastTop) {
+      this.cursorEl.style.transform = `translate(${x - 1}px, ${top}px)`;
+      this.cursorEl.style.height = `${this.height}px`;
+      this.lastX = x;
+      this.lastTop = top;
+    }
+    const range = this.range ? `${this.range[0]}-${this.range[1]}-${top}-${this.width}` : '';
+    if (range !== this.lastRange) {
+      this.lastRange = range;
+      this.rangeEl.style.display = this.range ? 'block' : 'none';
+      if (this.range) {
+        const a = this.xOf(this.range[0]), b = this.xOf(this.range[1]);
+        this.rangeEl.style.transform = `translate(${left + a}px, ${top}px)`;
+        this.rangeEl.style.width = `${Math.max(1, b - a)}px`;
+        this.rangeEl.style.height = `${this.height}px`;
+      }
+    }
   }
 }
