@@ -152,6 +152,7 @@ async function loadTrial(id) {
   timeline.recognition = null;
   timeline.cycles = null;
   timeline.range = null;
+  timeline.idleText = 'recognising...';
   timeline.redraw();
   showFrame();
   setStatus(`${meta.name}: ${meta.label}, subject ${meta.subject}, session ${meta.session}`);
@@ -373,7 +374,12 @@ function enterRecon(res) {
   S.reconData = new Float32Array(res.poses.length * res.markers.length * 3);
   res.poses.forEach((p, f) => p.pose.forEach((v, i) => { S.reconData[f * res.markers.length * 3 + i] = v === null ? NaN : v; }));
   if (figure) figure.dispose(scene);
-  figure = new Figure(scene, res.edges, res.markers.length, { color: 0x8f1f5f });
+  figure = new Figure(scene, res.edges, res.markers.length, { color: 0x8f1f5f, pointSize: 0.05 });
+  // Poses are normalised (root at the origin): stand the lowest marker on the grid.
+  let minZ = 0;
+  for (let i = 2; i < S.reconData.length; i += 3) if (Number.isFinite(S.reconData[i])) minZ = Math.min(minZ, S.reconData[i]);
+  figure.offset = [0, 0, -minZ * MM];
+  $('legend').replaceChildren();
   S.nFrames = res.poses.length;
   S.fps = res.fps;
   S.frame = 0;
@@ -382,6 +388,7 @@ function enterRecon(res) {
   timeline.recognition = null;
   timeline.cycles = null;
   timeline.range = null;
+  timeline.idleText = 'reconstructed 2D input: no recognition or footfalls';
   timeline.redraw();
   $('view2d').hidden = false;
   resize();
@@ -389,10 +396,14 @@ function enterRecon(res) {
   if (res.view) {
     const a = (res.view.azimuth * Math.PI) / 180, e = (res.view.elevation * Math.PI) / 180;
     const d = new THREE.Vector3(Math.cos(e) * Math.cos(a), Math.cos(e) * Math.sin(a), Math.sin(e));
-    viewArrow = new THREE.ArrowHelper(d.clone().negate(), d.clone().multiplyScalar(3), 2.2, 0xc0392b, 0.25, 0.12);
+    // The estimated camera: an arrow from its direction toward the withers.
+    const withers = new THREE.Vector3(0, 0, -minZ * MM);
+    viewArrow = new THREE.ArrowHelper(d.clone().negate(), d.clone().multiplyScalar(3).add(withers), 2.2, 0xc0392b, 0.25, 0.12);
     scene.add(viewArrow);
-    camera.position.copy(d.clone().multiplyScalar(5.5).add(new THREE.Vector3(0, 0, 0.3)));
-    controls.target.set(0, 0, 0);
+  }
+  {
+    camera.position.set(1.2, -5.5, 2.0);
+    controls.target.set(0, 0, 0.8);
     controls.update();
   }
   const v = res.view ? `azimuth ${res.view.azimuth.toFixed(1)}°, elevation ${res.view.elevation.toFixed(1)}°` : 'no view';
@@ -430,6 +441,10 @@ function showReconFrame() {
 // reconstruction uses (head, hooves) with the trunk points.
 function draw2d(f) {
   const c = $('view2d');
+  if (c.width !== c.clientWidth || c.height !== c.clientHeight) {
+    c.width = c.clientWidth;
+    c.height = c.clientHeight;
+  }
   const g = c.getContext('2d');
   const res = S.recon;
   g.fillStyle = '#fff';

@@ -15,6 +15,7 @@ export class Timeline {
     this.cycles = null;       // the /api/trials/ID/cycles answer
     this.cursor = 0;
     this.range = null;        // [first, last] source frames
+    this.idleText = 'recognising...';  // shown while there are no votes
   }
 
   // The first LEFT pixels hold the row names.
@@ -87,7 +88,7 @@ export class Timeline {
       g.fillText('class', 0, 11);
     } else {
       g.fillStyle = '#7a8296';
-      g.fillText(this.frames > 0 ? 'recognising...' : '', 4, 11);
+      g.fillText(this.frames > 0 ? this.idleText : '', LEFT + 4, 11);
     }
     // Footfall diagram and hoof strikes.
     const ftop = 82, rowH = 16;

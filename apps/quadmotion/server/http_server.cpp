@@ -136,6 +136,10 @@ HttpServer::HttpServer(const Api& api, const HttpOptions& options)
   s.set_write_timeout(options.write_timeout_seconds, 0);
   s.set_keep_alive_timeout(options.keep_alive_seconds);
   s.set_keep_alive_max_count(1000);
+  // httplib writes the header and the body separately; with Nagle's algorithm a small body
+  // then waits for the client's delayed ACK (measured: pose search p50 44 ms instead of
+  // 0.3 ms from an httplib client without TCP_NODELAY).
+  s.set_tcp_nodelay(true);
   Impl* impl = impl_.get();
   auto handler = [impl](const httplib::Request& req, httplib::Response& res) { impl->route(req, res); };
   s.Get(".*", handler);
