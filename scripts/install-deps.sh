@@ -14,7 +14,12 @@ PACKAGES=(
   python3-dev python3-pybind11 python3-numpy python3-pytest python3-pandas python3-tables python3-h5py
   python3-matplotlib python3-dask python3-distributed python3-psutil python3-setuptools python3-wheel
   libhdf5-dev
+  libcpp-httplib-dev nodejs chromium
 )
+
+# `quadmotion serve`'s viewer is bundled with npm (web/package-lock.json). Debian's nodejs
+# needs Debian's npm beside it; a nodejs that brings its own npm (NodeSource) conflicts with it.
+if ! command -v npm >/dev/null 2>&1; then PACKAGES+=(npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_reconstruct_command(app);
   quadmotion::cli::add_calibrate_command(app);
   quadmotion::cli::add_track_command(app);
+  quadmotion::cli::add_serve_command(app);
   quadmotion::cli::add_convert_command(app);
   // An unknown first word is named (CLI11 alone would say "A subcommand is required").
   if (argc > 1 && argv[1][0] != '-') {

@@ -308,16 +308,13 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
     throw InvalidArgument("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
                           detail::fmt_rate(options.fps));
   const std::string file = path.string();
-  Format f = options.format;
+  const Format f = options.format;
   if (f == Format::kDlcH5 || (f == Format::kAuto && detect_format(path) == Format::kDlcH5))
     return read_dlc_h5(path, options, warnings);
-  const std::string text = detail::slurp(path);
-  if (f == Format::kAuto) f = looks_like_dlc(text) ? Format::kDlc : Format::kCsv2d;
-  if (f == Format::kCsv2d && !options.individual.empty())
-    throw InvalidArgument(file +
-                          ": --individual applies to multi-animal DeepLabCut files, not a generic 2D CSV");
-  Track2D track =
-      f == Format::kDlc ? read_dlc(file, text, options, warnings) : read_csv2d(file, text, options, warnings);
+  // The text's own rate first (its Time column); the sidecar and the option are settled here.
+  Read2DOptions own = options;
+  own.fps = 0;
+  Track2D track = read_track2d_text(detail::slurp(path), file, own, warnings);
   detail::set_meta_from_path(&track.meta, path);
   // The rate: the option, else the Time column, else the sidecar; disagreements are warned.
   const std::optional<TrackSidecar> sidecar = read_track_sidecar(path);
@@ -336,6 +333,34 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
   if (options.fps > 0) {
     if (track.fps > 0 && detail::rates_differ(track.fps, options.fps) && warnings)
       warnings->push_back(detail::rate_override_warning(file, own_from, track.fps, options.fps));
+    track.fps = options.fps;
+  }
+  return track;
+}
+
+Track2D read_track2d_text(std::string_view text, const std::string& name, const Read2DOptions& options,
+                          Warnings* warnings) {
+  if (options.format != Format::kAuto && options.format != Format::kDlc && options.format != Format::kCsv2d)
+    throw InvalidArgument("2D input format must be dlc or csv2d, found " + format_name(options.format));
+  if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
+    throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
+                          std::to_string(options.likelihood_threshold));
+  if (!(options.fps >= 0) || !std::isfinite(options.fps))
+    throw InvalidArgument("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
+                          detail::fmt_rate(options.fps));
+  const std::string& file = name;
+  const std::string body(text);
+  Format f = options.format;
+  if (f == Format::kAuto) f = looks_like_dlc(body) ? Format::kDlc : Format::kCsv2d;
+  if (f == Format::kCsv2d && !options.individual.empty())
+    throw InvalidArgument(file +
+                          ": --individual applies to multi-animal DeepLabCut files, not a generic 2D CSV");
+  Track2D track =
+      f == Format::kDlc ? read_dlc(file, body, options, warnings) : read_csv2d(file, body, options, warnings);
+  detail::set_meta_from_path(&track.meta, std::filesystem::path(name));
+  if (options.fps > 0) {
+    if (track.fps > 0 && detail::rates_differ(track.fps, options.fps) && warnings)
+      warnings->push_back(detail::rate_override_warning(file, "Time column", track.fps, options.fps));
     track.fps = options.fps;
   }
   return track;
