@@ -30,12 +30,14 @@ struct EvalRecognition2DArgs {
   std::string noise_model = "none", pipeline = "auto";
   uint64_t seed = 1;
   bool json = false;
+  bool zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
   Robust2DArgs robust2d;
 };
 
 void run(const EvalRecognition2DArgs& a) {
   reconstruction::Recognition2DEvalOptions o;
   o.recognition.methods = recognition::parse_methods(a.method);
+  o.recognition.recognizer.allow_zero_step = a.zero_step;  // 2D default: off (recognizer_2d_defaults)
   o.recognition.recognizer.k = a.k;
   o.recognition.recognizer.window = a.window;
   o.recognition.recognizer.s_max = a.s_max;
@@ -131,6 +133,8 @@ void add_eval_recognition2d_command(CLI::App& eval) {
   cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
       ->capture_default_str();
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
+  cmd->add_option("--zero-step", args->zero_step, "LNG: a path may stay on a database frame (2D default: false)")
+      ->capture_default_str();
   cmd->add_option("--margin", args->margin, "unknown when the lead is below this fraction of the votes")
       ->capture_default_str();
   cmd->add_option("--noise", args->noise, "Gaussian noise per image coordinate, mm")->capture_default_str();

@@ -35,7 +35,7 @@ struct RecognizeArgs {
   std::string db, input, markerset, method = "lng", features = "vel", exclude, unit;
   std::string segments_out, frames_csv;  // --segments FILE (.csv or .json), --csv FILE
   recognition::SegmentOptions segments;
-  bool stream = false, json = false;
+  bool stream = false, json = false, zero_step_given = false;
   recognition::RecognizerOptions recognizer;
   double fps = 30.0, stream_fps = 0.0;  // stream_fps 0: from the Time column, else 120 with a warning
   Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
@@ -327,16 +327,20 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
       reconstruction::MultiViewIndex::build(db, multiview_options(in), &progress);
   // Votes follow LNG paths at the index rate, so a file's track is resampled to it.
   const Input2DQuery q = load_input2d(in, db, mv, "recognize", mv.options().fps);
-  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
   reconstruction::Recognition2DOptions o = robust2d_options(a.robust2d);
   o.recognizer = ro;
+  // 2D input has its own default for zero steps (recognizer_2d_defaults); --zero-step sets it.
+  if (!a.zero_step_given) o.recognizer.allow_zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
   o.min_likelihood = in.likelihood;
   o.scale = q.scale;
   // Robust recognition (docs/recognition2d.md); throws a one-line error naming the file when
   // the input has no usable frame.
   const reconstruction::Recognition2DResult r = reconstruction::recognize_2d(mv, q.input, o, excluded);
-  nlohmann::json settings = settings_json(a, ro, q.exclude, "");
+  // The input's warnings (rate, frames without enough points) after the recognition, so that a
+  // refused track gives its one line only; with --json too (they go to stderr).
+  for (const auto& w : q.input.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  nlohmann::json settings = settings_json(a, o.recognizer, q.exclude, "");
   if (q.file_fps > 0) settings["input_fps"] = q.file_fps;
   settings["scale_mm_per_unit"] = r.scale;
   settings["min_likelihood"] = o.min_likelihood;
@@ -523,7 +527,10 @@ void add_recognize_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--csv", args->frames_csv, "write the per-frame labels and votes to FILE (CSV)");
   cmd->add_flag("--json", args->json, "JSON output (frames with votes, the summary, segments and settings)");
-  cmd->callback([args] { run_recognize(*args); });
+  cmd->callback([args, cmd] {
+    args->zero_step_given = cmd->get_option("--zero-step")->count() > 0;
+    run_recognize(*args);
+  });
 }
 
 }  // namespace quadmotion::cli

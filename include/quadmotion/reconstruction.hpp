@@ -524,9 +524,19 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
 //   index rate over the input rate (the database may still play up to s_max times faster);
 // - temporal smoothing: a frame's label is the class with the largest sum of vote shares
 //   over the usable frames within smooth_seconds / 2 of it (a tie or no votes: unknown).
+// The recognizer's defaults for 2D input: those of RecognizerOptions without LNG zero steps,
+// chosen on the DeepLabCut-like stand-in (VHDC M1 -> M2, LNG: 93.3% walk / 4.1% trot without
+// them, 91.1% / 6.2% with them; docs/recognition2d.md). `recognize --input2d --zero-step
+// true` and `eval recognition-2d --zero-step true` turn them on.
+inline recognition::RecognizerOptions recognizer_2d_defaults() {
+  recognition::RecognizerOptions o;
+  o.allow_zero_step = false;
+  return o;
+}
+
 struct Recognition2DOptions {
   // k, window (input frames), s_max, min_votes, margin; the distance gate is not used.
-  recognition::RecognizerOptions recognizer;
+  recognition::RecognizerOptions recognizer = recognizer_2d_defaults();
   double min_likelihood = 0.5;
   int min_points = 4;
   bool missing_search = true;

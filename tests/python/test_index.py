@@ -21,12 +21,14 @@ def test_feature_database_views_and_index_without_copies(vhdc_db):
     assert rows[0] == 5 and dist[0] == 0.0
 
 
-@pytest.mark.parametrize("query", [("Horse1_M1_walk1_kinematics", 100), ("Horse1_M2_trot2_kinematics", 377)])
+# The CLI searches at one rate (the trials' lowest, 60 Hz here); the module is given the same
+# rate, and the queries are M1 frames, whose frame numbers are those of the 60 Hz features.
+@pytest.mark.parametrize("query", [("Horse1_M1_walk1_kinematics", 100), ("Horse1_M1_trot2_kinematics", 377)])
 def test_pose_knn_equals_cli_bit_for_bit(vhdc_db, query):
     trial, frame = query
-    cli = run_cli("search", "pose", vhdc_db, "--query", f"{trial}:{frame}", "--k", 64, "--json")
+    cli = run_cli("search", "pose", vhdc_db, "--query", f"{trial}:{frame}", "--k", 64, "--fps", 60, "--json")
     db = qm.Database.open(vhdc_db, read_only=True)
-    fdb = qm.build_feature_database(db, "pos")
+    fdb = qm.build_feature_database(db, "pos", 60.0)
     index = qm.KnnIndex(fdb.values)
     ti = fdb.find_trial(trial)
     q = fdb.values[fdb.row_of(ti, frame)]
@@ -72,10 +74,10 @@ def test_any_float32_layout_builds_the_same_index():
 
 
 def test_motion_search_equals_cli(vhdc_db):
-    cli = run_cli("search", "motion", vhdc_db, "--query", "Horse1_M1_walk2_kinematics:120-180", "--k", 64,
+    cli = run_cli("search", "motion", vhdc_db, "--query", "Horse1_M1_walk2_kinematics:120-180", "--k", 64, "--fps", 60,
                   "--exclude", "same-trial", "--top", 10, "--json")
     db = qm.Database.open(vhdc_db, read_only=True)
-    fdb = qm.build_feature_database(db, "pos")
+    fdb = qm.build_feature_database(db, "pos", 60.0)
     index = qm.KnnIndex(fdb.values)
     ti = fdb.find_trial("Horse1_M1_walk2_kinematics")
     t = fdb.trials[ti]

@@ -61,7 +61,8 @@ TEST(RecognizeCli, TrialInputJson) {
 TEST(RecognizeCli, TableForPeople) {
   const auto r = run_cli("recognize " + small_db().string() + " --input H1_trot_1 --k 32");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("summary:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("summary (per frame):"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("confidence"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("trot"), std::string::npos) << r.out;
 }
 
@@ -300,7 +301,8 @@ TEST(RecognizeCli, ExcludeSameTrialFindsTheFilesTrial) {
               " --markerset horse-vhdc --meta-from-name {subject}_{session}_{label}{take}_kinematics");
   ASSERT_EQ(imp.exit_code, 0) << imp.err;
   const std::string file = (vhdc / "Horse1_M1_walk1_kinematics.csv").string();
-  const auto r = run_cli("recognize " + db + " --input " + file + " --exclude same-trial --json");
+  // k = 64: the database holds 600 frames of one walk trial once the file's own is excluded.
+  const auto r = run_cli("recognize " + db + " --input " + file + " --exclude same-trial --k 64 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["settings"]["excluded_trial"], "Horse1_M1_walk1_kinematics");

@@ -74,8 +74,9 @@ TEST(RecognizeCli, Input2dWithoutAUsableFrameIsRefused) {
          "y\n"
       << "0,-900,300,-500,-950,,,,,,\n1,-900,300,,,-480,-960,,,,\n";
   }
+  // The rate is given, so the refusal is the only line on stderr.
   const auto r = run_cli("recognize " + db() + " --input2d " + path.string() +
-                         " --views-az 0:30:330 --views-el 0:30:60");
+                         " --input-fps 30 --views-az 0:30:330 --views-el 0:30:60");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("two_points.csv': no usable frame"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;  // one line

@@ -103,7 +103,7 @@ Outcome run(const qr::Input2D& in, qs::Gait gait, double fixed_scale = 0) {
   o.valid = query.num_valid();
   const rec::ClassMap classes = rec::class_map(mv.entries());
   // LNG voting as `quadmotion recognize --input2d` runs it: k = 256, window 10, no distance gate.
-  rec::RecognizerOptions ro;
+  rec::RecognizerOptions ro = qr::recognizer_2d_defaults();  // as recognize --input2d
   ro.k = 256, ro.window = 10, ro.radius = 0;
   const auto result = rec::recognize(mv.entries(), mv.index(), classes, query, ro);
   const int want = classes.index_of(qs::gait_name(gait));
