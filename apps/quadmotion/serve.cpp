@@ -3,10 +3,12 @@
 // SIGINT and SIGTERM stop it cleanly: both are blocked in every thread and taken by one
 // thread with sigwait(), which stops the server; run() returns once the workers are done.
 #include <fmt/format.h>
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -49,6 +51,11 @@ bool is_loopback(const std::string& host) {
 }
 
 void run_serve(const ServeArgs& a) {
+  // glibc gives each request thread its own malloc arena, and the pool's arenas grow one by
+  // one under load (the load test: 150 -> 167 MB over its second half with the default,
+  // flat at 118.5 MB with 4 arenas): two arenas per core keep the server's memory flat.
+  if (!std::getenv("MALLOC_ARENA_MAX"))
+    mallopt(M_ARENA_MAX, 2 * static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   if (!(a.max_upload_mb > 0 && a.max_upload_mb <= 1024))
     throw InvalidArgument(
         fmt::format("quadmotion: serve: --max-upload-mb must lie in (0, 1024], found {:g}", a.max_upload_mb));
