@@ -68,8 +68,9 @@ void add_convert_command(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--unit", a->unit,
                 "Length unit of an input that states none (BVH, dog joints, CSV): mm|cm|m");
-  c->add_option("--input-fps", a->fps,
-                "Frame rate of the input, Hz: for files that state none, or wins over the file's with a warning");
+  c->add_option(
+      "--input-fps", a->fps,
+      "Frame rate of the input, Hz: for files that state none, or wins over the file's with a warning");
   c->add_option("--individual", a->individual, "Multi-animal DeepLabCut: keep this individual only");
   c->add_option("--likelihood", a->likelihood, "DeepLabCut predictions below this likelihood become gaps")
       ->capture_default_str();

@@ -133,7 +133,8 @@ void add_eval_recognition2d_command(CLI::App& eval) {
   cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
       ->capture_default_str();
   cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
-  cmd->add_option("--zero-step", args->zero_step, "LNG: a path may stay on a database frame (2D default: false)")
+  cmd->add_option("--zero-step", args->zero_step,
+                  "LNG: a path may stay on a database frame (2D default: false)")
       ->capture_default_str();
   cmd->add_option("--margin", args->margin, "unknown when the lead is below this fraction of the votes")
       ->capture_default_str();

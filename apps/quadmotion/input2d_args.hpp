@@ -28,7 +28,7 @@ struct Input2DArgs {
                                         exclude;
   std::string markerset;
   std::string noise_model = "none";  // synthetic input: none or dlc (DeepLabCut-like errors)
-  std::string individual;  // multi-animal DeepLabCut: the animal to use
+  std::string individual;            // multi-animal DeepLabCut: the animal to use
   double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
          pixels_per_mm = 0, fps = 30, input_fps = 0;
   uint64_t seed = 1;

@@ -38,7 +38,7 @@ struct RecognizeArgs {
   bool stream = false, json = false, zero_step_given = false;
   recognition::RecognizerOptions recognizer;
   double fps = 30.0, stream_fps = 0.0;  // stream_fps 0: from the Time column, else 120 with a warning
-  Input2DArgs in2d;  // --input2d FILE | --from-trial T: recognition from 2D
+  Input2DArgs in2d;                     // --input2d FILE | --from-trial T: recognition from 2D
   Robust2DArgs robust2d;
 };
 
@@ -331,7 +331,8 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   reconstruction::Recognition2DOptions o = robust2d_options(a.robust2d);
   o.recognizer = ro;
   // 2D input has its own default for zero steps (recognizer_2d_defaults); --zero-step sets it.
-  if (!a.zero_step_given) o.recognizer.allow_zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
+  if (!a.zero_step_given)
+    o.recognizer.allow_zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
   o.min_likelihood = in.likelihood;
   o.scale = q.scale;
   // Robust recognition (docs/recognition2d.md); throws a one-line error naming the file when
@@ -347,7 +348,8 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   settings["smooth_seconds"] = o.smooth_seconds;
   emit(a, r.result, method, settings,
        fmt::format(
-           "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz; input {:g} fps, scale {:.4g} mm "
+           "{} voting from 2D (k = {}, w = {}, {} views x {} frames at {:g} Hz; input {:g} fps, scale {:.4g} "
+           "mm "
            "per unit, size trend {:+.3f}/s): {} frames of {} ({} usable: at least {} of the five points at "
            "likelihood >= {:g}; {} with all five; {} leg-pair labels exchanged by the swap repair; {} frames "
            "matched best through a left/right swap), smoothed over {:g} s",
@@ -498,7 +500,8 @@ void add_recognize_command(CLI::App& app) {
       app.add_subcommand("recognize", "Recognise the class (gait) of every frame by kNN or LNG voting");
   cmd->add_option("db", args->db, "labelled database file (the trials' labels are the classes)")->required();
   cmd->add_option("--input", args->input, "motion file, or a trial name or id of the database");
-  cmd->add_option("--unit", args->unit, "length unit of an --input file that states none (BVH, dog joints, CSV): mm|cm|m");
+  cmd->add_option("--unit", args->unit,
+                  "length unit of an --input file that states none (BVH, dog joints, CSV): mm|cm|m");
   cmd->add_flag("--stream", args->stream,
                 "read frames as CSV lines on stdin (the marker set's markers, x y z each, mm) and write one "
                 "JSON line per frame");

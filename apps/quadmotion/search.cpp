@@ -295,7 +295,8 @@ void add_common(CLI::App* sub, SearchArgs& a) {
   sub->add_option("--input-fps", a.input_fps,
                   "frame rate of a FILE query without one, Hz (wins over the file's)");
   sub->add_option("--markerset", a.markerset, "marker set of a FILE query (default: detected)");
-  sub->add_option("--unit", a.unit, "length unit of a FILE query that states none (BVH, dog joints, CSV): mm|cm|m");
+  sub->add_option("--unit", a.unit,
+                  "length unit of a FILE query that states none (BVH, dog joints, CSV): mm|cm|m");
   sub->add_flag("--json", a.json, "machine-readable output");
 }
 

@@ -112,9 +112,9 @@ void bind_recognition(py::module_& m) {
              return p;
            }),
            py::arg("db"), py::arg("index"), py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3,
-           py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step, py::arg("min_votes") = 1, py::arg("margin") = 0.0,
-           py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0,
-           py::arg("gate_quantile") = 0.99, py::arg("excluded") = py::none(),
+           py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step, py::arg("min_votes") = 1,
+           py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0,
+           py::arg("path_radius") = 0.0, py::arg("gate_quantile") = 0.99, py::arg("excluded") = py::none(),
            "`index` must be a KnnIndex over db.values. With radius = path_radius = 0 and gate_quantile > 0 "
            "the "
            "distance gate is calibrated on the database as `quadmotion recognize --stream` does.")
@@ -210,10 +210,10 @@ void bind_recognition(py::module_& m) {
         return out;
       },
       py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = 256, py::arg("window") = 10,
-      py::arg("s_max") = 3, py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step, py::arg("min_votes") = 1,
-      py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0,
-      py::arg("gate_quantile") = 0.99, py::arg("exclude") = "none", py::arg("query_trial_index") = -1,
-      py::arg("session") = "", py::arg("subject") = "",
+      py::arg("s_max") = 3, py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step,
+      py::arg("min_votes") = 1, py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0,
+      py::arg("path_radius") = 0.0, py::arg("gate_quantile") = 0.99, py::arg("exclude") = "none",
+      py::arg("query_trial_index") = -1, py::arg("session") = "", py::arg("subject") = "",
       "Recognises every frame of `query` (a FeatureMatrix of db's feature set and rate) as `quadmotion "
       "recognize` "
       "does: the rows `exclude` removes for the query's identity are skipped and the distance gate is "
@@ -281,9 +281,8 @@ void bind_recognition(py::module_& m) {
          int window, int s_max, int min_votes, double margin, double gate_quantile,
          std::vector<std::string> drop_classes, int threads) {
         rc::EvalOptions eo;
-        eo.recognizer =
-            recognizer_options(k, window, s_max, rc::RecognizerOptions{}.allow_zero_step, min_votes, margin, true, 0,
-                               0, gate_quantile);
+        eo.recognizer = recognizer_options(k, window, s_max, rc::RecognizerOptions{}.allow_zero_step,
+                                           min_votes, margin, true, 0, 0, gate_quantile);
         eo.methods = rc::parse_methods(methods);
         eo.exclude = qr::parse_exclude(exclude);
         eo.drop_classes = std::move(drop_classes);

@@ -386,7 +386,8 @@ Motion read_bvh_text(std::string_view text, const std::string& name, const ReadO
     std::string assumption;
     unit_mm = guess_unit_mm(longest_chain(joints), &assumption);
     if (warnings)
-      warnings->push_back(name + ": BVH unit not given: " + assumption + " (pass --unit mm|cm|m to override)");
+      warnings->push_back(name + ": BVH unit not given: " + assumption +
+                          " (pass --unit mm|cm|m to override)");
   }
   const UpAxis up = options.up.value_or(UpAxis::kY);
 

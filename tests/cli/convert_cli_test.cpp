@@ -157,7 +157,8 @@ TEST(ConvertCli, OutputFoldersAreMadeHereOrNamed) {
   // db export reports the folder, not a temporary file name.
   ASSERT_EQ(run_cli("db create " + q(dir / "v.qmdb")).exit_code, 0);
   ASSERT_EQ(run_cli("db import " + q(dir / "v.qmdb") + " " + q(file)).exit_code, 0);
-  r = run_cli("db export " + q(dir / "v.qmdb") + " Horse1_M1_walk1_kinematics -o /nonexistent-quadmotion/w.csv");
+  r = run_cli("db export " + q(dir / "v.qmdb") +
+              " Horse1_M1_walk1_kinematics -o /nonexistent-quadmotion/w.csv");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("/nonexistent-quadmotion does not exist"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("tmp"), std::string::npos) << r.err;

@@ -58,7 +58,11 @@ TEST(Pickle, ProtocolsZeroTwoAndFourGiveTheSameValue) {
 
 TEST(Pickle, MemoReferencesAreCopiesSoAListCannotContainItself) {
   // l = []; l.append(l) pickles as ']q\x00h\x00a.' (protocol 2 without the header).
-  const auto v = unpickle(std::string("]q\x00" "h\x00" "a.", 7), "self");
+  const auto v = unpickle(std::string("]q\x00"
+                                      "h\x00"
+                                      "a.",
+                                      7),
+                          "self");
   ASSERT_EQ(v->items.size(), 1u);
   EXPECT_NE(v->items[0].get(), v.get());
   EXPECT_TRUE(v->items[0]->items.empty());

@@ -151,7 +151,7 @@ TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   EXPECT_EQ(r.knn_radius.size(), 5u);
   for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.95) << group;
   for (const auto& [group, radius] : r.radius) {
-    EXPECT_GT(radius, 200) << group;  // mm/s, the feature distance of vel features
+    EXPECT_GT(radius, 200) << group;   // mm/s, the feature distance of vel features
     EXPECT_LT(radius, 3000) << group;  // between the known (about 800) and novel (about 5,000) sides
   }
   // Without the gate nothing is unknown: the gate's whole cost is the unknown share.
@@ -216,8 +216,8 @@ EvalResult standin(const std::vector<Motion>& motions, const MarkerSet& set,
 }
 
 // A new horse at another speed: leave-one-horse-out with the queries played at 0.8 and
-// 1.25 x their speed (the goal for a new session: LNG >= 98%, kNN >= 95%, LNG >= kNN). The one-sided gate and no zero steps (the configuration before)
-// gave LNG 34.68% and kNN 80.43% at 0.8.
+// 1.25 x their speed (the goal for a new session: LNG >= 98%, kNN >= 95%, LNG >= kNN). The one-sided gate and
+// no zero steps (the configuration before) gave LNG 34.68% and kNN 80.43% at 0.8.
 TEST(Headline, NewHorseAtAnotherSpeed) {
   const synth::SynthOptions so;
   const auto motions = testing::synthetic_motions(so);
