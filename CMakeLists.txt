@@ -58,10 +58,9 @@ target_compile_options(quadmotion PRIVATE -Wall -Wextra)
 # Position-independent, so that the Python extension module (a shared object) can link it.
 set_target_properties(quadmotion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
-    include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
-  endif()
+# Each module lists its sources in src/<module>/sources.cmake; a missing list breaks the build.
+foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report eval)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
 endforeach()
 
 # ---- the CLI ----
@@ -78,12 +77,12 @@ if(QUADMOTION_BUILD_TESTS)
 endif()
 # ---- the Python module (pybind11) and quadmotion.dask; its pytest suite runs under CTest ----
 option(QUADMOTION_BUILD_PYTHON "Build the Python module (needs python3-dev, python3-pybind11, python3-numpy)" ON)
-if(QUADMOTION_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+if(QUADMOTION_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
-if(QUADMOTION_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(QUADMOTION_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-if(QUADMOTION_BUILD_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+if(QUADMOTION_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -1,1 +1,2 @@
-quadmotion_test(test_camera pinhole_test.cpp calibrate_test.cpp)
+quadmotion_test(calibrate)
+quadmotion_test(pinhole)

@@ -1,1 +1,1 @@
-quadmotion_test(test_core motion_test.cpp)
+quadmotion_test(motion)

@@ -1,6 +1,2 @@
-quadmotion_test(test_db database_test.cpp)
-foreach(t import_test)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
-    quadmotion_test(test_db_${t} ${t}.cpp)
-  endif()
-endforeach()
+quadmotion_test(database)
+quadmotion_test(import)

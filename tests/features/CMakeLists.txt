@@ -1,1 +1,1 @@
-quadmotion_test(features_test features_test.cpp)
+quadmotion_test(features)

@@ -1,1 +1,1 @@
-quadmotion_test(knn_index_test knn_index_test.cpp)
+quadmotion_test(knn_index)

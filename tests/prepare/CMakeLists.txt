@@ -1,2 +1,5 @@
-# Marker sets, gap filling, resampling and the quality check: one binary.
-quadmotion_test(test_prepare markerset_test.cpp gaps_test.cpp resample_test.cpp quality_test.cpp)
+# Marker sets, gap filling, resampling and the quality check.
+quadmotion_test(gaps)
+quadmotion_test(markerset)
+quadmotion_test(quality)
+quadmotion_test(resample)

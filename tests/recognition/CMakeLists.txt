@@ -1,4 +1,4 @@
-quadmotion_test(test_recognition recognizer_test.cpp)
-quadmotion_test(test_recognition_headline headline_test.cpp)
-quadmotion_test(test_recognition_cli cli_test.cpp)
-quadmotion_test(test_recognition_segments segments_test.cpp)
+quadmotion_test(cli)
+quadmotion_test(headline)
+quadmotion_test(recognizer)
+quadmotion_test(segments)

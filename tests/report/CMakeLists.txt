@@ -1,1 +1,1 @@
-quadmotion_test(test_report report_test.cpp)
+quadmotion_test(report)

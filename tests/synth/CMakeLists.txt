@@ -1,2 +1,2 @@
-quadmotion_test(test_synth synth_test.cpp)
-quadmotion_test(test_synth_db synth_db_test.cpp)
+quadmotion_test(synth)
+quadmotion_test(synth_db)

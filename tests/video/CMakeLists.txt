@@ -1,2 +1,2 @@
-quadmotion_test(test_video test_video.cpp)
-quadmotion_test(test_video_2d test_video_2d.cpp)
+quadmotion_test(video)
+quadmotion_test(video_2d)
