@@ -12,37 +12,30 @@
 #include "commands.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
-#include "quadmotion/evaluation.hpp"
+#include "quadmotion/eval/retrieval.hpp"
+#include "quadmotion/progress.hpp"
 
 namespace quadmotion::cli {
 namespace {
 
+namespace er = eval::retrieval;
+
+// The command line binds straight to the library's options (their defaults are the CLI's);
+// the rest are strings parsed in run_eval_retrieval.
 struct EvalRetrievalArgs {
-  std::string db, test, features = "pos,vel,acc", exclude, out, hoof = "lf", markerset;
-  double fps = 30.0;
-  int k_cap = 4096, logical_k = 256, queries = 0, s_max = 3;
-  double logical_cost_ratio = retrieval::EvalOptions{}.logical_cost_ratio,
-         logical_k_per_cycle = retrieval::EvalOptions{}.logical_k_per_cycle;
-  std::string logical_zero_step = retrieval::EvalOptions{}.logical_zero_step ? "on" : "off";
+  er::EvalOptions o;
+  std::string db, test, features = features::join_feature_sets(er::EvalOptions{}.feature_sets), exclude, out;
+  std::string logical_zero_step = er::EvalOptions{}.logical_zero_step ? "on" : "off";
   bool json = false, no_numerical = false, no_logical = false, no_figures = false;
 };
 
 void run_eval_retrieval(const EvalRetrievalArgs& a) {
-  retrieval::EvalOptions o;
+  er::EvalOptions o = a.o;
   o.feature_sets = features::parse_feature_sets(a.features);
-  o.fps = a.fps;
-  o.markerset = a.markerset;
-  o.hoof = a.hoof;
-  o.k_cap = a.k_cap;
-  o.logical_k = a.logical_k;
-  o.logical_cost_ratio = a.logical_cost_ratio;
-  o.logical_k_per_cycle = a.logical_k_per_cycle;
   if (a.logical_zero_step != "on" && a.logical_zero_step != "off")
     throw InvalidArgument("eval retrieval: --logical-zero-step: expected on or off, found '" +
                           a.logical_zero_step + "'");
   o.logical_zero_step = a.logical_zero_step == "on";
-  o.max_queries_per_class = a.queries;
-  o.s_max = a.s_max;
   o.numerical = !a.no_numerical;
   o.logical = !a.no_logical;
   // Default: a query must not find its own trial; with a separate test database nothing
@@ -56,10 +49,11 @@ void run_eval_retrieval(const EvalRetrievalArgs& a) {
   const Database db = Database::open(a.db, /*read_only=*/true);
   std::optional<Database> test;
   if (!a.test.empty()) test.emplace(Database::open(a.test, /*read_only=*/true));
-  const auto ev = retrieval::evaluate_retrieval(db, test ? &*test : nullptr, o, /*show_progress=*/true);
+  Progress progress("evaluation", 1000);  // evaluate_retrieval reports per mille of its queries
+  const auto ev = er::evaluate_retrieval(db, test ? &*test : nullptr, o, &progress);
   std::string wrote;
   if (!a.out.empty()) {
-    retrieval::write_evaluation(ev, a.out, /*figures=*/!a.no_figures);
+    er::write_evaluation(ev, a.out, /*figures=*/!a.no_figures);
     wrote = a.out;
   }
   if (a.json) {
@@ -93,27 +87,27 @@ void add_eval_retrieval_command(CLI::App& eval) {
       "--exclude", args->exclude,
       "what a query must not find: none, same-trial, same-session, same-subject (default: same-trial, "
       "or none with --test)");
-  cmd->add_option("--fps", args->fps, "feature rate in Hz (0 = each trial's own)")->capture_default_str();
-  cmd->add_option("--hoof", args->hoof, "reference hoof of the cycles: lf, rf, lh, rh")
+  cmd->add_option("--fps", args->o.fps, "feature rate in Hz (0 = each trial's own)")->capture_default_str();
+  cmd->add_option("--hoof", args->o.hoof, "reference hoof of the cycles: lf, rf, lh, rh")
       ->capture_default_str();
-  cmd->add_option("--markerset", args->markerset, "marker set for all trials (default: each trial's)");
-  cmd->add_option("--k-cap", args->k_cap, "largest k of the growing search")->capture_default_str();
-  cmd->add_option("--logical-k", args->logical_k,
+  cmd->add_option("--markerset", args->o.markerset, "marker set for all trials (default: each trial's)");
+  cmd->add_option("--k-cap", args->o.k_cap, "largest k of the growing search")->capture_default_str();
+  cmd->add_option("--logical-k", args->o.logical_k,
                   "fixed k of the logical search (with --logical-k-per-cycle 0)")
       ->capture_default_str();
-  cmd->add_option("--logical-k-per-cycle", args->logical_k_per_cycle,
+  cmd->add_option("--logical-k-per-cycle", args->o.logical_k_per_cycle,
                   "logical search: k = this x the database's stride cycles (0 = the fixed --logical-k)")
       ->capture_default_str();
-  cmd->add_option("--logical-cost-ratio", args->logical_cost_ratio,
+  cmd->add_option("--logical-cost-ratio", args->o.logical_cost_ratio,
                   "logical search: accept a full path only when its cost is at most this multiple of the "
                   "query's cheapest (0 = every full path)")
       ->capture_default_str();
   cmd->add_option("--logical-zero-step", args->logical_zero_step,
                   "logical search: on = the database may stay on a frame (time-warp tolerance), off")
       ->capture_default_str();
-  cmd->add_option("--queries", args->queries, "at most this many query cycles per class (0 = all)")
+  cmd->add_option("--queries", args->o.max_queries_per_class, "at most this many query cycles per class (0 = all)")
       ->capture_default_str();
-  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
+  cmd->add_option("--s-max", args->o.graph.s_max, "LNG: largest database step per query frame")
       ->capture_default_str();
   cmd->add_option("--out", args->out, "folder for retrieval.json, logical.json and the figures");
   cmd->add_flag("--no-numerical", args->no_numerical, "skip the precision-recall search");

@@ -28,11 +28,13 @@ namespace {
 namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
 
+// --k, --top, --s-max and --zero-step bind straight to the library's LngOptions (their
+// defaults are the CLI's); pose search uses its k too.
 struct SearchArgs {
   std::string db, query, features = "pos", exclude = "none", markerset, unit;
-  int k = 256, top = 20, s_max = 3;
+  qr::LngOptions lng;
   double fps = 0.0, input_fps = 0.0;
-  bool zero_step = false, json = false;
+  bool json = false;
 };
 
 [[noreturn]] void fail(const std::string& what) { throw InvalidArgument("quadmotion: search: " + what); }
@@ -191,7 +193,7 @@ void choose_rate(const Database& db, const SearchArgs& a, Loaded* l) {
 }
 
 Loaded load(const SearchArgs& a) {
-  if (a.k < 1) fail("--k must be >= 1, found " + std::to_string(a.k));
+  if (a.lng.k < 1) fail("--k must be >= 1, found " + std::to_string(a.lng.k));
   if (a.fps < 0 || !std::isfinite(a.fps)) fail("--fps must be > 0, found " + std::to_string(a.fps));
   const Database db = Database::open(a.db, /*read_only=*/true);
   Loaded l;
@@ -209,7 +211,7 @@ void run_pose(const SearchArgs& a) {
   const Loaded l = load(a);
   const QuerySpec spec = parse_query(a.query, l.fdb, true);
   const Query q = make_query(spec, l.fdb, a);
-  const auto matches = qr::search_pose(l.fdb, *l.index, q.features.row(0), a.k);
+  const auto matches = qr::search_pose(l.fdb, *l.index, q.features.row(0), a.lng.k);
   if (a.json) {
     nlohmann::json j;
     j["query"] = {{"source", q.name}, {"frame", q.start}};
@@ -217,7 +219,7 @@ void run_pose(const SearchArgs& a) {
     j["unit"] = l.fdb.layout.unit;
     j["fps"] = l.fps;
     j["fps_source"] = l.fps_source;
-    j["k"] = a.k;
+    j["k"] = a.lng.k;
     j["neighbours"] = nlohmann::json::array();
     for (const auto& m : matches)
       j["neighbours"].push_back({{"trial", l.fdb.trials[static_cast<size_t>(m.trial_index)].name},
@@ -241,11 +243,7 @@ void run_motion(const SearchArgs& a) {
   const Loaded l = load(a);
   const QuerySpec spec = parse_query(a.query, l.fdb, false);
   const Query q = make_query(spec, l.fdb, a);
-  qr::LngOptions o;
-  o.k = a.k;
-  o.top = a.top;
-  o.s_max = a.s_max;
-  o.allow_zero_step = a.zero_step;
+  qr::LngOptions o = a.lng;
   o.exclude = qr::parse_exclude(a.exclude);
   std::string error;
   if (!o.IsValid(&error)) fail(error);
@@ -257,7 +255,7 @@ void run_motion(const SearchArgs& a) {
     j["fps"] = l.fps;
     j["fps_source"] = l.fps_source;
     j["k"] = o.k;
-    j["s_max"] = o.s_max;
+    j["s_max"] = o.graph.s_max;
     j["exclude"] = qr::exclude_name(o.exclude);
     j["full_paths"] = res.full_paths;
     j["matches"] = nlohmann::json::array();
@@ -286,7 +284,7 @@ void run_motion(const SearchArgs& a) {
 
 void add_common(CLI::App* sub, SearchArgs& a) {
   sub->add_option("db", a.db, "database file (.qmdb)")->required();
-  sub->add_option("--k", a.k, "nearest neighbours (per query frame)")->capture_default_str();
+  sub->add_option("--k", a.lng.k, "nearest neighbours (per query frame)")->capture_default_str();
   sub->add_option("--features", a.features, "feature set: pos, vel or acc")->capture_default_str();
   sub->add_option(
       "--fps", a.fps,
@@ -316,10 +314,10 @@ void add_search_command(CLI::App& app) {
   add_common(motion, *motion_args);
   motion->add_option("--query", motion_args->query, "TRIAL:START-END, TRIAL, FILE or FILE:START-END")
       ->required();
-  motion->add_option("--top", motion_args->top, "matches to return (0 = all)")->capture_default_str();
-  motion->add_option("--s-max", motion_args->s_max, "largest database step per query frame")
+  motion->add_option("--top", motion_args->lng.top, "matches to return (0 = all)")->capture_default_str();
+  motion->add_option("--s-max", motion_args->lng.graph.s_max, "largest database step per query frame")
       ->capture_default_str();
-  motion->add_flag("--zero-step", motion_args->zero_step,
+  motion->add_flag("--zero-step", motion_args->lng.graph.allow_zero_step,
                    "allow the database to stay on a frame (slower playback)");
   motion->add_option("--exclude", motion_args->exclude, "none, same-trial, same-session or same-subject")
       ->capture_default_str();

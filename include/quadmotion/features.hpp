@@ -47,6 +47,8 @@ std::string feature_set_name(FeatureSet set);
 FeatureSet parse_feature_set(const std::string& name);
 // Parses a comma-separated list such as "pos,vel,acc".
 std::vector<FeatureSet> parse_feature_sets(const std::string& list);
+// The inverse of parse_feature_sets: "pos,vel,acc".
+std::string join_feature_sets(std::span<const FeatureSet> sets);
 
 inline constexpr int kNumPoints = 5;                // head, hoof LF, RF, LH, RH
 inline constexpr int kFeatureDim = kNumPoints * 3;  // 15: the five points (pos, vel, acc)

@@ -125,9 +125,10 @@ class LngGraph {
 
 // ---- motion search ----
 struct LngOptions {
-  int k = 256;    // neighbours per query frame
-  int s_max = 3;  // see LngGraphOptions
-  bool allow_zero_step = false;
+  int k = 256;  // neighbours per query frame
+  // The graph the search runs on (s_max, allow_zero_step, max_gap). window must stay 0: a
+  // match covers the whole query (or min_length frames), so every kNN set is kept.
+  LngGraphOptions graph;
   int top = 20;  // matches returned; 0 = every non-overlapping match
   Exclude exclude = Exclude::kNone;
   int min_length = 0;  // query frames a match must cover; 0 = the whole query

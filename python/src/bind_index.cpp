@@ -1,5 +1,5 @@
 // Features (features.hpp), the kNN index (index.hpp), pose and LNG motion search (lng.hpp)
-// and the retrieval evaluation (evaluation.hpp). Feature values and the per-row maps are
+// and the retrieval evaluation (eval/retrieval.hpp). Feature values and the per-row maps are
 // numpy views of the C++ buffers; kNN answers are two arrays (rows int64, distances float32).
 #include <cstddef>
 #include <limits>
@@ -7,7 +7,7 @@
 #include "common.hpp"
 #include "pyindex.hpp"
 #include "quadmotion/database.hpp"
-#include "quadmotion/evaluation.hpp"
+#include "quadmotion/eval/retrieval.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/lng.hpp"
@@ -18,6 +18,7 @@ namespace {
 
 namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
+namespace qe = quadmotion::eval::retrieval;
 
 index::IndexMethod parse_method(const std::string& s) {
   if (s == "auto") return index::IndexMethod::kAuto;
@@ -415,7 +416,7 @@ void bind_index(py::module_& m) {
          int s_max, bool allow_zero_step, const std::string& exclude, int min_length, int query_trial_index,
          const std::string& session, const std::string& subject) {
         qr::LngOptions o;
-        o.k = k, o.top = top, o.s_max = s_max, o.allow_zero_step = allow_zero_step;
+        o.k = k, o.top = top, o.graph.s_max = s_max, o.graph.allow_zero_step = allow_zero_step;
         o.exclude = qr::parse_exclude(exclude);
         o.min_length = min_length;
         std::string error;
@@ -429,8 +430,8 @@ void bind_index(py::module_& m) {
         py::gil_scoped_release release;
         return qr::search_motion(db, idx.index, q, o, who);
       },
-      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = 256, py::arg("top") = 20,
-      py::arg("s_max") = 3, py::arg("allow_zero_step") = false, py::arg("exclude") = "none",
+      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = qr::LngOptions{}.k, py::arg("top") = qr::LngOptions{}.top,
+      py::arg("s_max") = qr::LngGraphOptions{}.s_max, py::arg("allow_zero_step") = false, py::arg("exclude") = "none",
       py::arg("min_length") = 0, py::arg("query_trial_index") = -1, py::arg("session") = "",
       py::arg("subject") = "",
       "LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; "
@@ -442,7 +443,7 @@ void bind_index(py::module_& m) {
       [](const Database& db, const Database* test, std::vector<std::string> feature_sets, double fps,
          const std::string& exclude, const std::string& hoof, int k_start, double k_growth, int k_cap,
          int max_queries_per_class, bool numerical, bool logical, int logical_k) {
-        qr::EvalOptions o;
+        qe::EvalOptions o;
         o.feature_sets.clear();
         for (const auto& s : feature_sets) o.feature_sets.push_back(qf::parse_feature_set(s));
         o.fps = fps, o.exclude = qr::parse_exclude(exclude), o.hoof = hoof;
@@ -451,10 +452,10 @@ void bind_index(py::module_& m) {
         o.numerical = numerical, o.logical = logical, o.logical_k = logical_k;
         std::string error;
         if (!o.IsValid(&error)) throw InvalidArgument("evaluate_retrieval: " + error);
-        qr::RetrievalEvaluation e;
+        qe::RetrievalEvaluation e;
         {
           py::gil_scoped_release release;
-          e = qr::evaluate_retrieval(db, test, o);
+          e = qe::evaluate_retrieval(db, test, o);
         }
         py::dict d;
         d["retrieval"] = json_loads(e.retrieval_json());
@@ -462,10 +463,11 @@ void bind_index(py::module_& m) {
         return d;
       },
       py::arg("db"), py::arg("test") = nullptr,
-      py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"}, py::arg("fps") = 30.0,
-      py::arg("exclude") = "same-trial", py::arg("hoof") = "lf", py::arg("k_start") = 8,
-      py::arg("k_growth") = 1.25, py::arg("k_cap") = 4096, py::arg("max_queries_per_class") = 0,
-      py::arg("numerical") = true, py::arg("logical") = true, py::arg("logical_k") = 256,
+      py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"}, py::arg("fps") = qe::EvalOptions{}.fps,
+      py::arg("exclude") = "same-trial", py::arg("hoof") = qe::EvalOptions{}.hoof,
+      py::arg("k_start") = qe::EvalOptions{}.k_start, py::arg("k_growth") = qe::EvalOptions{}.k_growth,
+      py::arg("k_cap") = qe::EvalOptions{}.k_cap, py::arg("max_queries_per_class") = 0,
+      py::arg("numerical") = true, py::arg("logical") = true, py::arg("logical_k") = qe::EvalOptions{}.logical_k,
       "The paper's retrieval evaluation (numerical precision/recall and logical similarity) as a dict "
       "{'retrieval': retrieval.json, 'logical': logical.json} (keys in docs/evaluation.md).");
 }

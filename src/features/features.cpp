@@ -45,6 +45,12 @@ std::vector<FeatureSet> parse_feature_sets(const std::string& list) {
   return sets;
 }
 
+std::string join_feature_sets(std::span<const FeatureSet> sets) {
+  std::string out;
+  for (FeatureSet s : sets) out += (out.empty() ? "" : ",") + feature_set_name(s);
+  return out;
+}
+
 int feature_dim(FeatureSet set) { return set == FeatureSet::kPosVel ? 2 * kFeatureDim : kFeatureDim; }
 
 FeatureLayout feature_layout(FeatureSet set) {

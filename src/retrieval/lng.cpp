@@ -195,7 +195,10 @@ bool LngOptions::IsValid(std::string* error) const {
     return false;
   };
   if (k < 1) return fail("k must be >= 1, found " + std::to_string(k));
-  if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
+  if (!graph.IsValid(error)) return false;
+  if (graph.window != 0)
+    return fail("graph.window must be 0 for a motion search (it keeps the whole query), found " +
+                std::to_string(graph.window));
   if (top < 0) return fail("top must be >= 0 (0 = all), found " + std::to_string(top));
   if (min_length < 0)
     return fail("min_length must be >= 0 (0 = the whole query), found " + std::to_string(min_length));
@@ -222,7 +225,7 @@ MotionSearchResult search_motion(const FeatureDatabase& db, std::span<const std:
   if (m == 0) return result;
   const int need = options.min_length > 0 ? static_cast<int>(std::min<int64_t>(options.min_length, m))
                                           : static_cast<int>(m);
-  LngGraph graph(db, {options.s_max, options.allow_zero_step, 0});
+  LngGraph graph(db, options.graph);
   for (const auto& set : knn_sets) graph.push(set);
 
   std::vector<MotionMatch> candidates;

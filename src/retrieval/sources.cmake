@@ -1,4 +1,3 @@
 target_sources(quadmotion PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/lng.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/cycles.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/evaluation.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/cycles.cpp)

@@ -1,5 +1,3 @@
 quadmotion_test(cycles)
-quadmotion_test(evaluation)
 quadmotion_test(lng)
-quadmotion_test(logical_session)
 quadmotion_test(search)

@@ -223,7 +223,7 @@ TEST(Lng, KnnGraphEqualsExhaustiveOnTheSameNodes) {
       qr::LngOptions o;
       o.k = k;
       o.top = 20;
-      o.allow_zero_step = zero;
+      o.graph.allow_zero_step = zero;
       const auto res = qr::search_motion(db, sets, o);
       expect_same_matches(res.matches, reference_matches(db, exhaustive(db, sets, 3, zero), 20));
       // search_motion with the index computes the same kNN sets itself.
@@ -353,14 +353,14 @@ TEST(Lng, SkippedFramesWidenStepsButNeverJoinTrials) {
   const auto sets = all_rows(db, q);
   qr::LngOptions o;
   o.k = 22;
-  o.s_max = 3;
+  o.graph.s_max = 3;
   auto res = qr::search_motion(db, sets, o);
   ASSERT_FALSE(res.matches.empty());
   EXPECT_EQ(res.matches[0].trial, 1);
   EXPECT_EQ(res.matches[0].start, 3);
   EXPECT_EQ(res.matches[0].end, 8);
   EXPECT_DOUBLE_EQ(res.matches[0].cost, 0.0);
-  o.s_max = 2;
+  o.graph.s_max = 2;
   res = qr::search_motion(db, sets, o);
   for (const auto& m : res.matches) EXPECT_FALSE(m.trial == 1 && m.start == 3 && m.end == 8);
   // Rows 9 (last of trial 0) and 10 (first of trial 1) are adjacent but never connected.
@@ -388,7 +388,7 @@ TEST(Lng, ZeroStepFindsSlowerPlayback) {
   auto res = qr::search_motion(db, index, q, o);
   const bool found_without = !res.matches.empty() && res.matches[0].cost == 0.0;
   EXPECT_FALSE(found_without);
-  o.allow_zero_step = true;
+  o.graph.allow_zero_step = true;
   res = qr::search_motion(db, index, q, o);
   ASSERT_FALSE(res.matches.empty());
   EXPECT_EQ(res.matches[0].trial, 102);
@@ -499,9 +499,9 @@ TEST(Lng, BadInput) {
   o.k = 0;
   EXPECT_THROW(qr::search_motion(db, index, q, o), quadmotion::InvalidArgument);
   o.k = 10;
-  o.s_max = 0;
+  o.graph.s_max = 0;
   EXPECT_THROW(qr::search_motion(db, index, q, o), quadmotion::InvalidArgument);
-  o.s_max = 3;
+  o.graph.s_max = 3;
   q.valid[2] = 0;
   try {
     qr::search_motion(db, index, q, o);

@@ -535,8 +535,8 @@ ApiResponse Api::State::search_motion(const Params& p) const {
   qr::LngOptions o;
   o.k = static_cast<int>(p.integer("k", 1, kMaxK, 256));
   o.top = static_cast<int>(p.integer("top", 0, 1000, 10));
-  o.s_max = static_cast<int>(p.integer("s_max", 1, 100, 3));
-  o.allow_zero_step = p.flag("zero_step", false);
+  o.graph.s_max = static_cast<int>(p.integer("s_max", 1, 100, 3));
+  o.graph.allow_zero_step = p.flag("zero_step", false);
   o.exclude = parse_exclude_param(p, "none");
   const int64_t f0 = ft.feature_frame(first), f1 = ft.feature_frame(last);
   if (f1 - f0 + 1 > kMaxMotionQueryFrames)
@@ -574,7 +574,7 @@ ApiResponse Api::State::search_motion(const Params& p) const {
                         {"features", qf::feature_set_name(pose_fdb.layout.set)},
                         {"unit", pose_fdb.layout.unit},
                         {"k", o.k},
-                        {"s_max", o.s_max},
+                        {"s_max", o.graph.s_max},
                         {"exclude", qr::exclude_name(o.exclude)},
                         {"full_paths", res.full_paths},
                         {"matches", arr}});

@@ -10,13 +10,14 @@
 
 #include "quadmotion/cycles.hpp"
 #include "quadmotion/database.hpp"
-#include "quadmotion/evaluation.hpp"
+#include "quadmotion/eval/retrieval.hpp"
 #include "quadmotion/import.hpp"
 #include "quadmotion/synth.hpp"
 #include "test_support.hpp"
 
 namespace qm = quadmotion;
 namespace rt = quadmotion::retrieval;
+namespace re = quadmotion::eval::retrieval;
 namespace fs = std::filesystem;
 using qm::features::FeatureSet;
 
@@ -40,7 +41,7 @@ fs::path vhdc_session(const std::string& session) {
   return made[session] = dir / (session + ".qmdb");
 }
 
-const rt::ClassLogical& logical_of(const rt::RetrievalEvaluation& ev, FeatureSet set,
+const re::ClassLogical& logical_of(const re::RetrievalEvaluation& ev, FeatureSet set,
                                    const std::string& label) {
   for (const auto& f : ev.logical)
     if (f.set == set)
@@ -49,8 +50,8 @@ const rt::ClassLogical& logical_of(const rt::RetrievalEvaluation& ev, FeatureSet
   throw std::runtime_error("no logical result for " + label);
 }
 
-rt::EvalOptions logical_only(std::vector<FeatureSet> sets) {
-  rt::EvalOptions o;
+re::EvalOptions logical_only(std::vector<FeatureSet> sets) {
+  re::EvalOptions o;
   o.feature_sets = std::move(sets);
   o.numerical = false;
   return o;
@@ -59,7 +60,7 @@ rt::EvalOptions logical_only(std::vector<FeatureSet> sets) {
 }  // namespace
 
 TEST(LogicalSession, KGrowsWithTheDatabaseCycles) {
-  rt::EvalOptions o;
+  re::EvalOptions o;
   EXPECT_EQ(o.logical_k_for(66, 1800), 198);     // one VHDC session at 30 Hz
   EXPECT_EQ(o.logical_k_for(133, 3600), 399);    // both sessions
   EXPECT_EQ(o.logical_k_for(1000, 2000), 2000);  // never more than the rows
@@ -75,10 +76,10 @@ TEST(LogicalSession, VhdcVelocityAcrossSessions) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const auto m1 = qm::Database::open(vhdc_session("M1"), true);
   const auto m2 = qm::Database::open(vhdc_session("M2"), true);
-  rt::EvalOptions o = logical_only({FeatureSet::kVel, FeatureSet::kPos});
+  re::EvalOptions o = logical_only({FeatureSet::kVel, FeatureSet::kPos});
   o.exclude = rt::Exclude::kNone;  // a separate test database
-  const auto a = rt::evaluate_retrieval(m1, &m2, o);
-  const auto b = rt::evaluate_retrieval(m2, &m1, o);
+  const auto a = re::evaluate_retrieval(m1, &m2, o);
+  const auto b = re::evaluate_retrieval(m2, &m1, o);
   ASSERT_EQ(a.database_cycles, 66);
   ASSERT_EQ(b.database_cycles, 67);
   EXPECT_EQ(a.logical[0].k, 198);
@@ -110,9 +111,9 @@ TEST(LogicalSession, SyntheticLeaveOneHorseOut) {
   const auto dir = qm::testing::temp_dir("logical-session-synth");
   qm::synth::create_database(qm::synth::SynthOptions{}, dir / "s.qmdb", true, false);
   const auto db = qm::Database::open(dir / "s.qmdb", true);
-  rt::EvalOptions o = logical_only({FeatureSet::kVel});
+  re::EvalOptions o = logical_only({FeatureSet::kVel});
   o.exclude = rt::Exclude::kSameSubject;
-  const auto now = rt::evaluate_retrieval(db, nullptr, o);
+  const auto now = re::evaluate_retrieval(db, nullptr, o);
   ASSERT_EQ(now.database_cycles, 318);
   EXPECT_EQ(now.logical[0].k, 954);
   for (const char* label : {"walk", "trot"}) {
@@ -122,7 +123,7 @@ TEST(LogicalSession, SyntheticLeaveOneHorseOut) {
     EXPECT_EQ(l.total_false_positives, 0) << label;
   }
   o.logical_k_per_cycle = 0;  // the fixed k = 256
-  const auto fixed = rt::evaluate_retrieval(db, nullptr, o);
+  const auto fixed = re::evaluate_retrieval(db, nullptr, o);
   EXPECT_EQ(fixed.logical[0].k, 256);
   EXPECT_LT(logical_of(fixed, FeatureSet::kVel, "walk").mean_found_fraction, 0.7);
   EXPECT_EQ(logical_of(fixed, FeatureSet::kVel, "walk").total_false_positives, 0);

@@ -1,10 +1,11 @@
 // Retrieval evaluation (numerical precision-recall and logical similarity): see
-// include/quadmotion/evaluation.hpp for the definitions.
-#include "quadmotion/evaluation.hpp"
+// include/quadmotion/eval/retrieval.hpp for the definitions.
+#include "quadmotion/eval/retrieval.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -20,9 +21,10 @@
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/progress.hpp"
 
-namespace quadmotion::retrieval {
+namespace quadmotion::eval::retrieval {
 namespace {
 
+using namespace quadmotion::retrieval;
 using features::FeatureDatabase;
 using features::FeatureSet;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -153,8 +155,7 @@ struct Acceptance {
 
 Retrieved retrieve(const SearchSpace& s, const Query& q, int k, const EvalOptions& o,
                    const Acceptance& accept = {}) {
-  LngGraphOptions go;
-  go.s_max = o.s_max;
+  LngGraphOptions go = o.graph;
   go.allow_zero_step = accept.zero_step;
   LngGraph graph(s.fdb, go);
   for (const auto& set : q.knn)
@@ -297,7 +298,9 @@ bool EvalOptions::IsValid(std::string* error) const {
   } catch (const Error&) {
     return fail("hoof must be lf, rf, lh or rh, found '" + hoof + "'");
   }
-  if (s_max < 1) return fail("s_max must be >= 1");
+  if (!graph.IsValid(error)) return false;
+  if (graph.window != 0) return fail("graph.window must be 0 (a match covers the whole query cycle)");
+  if (graph.allow_zero_step) return fail("graph.allow_zero_step must be off (use logical_zero_step)");
   if (k_start < 1 || k_cap < k_start) return fail("need 1 <= k_start <= k_cap");
   if (!(k_growth > 1)) return fail("k_growth must be > 1");
   if (!(overlap > 0 && overlap <= 1)) return fail("overlap must be in (0, 1]");
@@ -324,195 +327,273 @@ std::vector<CycleRef> database_cycles(const Database& db, const std::string& hoo
   return load_cycles(db, hoof, "").cycles;
 }
 
-RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test, const EvalOptions& options,
-                                       bool show_progress) {
+namespace {
+
+// The database's cycles and, with a test database, the query set's; the queries picked.
+struct CycleSets {
+  CycleTable db, test;
+  bool same_db = true;
+  std::vector<int> picked;  // query cycle indices into queries()
+  const CycleTable& queries() const { return same_db ? db : test; }
+};
+
+void check_options(const EvalOptions& options, bool same_db) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("evaluation: " + error);
-  const bool same_db = test == nullptr;
   if (same_db && options.exclude == Exclude::kNone)
     throw InvalidArgument(
         "evaluation: queries from the database itself would find themselves; use --exclude same-trial, "
         "same-session or same-subject, or --test with a separate database");
+}
 
+// Loads both cycle tables, fills the evaluation's cycle count and classes and picks the
+// queries; throws when either side has no cycles.
+CycleSets load_cycle_sets(const Database& db, const Database* test, const EvalOptions& options,
+                          RetrievalEvaluation& ev) {
+  CycleSets c;
+  c.same_db = test == nullptr;
+  c.db = load_cycles(db, options.hoof, options.markerset);
+  if (!c.same_db) c.test = load_cycles(*test, options.hoof, options.markerset);
+  if (c.db.cycles.empty()) throw InvalidArgument("evaluation: database " + ev.database + " has no stride cycles");
+  if (c.queries().cycles.empty())
+    throw InvalidArgument("evaluation: test database " + ev.test_database + " has no stride cycles");
+  ev.database_cycles = static_cast<int>(c.db.cycles.size());
+  std::set<std::string> labels;
+  for (const auto& cy : c.queries().cycles) labels.insert(cy.label);
+  ev.classes.assign(labels.begin(), labels.end());
+  c.picked = pick_queries(c.queries(), options.max_queries_per_class);
+  return c;
+}
+
+// Counts searched queries into a per-mille progress bar.
+struct WorkCounter {
+  Progress* progress = nullptr;
+  int64_t total = 0, done = 0;
+  void step() {
+    ++done;
+    if (progress && total > 0) progress->update(done * 1000 / total);
+  }
+};
+
+// One feature set's search: the database features and index, the query features and the
+// prepared queries (kNN sets at the largest k either search needs).
+struct FeatureSearch {
+  SearchSpace space;
+  FeatureDatabase test_fdb;  // empty when the queries come from the database
+  std::vector<Query> queries;
+  int cap = 0;  // largest k of the numerical search
+  int skipped = 0;
+};
+
+// Builds `f` in place (the index points into f.space.fdb's values, so `f` must not move).
+void build_feature_search(FeatureSearch& f, FeatureSet set, const Database& db, const Database* test,
+                          const CycleSets& cs, const EvalOptions& options) {
+  features::FeatureOptions fo;
+  fo.set = set;
+  fo.fps = options.fps;
+  fo.markerset = options.markerset;
+  SearchSpace& s = f.space;
+  s.fdb = features::build_feature_database(db, fo);
+  s.index.emplace(s.fdb.values.data(), s.fdb.rows(), s.fdb.dim());
+  s.cycles = &cs.db;
+  if (!cs.same_db) f.test_fdb = features::build_feature_database(*test, fo);
+  const FeatureDatabase& qdb = cs.same_db ? s.fdb : f.test_fdb;
+
+  f.cap = static_cast<int>(std::min<int64_t>(options.k_cap, s.fdb.rows()));
+  const int kmax = std::max(
+      options.numerical ? f.cap : 0,
+      options.logical ? options.logical_k_for(static_cast<int64_t>(cs.db.cycles.size()), s.fdb.rows()) : 0);
+  const CycleTable& qc = cs.queries();
+  for (int qi : cs.picked) {
+    const auto rows = query_rows(qdb, qc.cycles[static_cast<size_t>(qi)]);
+    if (rows.empty()) {
+      ++f.skipped;
+      continue;
+    }
+    f.queries.push_back(
+        prepare_query(s, qdb, qc.cycles[static_cast<size_t>(qi)], cs.same_db, options.exclude, kmax, rows));
+  }
+}
+
+// The numerical precision-recall curves of every query, by class; records each class's
+// representative query as an index into `qc` in `representative_seed`.
+FeatureRetrieval run_numerical(const FeatureSearch& f, FeatureSet set, const CycleTable& qc,
+                               const EvalOptions& options, std::map<std::string, int>& representative_seed,
+                               WorkCounter& work) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FeatureRetrieval fr;
+  fr.set = set;
+  std::map<std::string, ClassRetrieval> by_class;
+  for (const auto& q : f.queries) {
+    auto& c = by_class[q.cycle->label];
+    c.label = q.cycle->label;
+    c.queries.push_back(numerical_curve(f.space, q, options, f.cap));
+    work.step();
+  }
+  for (auto& [label, c] : by_class) {
+    summarise_class(c, options);
+    if (c.representative >= 0) {
+      const auto& rq = c.queries[static_cast<size_t>(c.representative)].query;
+      for (size_t i = 0; i < qc.cycles.size(); ++i)
+        if (qc.cycles[i].trial == rq.trial && qc.cycles[i].first == rq.first)
+          representative_seed[label] = static_cast<int>(i);
+    }
+    fr.classes.push_back(std::move(c));
+  }
+  fr.seconds = seconds_since(t0);
+  return fr;
+}
+
+// Results of database cycles as queries of the logical search, computed on first use and
+// shared by all seeds (they do not depend on the seed).
+class DatabaseResults {
+ public:
+  DatabaseResults(const SearchSpace& s, const EvalOptions& o, int k, Acceptance accept)
+      : s_(s), o_(o), k_(k), accept_(accept), have_(s.cycles->cycles.size(), 0), memo_(have_.size()) {}
+  const std::vector<int>& operator()(int ci) {
+    const size_t i = static_cast<size_t>(ci);
+    if (!have_[i]) {
+      const auto& c = s_.cycles->cycles[i];
+      const auto rows = query_rows(s_.fdb, c);
+      if (!rows.empty())
+        memo_[i] = retrieve(s_, prepare_query(s_, s_.fdb, c, true, o_.exclude, k_, rows), k_, o_, accept_).cycles;
+      have_[i] = 1;
+    }
+    return memo_[i];
+  }
+
+ private:
+  const SearchSpace& s_;
+  const EvalOptions& o_;
+  int k_;
+  Acceptance accept_;
+  std::vector<int8_t> have_;
+  std::vector<std::vector<int>> memo_;
+};
+
+// One seed's iterations: every cycle retrieved in one iteration is a query of the next,
+// until an iteration adds nothing new or max_iterations.
+LogicalRun logical_run(const SearchSpace& s, const Query& q, int k, const EvalOptions& options,
+                       const Acceptance& accept, DatabaseResults& db_result) {
+  const CycleTable& dbc = *s.cycles;
+  LogicalRun run;
+  run.seed = *q.cycle;
+  run.class_cycles = q.class_cycles;
+  // Cycles the seed may not find stay out, whoever retrieves them.
+  std::vector<uint8_t> found(dbc.cycles.size(), 0);
+  for (size_t ci = 0; ci < dbc.cycles.size(); ++ci) {
+    const int ti = s.fdb.trial_index(dbc.cycles[ci].trial);
+    if (ti < 0 || !q.allowed[static_cast<size_t>(ti)]) found[ci] = 1;  // never counted
+  }
+  std::vector<int> frontier;
+  const std::vector<int> first = retrieve(s, q, k, options, accept).cycles;
+  for (int ci : first)
+    if (!found[static_cast<size_t>(ci)]) frontier.push_back(ci);
+  for (int it = 0; it < options.logical_max_iterations; ++it) {
+    std::vector<int> fresh;
+    if (it == 0) {
+      fresh = frontier;
+    } else {
+      std::set<int> next;
+      for (int ci : frontier)
+        for (int cj : db_result(ci))
+          if (!found[static_cast<size_t>(cj)]) next.insert(cj);
+      fresh.assign(next.begin(), next.end());
+    }
+    if (fresh.empty()) {
+      run.converged = true;
+      break;
+    }
+    int wrong = 0;
+    for (int ci : fresh) {
+      found[static_cast<size_t>(ci)] = 1;
+      wrong += dbc.cycles[static_cast<size_t>(ci)].label != q.cycle->label;
+    }
+    run.new_cycles.push_back(static_cast<int>(fresh.size()));
+    run.new_false.push_back(wrong);
+    run.found += static_cast<int>(fresh.size());
+    run.false_positives += wrong;
+    frontier = std::move(fresh);
+  }
+  assert(run.new_cycles.size() == run.new_false.size());
+  return run;
+}
+
+// Adds one seed's run to its class's sums (means are divided at the end).
+void add_run(ClassLogical& c, const LogicalRun& run, bool is_representative) {
+  ++c.seeds;
+  const double frac =
+      run.class_cycles > 0 ? static_cast<double>(run.found - run.false_positives) / run.class_cycles : 0.0;
+  c.mean_iterations += run.iterations();
+  c.max_iterations = std::max(c.max_iterations, run.iterations());
+  c.mean_found_fraction += frac;
+  c.min_found_fraction = c.seeds == 1 ? frac : std::min(c.min_found_fraction, frac);
+  c.seeds_with_false_positives += run.false_positives > 0;
+  c.total_false_positives += run.false_positives;
+  if (is_representative) c.representative = run;
+  c.runs.push_back(run);
+}
+
+// The logical search from every query as a seed, by class.
+FeatureLogical run_logical(const FeatureSearch& f, FeatureSet set, const CycleTable& qc,
+                           const EvalOptions& options, const std::map<std::string, int>& representative_seed,
+                           WorkCounter& work) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SearchSpace& s = f.space;
+  const int lk = options.logical_k_for(static_cast<int64_t>(s.cycles->cycles.size()), s.fdb.rows());
+  const Acceptance accept{options.logical_zero_step, options.logical_cost_ratio};
+  DatabaseResults db_result(s, options, lk, accept);
+  FeatureLogical fl;
+  fl.set = set;
+  fl.k = lk;
+  std::map<std::string, ClassLogical> by_class;
+  for (const auto& q : f.queries) {
+    const LogicalRun run = logical_run(s, q, lk, options, accept, db_result);
+    auto& c = by_class[q.cycle->label];
+    c.label = q.cycle->label;
+    auto rs = representative_seed.find(c.label);
+    // The numerical representative's seed, else the class's first seed (c.seeds is 0 here).
+    const bool is_rep = rs != representative_seed.end()
+                            ? (&qc.cycles[static_cast<size_t>(rs->second)] == q.cycle)
+                            : c.seeds == 0;
+    add_run(c, run, is_rep);
+    work.step();
+  }
+  for (auto& [label, c] : by_class) {
+    if (c.seeds > 0) {
+      c.mean_iterations /= c.seeds;
+      c.mean_found_fraction /= c.seeds;
+    }
+    fl.classes.push_back(std::move(c));
+  }
+  fl.seconds = seconds_since(t0);
+  return fl;
+}
+
+}  // namespace
+
+RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test, const EvalOptions& options,
+                                       Progress* progress) {
+  check_options(options, test == nullptr);
   RetrievalEvaluation ev;
   ev.options = options;
   ev.database = db.path().string();
   if (test) ev.test_database = test->path().string();
-  const CycleTable dbc = load_cycles(db, options.hoof, options.markerset);
-  const CycleTable testc = same_db ? CycleTable{} : load_cycles(*test, options.hoof, options.markerset);
-  const CycleTable& qc = same_db ? dbc : testc;
-  if (dbc.cycles.empty())
-    throw InvalidArgument("evaluation: database " + ev.database + " has no stride cycles");
-  if (qc.cycles.empty())
-    throw InvalidArgument("evaluation: test database " + ev.test_database + " has no stride cycles");
-  ev.database_cycles = static_cast<int>(dbc.cycles.size());
-  {
-    std::set<std::string> labels;
-    for (const auto& c : qc.cycles) labels.insert(c.label);
-    ev.classes.assign(labels.begin(), labels.end());
-  }
-  const std::vector<int> picked = pick_queries(qc, options.max_queries_per_class);
+  const CycleSets cs = load_cycle_sets(db, test, options, ev);
 
-  const int64_t work = static_cast<int64_t>(options.feature_sets.size()) *
-                       static_cast<int64_t>(picked.size()) *
-                       ((options.numerical ? 1 : 0) + (options.logical ? 1 : 0));
-  int64_t done = 0;
-  std::unique_ptr<Progress> progress;
-  if (show_progress) progress = std::make_unique<Progress>("evaluation", work);
-
+  WorkCounter work{progress, static_cast<int64_t>(options.feature_sets.size()) *
+                                 static_cast<int64_t>(cs.picked.size()) *
+                                 ((options.numerical ? 1 : 0) + (options.logical ? 1 : 0))};
   for (FeatureSet set : options.feature_sets) {
-    features::FeatureOptions fo;
-    fo.set = set;
-    fo.fps = options.fps;
-    fo.markerset = options.markerset;
-    SearchSpace s;
-    s.fdb = features::build_feature_database(db, fo);
-    s.index.emplace(s.fdb.values.data(), s.fdb.rows(), s.fdb.dim());
-    s.cycles = &dbc;
-    FeatureDatabase test_fdb;
-    if (!same_db) test_fdb = features::build_feature_database(*test, fo);
-    const FeatureDatabase& qdb = same_db ? s.fdb : test_fdb;
-
-    // Queries with all their frames; kNN sets at the largest k needed.
-    const int cap = static_cast<int>(std::min<int64_t>(options.k_cap, s.fdb.rows()));
-    const int kmax = std::max(
-        options.numerical ? cap : 0,
-        options.logical ? options.logical_k_for(static_cast<int64_t>(dbc.cycles.size()), s.fdb.rows()) : 0);
-    std::vector<Query> queries;
-    int skipped = 0;
-    for (int qi : picked) {
-      const auto rows = query_rows(qdb, qc.cycles[static_cast<size_t>(qi)]);
-      if (rows.empty()) {
-        ++skipped;
-        continue;
-      }
-      queries.push_back(
-          prepare_query(s, qdb, qc.cycles[static_cast<size_t>(qi)], same_db, options.exclude, kmax, rows));
-    }
-    ev.skipped_queries = std::max(ev.skipped_queries, skipped);
-    ev.query_cycles = static_cast<int>(queries.size());
-
-    std::map<std::string, int> representative_seed;  // label -> query cycle index (qc)
-    if (options.numerical) {
-      const auto t0 = std::chrono::steady_clock::now();
-      FeatureRetrieval fr;
-      fr.set = set;
-      std::map<std::string, ClassRetrieval> by_class;
-      for (const auto& q : queries) {
-        auto& c = by_class[q.cycle->label];
-        c.label = q.cycle->label;
-        c.queries.push_back(numerical_curve(s, q, options, cap));
-        if (progress) progress->update(++done);
-      }
-      for (auto& [label, c] : by_class) {
-        summarise_class(c, options);
-        if (c.representative >= 0) {
-          const auto& rq = c.queries[static_cast<size_t>(c.representative)].query;
-          for (size_t i = 0; i < qc.cycles.size(); ++i)
-            if (qc.cycles[i].trial == rq.trial && qc.cycles[i].first == rq.first)
-              representative_seed[label] = static_cast<int>(i);
-        }
-        fr.classes.push_back(std::move(c));
-      }
-      fr.seconds = seconds_since(t0);
-      ev.numerical.push_back(std::move(fr));
-    }
-
-    if (options.logical) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const int lk = options.logical_k_for(static_cast<int64_t>(dbc.cycles.size()), s.fdb.rows());
-      const Acceptance accept{options.logical_zero_step, options.logical_cost_ratio};
-      // Results of database cycles as queries, computed on first use and shared by all seeds.
-      std::vector<int8_t> have(dbc.cycles.size(), 0);
-      std::vector<std::vector<int>> memo(dbc.cycles.size());
-      auto db_result = [&](int ci) -> const std::vector<int>& {
-        if (!have[static_cast<size_t>(ci)]) {
-          const auto& c = dbc.cycles[static_cast<size_t>(ci)];
-          const auto rows = query_rows(s.fdb, c);
-          if (!rows.empty())
-            memo[static_cast<size_t>(ci)] =
-                retrieve(s, prepare_query(s, s.fdb, c, true, options.exclude, lk, rows), lk, options, accept)
-                    .cycles;
-          have[static_cast<size_t>(ci)] = 1;
-        }
-        return memo[static_cast<size_t>(ci)];
-      };
-      FeatureLogical fl;
-      fl.set = set;
-      fl.k = lk;
-      std::map<std::string, ClassLogical> by_class;
-      for (const auto& q : queries) {
-        LogicalRun run;
-        run.seed = *q.cycle;
-        run.class_cycles = q.class_cycles;
-        // Cycles the seed may not find stay out, whoever retrieves them.
-        std::vector<uint8_t> found(dbc.cycles.size(), 0);
-        for (size_t ci = 0; ci < dbc.cycles.size(); ++ci) {
-          const int ti = s.fdb.trial_index(dbc.cycles[ci].trial);
-          if (ti < 0 || !q.allowed[static_cast<size_t>(ti)]) found[ci] = 1;  // never counted
-        }
-        std::vector<int> frontier;
-        {
-          std::vector<int> first = retrieve(s, q, lk, options, accept).cycles;
-          for (int ci : first)
-            if (!found[static_cast<size_t>(ci)]) frontier.push_back(ci);
-        }
-        for (int it = 0; it < options.logical_max_iterations; ++it) {
-          std::vector<int> fresh;
-          if (it == 0)
-            fresh = frontier;
-          else {
-            std::set<int> next;
-            for (int ci : frontier)
-              for (int cj : db_result(ci))
-                if (!found[static_cast<size_t>(cj)]) next.insert(cj);
-            fresh.assign(next.begin(), next.end());
-          }
-          if (fresh.empty()) {
-            run.converged = true;
-            break;
-          }
-          int wrong = 0;
-          for (int ci : fresh) {
-            found[static_cast<size_t>(ci)] = 1;
-            wrong += dbc.cycles[static_cast<size_t>(ci)].label != q.cycle->label;
-          }
-          run.new_cycles.push_back(static_cast<int>(fresh.size()));
-          run.new_false.push_back(wrong);
-          run.found += static_cast<int>(fresh.size());
-          run.false_positives += wrong;
-          frontier = std::move(fresh);
-        }
-        auto& c = by_class[q.cycle->label];
-        c.label = q.cycle->label;
-        ++c.seeds;
-        const double frac = run.class_cycles > 0
-                                ? static_cast<double>(run.found - run.false_positives) / run.class_cycles
-                                : 0.0;
-        c.mean_iterations += run.iterations();
-        c.max_iterations = std::max(c.max_iterations, run.iterations());
-        c.mean_found_fraction += frac;
-        c.min_found_fraction = c.seeds == 1 ? frac : std::min(c.min_found_fraction, frac);
-        c.seeds_with_false_positives += run.false_positives > 0;
-        c.total_false_positives += run.false_positives;
-        auto rs = representative_seed.find(c.label);
-        const bool is_rep = rs != representative_seed.end()
-                                ? (&qc.cycles[static_cast<size_t>(rs->second)] == q.cycle)
-                                : c.seeds == 1;
-        if (is_rep) c.representative = run;
-        c.runs.push_back(run);
-        if (progress) progress->update(++done);
-      }
-      for (auto& [label, c] : by_class) {
-        if (c.seeds > 0) {
-          c.mean_iterations /= c.seeds;
-          c.mean_found_fraction /= c.seeds;
-        }
-        fl.classes.push_back(std::move(c));
-      }
-      fl.seconds = seconds_since(t0);
-      ev.logical.push_back(std::move(fl));
-    }
+    FeatureSearch f;
+    build_feature_search(f, set, db, test, cs, options);
+    ev.skipped_queries = std::max(ev.skipped_queries, f.skipped);
+    ev.query_cycles = static_cast<int>(f.queries.size());
+    std::map<std::string, int> representative_seed;  // label -> query cycle index (cs.queries())
+    if (options.numerical)
+      ev.numerical.push_back(run_numerical(f, set, cs.queries(), options, representative_seed, work));
+    if (options.logical)
+      ev.logical.push_back(run_logical(f, set, cs.queries(), options, representative_seed, work));
   }
   if (progress) progress->finish();
   return ev;
@@ -525,7 +606,7 @@ std::string RetrievalEvaluation::retrieval_json() const {
             {"fps", options.fps},
             {"exclude", exclude_name(options.exclude)},
             {"hoof", options.hoof},
-            {"s_max", options.s_max},
+            {"s_max", options.graph.s_max},
             {"k_start", options.k_start},
             {"k_growth", options.k_growth},
             {"k_cap", options.k_cap},
@@ -593,7 +674,7 @@ std::string RetrievalEvaluation::logical_json() const {
             {"k", options.logical_k},
             {"exclude", exclude_name(options.exclude)},
             {"fps", options.fps},
-            {"s_max", options.s_max},
+            {"s_max", options.graph.s_max},
             {"zero_step", options.logical_zero_step},
             {"cost_ratio", options.logical_cost_ratio},
             {"k_per_cycle", options.logical_k_per_cycle},
@@ -776,36 +857,4 @@ void write_evaluation(const RetrievalEvaluation& ev, const std::filesystem::path
   }
 }
 
-RetrievalEvaluation add_retrieval_evaluation(const Database& db, const std::filesystem::path& dir,
-                                             const std::filesystem::path& report_dir,
-                                             report::HtmlReport& report, const EvalOptions& options) {
-  EvalOptions o = options;
-  std::set<std::string> subjects;
-  for (const auto& t : db.trials()) subjects.insert(t.subject);
-  o.exclude = subjects.size() > 1 ? Exclude::kSameSubject : Exclude::kSameTrial;
-  RetrievalEvaluation ev = evaluate_retrieval(db, nullptr, o);
-  write_evaluation(ev, dir);
-  report.add_heading("Retrieval: numerical and logical similarity (paper Fig. 2 and 3)");
-  report.add_paragraph(fmt::format(
-      "{} stride cycles ({} reference hoof) as queries against the same database, excluding {}; LNG motion "
-      "search at "
-      "{:g} Hz with growing k for precision-recall, k = {} for the iterative logical search. The paper "
-      "reports 97% "
-      "precision up to 97% recall for walk, better trot results with velocity and acceleration features than "
-      "with "
-      "positions, and convergence of the logical search after about four iterations without false positives.",
-      ev.query_cycles, o.hoof, exclude_name(o.exclude), o.fps,
-      ev.logical.empty() ? 0 : ev.logical.front().k));
-  report.add_table(ev.headline());
-  const auto rel = std::filesystem::relative(dir, report_dir);
-  if (!ev.numerical.empty())
-    report.add_figure(
-        (rel / "precision_recall.svg").string(),
-        "Precision-recall of the median query of each class (solid) and the mean over all queries (dashed)");
-  if (!ev.logical.empty())
-    report.add_figure((rel / "logical.svg").string(),
-                      "New cycles per iteration of the logical search (median seed)");
-  return ev;
-}
-
-}  // namespace quadmotion::retrieval
+}  // namespace quadmotion::eval::retrieval

@@ -2,7 +2,7 @@
 // synthetic database (leave-one-horse-out) and on the VHDC sessions (one session as the
 // database, the other as queries; within a session with the query's trial excluded).
 // Queries never find what the exclusion forbids; headline values are asserted.
-#include "quadmotion/evaluation.hpp"
+#include "quadmotion/eval/retrieval.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,6 +22,7 @@
 
 namespace qm = quadmotion;
 namespace rt = quadmotion::retrieval;
+namespace re = quadmotion::eval::retrieval;
 namespace fs = std::filesystem;
 using qm::features::FeatureSet;
 using quadmotion::testing::run_cli;
@@ -44,7 +45,7 @@ const fs::path& small_synth_db() {
   return path;
 }
 
-const rt::ClassRetrieval& class_of(const rt::RetrievalEvaluation& ev, FeatureSet set,
+const re::ClassRetrieval& class_of(const re::RetrievalEvaluation& ev, FeatureSet set,
                                    const std::string& label) {
   for (const auto& f : ev.numerical)
     if (f.set == set)
@@ -52,7 +53,7 @@ const rt::ClassRetrieval& class_of(const rt::RetrievalEvaluation& ev, FeatureSet
         if (c.label == label) return c;
   throw std::runtime_error("no class " + label);
 }
-const rt::ClassLogical& logical_of(const rt::RetrievalEvaluation& ev, FeatureSet set,
+const re::ClassLogical& logical_of(const re::RetrievalEvaluation& ev, FeatureSet set,
                                    const std::string& label) {
   for (const auto& f : ev.logical)
     if (f.set == set)
@@ -60,12 +61,12 @@ const rt::ClassLogical& logical_of(const rt::RetrievalEvaluation& ev, FeatureSet
         if (c.label == label) return c;
   throw std::runtime_error("no class " + label);
 }
-double rep_precision(const rt::ClassRetrieval& c) {
+double rep_precision(const re::ClassRetrieval& c) {
   return c.queries.at(static_cast<size_t>(c.representative)).precision_at_recall;
 }
 
 // Every query: nothing forbidden returned, curves monotone in k and recall in [0, 1].
-void expect_sane(const rt::RetrievalEvaluation& ev) {
+void expect_sane(const re::RetrievalEvaluation& ev) {
   for (const auto& f : ev.numerical)
     for (const auto& c : f.classes)
       for (const auto& q : c.queries) {
@@ -87,7 +88,7 @@ void expect_sane(const rt::RetrievalEvaluation& ev) {
 }  // namespace
 
 TEST(Evaluation, OptionsAndSelfMatchRefused) {
-  rt::EvalOptions o;
+  re::EvalOptions o;
   std::string err;
   EXPECT_TRUE(o.IsValid(&err)) << err;
   o.k_growth = 1.0;
@@ -107,7 +108,7 @@ TEST(Evaluation, OptionsAndSelfMatchRefused) {
   o = {};
   o.exclude = rt::Exclude::kNone;
   try {
-    rt::evaluate_retrieval(db, nullptr, o);
+    re::evaluate_retrieval(db, nullptr, o);
     FAIL() << "a query from the database without exclusion must be refused";
   } catch (const qm::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("find themselves"), std::string::npos) << e.what();
@@ -118,17 +119,17 @@ TEST(Evaluation, OptionsAndSelfMatchRefused) {
 // measurements (docs/evaluation.md); the tolerances catch a regression.
 TEST(Evaluation, SyntheticLeaveOneHorseOut) {
   const auto db = qm::Database::open(small_synth_db(), true);
-  rt::EvalOptions o;
+  re::EvalOptions o;
   o.exclude = rt::Exclude::kSameSubject;
   o.max_queries_per_class = 6;
   o.k_cap = 2048;
-  const auto ev = rt::evaluate_retrieval(db, nullptr, o);
+  const auto ev = re::evaluate_retrieval(db, nullptr, o);
   expect_sane(ev);
   ASSERT_EQ(ev.classes, (std::vector<std::string>{"trot", "walk"}));
   ASSERT_EQ(ev.numerical.size(), 3u);
   EXPECT_EQ(ev.query_cycles, 12);
   // Recall's denominator: the class's cycles of the other two horses.
-  const auto cycles = rt::database_cycles(db);
+  const auto cycles = re::database_cycles(db);
   for (const auto& f : ev.numerical)
     for (const auto& c : f.classes)
       for (const auto& q : c.queries) {
@@ -152,14 +153,14 @@ TEST(Evaluation, SyntheticLeaveOneHorseOut) {
 
 TEST(Evaluation, SameTrialExclusionNeverReturnsOwnTrial) {
   const auto db = qm::Database::open(small_synth_db(), true);
-  rt::EvalOptions o;
+  re::EvalOptions o;
   o.exclude = rt::Exclude::kSameTrial;
   o.feature_sets = {FeatureSet::kVel};
   o.max_queries_per_class = 4;
   o.k_cap = 1024;
-  const auto ev = rt::evaluate_retrieval(db, nullptr, o);
+  const auto ev = re::evaluate_retrieval(db, nullptr, o);
   expect_sane(ev);
-  const auto cycles = rt::database_cycles(db);
+  const auto cycles = re::database_cycles(db);
   for (const auto& c : ev.numerical[0].classes)
     for (const auto& q : c.queries) {
       int expected = 0;
@@ -201,11 +202,11 @@ TEST(Evaluation, VhdcAcrossSessions) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const auto m1 = qm::Database::open(vhdc_db("M1"), true);
   const auto m2 = qm::Database::open(vhdc_db("M2"), true);
-  rt::EvalOptions o;
+  re::EvalOptions o;
   o.exclude = rt::Exclude::kNone;
   o.max_queries_per_class = 8;
   o.k_cap = 2048;
-  const auto a = rt::evaluate_retrieval(m1, &m2, o);  // M1 database, M2 queries
+  const auto a = re::evaluate_retrieval(m1, &m2, o);  // M1 database, M2 queries
   expect_sane(a);
   EXPECT_EQ(a.database_cycles, 66);
   EXPECT_EQ(a.query_cycles, 16);
@@ -218,7 +219,7 @@ TEST(Evaluation, VhdcAcrossSessions) {
   }
   EXPECT_GE(class_of(a, FeatureSet::kAcc, "walk").mean_precision_at_recall, 0.99);
 
-  const auto b = rt::evaluate_retrieval(m2, &m1, o);  // M2 database, M1 queries
+  const auto b = re::evaluate_retrieval(m2, &m1, o);  // M2 database, M1 queries
   expect_sane(b);
   EXPECT_EQ(b.database_cycles, 67);
   for (FeatureSet set : {FeatureSet::kPos, FeatureSet::kVel, FeatureSet::kAcc}) {
@@ -235,11 +236,11 @@ TEST(Evaluation, VhdcAcrossSessions) {
 TEST(Evaluation, VhdcWithinSession) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const auto m2 = qm::Database::open(vhdc_db("M2"), true);
-  rt::EvalOptions o;
+  re::EvalOptions o;
   o.exclude = rt::Exclude::kSameTrial;
   o.max_queries_per_class = 8;
   o.k_cap = 2048;
-  const auto ev = rt::evaluate_retrieval(m2, nullptr, o);
+  const auto ev = re::evaluate_retrieval(m2, nullptr, o);
   expect_sane(ev);
   for (FeatureSet set : {FeatureSet::kPos, FeatureSet::kVel, FeatureSet::kAcc}) {
     for (const char* label : {"walk", "trot"}) EXPECT_EQ(class_of(ev, set, label).reached, 8) << label;

@@ -39,7 +39,13 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/report.hpp"
 
-namespace quadmotion::retrieval {
+namespace quadmotion {
+class Progress;
+}
+
+namespace quadmotion::eval::retrieval {
+
+using quadmotion::retrieval::Exclude;
 
 struct EvalOptions {
   std::vector<features::FeatureSet> feature_sets = {features::FeatureSet::kPos, features::FeatureSet::kVel,
@@ -48,7 +54,9 @@ struct EvalOptions {
   std::string markerset;                  // empty = each trial's own (see FeatureOptions)
   Exclude exclude = Exclude::kSameTrial;  // applied to every query (also with a test database)
   std::string hoof = "lf";                // reference hoof of the cycles
-  int s_max = 3;                          // LNG step limit
+  // The LNG graph of both searches (s_max; window must be 0 and allow_zero_step false: the
+  // logical search has its own logical_zero_step, the numerical search never stays on a frame).
+  quadmotion::retrieval::LngGraphOptions graph;
   // Numerical search: k grows k_start, ceil(k * k_growth), ... up to k_cap.
   int k_start = 8;
   double k_growth = 1.25;
@@ -60,7 +68,7 @@ struct EvalOptions {
   int max_queries_per_class = 0;
   bool numerical = true;
   bool logical = true;
-  int logical_k = 256;
+  int logical_k = quadmotion::retrieval::LngOptions{}.k;  // the motion search's k (256)
   // k of the logical search per stride cycle of the database (0 = the fixed logical_k). A
   // pose's true neighbours are the same phase of every cycle of its class, so a fixed k covers
   // less of each cycle the larger the database: k = 256 is 3.9 frames per cycle on one VHDC
@@ -193,10 +201,10 @@ struct RetrievalEvaluation {
 // Cycles of every trial of `db` for `hoof` (see the header paragraph for the source rules).
 std::vector<CycleRef> database_cycles(const Database& db, const std::string& hoof = "lf");
 
-// Runs the evaluation; `test` (may be null) supplies the queries. With show_progress a
-// progress bar on stderr counts the searched queries (only when stderr is a terminal).
+// Runs the evaluation; `test` (may be null) supplies the queries. `progress` (may be null)
+// is updated in per mille of the searched queries (construct it with a total of 1000).
 RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test, const EvalOptions& options,
-                                       bool show_progress = false);
+                                       Progress* progress = nullptr);
 
 // Writes retrieval.json, logical.json and the figures precision_recall.{svg,png} (Fig. 2: a
 // panel per class, a line per feature set, the representative query's curve plus the
@@ -207,11 +215,4 @@ RetrievalEvaluation evaluate_retrieval(const Database& db, const Database* test,
 void write_evaluation(const RetrievalEvaluation& evaluation, const std::filesystem::path& dir,
                       bool figures = true);
 
-// For `quadmotion demo`: evaluates `db` (exclude same-subject when it has several subjects,
-// else same-trial), writes everything into `dir` and adds a heading, the headline table and
-// both figures (paths relative to `report_dir`) to `report`. Returns the evaluation.
-RetrievalEvaluation add_retrieval_evaluation(const Database& db, const std::filesystem::path& dir,
-                                             const std::filesystem::path& report_dir,
-                                             report::HtmlReport& report, const EvalOptions& options = {});
-
-}  // namespace quadmotion::retrieval
+}  // namespace quadmotion::eval::retrieval

@@ -1,0 +1,2 @@
+quadmotion_test(retrieval)
+quadmotion_test(logical_session)
