@@ -24,7 +24,7 @@
 namespace quadmotion::index {
 
 namespace detail {
-struct KdTree;  // src/index/knn_index.cpp
+struct KdTree;  // src/index/kdtree.hpp
 // For tests: caps the SIMD kernels of the scan and the kd-tree leaves (0 scalar, 1 AVX2,
 // 2 AVX-512, the default; the CPU's best is used when it is lower), so that every path can
 // be checked on one machine; returns the previous cap. Do not call while searches run.
