@@ -59,18 +59,18 @@ DataSet make_data(int64_t frames) {
     so.trials = static_cast<int>((frames + so.horses * 2 * 1800 - 1) / (so.horses * 2 * 1800));
   }
   const auto& set = quadmotion::builtin_markerset(so.markerset);
-  qf::FeatureDatabase fdb;
-  fdb.values.reserve(static_cast<size_t>(so.total_frames() * 15 / (frames == 0 ? 4 : 1) + 64));
+  std::vector<float> values;
+  values.reserve(static_cast<size_t>(so.total_frames() * 15 / (frames == 0 ? 4 : 1) + 64));
   for (int h = 0; h < so.horses; ++h)
     for (qs::Gait g : so.gaits)
       for (int t = 1; t <= so.trials; ++t) {
         const auto trial = qs::generate_trial(so, h, g, t);
         const std::vector<quadmotion::Motion> one = {trial.motion};
         const auto part = qf::build_feature_database(one, set, fo);
-        fdb.values.insert(fdb.values.end(), part.values.begin(), part.values.end());
+        values.insert(values.end(), part.values().begin(), part.values().end());
       }
   DataSet d;
-  d.values = std::move(fdb.values);
+  d.values = std::move(values);
   d.rows = static_cast<int64_t>(d.values.size()) / d.dim;
   if (frames > 0 && d.rows > frames) {
     d.rows = frames;

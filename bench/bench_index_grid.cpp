@@ -86,7 +86,7 @@ DataSet make_data(int64_t rows, int dim) {
         const std::vector<quadmotion::Motion> one = {trial.motion};
         const auto part = qf::build_feature_database(one, set, fo);
         const int64_t n = std::min<int64_t>(per_trial, part.rows());
-        feats.insert(feats.end(), part.values.begin(), part.values.begin() + n * part.layout.dim);
+        feats.insert(feats.end(), part.values().begin(), part.values().begin() + n * part.dim());
       }
   DataSet d;
   d.dim = dim;

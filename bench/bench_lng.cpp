@@ -43,7 +43,7 @@ const Fixture& fixture(double seconds) {
       for (int t = 1; t <= so.trials; ++t) motions.push_back(qs::generate_trial(so, h, g, t).motion);
   qf::FeatureOptions fo;
   slot->db = qf::build_feature_database(motions, set, fo);
-  slot->index = std::make_unique<qi::KnnIndex>(slot->db.values.data(), slot->db.rows(), slot->db.dim());
+  slot->index = std::make_unique<qi::KnnIndex>(slot->db.values().data(), slot->db.rows(), slot->db.dim());
   qs::SynthOptions other = so;
   other.seed = 99;
   other.seconds = 10;

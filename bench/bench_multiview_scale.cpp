@@ -65,7 +65,7 @@ void bm_scale(benchmark::State& state) {
     state.counters["bytes_per_entry"] =
         static_cast<double>(mv.memory_bytes()) / static_cast<double>(mv.size());
     state.counters["poses_GB"] = static_cast<double>(mv.poses().poses.size() * sizeof(float) +
-                                                     mv.poses().points.values.size() * sizeof(float)) /
+                                                     mv.poses().points.values().size() * sizeof(float)) /
                                  1e9;
     state.counters["build_s"] = mv.build_seconds();
     state.counters["peak_rss_GB_after_build"] = peak_rss_gb();

@@ -41,7 +41,7 @@ Fixture make_fixture(features::FeatureSet set) {
     fo.fps = 30.0;
     fo.set = set;
     x.db = features::build_feature_database(motions, builtin_markerset(o.markerset), fo);
-    x.index = std::make_unique<index::KnnIndex>(x.db.values.data(), x.db.rows(), x.db.dim());
+    x.index = std::make_unique<index::KnnIndex>(x.db.values().data(), x.db.rows(), x.db.dim());
     x.classes = recognition::class_map(x.db);
     x.excluded =
         retrieval::excluded_rows(x.db, retrieval::Exclude::kSameSubject, retrieval::identity_of(x.db, 0));

@@ -189,7 +189,7 @@ void run(const std::string& condition, const Config& config, int threads) {
   std::vector<qm::Motion> scaled = src.motions;
   for (auto& m : scaled) m.fps *= scale;
   const FeatureDatabase test = qm::features::build_feature_database(scaled, src.markerset, fo);
-  const qm::index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const qm::index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   EvalOptions o;
   o.exclude = src.exclude;
   if (!dropped.empty()) o.drop_classes = {dropped};

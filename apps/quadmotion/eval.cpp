@@ -105,7 +105,8 @@ void add_eval_retrieval_command(CLI::App& eval) {
   cmd->add_option("--logical-zero-step", args->logical_zero_step,
                   "logical search: on = the database may stay on a frame (time-warp tolerance), off")
       ->capture_default_str();
-  cmd->add_option("--queries", args->o.max_queries_per_class, "at most this many query cycles per class (0 = all)")
+  cmd->add_option("--queries", args->o.max_queries_per_class,
+                  "at most this many query cycles per class (0 = all)")
       ->capture_default_str();
   cmd->add_option("--s-max", args->o.graph.s_max, "LNG: largest database step per query frame")
       ->capture_default_str();

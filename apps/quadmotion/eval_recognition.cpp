@@ -53,7 +53,7 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
   fo.markerset = a.markerset;
   const Database db = Database::open(a.db, /*read_only=*/true);
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
-  const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex index(fdb.values().data(), fdb.rows(), fdb.dim());
   features::FeatureDatabase tdb;
   if (!a.test.empty()) {
     const Database test = Database::open(a.test, /*read_only=*/true);

@@ -421,7 +421,7 @@ void run_recognize(const RecognizeArgs& a) {
   fo.markerset = a.markerset;
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
   const recognition::ClassMap classes = recognition::class_map(fdb);
-  const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex index(fdb.values().data(), fdb.rows(), fdb.dim());
   if (a.stream) {
     set_gate(ro, fdb, index, classes, retrieval::Exclude::kNone, {});
     run_stream(a, db, fdb, index, classes, ro, method);

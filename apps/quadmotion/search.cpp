@@ -103,7 +103,7 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
     out.who = qr::identity_of(fdb, spec.trial_index);
     out.name = t.name;
     // The trial's feature rows, with invalid frames as gaps.
-    all.layout = fdb.layout;
+    all.layout = fdb.layout();
     all.fps = t.fps;
     all.frames = t.frames;
     all.values.assign(static_cast<size_t>(t.frames * fdb.dim()), kMissing);
@@ -128,7 +128,7 @@ Query make_query(const QuerySpec& spec, const qf::FeatureDatabase& fdb, const Se
     if (!set)
       fail("no built-in marker set fits the markers of '" + spec.file.string() + "' (use --markerset)");
     qf::FeatureOptions fo;
-    fo.set = fdb.layout.set;
+    fo.set = fdb.layout().set;
     fo.fps = fdb.fps;
     all = qf::query_features(motion, *set, fo);
     map.source_fps = motion.fps;
@@ -203,7 +203,7 @@ Loaded load(const SearchArgs& a) {
   fo.fps = l.fps;
   l.fdb = qf::build_feature_database(db, fo);
   if (l.fdb.rows() == 0) fail("the database '" + a.db + "' has no frames with feature vectors");
-  l.index = std::make_unique<index::KnnIndex>(l.fdb.values.data(), l.fdb.rows(), l.fdb.dim());
+  l.index = std::make_unique<index::KnnIndex>(l.fdb.values().data(), l.fdb.rows(), l.fdb.dim());
   return l;
 }
 
@@ -215,8 +215,8 @@ void run_pose(const SearchArgs& a) {
   if (a.json) {
     nlohmann::json j;
     j["query"] = {{"source", q.name}, {"frame", q.start}};
-    j["features"] = qf::feature_set_name(l.fdb.layout.set);
-    j["unit"] = l.fdb.layout.unit;
+    j["features"] = qf::feature_set_name(l.fdb.layout().set);
+    j["unit"] = l.fdb.layout().unit;
     j["fps"] = l.fps;
     j["fps_source"] = l.fps_source;
     j["k"] = a.lng.k;
@@ -230,8 +230,8 @@ void run_pose(const SearchArgs& a) {
     return;
   }
   std::printf("%zu nearest frames to %s frame %lld (%s features at %g Hz, distance in %s)\n", matches.size(),
-              q.name.c_str(), static_cast<long long>(q.start), qf::feature_set_name(l.fdb.layout.set).c_str(),
-              l.fps, l.fdb.layout.unit.c_str());
+              q.name.c_str(), static_cast<long long>(q.start),
+              qf::feature_set_name(l.fdb.layout().set).c_str(), l.fps, l.fdb.layout().unit.c_str());
   std::printf("%5s  %-40s %7s %12s\n", "rank", "trial", "frame", "distance");
   for (size_t i = 0; i < matches.size(); ++i)
     std::printf("%5zu  %-40s %7lld %12.3f\n", i + 1,
@@ -251,7 +251,7 @@ void run_motion(const SearchArgs& a) {
   if (a.json) {
     nlohmann::json j;
     j["query"] = {{"source", q.name}, {"start", q.start}, {"end", q.end}, {"frames", q.features.frames}};
-    j["features"] = qf::feature_set_name(l.fdb.layout.set);
+    j["features"] = qf::feature_set_name(l.fdb.layout().set);
     j["fps"] = l.fps;
     j["fps_source"] = l.fps_source;
     j["k"] = o.k;
@@ -271,7 +271,7 @@ void run_motion(const SearchArgs& a) {
   std::printf(
       "%zu matches for %s frames %lld-%lld (%lld feature frames at %g Hz, %s, k = %d, %lld full paths)\n",
       res.matches.size(), q.name.c_str(), static_cast<long long>(q.start), static_cast<long long>(q.end),
-      static_cast<long long>(q.features.frames), l.fps, qf::feature_set_name(l.fdb.layout.set).c_str(), o.k,
+      static_cast<long long>(q.features.frames), l.fps, qf::feature_set_name(l.fdb.layout().set).c_str(), o.k,
       static_cast<long long>(res.full_paths));
   std::printf("%5s  %-40s %-8s %7s %7s %12s\n", "rank", "trial", "label", "start", "end", "cost");
   for (size_t i = 0; i < res.matches.size(); ++i) {

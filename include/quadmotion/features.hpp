@@ -16,9 +16,9 @@
 // vel/acc the neighbouring frames the difference needs) are missing has no feature vector:
 // it is marked invalid, left out of a FeatureDatabase and counted per trial.
 //
-// A FeatureDatabase is the plain struct-of-arrays the index and the LNG run on: one float32
-// row per valid frame of every trial (row-major, `dim` floats per row), the row -> (trial,
-// frame) mapping and per-trial row ranges. Rows of one trial are contiguous and in frame
+// A FeatureDatabase is the table the index and the LNG run on: one float32 row per valid
+// frame of every trial (row-major, `dim` floats per row) and its RowMap (the row -> (trial,
+// frame) mapping and per-trial row ranges). Rows of one trial are contiguous and in frame
 // order; trials are in the database's order. Features are raw (scale 1 in every dimension:
 // the paper's distances are plain Euclidean in mm, mm/s or mm/s^2); the per-dimension scale
 // and spread are recorded in the layout so that a caller can see and, if wanted, change it.
@@ -40,21 +40,46 @@ namespace quadmotion::features {
 
 enum class FeatureSet { kPos, kVel, kAcc, kPosVel };
 
+inline constexpr int kNumPoints = 5;                // head, hoof LF, RF, LH, RH
+inline constexpr int kFeatureDim = kNumPoints * 3;  // 15: the five points (pos, vel, acc)
+// posvel: seconds the velocity half is multiplied by (mm/s -> mm).
+inline constexpr double kPosVelSeconds = 0.1;
+
+// ---- the feature-set table ----
+// A feature set is a list of blocks; each block is one time derivative of the five
+// normalised points (kFeatureDim floats) times a scale. The layout (offsets, names, scale)
+// is computed from the table, compute_features() and the streaming features
+// (backward_features) read it, so adding a set is one entry in kFeatureSets (features.cpp)
+// and one test (docs/extending.md, "A feature set").
+struct FeatureBlock {
+  int derivative = 0;       // 0 = positions (mm), 1 = velocities (mm/s), 2 = accelerations (mm/s^2)
+  double scale = 1.0;       // factor applied to the block's values
+  const char* suffix = "";  // inserted before the axis in the names: "head_" + suffix + "x"
+};
+struct FeatureSetInfo {
+  FeatureSet set = FeatureSet::kPos;
+  const char* name = "";   // "pos"
+  const char* alias = "";  // the paper's name ("M15"), "" = none
+  const char* unit = "";   // of the values after scaling
+  std::vector<FeatureBlock> blocks;
+  int dim() const { return static_cast<int>(blocks.size()) * kFeatureDim; }
+  int max_derivative() const;
+};
+// Every feature set, in enum order.
+std::span<const FeatureSetInfo> feature_sets();
+const FeatureSetInfo& feature_set_info(FeatureSet set);
+
 // "pos", "vel", "acc", "posvel".
 std::string feature_set_name(FeatureSet set);
-// Parses "pos" | "vel" | "acc" | "posvel" (also the paper's names "M15", "M15vel", "M15acc");
-// throws InvalidArgument naming the accepted values.
+// Parses a set's name (also the paper's names "M15", "M15vel", "M15acc"); throws
+// InvalidArgument naming the accepted values.
 FeatureSet parse_feature_set(const std::string& name);
 // Parses a comma-separated list such as "pos,vel,acc".
 std::vector<FeatureSet> parse_feature_sets(const std::string& list);
 // The inverse of parse_feature_sets: "pos,vel,acc".
 std::string join_feature_sets(std::span<const FeatureSet> sets);
 
-inline constexpr int kNumPoints = 5;                // head, hoof LF, RF, LH, RH
-inline constexpr int kFeatureDim = kNumPoints * 3;  // 15: the five points (pos, vel, acc)
-// posvel: seconds the velocity half is multiplied by (mm/s -> mm).
-inline constexpr double kPosVelSeconds = 0.1;
-// Floats per feature vector: kFeatureDim, or 2 x kFeatureDim for posvel.
+// Floats per feature vector: kFeatureDim per block (30 for posvel).
 int feature_dim(FeatureSet set);
 
 // Layout of a feature vector, stored next to the data (STYLE lesson 5).
@@ -97,6 +122,11 @@ FeatureMatrix compute_features(const Motion& motion, const RoleIndices& roles, F
 // Same, resolving the roles of `markerset` in the motion first (throws InvalidArgument when
 // a role is missing).
 FeatureMatrix compute_features(const Motion& motion, const MarkerSet& markerset, FeatureSet set);
+// Features of the newest frame of a stream from its normalised points (`history`, oldest
+// first, kFeatureDim floats each, the newest last) by backward differences at `fps`: all
+// kMissing (NaN) until history holds feature_set_info(set).max_derivative() + 1 frames.
+// `out` has feature_dim(set) floats.
+void backward_features(std::span<const std::vector<float>> history, double fps, FeatureSet set, float* out);
 
 struct FeatureOptions {
   FeatureSet set = FeatureSet::kPos;
@@ -132,18 +162,17 @@ struct FeatureTrial {
   int64_t feature_frame(int64_t sf) const;
 };
 
-struct FeatureDatabase {
-  FeatureLayout layout;
-  double fps = 0.0;                // the requested rate (0 = each trial at its own rate)
-  std::vector<float> values;       // rows * dim, row-major
+// Which trial and frame every row of a feature table is: the trials with their row ranges
+// and, per row, the trial index and the frame at the feature rate. Rows of one trial are
+// contiguous and in frame order. A plain struct: the LNG, exclusions and recognition need
+// only this, and the multi-view index keeps one beside its kd-tree (which holds the values).
+// Invariant: row_trial.size() == row_frame.size() == the sum of trials' num_rows.
+struct RowMap {
   std::vector<int32_t> row_trial;  // row -> index into `trials`
   std::vector<int32_t> row_frame;  // row -> frame at the feature rate
   std::vector<FeatureTrial> trials;
 
-  int dim() const { return layout.dim; }
   int64_t rows() const { return static_cast<int64_t>(row_trial.size()); }
-  const float* row(int64_t r) const { return values.data() + r * layout.dim; }
-  std::span<const float> data() const { return values; }
   // Index into `trials` of a Database trial id, or -1.
   int trial_index(int64_t trial_id) const;
   // Index into `trials` of a trial by name or numeric id text, or -1.
@@ -152,12 +181,39 @@ struct FeatureDatabase {
   // is out of range.
   int64_t row_of(int trial_index, int64_t frame) const;
   int64_t total_skipped() const;
+};
+
+// The feature table the index and the LNG run on: its RowMap plus one float32 row of
+// layout().dim values per row (row-major). Rows are added with add() and append_trial()
+// only, so values and map cannot disagree (values().size() == rows() * dim()); the values
+// and the layout are read through accessors. The map's data stays public (a trial's label
+// may be edited), but rows must not be added to it directly.
+class FeatureDatabase : public RowMap {
+ public:
+  FeatureDatabase() = default;
+  // An empty table of `table_layout`'s vectors at `feature_fps` (0 = each trial's own rate).
+  FeatureDatabase(FeatureLayout table_layout, double feature_fps);
+
+  double fps = 0.0;  // the requested rate (0 = each trial at its own rate)
+
+  const FeatureLayout& layout() const { return layout_; }
+  int dim() const { return layout_.dim; }
+  const RowMap& map() const { return *this; }
+  const float* row(int64_t r) const { return values_.data() + r * layout_.dim; }
+  std::span<const float> values() const { return values_; }
 
   // Appends one motion as a trial (rows of its valid frames); `trial.id` and the names
-  // are taken from `info`, the frame counts and rows are filled in here.
+  // are taken from `info`, the frame counts and rows are filled in here. The first add()
+  // to a default-constructed table takes the matrix's layout.
   void add(const FeatureMatrix& features, FeatureTrial info, int64_t source_frames, double source_fps);
-  // Recomputes layout.spread from the rows.
+  // Appends trials[trial_index] of `from` (same layout) with its rows and values.
+  void append_trial(const FeatureDatabase& from, int trial_index);
+  // Recomputes layout().spread from the rows.
   void update_spread();
+
+ private:
+  FeatureLayout layout_;
+  std::vector<float> values_;  // rows * dim, row-major
 };
 
 // Every trial of `db` (loaded one at a time), resampled when options.fps > 0.

@@ -48,10 +48,9 @@ struct QueryIdentity {
   std::string session, subject;
 };
 // The rows of `db` that `exclude` removes for a query from `who` (sorted ranges).
-index::RowRanges excluded_rows(const features::FeatureDatabase& db, Exclude exclude,
-                               const QueryIdentity& who);
+index::RowRanges excluded_rows(const features::RowMap& db, Exclude exclude, const QueryIdentity& who);
 // The identity of trials[trial_index] of `db`.
-QueryIdentity identity_of(const features::FeatureDatabase& db, int trial_index);
+QueryIdentity identity_of(const features::RowMap& db, int trial_index);
 
 // ---- pose search ----
 struct PoseMatch {
@@ -62,7 +61,7 @@ struct PoseMatch {
   float distance = 0;   // Euclidean, feature units
 };
 // The k nearest database frames of one feature vector (db.dim() floats), by (distance, row).
-std::vector<PoseMatch> search_pose(const features::FeatureDatabase& db, const index::KnnIndex& index,
+std::vector<PoseMatch> search_pose(const features::RowMap& db, const index::KnnIndex& index,
                                    const float* feature, int k, const index::RowRanges* excluded = nullptr);
 
 // ---- the incremental graph (offline search and online recognition share it) ----
@@ -92,7 +91,7 @@ struct LngPath {
 class LngGraph {
  public:
   // `db` gives the row -> (trial, frame) mapping; it must outlive the graph.
-  LngGraph(const features::FeatureDatabase& db, const LngGraphOptions& options);
+  LngGraph(const features::RowMap& db, const LngGraphOptions& options);
 
   // Adds the kNN set of the next query frame (any order; rows of `db`). Cost: O(k log k)
   // while fewer than `window` sets have been pushed (or with window 0), then O(w k log k)
@@ -117,7 +116,7 @@ class LngGraph {
   };
   // Fills layers_[i].paths from its nodes and the paths of the layers before it.
   void extend(size_t i);
-  const features::FeatureDatabase* db_;
+  const features::RowMap* db_;
   LngGraphOptions options_;
   std::vector<Layer> layers_;  // oldest first
   int64_t pushed_ = 0;
@@ -158,7 +157,7 @@ MotionSearchResult search_motion(const features::FeatureDatabase& db, const inde
                                  const QueryIdentity& who = {});
 // Same over precomputed kNN sets (one per query frame): the matches of search_motion
 // without the kNN searches (evaluation reuses the sets while it grows k).
-MotionSearchResult search_motion(const features::FeatureDatabase& db,
+MotionSearchResult search_motion(const features::RowMap& db,
                                  std::span<const std::vector<index::Neighbour>> knn_sets,
                                  const LngOptions& options);
 

@@ -71,7 +71,7 @@ struct ClassMap {
 };
 // Throws InvalidArgument ("the database has no class labels: trial X has none") when a
 // trial has an empty label or the database has no trials.
-ClassMap class_map(const features::FeatureDatabase& db);
+ClassMap class_map(const features::RowMap& db);
 
 struct RecognizerOptions {
   int k = 256;      // neighbours per frame
@@ -188,7 +188,7 @@ class Recognizer {
   // `db`, `index` (built over db's rows) and `classes` (class_map(db)) must outlive the
   // recogniser. `excluded` rows are never returned by the kNN searches (a query's own
   // trial, session or subject). Throws InvalidArgument on invalid options or mismatches.
-  Recognizer(const features::FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+  Recognizer(const features::RowMap& db, const index::KnnIndex& index, const ClassMap& classes,
              const RecognizerOptions& options, index::RowRanges excluded = {});
 
   // Recognises the next frame from its feature vector (db.dim() floats). A NaN anywhere
@@ -206,7 +206,7 @@ class Recognizer {
   std::span<const index::Neighbour> neighbours() const { return knn_; }
 
  private:
-  const features::FeatureDatabase* db_;
+  const features::RowMap* db_;
   const index::KnnIndex* index_;
   const ClassMap* classes_;
   RecognizerOptions options_;
@@ -233,9 +233,9 @@ struct RecognitionResult {
 };
 
 // Every frame of `query` (db.dim() columns) through one Recognizer.
-RecognitionResult recognize(const features::FeatureDatabase& db, const index::KnnIndex& index,
-                            const ClassMap& classes, const features::FeatureMatrix& query,
-                            const RecognizerOptions& options, const index::RowRanges& excluded = {});
+RecognitionResult recognize(const features::RowMap& db, const index::KnnIndex& index, const ClassMap& classes,
+                            const features::FeatureMatrix& query, const RecognizerOptions& options,
+                            const index::RowRanges& excluded = {});
 
 // One frame's JSON object {frame, label, votes, paths} (used by the stream).
 std::string frame_json(const FrameResult& frame, const ClassMap& classes, Method m);

@@ -158,10 +158,10 @@ class MultiViewIndex {
   const ViewGrid& grid() const { return options_.grid; }
   const PoseDatabase& poses() const { return poses_; }
   // The entries (dim 10, one pseudo-trial per (trial, view)) and the kd-tree over them.
-  // entries() holds the trials and the per-row maps but NOT the values (entries().values is
-  // empty, entries().row() must not be called): the index keeps the only copy, read one
-  // entry back with entry(row). This keeps the index within 2x the raw features.
-  const features::FeatureDatabase& entries() const { return entries_; }
+  // entries() is the row map (trials and per-row maps; no values): the index keeps the only
+  // copy of the values, read one entry back with entry(row). This keeps the index within 2x
+  // the raw features.
+  const features::RowMap& entries() const { return entries_; }
   std::array<float, kDim2D> entry(int64_t row) const;
   const index::KnnIndex& index() const { return index_; }
   int64_t size() const { return entries_.rows(); }
@@ -175,12 +175,11 @@ class MultiViewIndex {
  private:
   MultiViewOptions options_;
   PoseDatabase poses_;
-  features::FeatureDatabase entries_;
+  features::RowMap entries_;
   std::vector<int32_t> entry_view_;        // per pseudo-trial: view index
   std::vector<int32_t> entry_pose_trial_;  // per pseudo-trial: index into poses_.points.trials
   index::KnnIndex index_;
   double build_seconds_ = 0;
-  void release_values();
 };
 
 // ---- 2D input ----

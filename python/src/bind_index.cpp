@@ -70,7 +70,7 @@ qf::FeatureMatrix as_query(const py::object& q, const qf::FeatureDatabase& db) {
     throw InvalidArgument("query: expected " + std::to_string(db.dim()) + " columns, found " +
                           std::to_string(a.shape(1)));
   qf::FeatureMatrix fm;
-  fm.layout = db.layout;
+  fm.layout = db.layout();
   fm.fps = db.fps;
   fm.frames = a.shape(0);
   fm.values.assign(a.data(), a.data() + a.size());
@@ -184,45 +184,45 @@ void bind_index(py::module_& m) {
                std::to_string(t.first_row) + "+" + std::to_string(t.num_rows) + ")";
       });
 
-  py::class_<qf::FeatureDatabase>(
-      m, "FeatureDatabase",
-      "Feature rows of many trials: values (rows, dim) float32 with row_trial and "
-      "row_frame maps; build a KnnIndex over `values`.")
-      .def_readonly("fps", &qf::FeatureDatabase::fps)
-      .def_readonly("trials", &qf::FeatureDatabase::trials)
-      .def_property_readonly("dim", &qf::FeatureDatabase::dim)
-      .def_property_readonly("rows", &qf::FeatureDatabase::rows)
-      .def_property_readonly("layout", [](const qf::FeatureDatabase& f) { return layout_dict(f.layout); })
-      .def_property_readonly(
-          "values",
-          [](py::object self) {
-            auto& f = self.cast<qf::FeatureDatabase&>();
-            if (f.values.empty() && f.rows() > 0)
-              throw InvalidArgument(
-                  "this FeatureDatabase holds no values (a multi-view index keeps them in its "
-                  "index; use MultiViewIndex.entry(row))");
-            return view<float>(f.values.data(), {f.rows(), f.dim()}, self);
-          },
-          "(rows, dim) float32 view, no copy")
+  py::class_<qf::RowMap>(m, "RowMap",
+                         "Which trial and frame every row of a feature table is: trials with row_trial "
+                         "and row_frame maps (a FeatureDatabase's, or a multi-view index's entries).")
+      .def_readonly("trials", &qf::RowMap::trials)
+      .def_property_readonly("rows", &qf::RowMap::rows)
       .def_property_readonly(
           "row_trial",
           [](py::object self) {
-            auto& f = self.cast<qf::FeatureDatabase&>();
+            auto& f = self.cast<qf::RowMap&>();
             return view<int32_t>(f.row_trial.data(), {f.rows()}, self);
           },
           "row -> index into trials")
       .def_property_readonly(
           "row_frame",
           [](py::object self) {
-            auto& f = self.cast<qf::FeatureDatabase&>();
+            auto& f = self.cast<qf::RowMap&>();
             return view<int32_t>(f.row_frame.data(), {f.rows()}, self);
           },
           "row -> frame at the feature rate")
-      .def("trial_index", &qf::FeatureDatabase::trial_index, py::arg("trial_id"))
-      .def("find_trial", &qf::FeatureDatabase::find_trial, py::arg("id_or_name"))
-      .def("row_of", &qf::FeatureDatabase::row_of, py::arg("trial_index"), py::arg("frame"))
-      .def("total_skipped", &qf::FeatureDatabase::total_skipped)
-      .def("__len__", &qf::FeatureDatabase::rows);
+      .def("trial_index", &qf::RowMap::trial_index, py::arg("trial_id"))
+      .def("find_trial", &qf::RowMap::find_trial, py::arg("id_or_name"))
+      .def("row_of", &qf::RowMap::row_of, py::arg("trial_index"), py::arg("frame"))
+      .def("total_skipped", &qf::RowMap::total_skipped)
+      .def("__len__", &qf::RowMap::rows);
+
+  py::class_<qf::FeatureDatabase, qf::RowMap>(
+      m, "FeatureDatabase",
+      "Feature rows of many trials: values (rows, dim) float32 with the RowMap's row_trial and "
+      "row_frame maps; build a KnnIndex over `values`.")
+      .def_readonly("fps", &qf::FeatureDatabase::fps)
+      .def_property_readonly("dim", &qf::FeatureDatabase::dim)
+      .def_property_readonly("layout", [](const qf::FeatureDatabase& f) { return layout_dict(f.layout()); })
+      .def_property_readonly(
+          "values",
+          [](py::object self) {
+            auto& f = self.cast<qf::FeatureDatabase&>();
+            return view<float>(f.values().data(), {f.rows(), f.dim()}, self);
+          },
+          "(rows, dim) float32 view, no copy");
 
   m.def(
       "build_feature_database",
@@ -384,8 +384,8 @@ void bind_index(py::module_& m) {
 
   m.def(
       "excluded_rows",
-      [](const qf::FeatureDatabase& db, const std::string& exclude, int trial_index,
-         const std::string& session, const std::string& subject) {
+      [](const qf::RowMap& db, const std::string& exclude, int trial_index, const std::string& session,
+         const std::string& subject) {
         qr::QueryIdentity who;
         if (trial_index >= 0)
           who = qr::identity_of(db, trial_index);
@@ -430,10 +430,10 @@ void bind_index(py::module_& m) {
         py::gil_scoped_release release;
         return qr::search_motion(db, idx.index, q, o, who);
       },
-      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = qr::LngOptions{}.k, py::arg("top") = qr::LngOptions{}.top,
-      py::arg("s_max") = qr::LngGraphOptions{}.s_max, py::arg("allow_zero_step") = false, py::arg("exclude") = "none",
-      py::arg("min_length") = 0, py::arg("query_trial_index") = -1, py::arg("session") = "",
-      py::arg("subject") = "",
+      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = qr::LngOptions{}.k,
+      py::arg("top") = qr::LngOptions{}.top, py::arg("s_max") = qr::LngGraphOptions{}.s_max,
+      py::arg("allow_zero_step") = false, py::arg("exclude") = "none", py::arg("min_length") = 0,
+      py::arg("query_trial_index") = -1, py::arg("session") = "", py::arg("subject") = "",
       "LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; "
       "every "
       "frame valid), as `quadmotion search motion`.");
@@ -463,11 +463,12 @@ void bind_index(py::module_& m) {
         return d;
       },
       py::arg("db"), py::arg("test") = nullptr,
-      py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"}, py::arg("fps") = qe::EvalOptions{}.fps,
-      py::arg("exclude") = "same-trial", py::arg("hoof") = qe::EvalOptions{}.hoof,
-      py::arg("k_start") = qe::EvalOptions{}.k_start, py::arg("k_growth") = qe::EvalOptions{}.k_growth,
-      py::arg("k_cap") = qe::EvalOptions{}.k_cap, py::arg("max_queries_per_class") = 0,
-      py::arg("numerical") = true, py::arg("logical") = true, py::arg("logical_k") = qe::EvalOptions{}.logical_k,
+      py::arg("feature_sets") = std::vector<std::string>{"pos", "vel", "acc"},
+      py::arg("fps") = qe::EvalOptions{}.fps, py::arg("exclude") = "same-trial",
+      py::arg("hoof") = qe::EvalOptions{}.hoof, py::arg("k_start") = qe::EvalOptions{}.k_start,
+      py::arg("k_growth") = qe::EvalOptions{}.k_growth, py::arg("k_cap") = qe::EvalOptions{}.k_cap,
+      py::arg("max_queries_per_class") = 0, py::arg("numerical") = true, py::arg("logical") = true,
+      py::arg("logical_k") = qe::EvalOptions{}.logical_k,
       "The paper's retrieval evaluation (numerical precision/recall and logical similarity) as a dict "
       "{'retrieval': retrieval.json, 'logical': logical.json} (keys in docs/evaluation.md).");
 }

@@ -296,7 +296,7 @@ void bind_recognition(py::module_& m) {
         {
           py::gil_scoped_release release;
           const qf::FeatureDatabase fdb = qf::build_feature_database(db, fo);
-          const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+          const index::KnnIndex index(fdb.values().data(), fdb.rows(), fdb.dim());
           qf::FeatureDatabase tdb;
           if (test) tdb = qf::build_feature_database(*test, fo);
           r = rc::evaluate(fdb, index, test ? &tdb : nullptr, eo, threads).to_json();

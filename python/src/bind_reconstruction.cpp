@@ -132,7 +132,7 @@ void bind_reconstruction(py::module_& m) {
       .def_property_readonly("markerset", [](const rs::MultiViewIndex& mv) { return mv.poses().markerset; })
       .def_property_readonly(
           "entries", &rs::MultiViewIndex::entries, py::return_value_policy::reference_internal,
-          "the entries' FeatureDatabase (one pseudo-trial per (trial, view)); holds no values")
+          "the entries' RowMap (one pseudo-trial per (trial, view)); the values are in the index")
       .def_property_readonly(
           "points",
           [](const rs::MultiViewIndex& mv) -> const qf::FeatureDatabase& { return mv.poses().points; },

@@ -354,7 +354,8 @@ CycleSets load_cycle_sets(const Database& db, const Database* test, const EvalOp
   c.same_db = test == nullptr;
   c.db = load_cycles(db, options.hoof, options.markerset);
   if (!c.same_db) c.test = load_cycles(*test, options.hoof, options.markerset);
-  if (c.db.cycles.empty()) throw InvalidArgument("evaluation: database " + ev.database + " has no stride cycles");
+  if (c.db.cycles.empty())
+    throw InvalidArgument("evaluation: database " + ev.database + " has no stride cycles");
   if (c.queries().cycles.empty())
     throw InvalidArgument("evaluation: test database " + ev.test_database + " has no stride cycles");
   ev.database_cycles = static_cast<int>(c.db.cycles.size());
@@ -394,7 +395,7 @@ void build_feature_search(FeatureSearch& f, FeatureSet set, const Database& db, 
   fo.markerset = options.markerset;
   SearchSpace& s = f.space;
   s.fdb = features::build_feature_database(db, fo);
-  s.index.emplace(s.fdb.values.data(), s.fdb.rows(), s.fdb.dim());
+  s.index.emplace(s.fdb.values().data(), s.fdb.rows(), s.fdb.dim());
   s.cycles = &cs.db;
   if (!cs.same_db) f.test_fdb = features::build_feature_database(*test, fo);
   const FeatureDatabase& qdb = cs.same_db ? s.fdb : f.test_fdb;
@@ -456,7 +457,8 @@ class DatabaseResults {
       const auto& c = s_.cycles->cycles[i];
       const auto rows = query_rows(s_.fdb, c);
       if (!rows.empty())
-        memo_[i] = retrieve(s_, prepare_query(s_, s_.fdb, c, true, o_.exclude, k_, rows), k_, o_, accept_).cycles;
+        memo_[i] =
+            retrieve(s_, prepare_query(s_, s_.fdb, c, true, o_.exclude, k_, rows), k_, o_, accept_).cycles;
       have_[i] = 1;
     }
     return memo_[i];
@@ -763,6 +765,108 @@ report::Table RetrievalEvaluation::headline() const {
   return t;
 }
 
+namespace {
+
+// Shared by both figures: one panel per class, a colour per feature set, the query source.
+struct FigureStyle {
+  int panels = 1;
+  std::string where;
+  const char* colour(FeatureSet s) const {
+    static const char* colours[] = {"#1b9e77", "#d95f02", "#7570b3"};
+    return colours[static_cast<int>(s) % 3];
+  }
+};
+
+FigureStyle figure_style(const RetrievalEvaluation& ev) {
+  FigureStyle st;
+  st.panels = std::max<int>(1, static_cast<int>(ev.classes.size()));
+  st.where = ev.test_database.empty() ? "exclude " + exclude_name(ev.options.exclude) : "test database";
+  return st;
+}
+
+// Fig. 2: a panel per class, per feature set the representative query's curve and the
+// class mean (dashed).
+void precision_recall_figure(const RetrievalEvaluation& ev, const std::filesystem::path& dir) {
+  const FigureStyle st = figure_style(ev);
+  const int panels = st.panels;
+  const std::string& where = st.where;
+  auto colour = [&](FeatureSet s) { return st.colour(s); };
+  std::string script, data;
+  int block = 0;
+  script += fmt::format("set multiplot layout 1,{} title 'Precision-recall of stride cycles ({}, {:g} Hz)'\n",
+                        panels, where, ev.options.fps);
+  script +=
+      "set xrange [0:1.02]\nset yrange [0:1.02]\nset xlabel 'recall'\nset ylabel 'precision'\n"
+      "set key bottom left\nset grid\n";
+  for (const auto& label : ev.classes) {
+    std::string plot;
+    for (const auto& fr : ev.numerical)
+      for (const auto& c : fr.classes) {
+        if (c.label != label || c.representative < 0) continue;
+        const auto& q = c.queries[static_cast<size_t>(c.representative)];
+        data += fmt::format("$d{} << EOD\n0 1\n", block);
+        for (const auto& p : q.points) data += fmt::format("{:.5f} {:.5f}\n", p.recall, p.precision);
+        data += "EOD\n";
+        plot +=
+            fmt::format("{}$d{} using 1:2 with linespoints pt 7 ps 0.4 lw 2 lc rgb '{}' title '{}'",
+                        plot.empty() ? "" : ", ", block, colour(fr.set), features::feature_set_name(fr.set));
+        ++block;
+        data += fmt::format("$d{} << EOD\n", block);
+        for (int r = 0; r <= 100; ++r)
+          data += fmt::format("{:.2f} {:.5f}\n", r / 100.0, c.mean_interpolated_precision[r]);
+        data += "EOD\n";
+        plot += fmt::format(", $d{} using 1:2 with lines dt 2 lw 1 lc rgb '{}' title '{} mean of {}'", block,
+                            colour(fr.set), features::feature_set_name(fr.set), c.queries.size());
+        ++block;
+      }
+    script += fmt::format("set title '{}'\n", label);
+    script += plot.empty() ? "plot 2 notitle\n" : "plot " + plot + "\n";
+  }
+  script += "unset multiplot\n";
+  report::gnuplot(data + script, dir / "precision_recall", 450 * panels, 450);
+}
+
+// Fig. 3: new cycles per iteration of the representative seed, a panel per class.
+void logical_figure(const RetrievalEvaluation& ev, const std::filesystem::path& dir) {
+  const FigureStyle st = figure_style(ev);
+  const int panels = st.panels;
+  const std::string& where = st.where;
+  auto colour = [&](FeatureSet s) { return st.colour(s); };
+  std::string script, data;
+  int block = 0;
+  script +=
+      fmt::format("set multiplot layout 1,{} title 'Logical search: new cycles per iteration (k = {}, {})'\n",
+                  panels, ev.logical.front().k, where);
+  script +=
+      "set xlabel 'iteration'\nset ylabel 'new cycles'\nset key top right\nset grid\nset xtics 1\n"
+      "set yrange [0:*]\n";
+  for (const auto& label : ev.classes) {
+    std::string plot;
+    int maxit = 1;
+    for (const auto& fl : ev.logical)
+      for (const auto& c : fl.classes) {
+        if (c.label != label) continue;
+        const auto& r = c.representative;
+        maxit = std::max(maxit, r.iterations());
+        data += fmt::format("$d{} << EOD\n", block);
+        for (int i = 0; i < r.iterations(); ++i)
+          data += fmt::format("{} {} {}\n", i + 1, r.new_cycles[i], r.new_false[i]);
+        data += "EOD\n";
+        plot += fmt::format(
+            "{}$d{} using 1:2 with linespoints pt 7 lw 2 lc rgb '{}' title '{} ({} found, {} false)'",
+            plot.empty() ? "" : ", ", block, colour(fl.set), features::feature_set_name(fl.set), r.found,
+            r.false_positives);
+        ++block;
+      }
+    script += fmt::format("set title '{}'\nset xrange [0.5:{}]\n", label, maxit + 0.5);
+    script += plot.empty() ? "plot 0 notitle\n" : "plot " + plot + "\n";
+  }
+  script += "unset multiplot\n";
+  report::gnuplot(data + script, dir / "logical", 450 * panels, 400);
+}
+
+}  // namespace
+
 void write_evaluation(const RetrievalEvaluation& ev, const std::filesystem::path& dir, bool figures) {
   std::filesystem::create_directories(dir);
   auto write_text = [](const std::filesystem::path& p, const std::string& text) {
@@ -779,82 +883,8 @@ void write_evaluation(const RetrievalEvaluation& ev, const std::filesystem::path
   if (!ev.numerical.empty()) write_text(dir / "retrieval.json", ev.retrieval_json() + "\n");
   if (!ev.logical.empty()) write_text(dir / "logical.json", ev.logical_json() + "\n");
   if (!figures) return;
-
-  const int panels = std::max<int>(1, static_cast<int>(ev.classes.size()));
-  const char* colours[] = {"#1b9e77", "#d95f02", "#7570b3"};
-  auto colour = [&](FeatureSet s) { return colours[static_cast<int>(s) % 3]; };
-  const std::string where =
-      ev.test_database.empty() ? "exclude " + exclude_name(ev.options.exclude) : "test database";
-
-  if (!ev.numerical.empty()) {
-    std::string script, data;
-    int block = 0;
-    script +=
-        fmt::format("set multiplot layout 1,{} title 'Precision-recall of stride cycles ({}, {:g} Hz)'\n",
-                    panels, where, ev.options.fps);
-    script +=
-        "set xrange [0:1.02]\nset yrange [0:1.02]\nset xlabel 'recall'\nset ylabel 'precision'\n"
-        "set key bottom left\nset grid\n";
-    for (const auto& label : ev.classes) {
-      std::string plot;
-      for (const auto& fr : ev.numerical)
-        for (const auto& c : fr.classes) {
-          if (c.label != label || c.representative < 0) continue;
-          const auto& q = c.queries[static_cast<size_t>(c.representative)];
-          data += fmt::format("$d{} << EOD\n0 1\n", block);
-          for (const auto& p : q.points) data += fmt::format("{:.5f} {:.5f}\n", p.recall, p.precision);
-          data += "EOD\n";
-          plot += fmt::format("{}$d{} using 1:2 with linespoints pt 7 ps 0.4 lw 2 lc rgb '{}' title '{}'",
-                              plot.empty() ? "" : ", ", block, colour(fr.set),
-                              features::feature_set_name(fr.set));
-          ++block;
-          data += fmt::format("$d{} << EOD\n", block);
-          for (int r = 0; r <= 100; ++r)
-            data += fmt::format("{:.2f} {:.5f}\n", r / 100.0, c.mean_interpolated_precision[r]);
-          data += "EOD\n";
-          plot += fmt::format(", $d{} using 1:2 with lines dt 2 lw 1 lc rgb '{}' title '{} mean of {}'",
-                              block, colour(fr.set), features::feature_set_name(fr.set), c.queries.size());
-          ++block;
-        }
-      script += fmt::format("set title '{}'\n", label);
-      script += plot.empty() ? "plot 2 notitle\n" : "plot " + plot + "\n";
-    }
-    script += "unset multiplot\n";
-    report::gnuplot(data + script, dir / "precision_recall", 450 * panels, 450);
-  }
-  if (!ev.logical.empty()) {
-    std::string script, data;
-    int block = 0;
-    script += fmt::format(
-        "set multiplot layout 1,{} title 'Logical search: new cycles per iteration (k = {}, {})'\n", panels,
-        ev.logical.front().k, where);
-    script +=
-        "set xlabel 'iteration'\nset ylabel 'new cycles'\nset key top right\nset grid\nset xtics 1\n"
-        "set yrange [0:*]\n";
-    for (const auto& label : ev.classes) {
-      std::string plot;
-      int maxit = 1;
-      for (const auto& fl : ev.logical)
-        for (const auto& c : fl.classes) {
-          if (c.label != label) continue;
-          const auto& r = c.representative;
-          maxit = std::max(maxit, r.iterations());
-          data += fmt::format("$d{} << EOD\n", block);
-          for (int i = 0; i < r.iterations(); ++i)
-            data += fmt::format("{} {} {}\n", i + 1, r.new_cycles[i], r.new_false[i]);
-          data += "EOD\n";
-          plot += fmt::format(
-              "{}$d{} using 1:2 with linespoints pt 7 lw 2 lc rgb '{}' title '{} ({} found, {} false)'",
-              plot.empty() ? "" : ", ", block, colour(fl.set), features::feature_set_name(fl.set), r.found,
-              r.false_positives);
-          ++block;
-        }
-      script += fmt::format("set title '{}'\nset xrange [0.5:{}]\n", label, maxit + 0.5);
-      script += plot.empty() ? "plot 0 notitle\n" : "plot " + plot + "\n";
-    }
-    script += "unset multiplot\n";
-    report::gnuplot(data + script, dir / "logical", 450 * panels, 400);
-  }
+  if (!ev.numerical.empty()) precision_recall_figure(ev, dir);
+  if (!ev.logical.empty()) logical_figure(ev, dir);
 }
 
 }  // namespace quadmotion::eval::retrieval

@@ -1,5 +1,6 @@
 // The FeatureDatabase: every valid frame of every trial as one float32 row.
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -24,13 +25,13 @@ int64_t FeatureTrial::feature_frame(int64_t sf) const {
   return std::clamp<int64_t>(static_cast<int64_t>(f), 0, frames - 1);
 }
 
-int FeatureDatabase::trial_index(int64_t trial_id) const {
+int RowMap::trial_index(int64_t trial_id) const {
   for (size_t i = 0; i < trials.size(); ++i)
     if (trials[i].id == trial_id) return static_cast<int>(i);
   return -1;
 }
 
-int FeatureDatabase::find_trial(const std::string& id_or_name) const {
+int RowMap::find_trial(const std::string& id_or_name) const {
   for (size_t i = 0; i < trials.size(); ++i)
     if (trials[i].name == id_or_name) return static_cast<int>(i);
   if (!id_or_name.empty() &&
@@ -40,7 +41,8 @@ int FeatureDatabase::find_trial(const std::string& id_or_name) const {
   return -1;
 }
 
-int64_t FeatureDatabase::row_of(int ti, int64_t frame) const {
+int64_t RowMap::row_of(int ti, int64_t frame) const {
+  assert(row_trial.size() == row_frame.size());
   if (ti < 0 || ti >= static_cast<int>(trials.size())) return -1;
   const FeatureTrial& t = trials[static_cast<size_t>(ti)];
   const auto first = row_frame.begin() + t.first_row, last = first + t.num_rows;
@@ -49,18 +51,21 @@ int64_t FeatureDatabase::row_of(int ti, int64_t frame) const {
   return t.first_row + (it - first);
 }
 
-int64_t FeatureDatabase::total_skipped() const {
+int64_t RowMap::total_skipped() const {
   int64_t n = 0;
   for (const auto& t : trials) n += t.skipped;
   return n;
 }
 
+FeatureDatabase::FeatureDatabase(FeatureLayout table_layout, double feature_fps)
+    : fps(feature_fps), layout_(std::move(table_layout)) {}
+
 void FeatureDatabase::add(const FeatureMatrix& fm, FeatureTrial info, int64_t source_frames,
                           double source_fps) {
-  if (values.empty() && trials.empty()) layout = fm.layout;
-  if (fm.dim() != layout.dim)
+  if (values_.empty() && trials.empty()) layout_ = fm.layout;
+  if (fm.dim() != layout_.dim)
     throw InvalidArgument("quadmotion: features: trial '" + info.name + "' has " + std::to_string(fm.dim()) +
-                          " feature dimensions, the database " + std::to_string(layout.dim));
+                          " feature dimensions, the database " + std::to_string(layout_.dim));
   if (fm.frames > std::numeric_limits<int32_t>::max() ||
       trials.size() >= static_cast<size_t>(std::numeric_limits<int32_t>::max()))
     throw InvalidArgument("quadmotion: features: trial '" + info.name + "' is too long");
@@ -72,34 +77,53 @@ void FeatureDatabase::add(const FeatureMatrix& fm, FeatureTrial info, int64_t so
   info.num_rows = 0;
   info.skipped = 0;
   const int32_t ti = static_cast<int32_t>(trials.size());
-  const size_t dim = static_cast<size_t>(layout.dim);
+  const size_t dim = static_cast<size_t>(layout_.dim);
   for (int64_t f = 0; f < fm.frames; ++f) {
     if (!fm.valid[static_cast<size_t>(f)]) {
       ++info.skipped;
       continue;
     }
-    values.insert(values.end(), fm.row(f), fm.row(f) + dim);
+    values_.insert(values_.end(), fm.row(f), fm.row(f) + dim);
     row_trial.push_back(ti);
     row_frame.push_back(static_cast<int32_t>(f));
     ++info.num_rows;
   }
   trials.push_back(std::move(info));
+  assert(row_trial.size() == row_frame.size());
+  assert(values_.size() == static_cast<size_t>(rows()) * dim);
+}
+
+void FeatureDatabase::append_trial(const FeatureDatabase& from, int trial_index) {
+  assert(from.dim() == dim());
+  FeatureTrial t = from.trials.at(static_cast<size_t>(trial_index));
+  const int32_t ti = static_cast<int32_t>(trials.size());
+  const int64_t first = t.first_row;
+  t.first_row = rows();
+  for (int64_t r = first; r < first + t.num_rows; ++r) {
+    values_.insert(values_.end(), from.row(r), from.row(r) + layout_.dim);
+    row_trial.push_back(ti);
+    row_frame.push_back(from.row_frame[static_cast<size_t>(r)]);
+  }
+  trials.push_back(std::move(t));
+  assert(row_trial.size() == row_frame.size());
+  assert(values_.size() == static_cast<size_t>(rows()) * static_cast<size_t>(layout_.dim));
 }
 
 void FeatureDatabase::update_spread() {
-  const int dim = layout.dim;
-  layout.spread.assign(static_cast<size_t>(dim), 0.0f);
+  const int dim = layout_.dim;
+  layout_.spread.assign(static_cast<size_t>(dim), 0.0f);
   const int64_t n = rows();
+  assert(values_.size() == static_cast<size_t>(n) * static_cast<size_t>(dim));
   if (n < 2) return;
   for (int d = 0; d < dim; ++d) {
     double mean = 0.0, m2 = 0.0;
     for (int64_t r = 0; r < n; ++r) {
-      const double x = values[static_cast<size_t>(r * dim + d)];
+      const double x = values_[static_cast<size_t>(r * dim + d)];
       const double delta = x - mean;
       mean += delta / static_cast<double>(r + 1);
       m2 += delta * (x - mean);
     }
-    layout.spread[static_cast<size_t>(d)] = static_cast<float>(std::sqrt(m2 / static_cast<double>(n - 1)));
+    layout_.spread[static_cast<size_t>(d)] = static_cast<float>(std::sqrt(m2 / static_cast<double>(n - 1)));
   }
 }
 
@@ -124,9 +148,7 @@ void check(const FeatureOptions& options) {
 
 FeatureDatabase build_feature_database(const Database& db, const FeatureOptions& options) {
   check(options);
-  FeatureDatabase fdb;
-  fdb.layout = feature_layout(options.set);
-  fdb.fps = options.fps;
+  FeatureDatabase fdb(feature_layout(options.set), options.fps);
   std::optional<MarkerSet> fixed;
   if (!options.markerset.empty()) fixed = resolve_markerset(options.markerset);
   for (const TrialInfo& info : db.trials()) {
@@ -152,9 +174,7 @@ FeatureDatabase build_feature_database(const Database& db, const FeatureOptions&
 FeatureDatabase build_feature_database(std::span<const Motion> motions, const MarkerSet& markerset,
                                        const FeatureOptions& options) {
   check(options);
-  FeatureDatabase fdb;
-  fdb.layout = feature_layout(options.set);
-  fdb.fps = options.fps;
+  FeatureDatabase fdb(feature_layout(options.set), options.fps);
   for (size_t i = 0; i < motions.size(); ++i) {
     const Motion& m = motions[i];
     FeatureTrial ft;

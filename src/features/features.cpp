@@ -3,6 +3,7 @@
 #include "quadmotion/features.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "quadmotion/error.hpp"
@@ -10,26 +11,47 @@
 
 namespace quadmotion::features {
 
-std::string feature_set_name(FeatureSet set) {
-  switch (set) {
-    case FeatureSet::kPos:
-      return "pos";
-    case FeatureSet::kVel:
-      return "vel";
-    case FeatureSet::kAcc:
-      return "acc";
-    case FeatureSet::kPosVel:
-      return "posvel";
-  }
-  return "pos";
+namespace {
+
+// The table: one entry per FeatureSet, in enum order.
+const std::vector<FeatureSetInfo>& table() {
+  static const std::vector<FeatureSetInfo> kFeatureSets = {
+      {FeatureSet::kPos, "pos", "M15", "mm", {{0, 1.0, ""}}},
+      {FeatureSet::kVel, "vel", "M15vel", "mm/s", {{1, 1.0, ""}}},
+      {FeatureSet::kAcc, "acc", "M15acc", "mm/s^2", {{2, 1.0, ""}}},
+      // Both halves in mm: the velocities times kPosVelSeconds (header of features.hpp).
+      {FeatureSet::kPosVel, "posvel", "", "mm", {{0, 1.0, ""}, {1, kPosVelSeconds, "v"}}},
+  };
+  return kFeatureSets;
 }
 
+}  // namespace
+
+int FeatureSetInfo::max_derivative() const {
+  int d = 0;
+  for (const auto& b : blocks) d = std::max(d, b.derivative);
+  return d;
+}
+
+std::span<const FeatureSetInfo> feature_sets() { return table(); }
+
+const FeatureSetInfo& feature_set_info(FeatureSet set) {
+  const auto& t = table();
+  const size_t i = static_cast<size_t>(set);
+  assert(i < t.size() && t[i].set == set);  // the table is in enum order
+  return t.at(i);
+}
+
+std::string feature_set_name(FeatureSet set) { return feature_set_info(set).name; }
+
 FeatureSet parse_feature_set(const std::string& name) {
-  if (name == "pos" || name == "M15") return FeatureSet::kPos;
-  if (name == "vel" || name == "M15vel") return FeatureSet::kVel;
-  if (name == "acc" || name == "M15acc") return FeatureSet::kAcc;
-  if (name == "posvel") return FeatureSet::kPosVel;
-  throw InvalidArgument("quadmotion: feature set: expected pos, vel, acc or posvel, found '" + name + "'");
+  std::string accepted;
+  for (const auto& info : table()) {
+    if (name == info.name || (info.alias[0] != '\0' && name == info.alias)) return info.set;
+    accepted += accepted.empty() ? "" : (&info == &table().back() ? " or " : ", ");
+    accepted += info.name;
+  }
+  throw InvalidArgument("quadmotion: feature set: expected " + accepted + ", found '" + name + "'");
 }
 
 std::vector<FeatureSet> parse_feature_sets(const std::string& list) {
@@ -51,26 +73,27 @@ std::string join_feature_sets(std::span<const FeatureSet> sets) {
   return out;
 }
 
-int feature_dim(FeatureSet set) { return set == FeatureSet::kPosVel ? 2 * kFeatureDim : kFeatureDim; }
+int feature_dim(FeatureSet set) { return feature_set_info(set).dim(); }
 
+// The layout from the table: each block adds kFeatureDim names and scales at its offset.
 FeatureLayout feature_layout(FeatureSet set) {
+  const FeatureSetInfo& info = feature_set_info(set);
   FeatureLayout layout;
   layout.set = set;
-  layout.dim = feature_dim(set);
+  layout.dim = info.dim();
+  layout.unit = info.unit;
   static const char* kPoints[kNumPoints] = {"head", "lf", "rf", "lh", "rh"};
   static const char* kAxes[3] = {"x", "y", "z"};
-  for (const char* p : kPoints)
-    for (const char* a : kAxes) layout.names.push_back(std::string(p) + "_" + a);
-  if (set == FeatureSet::kPosVel)
+  int offset = 0;
+  for (const FeatureBlock& b : info.blocks) {
     for (const char* p : kPoints)
-      for (const char* a : kAxes) layout.names.push_back(std::string(p) + "_v" + a);
-  // posvel: both halves in mm (the velocities times kPosVelSeconds, recorded as their scale).
-  layout.unit = set == FeatureSet::kPos || set == FeatureSet::kPosVel ? "mm"
-                : set == FeatureSet::kVel                             ? "mm/s"
-                                                                      : "mm/s^2";
-  layout.scale.assign(static_cast<size_t>(layout.dim), 1.0f);
-  if (set == FeatureSet::kPosVel)
-    std::fill(layout.scale.begin() + kFeatureDim, layout.scale.end(), static_cast<float>(kPosVelSeconds));
+      for (const char* a : kAxes) {
+        layout.names.push_back(std::string(p) + "_" + b.suffix + a);
+        layout.scale.push_back(static_cast<float>(b.scale));
+      }
+    offset += kFeatureDim;
+  }
+  assert(offset == layout.dim);
   layout.spread.assign(static_cast<size_t>(layout.dim), 0.0f);
   return layout;
 }
@@ -126,50 +149,30 @@ std::vector<float> normalised_points(const Motion& motion, const RoleIndices& ro
   return out;
 }
 
-FeatureMatrix compute_features(const Motion& motion, const RoleIndices& roles, FeatureSet set) {
-  if (!(motion.fps > 0.0))
-    throw InvalidArgument("quadmotion: features: motion '" + motion.meta.name + "' has no frame rate");
-  FeatureMatrix fm;
-  fm.layout = feature_layout(set);
-  fm.fps = motion.fps;
-  fm.frames = motion.num_frames;
-  std::vector<float> pos = normalised_points(motion, roles);
-  const int64_t n = motion.num_frames;
-  std::vector<uint8_t> ok(static_cast<size_t>(n));
-  for (int64_t f = 0; f < n; ++f)
-    ok[static_cast<size_t>(f)] = !std::isnan(pos[static_cast<size_t>(f * kFeatureDim)]);
-  auto valid = [&](int64_t f) { return f >= 0 && f < n && ok[static_cast<size_t>(f)]; };
+namespace {
+
+// One time derivative of the normalised points: frames x kFeatureDim floats and validity.
+struct Derivative {
+  std::vector<float> values;
+  std::vector<uint8_t> valid;
+};
+
+// Velocities by central differences (x[f+1] - x[f-1]) * fps / 2, one-sided next to a
+// missing frame or at the ends; accelerations by the second difference
+// (x[f+1] - 2 x[f] + x[f-1]) * fps^2, centred on the nearest complete stencil.
+Derivative differentiate(const Derivative& pos, int order, double fps) {
+  const int64_t n = static_cast<int64_t>(pos.valid.size());
+  auto valid = [&](int64_t f) { return f >= 0 && f < n && pos.valid[static_cast<size_t>(f)]; };
   auto P = [&](int64_t f, int d) {
-    return static_cast<double>(pos[static_cast<size_t>(f * kFeatureDim + d)]);
+    return static_cast<double>(pos.values[static_cast<size_t>(f * kFeatureDim + d)]);
   };
-  fm.valid.assign(static_cast<size_t>(n), 0);
-  if (set == FeatureSet::kPosVel) {
-    // A frame has posvel features where it has velocities (which implies positions).
-    const FeatureMatrix vel = compute_features(motion, roles, FeatureSet::kVel);
-    const int dim = fm.dim();
-    fm.values.assign(static_cast<size_t>(n) * dim, kMissing);
-    for (int64_t f = 0; f < n; ++f) {
-      if (!vel.valid[static_cast<size_t>(f)]) continue;
-      float* row = fm.values.data() + f * dim;
-      for (int d = 0; d < kFeatureDim; ++d) {
-        row[d] = pos[static_cast<size_t>(f * kFeatureDim + d)];
-        row[kFeatureDim + d] = static_cast<float>(vel.row(f)[d] * kPosVelSeconds);
-      }
-      fm.valid[static_cast<size_t>(f)] = 1;
-    }
-    return fm;
-  }
-  if (set == FeatureSet::kPos) {
-    fm.values = std::move(pos);
-    fm.valid = std::move(ok);
-    return fm;
-  }
-  fm.values.assign(static_cast<size_t>(n) * kFeatureDim, kMissing);
-  const double fps = motion.fps;
+  Derivative out;
+  out.values.assign(static_cast<size_t>(n) * kFeatureDim, kMissing);
+  out.valid.assign(static_cast<size_t>(n), 0);
   for (int64_t f = 0; f < n; ++f) {
     if (!valid(f)) continue;
-    float* row = fm.values.data() + f * kFeatureDim;
-    if (set == FeatureSet::kVel) {
+    float* row = out.values.data() + f * kFeatureDim;
+    if (order == 1) {
       int64_t a, b;  // difference P[b] - P[a] over (b - a) frames
       if (valid(f - 1) && valid(f + 1)) {
         a = f - 1, b = f + 1;
@@ -197,9 +200,74 @@ FeatureMatrix compute_features(const Motion& motion, const RoleIndices& roles, F
       for (int d = 0; d < kFeatureDim; ++d)
         row[d] = static_cast<float>((P(c + 1, d) - 2.0 * P(c, d) + P(c - 1, d)) * scale);
     }
+    out.valid[static_cast<size_t>(f)] = 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+// The blocks of the set's table entry side by side; a frame is valid when every block is.
+FeatureMatrix compute_features(const Motion& motion, const RoleIndices& roles, FeatureSet set) {
+  if (!(motion.fps > 0.0))
+    throw InvalidArgument("quadmotion: features: motion '" + motion.meta.name + "' has no frame rate");
+  const FeatureSetInfo& info = feature_set_info(set);
+  FeatureMatrix fm;
+  fm.layout = feature_layout(set);
+  fm.fps = motion.fps;
+  fm.frames = motion.num_frames;
+  const int64_t n = motion.num_frames;
+  std::vector<Derivative> by_order(3);
+  by_order[0].values = normalised_points(motion, roles);
+  by_order[0].valid.resize(static_cast<size_t>(n));
+  for (int64_t f = 0; f < n; ++f)
+    by_order[0].valid[static_cast<size_t>(f)] =
+        !std::isnan(by_order[0].values[static_cast<size_t>(f * kFeatureDim)]);
+  for (int order = 1; order <= info.max_derivative(); ++order)
+    by_order[static_cast<size_t>(order)] = differentiate(by_order[0], order, motion.fps);
+
+  const int dim = fm.dim();
+  fm.values.assign(static_cast<size_t>(n) * dim, kMissing);
+  fm.valid.assign(static_cast<size_t>(n), 0);
+  for (int64_t f = 0; f < n; ++f) {
+    bool ok = true;
+    for (const FeatureBlock& b : info.blocks)
+      ok = ok && by_order[static_cast<size_t>(b.derivative)].valid[static_cast<size_t>(f)];
+    if (!ok) continue;
+    float* row = fm.values.data() + f * dim;
+    int offset = 0;
+    for (const FeatureBlock& b : info.blocks) {
+      const float* src = by_order[static_cast<size_t>(b.derivative)].values.data() + f * kFeatureDim;
+      for (int d = 0; d < kFeatureDim; ++d) row[offset + d] = static_cast<float>(src[d] * b.scale);
+      offset += kFeatureDim;
+    }
+    assert(offset == dim);
     fm.valid[static_cast<size_t>(f)] = 1;
   }
   return fm;
+}
+
+void backward_features(std::span<const std::vector<float>> history, double fps, FeatureSet set, float* out) {
+  const FeatureSetInfo& info = feature_set_info(set);
+  std::fill(out, out + info.dim(), kMissing);
+  const size_t h = history.size();
+  if (h < static_cast<size_t>(info.max_derivative()) + 1) return;
+  const std::vector<float>& p1 = history[h - 1];
+  int offset = 0;
+  for (const FeatureBlock& b : info.blocks) {
+    for (int d = 0; d < kFeatureDim; ++d) {
+      const size_t i = static_cast<size_t>(d);
+      double v;
+      if (b.derivative == 0)
+        v = p1[i];
+      else if (b.derivative == 1)
+        v = (p1[i] - history[h - 2][i]) * fps;
+      else
+        v = (p1[i] - 2.0 * history[h - 2][i] + history[h - 3][i]) * fps * fps;
+      out[offset + d] = static_cast<float>(v * b.scale);
+    }
+    offset += kFeatureDim;
+  }
 }
 
 FeatureMatrix compute_features(const Motion& motion, const MarkerSet& markerset, FeatureSet set) {

@@ -110,22 +110,22 @@ EvalResult evaluate(const FeatureDatabase& db, const index::KnnIndex& index, con
     });
     if (reduced.trials.empty())
       throw InvalidArgument("quadmotion: recognition evaluation: dropping the classes leaves no trials");
-    reduced_index = index::KnnIndex(reduced.values.data(), reduced.rows(), reduced.dim());
+    reduced_index = index::KnnIndex(reduced.values().data(), reduced.rows(), reduced.dim());
     sdb = &reduced;
     sindex = &reduced_index;
   }
   const ClassMap classes = class_map(*sdb);
   const FeatureDatabase& qdb = test ? *test : db;
-  if (qdb.dim() != db.dim() || qdb.layout.set != db.layout.set)
+  if (qdb.dim() != db.dim() || qdb.layout().set != db.layout().set)
     throw InvalidArgument("quadmotion: recognition evaluation: the test database has other features (" +
-                          features::feature_set_name(qdb.layout.set) + ") than the database (" +
-                          features::feature_set_name(db.layout.set) + ")");
+                          features::feature_set_name(qdb.layout().set) + ") than the database (" +
+                          features::feature_set_name(db.layout().set) + ")");
 
   EvalResult result;
   result.split = split_name(options.exclude, test != nullptr);
   result.classes = classes.names;
   result.recognizer = options.recognizer;
-  result.features = features::feature_set_name(db.layout.set);
+  result.features = features::feature_set_name(db.layout().set);
   result.fps = db.fps;
   result.database_rows = sdb->rows();
   result.dropped = options.drop_classes;

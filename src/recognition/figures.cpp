@@ -85,7 +85,7 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
   fo.set = features::FeatureSet::kVel;  // the recognition default (docs/recognition.md)
   fo.fps = 30.0;
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
-  const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex index(fdb.values().data(), fdb.rows(), fdb.dim());
   EvalResult result = evaluate(fdb, index, nullptr, options, 0);
   write_figures(result, dir);
   {

@@ -48,7 +48,7 @@ int ClassMap::index_of(const std::string& name) const {
   return it != names.end() && *it == name ? static_cast<int>(it - names.begin()) : -1;
 }
 
-ClassMap class_map(const FeatureDatabase& db) {
+ClassMap class_map(const features::RowMap& db) {
   if (db.trials.empty()) throw InvalidArgument("quadmotion: recognition: the database has no trials");
   ClassMap map;
   for (const auto& t : db.trials) {
@@ -130,7 +130,7 @@ const RecognizerOptions& checked(const RecognizerOptions& o) {
 }
 }  // namespace
 
-Recognizer::Recognizer(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+Recognizer::Recognizer(const features::RowMap& db, const index::KnnIndex& index, const ClassMap& classes,
                        const RecognizerOptions& options, index::RowRanges excluded)
     : db_(&db),
       index_(&index),
@@ -138,10 +138,10 @@ Recognizer::Recognizer(const FeatureDatabase& db, const index::KnnIndex& index, 
       options_(checked(options)),
       excluded_(std::move(excluded)),
       graph_(db, graph_options(options)) {
-  if (index.rows() != db.rows() || index.dim() != db.dim())
+  if (index.rows() != db.rows())
     throw InvalidArgument("quadmotion: recognition: the index (" + std::to_string(index.rows()) + " rows x " +
                           std::to_string(index.dim()) + ") was not built over the database (" +
-                          std::to_string(db.rows()) + " x " + std::to_string(db.dim()) + ")");
+                          std::to_string(db.rows()) + " rows)");
   if (static_cast<int64_t>(classes.row_class.size()) != db.rows())
     throw InvalidArgument("quadmotion: recognition: the class map does not belong to the database");
   result_.knn.counts.assign(static_cast<size_t>(classes.size()), 0);
@@ -163,7 +163,7 @@ const FrameResult& Recognizer::push(const float* feature) {
   r.knn.voters = r.lng.voters = 0;
   r.knn.label = r.lng.label = -1;
   r.nearest = r.best_path = std::numeric_limits<double>::infinity();
-  const int dim = db_->dim();
+  const int dim = index_->dim();
   r.valid = true;
   for (int d = 0; d < dim; ++d)
     if (std::isnan(feature[d])) r.valid = false;
@@ -279,12 +279,12 @@ std::string RecognitionResult::to_json(Method m) const {
   return j.dump(2);
 }
 
-RecognitionResult recognize(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+RecognitionResult recognize(const features::RowMap& db, const index::KnnIndex& index, const ClassMap& classes,
                             const features::FeatureMatrix& query, const RecognizerOptions& options,
                             const index::RowRanges& excluded) {
-  if (query.dim() != db.dim())
+  if (query.dim() != index.dim())
     throw InvalidArgument("quadmotion: recognition: the query has " + std::to_string(query.dim()) +
-                          " feature dimensions, the database " + std::to_string(db.dim()));
+                          " feature dimensions, the database " + std::to_string(index.dim()));
   const auto t0 = std::chrono::steady_clock::now();
   Recognizer rec(db, index, classes, options, excluded);
   RecognitionResult out;
@@ -493,22 +493,9 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
 
 FeatureDatabase subset(const FeatureDatabase& db,
                        const std::function<bool(const features::FeatureTrial&)>& keep) {
-  FeatureDatabase out;
-  out.layout = db.layout;
-  out.fps = db.fps;
-  const size_t dim = static_cast<size_t>(db.dim());
-  for (const auto& t : db.trials) {
-    if (!keep(t)) continue;
-    features::FeatureTrial nt = t;
-    nt.first_row = out.rows();
-    const int32_t ti = static_cast<int32_t>(out.trials.size());
-    for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
-      out.values.insert(out.values.end(), db.row(r), db.row(r) + dim);
-      out.row_trial.push_back(ti);
-      out.row_frame.push_back(db.row_frame[static_cast<size_t>(r)]);
-    }
-    out.trials.push_back(nt);
-  }
+  FeatureDatabase out(db.layout(), db.fps);
+  for (size_t ti = 0; ti < db.trials.size(); ++ti)
+    if (keep(db.trials[ti])) out.append_trial(db, static_cast<int>(ti));
   out.update_spread();
   return out;
 }

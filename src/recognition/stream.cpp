@@ -146,36 +146,11 @@ void StreamFeatures::add_at(double seconds, std::span<const float> frame,
     }
     std::vector<float> pos = features::normalised_points(one, roles_);
     history_.push_back(pos);
-    if (history_.size() > 3) history_.erase(history_.begin());
+    // The feature-set table says how many frames the backward differences need.
+    if (history_.size() > static_cast<size_t>(features::feature_set_info(set_).max_derivative()) + 1)
+      history_.erase(history_.begin());
     std::vector<float> out(static_cast<size_t>(features::feature_dim(set_)), kMissing);
-    const size_t h = history_.size();
-    if (set_ == features::FeatureSet::kPos) {
-      out = pos;
-    } else if (set_ == features::FeatureSet::kPosVel) {
-      // Positions and backward-difference velocities times kPosVelSeconds; invalid until a
-      // second frame has arrived, like vel.
-      if (h >= 2)
-        for (int d = 0; d < features::kFeatureDim; ++d) {
-          out[static_cast<size_t>(d)] = pos[static_cast<size_t>(d)];
-          out[static_cast<size_t>(features::kFeatureDim + d)] = static_cast<float>(
-              (history_[h - 1][static_cast<size_t>(d)] - history_[h - 2][static_cast<size_t>(d)]) *
-              feature_fps_ * features::kPosVelSeconds);
-        }
-    } else if (set_ == features::FeatureSet::kVel) {
-      // Backward difference; the first frame takes the first available difference later,
-      // so it is invalid until a second frame has arrived.
-      if (h >= 2)
-        for (int d = 0; d < features::kFeatureDim; ++d)
-          out[static_cast<size_t>(d)] = static_cast<float>(
-              (history_[h - 1][static_cast<size_t>(d)] - history_[h - 2][static_cast<size_t>(d)]) *
-              feature_fps_);
-    } else if (h >= 3) {
-      for (int d = 0; d < features::kFeatureDim; ++d)
-        out[static_cast<size_t>(d)] = static_cast<float>((history_[h - 1][static_cast<size_t>(d)] -
-                                                          2.0 * history_[h - 2][static_cast<size_t>(d)] +
-                                                          history_[h - 3][static_cast<size_t>(d)]) *
-                                                         feature_fps_ * feature_fps_);
-    }
+    features::backward_features(history_, feature_fps_, set_, out.data());
     ++outputs_;
     emit(out.data());
   }

@@ -6,6 +6,7 @@
 // contiguous. Within a pseudo-trial the rows are exactly the valid pose rows of its trial in
 // frame order, so entry -> pose row is one subtraction and one addition (O(1)).
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -58,8 +59,8 @@ struct PoseBuilder {
             r == Role::kHoofRH)
           db.head_hoof_markers.push_back(static_cast<int>(m));
       }
-      db.points.layout = features::feature_layout(features::FeatureSet::kPos);
-      db.points.fps = options.fps;
+      db.points =
+          features::FeatureDatabase(features::feature_layout(features::FeatureSet::kPos), options.fps);
       started = true;
     } else if (set.name != db.markerset.name || set.markers != db.markerset.markers) {
       throw InvalidArgument("quadmotion: multi-view index: trial '" + info.name + "' uses marker set '" +
@@ -140,18 +141,19 @@ MultiViewIndex::~MultiViewIndex() = default;
 namespace {
 
 // Entries of every (trial, view) and the kd-tree over them.
-void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::FeatureDatabase& entries,
-                   std::vector<int32_t>& entry_view, std::vector<int32_t>& entry_pose_trial) {
+// The values go to `values` (the index takes them over), the row map to `entries`.
+void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::RowMap& entries,
+                   std::vector<float>& values, std::vector<int32_t>& entry_view,
+                   std::vector<int32_t>& entry_pose_trial) {
   const int nv = grid.size();
   const int64_t rows = poses.points.rows();
   const int64_t total = rows * nv;
-  entries = features::FeatureDatabase{};
-  entries.layout = detail::layout_2d();
-  entries.fps = poses.points.fps;
+  entries = features::RowMap{};
   // Room for the kd-tree's padding to whole 16-row blocks: the index takes this vector over
   // and builds in it, which must not reallocate (a second copy of every entry).
-  entries.values.reserve(static_cast<size_t>((total + 15) / 16 * 16) * kDim2D);
-  entries.values.resize(static_cast<size_t>(total) * kDim2D);
+  values.clear();
+  values.reserve(static_cast<size_t>((total + 15) / 16 * 16) * kDim2D);
+  values.resize(static_cast<size_t>(total) * kDim2D);
   entries.row_trial.resize(static_cast<size_t>(total));
   entries.row_frame.resize(static_cast<size_t>(total));
   entries.trials.reserve(poses.points.trials.size() * static_cast<size_t>(nv));
@@ -180,7 +182,7 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Fe
       const View& view = views[static_cast<size_t>(entry_view[j])];
       for (int64_t r = 0; r < t.num_rows; ++r) {
         const int64_t src = t.first_row + r, dst = pt.first_row + r;
-        project_f2d10(poses.points.row(src), view, entries.values.data() + dst * kDim2D);
+        project_f2d10(poses.points.row(src), view, values.data() + dst * kDim2D);
         entries.row_trial[static_cast<size_t>(dst)] = static_cast<int32_t>(j);
         entries.row_frame[static_cast<size_t>(dst)] = poses.points.row_frame[static_cast<size_t>(src)];
       }
@@ -222,9 +224,10 @@ MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions&
     throw InvalidArgument(
         "quadmotion: multi-view index: the database has no frames with the feature markers");
   mv.poses_ = std::move(builder.db);
-  build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(std::move(mv.entries_.values), kDim2D, options.index);
-  mv.release_values();
+  std::vector<float> values;
+  build_entries(mv.poses_, options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
+  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
+  assert(mv.index_.rows() == mv.entries_.rows());
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
@@ -253,22 +256,18 @@ MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const Mark
   if (builder.db.points.rows() == 0)
     throw InvalidArgument("quadmotion: multi-view index: no frames with the feature markers");
   mv.poses_ = std::move(builder.db);
-  build_entries(mv.poses_, options.grid, mv.entries_, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(std::move(mv.entries_.values), kDim2D, options.index);
-  mv.release_values();
+  std::vector<float> values;
+  build_entries(mv.poses_, options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
+  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
+  assert(mv.index_.rows() == mv.entries_.rows());
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
 }
 
 // The KnnIndex takes the entries' values over (it builds its kd-tree in that storage), so
-// one copy of every entry exists, during the build and after; the FeatureDatabase keeps only
-// the row metadata and entry() reads values back from the index.
-void MultiViewIndex::release_values() {
-  entries_.values.clear();
-  entries_.values.shrink_to_fit();
-}
-
+// one copy of every entry exists, during the build and after; the RowMap keeps the row
+// metadata and entry() reads values back from the index.
 std::array<float, kDim2D> MultiViewIndex::entry(int64_t row) const {
   std::array<float, kDim2D> out;
   index_.point(row, out.data());
@@ -288,8 +287,7 @@ int MultiViewIndex::view_of(int64_t entry) const {
 }
 
 size_t MultiViewIndex::memory_bytes() const {
-  return entries_.values.capacity() * sizeof(float) + entries_.row_trial.capacity() * sizeof(int32_t) +
-         entries_.row_frame.capacity() * sizeof(int32_t) +
+  return entries_.row_trial.capacity() * sizeof(int32_t) + entries_.row_frame.capacity() * sizeof(int32_t) +
          entries_.trials.capacity() * sizeof(features::FeatureTrial) +
          entry_view_.capacity() * sizeof(int32_t) + entry_pose_trial_.capacity() * sizeof(int32_t) +
          index_.memory_bytes();

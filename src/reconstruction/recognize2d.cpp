@@ -140,7 +140,7 @@ std::vector<Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, 
         s += static_cast<double>(q[static_cast<size_t>(d)]) * q[static_cast<size_t>(d)];
     qq[static_cast<size_t>(v)] = s;
     for (int64_t r = 0; r < poses; ++r) {
-      const float* P = pts.values.data() + r * features::kFeatureDim;
+      const float* P = pts.values().data() + r * features::kFeatureDim;
       double* c = coef.data() + (static_cast<size_t>(v) * poses + r) * 12;
       std::fill(c, c + 12, 0.0);
       double m[3] = {0, 0, 0};
@@ -159,7 +159,7 @@ std::vector<Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, 
     }
   }
   if (present < 2) throw InvalidArgument("quadmotion: subset kNN: the query needs at least two points");
-  const features::FeatureDatabase& e = mv.entries();
+  const features::RowMap& e = mv.entries();
   TopK top(k);
   for (const features::FeatureTrial& t : e.trials) {
     if (t.num_rows <= 0) continue;
@@ -324,7 +324,7 @@ double withers_height(const MultiViewIndex& mv) {
   std::vector<double> h;
   const int64_t step = std::max<int64_t>(1, pts.rows() / 5000);
   for (int64_t r = 0; r < pts.rows(); r += step) {
-    const float* P = pts.values.data() + r * features::kFeatureDim;
+    const float* P = pts.values().data() + r * features::kFeatureDim;
     double low = std::numeric_limits<double>::infinity();
     for (int i = 1; i < 5; ++i) low = std::min(low, static_cast<double>(P[i * 3 + 2]));
     if (std::isfinite(low)) h.push_back(-low);

@@ -155,29 +155,19 @@ StrideStats stride_stats(const std::vector<FrameSpan>& cycles, double fps) {
   return s;
 }
 
-TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const CycleOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InvalidArgument("cycles: " + error);
-  if (!(motion.fps > 0)) throw InvalidArgument("cycles: motion '" + motion.meta.name + "' has no frame rate");
-  for (int h = 0; h < 4; ++h)
-    if (roles.hooves[h] < 0 || roles.hooves[h] >= motion.num_markers())
-      throw InvalidArgument("cycles: motion '" + motion.meta.name + "' has no marker for hoof " +
-                            kHoofNames[h]);
+namespace {
 
+// Smoothed height and horizontal velocity (mm, mm/s) of the four hooves, and the 3-frame
+// mean height the strike refinement uses.
+struct HoofSignals {
+  std::array<std::vector<double>, 4> z, vx, vy, zl;
+};
+
+HoofSignals hoof_signals(const Motion& motion, const RoleIndices& roles, int64_t half, int64_t max_gap) {
   const int64_t n = motion.num_frames;
   const double fps = motion.fps;
-  const int64_t half = std::max<int64_t>(1, std::llround(options.smoothing_seconds * fps / 2));
-  const int64_t max_gap = std::llround(options.max_gap_seconds * fps);
-
-  TrialCycles out;
-  out.trial = motion.meta.name;
-  out.label = motion.meta.label;
-  out.fps = fps;
-  out.frames = n;
-  out.reference_hoof = options.reference_hoof;
-
-  // Smoothed height and horizontal velocity (mm, mm/s) per hoof.
-  std::array<std::vector<double>, 4> z, vx, vy, zl;  // zl: 3-frame mean height (strike refinement)
+  HoofSignals sig;
+  auto& [z, vx, vy, zl] = sig;
   for (int h = 0; h < 4; ++h) {
     const int m = roles.hooves[h];
     std::array<std::vector<double>, 3> raw;
@@ -207,100 +197,150 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
       // A sample is known only when all three axes are.
       if (std::isnan(vx[h][f]) || std::isnan(vy[h][f])) z[h][f] = kNaN;
     }
-    out.hooves[h].hoof = kHoofNames[h];
-    out.hooves[h].marker = motion.markers[m];
   }
+  return sig;
+}
 
-  // Floor level and contact height limit per hoof.
+// Floor level and contact height limit per hoof (recorded in out.hooves); returns the limits.
+std::array<double, 4> height_limits(const HoofSignals& sig, const CycleOptions& options, TrialCycles& out) {
   std::array<double, 4> hlim{};
   for (int h = 0; h < 4; ++h) {
     auto& hc = out.hooves[h];
-    hc.floor_mm = quantile(z[h], 0.05);
-    const double swing_height = quantile(z[h], 0.95) - hc.floor_mm;
+    hc.floor_mm = quantile(sig.z[h], 0.05);
+    const double swing_height = quantile(sig.z[h], 0.95) - hc.floor_mm;
     hc.height_threshold_mm = std::max(options.height_tolerance_mm, options.height_fraction * swing_height);
     hlim[h] = hc.floor_mm + hc.height_threshold_mm;
   }
+  return hlim;
+}
 
-  // Belt velocity: component-wise median of the velocity of low hooves (pooled), refined once
-  // over the frames that also pass the speed test against the first estimate.
+double residual_speed(const HoofSignals& sig, const TrialCycles& out, int h, int64_t f) {
+  return std::hypot(sig.vx[h][f] - out.belt_velocity_mm_s[0], sig.vy[h][f] - out.belt_velocity_mm_s[1]);
+}
+
+// Contact speed limits per hoof against the current belt velocity (recorded in out.hooves).
+void speed_limits(const HoofSignals& sig, const CycleOptions& options, TrialCycles& out,
+                  std::array<double, 4>& vlim) {
+  const int64_t n = out.frames;
+  for (int h = 0; h < 4; ++h) {
+    std::vector<double> r(static_cast<size_t>(n), kNaN);
+    for (int64_t f = 0; f < n; ++f)
+      if (!std::isnan(sig.z[h][f])) r[f] = residual_speed(sig, out, h, f);
+    const double swing_speed = quantile(std::move(r), 0.95);
+    vlim[h] = std::max(options.speed_tolerance_mm_s, options.speed_fraction * swing_speed);
+    out.hooves[h].speed_threshold_mm_s = vlim[h];
+  }
+}
+
+// Belt velocity: component-wise median of the velocity of low hooves (pooled), refined once
+// over the frames that also pass the speed test against the first estimate (zero overground).
+// Sets out.belt_velocity_mm_s and returns the speed limits against it.
+std::array<double, 4> belt_and_speed_limits(const HoofSignals& sig, const std::array<double, 4>& hlim,
+                                            const CycleOptions& options, TrialCycles& out) {
+  const int64_t n = out.frames;
   std::array<double, 4> vlim{};
-  auto residual = [&](int h, int64_t f) {
-    return std::hypot(vx[h][f] - out.belt_velocity_mm_s[0], vy[h][f] - out.belt_velocity_mm_s[1]);
-  };
-  auto speed_limits = [&] {
-    for (int h = 0; h < 4; ++h) {
-      std::vector<double> r(static_cast<size_t>(n), kNaN);
-      for (int64_t f = 0; f < n; ++f)
-        if (!std::isnan(z[h][f])) r[f] = residual(h, f);
-      const double swing_speed = quantile(std::move(r), 0.95);
-      vlim[h] = std::max(options.speed_tolerance_mm_s, options.speed_fraction * swing_speed);
-      out.hooves[h].speed_threshold_mm_s = vlim[h];
-    }
-  };
   if (!options.overground) {
     for (int pass = 0; pass < 2; ++pass) {
       std::vector<double> bx, by;
       for (int h = 0; h < 4; ++h)
         for (int64_t f = 0; f < n; ++f) {
-          if (std::isnan(z[h][f]) || z[h][f] > hlim[h]) continue;
-          if (pass == 1 && residual(h, f) > vlim[h]) continue;
-          bx.push_back(vx[h][f]);
-          by.push_back(vy[h][f]);
+          if (std::isnan(sig.z[h][f]) || sig.z[h][f] > hlim[h]) continue;
+          if (pass == 1 && residual_speed(sig, out, h, f) > vlim[h]) continue;
+          bx.push_back(sig.vx[h][f]);
+          by.push_back(sig.vy[h][f]);
         }
       if (bx.empty()) break;
       out.belt_velocity_mm_s = {quantile(bx, 0.5), quantile(by, 0.5)};
-      speed_limits();
+      speed_limits(sig, options, out, vlim);
     }
   }
-  speed_limits();
+  speed_limits(sig, options, out, vlim);
+  return vlim;
+}
 
+// One hoof's contacts, refined strikes and cycles from its contact/swing states.
+void hoof_events(const HoofSignals& sig, int h, double hlim, double vlim, const CycleOptions& options,
+                 TrialCycles& out) {
+  const int64_t n = out.frames;
+  const double fps = out.fps;
   const int64_t min_swing = std::llround(options.min_swing_seconds * fps);
   const int64_t min_contact = std::llround(options.min_contact_seconds * fps);
-  for (int h = 0; h < 4; ++h) {
-    auto& hc = out.hooves[h];
-    std::vector<int8_t> s(static_cast<size_t>(n), kUnknown);
-    for (int64_t f = 0; f < n; ++f) {
-      if (std::isnan(z[h][f])) continue;
-      s[f] = (z[h][f] <= hlim[h] && residual(h, f) <= vlim[h]) ? kContact : kSwing;
-    }
-    clean_runs(s, kSwing, kContact, min_swing, false);
-    clean_runs(s, kContact, kSwing, min_contact, true);
-    // The cleaning may leave a short contact beside unknown frames set to swing; that is fine.
-
-    const int64_t max_back = std::max<int64_t>(1, std::llround(0.1 * fps));
-    for (int64_t f = 0; f < n;) {
-      if (s[f] != kContact) {
-        ++f;
-        continue;
-      }
-      int64_t g = f;
-      while (g < n && s[g] == kContact) ++g;
-      int64_t first = f;
-      if (f > 0 && s[f - 1] == kSwing) {
-        // Refine the strike: stance level from the first half of the contact, then the first
-        // frame of the run within strike_tolerance_mm of it that leads into the contact. The
-        // walk back keeps at least one swing frame before the strike.
-        std::vector<double> head(zl[h].begin() + f,
-                                 zl[h].begin() + std::min(g, f + std::max<int64_t>(3, (g - f) / 2)));
-        const double lim = quantile(std::move(head), 0.5) + options.strike_tolerance_mm;
-        while (std::isfinite(lim) && first - 2 >= 0 && f - (first - 1) <= max_back &&
-               s[first - 2] == kSwing && zl[h][first - 1] <= lim) {
-          s[first - 1] = kContact;
-          --first;
-        }
-        while (std::isfinite(lim) && first < g - 1 && !(zl[h][first] <= lim)) s[first++] = kSwing;
-        hc.strikes.push_back(first);
-      }
-      hc.contacts.push_back({first, g - 1});
-      f = g;
-    }
-    for (size_t i = 0; i + 1 < hc.strikes.size(); ++i) {
-      const int64_t a = hc.strikes[i], b = hc.strikes[i + 1];
-      if (std::any_of(s.begin() + a, s.begin() + b, [](int8_t v) { return v == kUnknown; })) continue;
-      hc.cycles.push_back({a, b - 1});
-    }
-    hc.stats = stride_stats(hc.cycles, fps);
+  const auto& zl = sig.zl;
+  auto& hc = out.hooves[h];
+  std::vector<int8_t> s(static_cast<size_t>(n), kUnknown);
+  for (int64_t f = 0; f < n; ++f) {
+    if (std::isnan(sig.z[h][f])) continue;
+    s[f] = (sig.z[h][f] <= hlim && residual_speed(sig, out, h, f) <= vlim) ? kContact : kSwing;
   }
+  clean_runs(s, kSwing, kContact, min_swing, false);
+  clean_runs(s, kContact, kSwing, min_contact, true);
+  // The cleaning may leave a short contact beside unknown frames set to swing; that is fine.
+
+  const int64_t max_back = std::max<int64_t>(1, std::llround(0.1 * fps));
+  for (int64_t f = 0; f < n;) {
+    if (s[f] != kContact) {
+      ++f;
+      continue;
+    }
+    int64_t g = f;
+    while (g < n && s[g] == kContact) ++g;
+    int64_t first = f;
+    if (f > 0 && s[f - 1] == kSwing) {
+      // Refine the strike: stance level from the first half of the contact, then the first
+      // frame of the run within strike_tolerance_mm of it that leads into the contact. The
+      // walk back keeps at least one swing frame before the strike.
+      std::vector<double> head(zl[h].begin() + f,
+                               zl[h].begin() + std::min(g, f + std::max<int64_t>(3, (g - f) / 2)));
+      const double lim = quantile(std::move(head), 0.5) + options.strike_tolerance_mm;
+      while (std::isfinite(lim) && first - 2 >= 0 && f - (first - 1) <= max_back && s[first - 2] == kSwing &&
+             zl[h][first - 1] <= lim) {
+        s[first - 1] = kContact;
+        --first;
+      }
+      while (std::isfinite(lim) && first < g - 1 && !(zl[h][first] <= lim)) s[first++] = kSwing;
+      hc.strikes.push_back(first);
+    }
+    hc.contacts.push_back({first, g - 1});
+    f = g;
+  }
+  for (size_t i = 0; i + 1 < hc.strikes.size(); ++i) {
+    const int64_t a = hc.strikes[i], b = hc.strikes[i + 1];
+    if (std::any_of(s.begin() + a, s.begin() + b, [](int8_t v) { return v == kUnknown; })) continue;
+    hc.cycles.push_back({a, b - 1});
+  }
+  hc.stats = stride_stats(hc.cycles, fps);
+}
+
+}  // namespace
+
+TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const CycleOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument("cycles: " + error);
+  if (!(motion.fps > 0)) throw InvalidArgument("cycles: motion '" + motion.meta.name + "' has no frame rate");
+  for (int h = 0; h < 4; ++h)
+    if (roles.hooves[h] < 0 || roles.hooves[h] >= motion.num_markers())
+      throw InvalidArgument("cycles: motion '" + motion.meta.name + "' has no marker for hoof " +
+                            kHoofNames[h]);
+
+  const double fps = motion.fps;
+  const int64_t half = std::max<int64_t>(1, std::llround(options.smoothing_seconds * fps / 2));
+  const int64_t max_gap = std::llround(options.max_gap_seconds * fps);
+
+  TrialCycles out;
+  out.trial = motion.meta.name;
+  out.label = motion.meta.label;
+  out.fps = fps;
+  out.frames = motion.num_frames;
+  out.reference_hoof = options.reference_hoof;
+  for (int h = 0; h < 4; ++h) {
+    out.hooves[h].hoof = kHoofNames[h];
+    out.hooves[h].marker = motion.markers[roles.hooves[h]];
+  }
+
+  const HoofSignals sig = hoof_signals(motion, roles, half, max_gap);
+  const std::array<double, 4> hlim = height_limits(sig, options, out);
+  const std::array<double, 4> vlim = belt_and_speed_limits(sig, hlim, options, out);
+  for (int h = 0; h < 4; ++h) hoof_events(sig, h, hlim[h], vlim[h], options, out);
   out.stride = out.hooves[out.reference_hoof].stats;
   return out;
 }

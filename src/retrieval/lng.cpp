@@ -36,7 +36,7 @@ Exclude parse_exclude(const std::string& name) {
       "quadmotion: exclude: expected none, same-trial, same-session or same-subject, found '" + name + "'");
 }
 
-index::RowRanges excluded_rows(const FeatureDatabase& db, Exclude exclude, const QueryIdentity& who) {
+index::RowRanges excluded_rows(const features::RowMap& db, Exclude exclude, const QueryIdentity& who) {
   index::RowRanges out;
   if (exclude == Exclude::kNone) return out;
   for (const auto& t : db.trials) {
@@ -50,12 +50,12 @@ index::RowRanges excluded_rows(const FeatureDatabase& db, Exclude exclude, const
   return out;
 }
 
-QueryIdentity identity_of(const FeatureDatabase& db, int trial_index) {
+QueryIdentity identity_of(const features::RowMap& db, int trial_index) {
   const auto& t = db.trials.at(static_cast<size_t>(trial_index));
   return {t.id, t.session, t.subject};
 }
 
-std::vector<PoseMatch> search_pose(const FeatureDatabase& db, const index::KnnIndex& index,
+std::vector<PoseMatch> search_pose(const features::RowMap& db, const index::KnnIndex& index,
                                    const float* feature, int k, const index::RowRanges* excluded) {
   std::vector<PoseMatch> out;
   for (const Neighbour& n : index.knn(feature, k, excluded)) {
@@ -79,7 +79,7 @@ bool LngGraphOptions::IsValid(std::string* error) const {
   return true;
 }
 
-LngGraph::LngGraph(const FeatureDatabase& db, const LngGraphOptions& options) : db_(&db), options_(options) {
+LngGraph::LngGraph(const features::RowMap& db, const LngGraphOptions& options) : db_(&db), options_(options) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: LNG: " + error);
 }
@@ -215,7 +215,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-MotionSearchResult search_motion(const FeatureDatabase& db, std::span<const std::vector<Neighbour>> knn_sets,
+MotionSearchResult search_motion(const features::RowMap& db, std::span<const std::vector<Neighbour>> knn_sets,
                                  const LngOptions& options) {
   check(options);
   const auto t0 = std::chrono::steady_clock::now();

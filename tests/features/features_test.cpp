@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <set>
+#include <span>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -85,6 +87,100 @@ TEST(FeatureSets, NamesParseAndLayout) {
   EXPECT_EQ(layout.names[14], "rh_z");
   EXPECT_EQ(layout.unit, "mm/s");
   EXPECT_EQ(layout.scale[7], 1.0f);
+}
+
+// The table: every set parses by its names, lays out kFeatureDim floats per block with the
+// block's scale, and its names are unique.
+TEST(FeatureSets, TableIsConsistent) {
+  ASSERT_EQ(qf::feature_sets().size(), 4u);
+  for (const auto& info : qf::feature_sets()) {
+    SCOPED_TRACE(info.name);
+    EXPECT_EQ(qf::parse_feature_set(info.name), info.set);
+    if (info.alias[0] != '\0') EXPECT_EQ(qf::parse_feature_set(info.alias), info.set);
+    EXPECT_EQ(&qf::feature_set_info(info.set), &info);
+    EXPECT_EQ(qf::feature_set_name(info.set), info.name);
+    const auto layout = qf::feature_layout(info.set);
+    ASSERT_EQ(layout.dim, static_cast<int>(info.blocks.size()) * qf::kFeatureDim);
+    EXPECT_EQ(qf::feature_dim(info.set), layout.dim);
+    ASSERT_EQ(static_cast<int>(layout.names.size()), layout.dim);
+    ASSERT_EQ(static_cast<int>(layout.scale.size()), layout.dim);
+    EXPECT_EQ(layout.unit, info.unit);
+    std::set<std::string> unique(layout.names.begin(), layout.names.end());
+    EXPECT_EQ(unique.size(), layout.names.size());
+    for (size_t b = 0; b < info.blocks.size(); ++b)
+      for (int d = 0; d < qf::kFeatureDim; ++d)
+        EXPECT_EQ(layout.scale[b * qf::kFeatureDim + static_cast<size_t>(d)],
+                  static_cast<float>(info.blocks[b].scale));
+  }
+  EXPECT_EQ(qf::feature_layout(qf::FeatureSet::kPosVel).names[15], "head_vx");
+  EXPECT_EQ(qf::join_feature_sets(qf::parse_feature_sets("pos,posvel,M15acc")), "pos,posvel,acc");
+  try {
+    qf::parse_feature_set("speed");
+    FAIL() << "an unknown set must throw";
+  } catch (const quadmotion::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected pos, vel, acc or posvel, found 'speed'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// compute_features of every set is its blocks side by side: each block equals the
+// single-derivative set (pos, vel or acc) times the block's scale, bit for bit, and a frame is
+// valid where every block is.
+TEST(FeatureSets, EveryBlockIsItsDerivativeTimesScale) {
+  Motion m = horse(14, 60, quadratic);
+  for (int a = 0; a < 3; ++a) m.at(5, 4)[a] = quadmotion::kMissing;
+  const auto roles = vhdc_roles();
+  const qf::FeatureSet by_derivative[3] = {qf::FeatureSet::kPos, qf::FeatureSet::kVel, qf::FeatureSet::kAcc};
+  std::vector<qf::FeatureMatrix> single;
+  for (auto s : by_derivative) single.push_back(qf::compute_features(m, roles, s));
+  for (const auto& info : qf::feature_sets()) {
+    SCOPED_TRACE(info.name);
+    const auto fm = qf::compute_features(m, roles, info.set);
+    ASSERT_EQ(fm.dim(), info.dim());
+    int valid = 0;
+    for (int64_t f = 0; f < m.num_frames; ++f) {
+      bool want = true;
+      for (const auto& b : info.blocks)
+        want = want && single[static_cast<size_t>(b.derivative)].valid[static_cast<size_t>(f)];
+      ASSERT_EQ(fm.valid[static_cast<size_t>(f)] != 0, want) << f;
+      valid += want;
+      if (!want) {
+        EXPECT_TRUE(std::isnan(fm.row(f)[0])) << f;
+        continue;
+      }
+      for (size_t b = 0; b < info.blocks.size(); ++b) {
+        const float* src = single[static_cast<size_t>(info.blocks[b].derivative)].row(f);
+        for (int d = 0; d < qf::kFeatureDim; ++d)
+          ASSERT_EQ(fm.row(f)[b * qf::kFeatureDim + static_cast<size_t>(d)],
+                    static_cast<float>(src[d] * info.blocks[b].scale))
+              << f << " " << b << " " << d;
+      }
+    }
+    EXPECT_GE(valid, 9);
+  }
+}
+
+// Streaming features: backward differences of the history, NaN until enough frames arrived.
+TEST(FeatureSets, BackwardFeaturesFromTheHistory) {
+  const std::vector<std::vector<float>> history = {std::vector<float>(qf::kFeatureDim, 1.0f),
+                                                   std::vector<float>(qf::kFeatureDim, 3.0f),
+                                                   std::vector<float>(qf::kFeatureDim, 8.0f)};
+  const double fps = 10;
+  for (const auto& info : qf::feature_sets()) {
+    SCOPED_TRACE(info.name);
+    std::vector<float> out(static_cast<size_t>(info.dim()));
+    const size_t need = static_cast<size_t>(info.max_derivative()) + 1;
+    qf::backward_features(std::span(history).first(need - 1), fps, info.set, out.data());
+    for (float v : out) EXPECT_TRUE(std::isnan(v));
+    qf::backward_features(history, fps, info.set, out.data());
+    for (size_t b = 0; b < info.blocks.size(); ++b) {
+      const double want = info.blocks[b].derivative == 0   ? 8.0
+                          : info.blocks[b].derivative == 1 ? (8.0 - 3.0) * fps
+                                                           : (8.0 - 6.0 + 1.0) * fps * fps;
+      EXPECT_EQ(out[b * qf::kFeatureDim + 4], static_cast<float>(want * info.blocks[b].scale)) << b;
+    }
+  }
 }
 
 TEST(Normalisation, RootAtOriginFacingPlusX) {
@@ -193,8 +289,8 @@ TEST(FeatureDatabase, RowsSkippedFramesAndFrameMapping) {
   EXPECT_EQ(fdb.find_trial("7"), 0);
   EXPECT_EQ(fdb.find_trial("nope"), -1);
   // LF x moves 300 mm/s for 10 frames at 60 Hz in trial a, stays in b: a spread > 0 in lf_x.
-  EXPECT_GT(fdb.layout.spread[3], 1.0f);
-  EXPECT_NEAR(fdb.layout.spread[0], 0.0f, 1e-3);  // the head never moves relative to the root
+  EXPECT_GT(fdb.layout().spread[3], 1.0f);
+  EXPECT_NEAR(fdb.layout().spread[0], 0.0f, 1e-3);  // the head never moves relative to the root
   // Frame mapping between a 30 Hz feature rate and a 120 Hz trial.
   qf::FeatureTrial t;
   t.fps = 30;
@@ -206,6 +302,35 @@ TEST(FeatureDatabase, RowsSkippedFramesAndFrameMapping) {
   EXPECT_EQ(t.feature_frame(41), 10);
   EXPECT_EQ(t.feature_frame(1199), 299);
   EXPECT_EQ(t.feature_frame(-5), 0);
+}
+
+// append_trial copies one trial's rows with their values; the map and the values stay in step.
+TEST(FeatureDatabase, AppendTrialCopiesRowsAndValues) {
+  Motion a = horse(10, 60, linear), b = horse(6, 60, still);
+  for (int ax = 0; ax < 3; ++ax) a.at(2, 0)[ax] = quadmotion::kMissing;
+  const auto roles = vhdc_roles();
+  qf::FeatureDatabase fdb;
+  fdb.add(qf::compute_features(a, roles, qf::FeatureSet::kPos), {.id = 7, .name = "a"}, 10, 60);
+  fdb.add(qf::compute_features(b, roles, qf::FeatureSet::kPos), {.id = 9, .name = "b"}, 6, 60);
+  qf::FeatureDatabase only_a(fdb.layout(), fdb.fps);
+  only_a.append_trial(fdb, 0);
+  ASSERT_EQ(only_a.rows(), 9);
+  ASSERT_EQ(only_a.values().size(), 9u * 15u);
+  ASSERT_EQ(only_a.trials.size(), 1u);
+  EXPECT_EQ(only_a.trials[0].first_row, 0);
+  EXPECT_EQ(only_a.row_frame[2], 3);
+  for (int64_t r = 0; r < 9; ++r)
+    for (int d = 0; d < 15; ++d) EXPECT_EQ(only_a.row(r)[d], fdb.row(r)[d]);
+  qf::FeatureDatabase only_b(fdb.layout(), fdb.fps);
+  only_b.append_trial(fdb, 1);
+  EXPECT_EQ(only_b.rows(), 6);
+  EXPECT_EQ(only_b.trials[0].first_row, 0);
+  EXPECT_EQ(only_b.row_trial[5], 0);
+  EXPECT_EQ(only_b.row(5)[3], fdb.row(14)[3]);
+  // A function that needs only the map takes the FeatureDatabase as its RowMap.
+  const qf::RowMap& map = fdb;
+  EXPECT_EQ(map.rows(), 15);
+  EXPECT_EQ(map.row_of(1, 5), 14);
 }
 
 TEST(FeatureDatabase, FromMotionsWithBuiltinMarkerSet) {

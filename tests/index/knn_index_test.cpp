@@ -345,10 +345,10 @@ TEST(KnnIndex, RealVhdcFeaturesMatchBruteForce) {
     fo.set = fs;
     const auto fdb = quadmotion::features::build_feature_database(motions, set, fo);
     ASSERT_EQ(fdb.rows(), 3600);
-    qi::KnnIndex tree(fdb.values.data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kKdTree, 16, 0});
-    qi::KnnIndex brute(fdb.values.data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kBruteForce, 16, 0});
+    qi::KnnIndex tree(fdb.values().data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kKdTree, 16, 0});
+    qi::KnnIndex brute(fdb.values().data(), fdb.rows(), fdb.dim(), {qi::IndexMethod::kBruteForce, 16, 0});
     for (int64_t r = 0; r < fdb.rows(); r += 97) {
-      const auto want = qi::brute_force_knn(fdb.values.data(), fdb.rows(), fdb.dim(), fdb.row(r), 256);
+      const auto want = qi::brute_force_knn(fdb.values().data(), fdb.rows(), fdb.dim(), fdb.row(r), 256);
       expect_same(tree.knn(fdb.row(r), 256), want, "vhdc tree row " + std::to_string(r));
       expect_same(brute.knn(fdb.row(r), 256), want, "vhdc brute row " + std::to_string(r));
       EXPECT_EQ(want[0].distance, 0.0f);

@@ -48,7 +48,7 @@ const FeatureDatabase& six_gaits() {
 // Leave-one-horse-out with the default options (the gate on at 0.99), optionally with
 // classes left out of the database.
 EvalResult loho(const FeatureDatabase& db, std::vector<std::string> drop = {}, double gate_quantile = 0.99) {
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   EvalOptions o;
   o.exclude = retrieval::Exclude::kSameSubject;
   o.drop_classes = std::move(drop);
@@ -65,7 +65,7 @@ EvalResult loho(const FeatureDatabase& db, std::vector<std::string> drop = {}, d
 EvalResult vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set, bool fix_swaps = true) {
   const FeatureDatabase db = testing::vhdc_features(dir, 30.0, set, fix_swaps);
   EXPECT_EQ(db.trials.size(), 12u);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   EvalOptions o;
   o.exclude = retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
   EvalResult r = evaluate(db, index, nullptr, o, kThreads);
@@ -206,7 +206,7 @@ EvalResult standin(const std::vector<Motion>& motions, const MarkerSet& set,
   fo.fps = 30.0;
   const FeatureDatabase db = features::build_feature_database(motions, set, fo);
   const FeatureDatabase test = features::build_feature_database(queries, set, fo);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   EvalOptions o;
   o.exclude = exclude;
   o.drop_classes = std::move(drop);

@@ -70,7 +70,7 @@ TEST(Options, Validation) {
   EXPECT_FALSE(o.IsValid(&error));
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognizerOptions bad;
   bad.window = 0;
   EXPECT_THROW(Recognizer(db, index, classes, bad), InvalidArgument);
@@ -123,7 +123,7 @@ std::vector<int32_t> reference_lng(const FeatureDatabase& db, const ClassMap& cl
 TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   for (bool zero : {false, true}) {
     RecognizerOptions o;
     o.k = 24;
@@ -139,7 +139,7 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
       for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
         const FrameResult& fr = rec.push(db.row(r));
         sets.push_back(
-            index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
+            index::brute_force_knn(db.values().data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
         std::vector<int32_t> knn_counts(2, 0);
         for (const auto& n : sets.back()) {
           ASSERT_FALSE(excluded.contains(n.row)) << "a query found its own trial";
@@ -165,7 +165,7 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
 TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognizerOptions o;
   o.k = 16;
   o.window = 4;
@@ -189,12 +189,12 @@ TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
 TEST(Recognize, OfflineRunsTheOnlineCode) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognizerOptions o;
   o.k = 32;
   const auto& t = db.trials[2];
   features::FeatureMatrix q;
-  q.layout = db.layout;
+  q.layout = db.layout();
   q.fps = db.fps;
   q.frames = t.num_rows;
   q.values.assign(db.row(t.first_row), db.row(t.first_row) + t.num_rows * db.dim());
@@ -249,7 +249,7 @@ namespace {
 // subject (brute force), sorted, the quantile's element.
 TEST(Gate, CalibrateRadiusMatchesBruteForce) {
   const FeatureDatabase& db = small_db();
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   auto reference = [&](retrieval::Exclude by, const index::RowRanges& hidden, double q) {
     std::vector<float> d;
     for (int64_t r = 0; r < db.rows(); ++r) {
@@ -257,7 +257,7 @@ TEST(Gate, CalibrateRadiusMatchesBruteForce) {
       const int ti = db.row_trial[static_cast<size_t>(r)];
       index::RowRanges ex = retrieval::excluded_rows(db, by, retrieval::identity_of(db, ti));
       for (const auto& [a, b] : hidden.ranges) ex.add(a, b);
-      const auto nb = index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), 1, &ex);
+      const auto nb = index::brute_force_knn(db.values().data(), db.rows(), db.dim(), db.row(r), 1, &ex);
       d.push_back(nb.at(0).distance);
     }
     std::sort(d.begin(), d.end());
@@ -296,7 +296,7 @@ TEST(Gate, CalibrateRadiusMatchesBruteForce) {
 TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   const auto who = retrieval::identity_of(db, 0);
   const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, who);
   RecognizerOptions o;
@@ -312,7 +312,8 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
   int knn_correct = 0, lng_correct = 0;
   for (int64_t r = t.first_row; r < t.first_row + t.num_rows; ++r) {
     const FrameResult& fr = rec.push(db.row(r));
-    const auto nb = index::brute_force_knn(db.values.data(), db.rows(), db.dim(), db.row(r), o.k, &excluded);
+    const auto nb =
+        index::brute_force_knn(db.values().data(), db.rows(), db.dim(), db.row(r), o.k, &excluded);
     std::vector<int32_t> counts(static_cast<size_t>(classes.size()), 0);
     int32_t within = 0;
     for (const auto& n : nb)
@@ -351,7 +352,7 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
 TEST(Gate, CalibrateGateMatchesItsDefinition) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognizerOptions o;
   o.k = 32;
   o.window = 6;
@@ -457,7 +458,7 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
 TEST(Gate, PathRadiusGatesPathsByCost) {
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   const index::RowRanges excluded =
       retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
   RecognizerOptions o;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <set>
+#include <type_traits>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/lng.hpp"
@@ -48,7 +49,7 @@ TEST(MultiViewIndex, LayoutIsTrialMajorPseudoTrials) {
   EXPECT_EQ(poses.points.rows(), 240);
   EXPECT_EQ(mv.grid().size(), 144);
   EXPECT_EQ(mv.size(), 240 * 144);
-  EXPECT_EQ(mv.entries().dim(), 10);
+  EXPECT_EQ(mv.index().dim(), 10);
   EXPECT_EQ(mv.entries().trials.size(), 4u * 144u);
   EXPECT_EQ(mv.index().rows(), mv.size());
   EXPECT_EQ(poses.num_markers(), 14);
@@ -162,7 +163,7 @@ TEST(MultiViewIndex, ExcludingATrialRemovesAllItsViews) {
 
 TEST(MultiViewIndex, MemoryAccounting) {
   // memory_bytes = the row maps (2 x int32 per entry), the pseudo-trials and their maps,
-  // and the KnnIndex, which holds the only copy of the entries (entries().values is empty).
+  // and the KnnIndex, which holds the only copy of the entries (entries() is a RowMap, no values).
   // Without the per-pseudo-trial bookkeeping that is within 2x the raw features (the goal;
   // measured at 3.24M entries in bench_reconstruction, docs/multiview.md); a second copy of
   // the entries would put it at 2.5x.
@@ -170,7 +171,7 @@ TEST(MultiViewIndex, MemoryAccounting) {
   const size_t raw = static_cast<size_t>(mv.size()) * 10 * sizeof(float);
   const size_t maps = static_cast<size_t>(mv.size()) * 8;
   const size_t trials = mv.entries().trials.size() * (sizeof(features::FeatureTrial) + 8);
-  EXPECT_TRUE(mv.entries().values.empty());
+  static_assert(std::is_same_v<std::decay_t<decltype(mv.entries())>, features::RowMap>);
   EXPECT_GE(mv.memory_bytes(), maps + mv.index().memory_bytes());
   EXPECT_LE(mv.memory_bytes(), maps + mv.index().memory_bytes() + 2 * trials);
   EXPECT_LE(mv.memory_bytes() - 2 * trials, 2 * raw);

@@ -65,7 +65,7 @@ qf::FeatureMatrix query_from(const qf::FeatureDatabase& db, int64_t first, int m
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, noise);
   qf::FeatureMatrix q;
-  q.layout = db.layout;
+  q.layout = db.layout();
   q.fps = 30;
   q.frames = m;
   q.valid.assign(static_cast<size_t>(m), 1);
@@ -133,7 +133,7 @@ std::vector<std::vector<qi::Neighbour>> knn_sets(const qf::FeatureDatabase& db, 
                                                  int k) {
   std::vector<std::vector<qi::Neighbour>> sets;
   for (int64_t i = 0; i < q.frames; ++i) {
-    auto s = qi::brute_force_knn(db.values.data(), db.rows(), kDim, q.row(i), k);
+    auto s = qi::brute_force_knn(db.values().data(), db.rows(), kDim, q.row(i), k);
     std::sort(s.begin(), s.end(), [](auto& a, auto& b) { return a.row < b.row; });
     sets.push_back(s);
   }
@@ -227,7 +227,7 @@ TEST(Lng, KnnGraphEqualsExhaustiveOnTheSameNodes) {
       const auto res = qr::search_motion(db, sets, o);
       expect_same_matches(res.matches, reference_matches(db, exhaustive(db, sets, 3, zero), 20));
       // search_motion with the index computes the same kNN sets itself.
-      qi::KnnIndex index(db.values.data(), db.rows(), kDim);
+      qi::KnnIndex index(db.values().data(), db.rows(), kDim);
       expect_same_matches(qr::search_motion(db, index, q, o).matches, res.matches);
     }
   }
@@ -345,7 +345,7 @@ TEST(Lng, SkippedFramesWidenStepsButNeverJoinTrials) {
   ASSERT_EQ(db.trials[0].skipped, 2);
   // Query: frames 3, 4, 7, 8 of the gappy trial exactly.
   qf::FeatureMatrix q;
-  q.layout = db.layout;
+  q.layout = db.layout();
   q.frames = 4;
   q.valid.assign(4, 1);
   for (int f : {3, 4, 7, 8})
@@ -375,14 +375,14 @@ TEST(Lng, ZeroStepFindsSlowerPlayback) {
   const auto db = make_db(3, 60, 31);
   // The query plays trial 2 at half speed: every frame twice.
   qf::FeatureMatrix q;
-  q.layout = db.layout;
+  q.layout = db.layout();
   q.frames = 16;
   q.valid.assign(16, 1);
   for (int i = 0; i < 16; ++i) {
     const float* r = db.row(120 + 20 + i / 2);
     q.values.insert(q.values.end(), r, r + kDim);
   }
-  qi::KnnIndex index(db.values.data(), db.rows(), kDim);
+  qi::KnnIndex index(db.values().data(), db.rows(), kDim);
   qr::LngOptions o;
   o.k = 8;
   auto res = qr::search_motion(db, index, q, o);
@@ -400,7 +400,7 @@ TEST(Lng, ZeroStepFindsSlowerPlayback) {
 TEST(Lng, OverlapSuppressionTopAndOrder) {
   const auto db = make_db(4, 200, 41);
   const auto q = query_from(db, 200 + 50, 15, 1, 20.0, 9);
-  qi::KnnIndex index(db.values.data(), db.rows(), kDim);
+  qi::KnnIndex index(db.values().data(), db.rows(), kDim);
   qr::LngOptions o;
   o.k = 256;
   o.top = 0;
@@ -432,7 +432,7 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
 TEST(Lng, ExclusionsKeepTheQueryFromFindingItself) {
   const auto db = make_db(4, 100, 51);               // t0 walk S1 A, t1 trot S2 A, t2 walk S1 B, t3 trot S2 B
   const auto q = query_from(db, 10, 10, 1, 0.0, 1);  // exactly trial 0, frames 10..19
-  qi::KnnIndex index(db.values.data(), db.rows(), kDim);
+  qi::KnnIndex index(db.values().data(), db.rows(), kDim);
   qr::LngOptions o;
   o.k = 64;
   auto res = qr::search_motion(db, index, q, o, qr::identity_of(db, 0));
@@ -493,7 +493,7 @@ TEST(Lng, WindowedGraphEqualsAFreshGraphOverTheLastSets) {
 
 TEST(Lng, BadInput) {
   const auto db = make_db(2, 50, 71);
-  qi::KnnIndex index(db.values.data(), db.rows(), kDim);
+  qi::KnnIndex index(db.values().data(), db.rows(), kDim);
   auto q = query_from(db, 0, 5, 1, 0.0, 1);
   qr::LngOptions o;
   o.k = 0;
@@ -535,7 +535,7 @@ TEST(Lng, RealVhdcWalkQueryFindsWalks) {
     fo.fps = 30;
     const auto db = qf::build_feature_database(motions, set, fo);
     EXPECT_NEAR(static_cast<double>(db.rows()), 1800.0, 6.0);
-    qi::KnnIndex index(db.values.data(), db.rows(), db.dim());
+    qi::KnnIndex index(db.values().data(), db.rows(), db.dim());
     auto q = qf::query_features(query_motion, set, fo);
     // Frames 60..89 at 30 Hz (2 s to 3 s).
     qf::FeatureMatrix seg = q;

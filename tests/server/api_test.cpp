@@ -144,7 +144,7 @@ TEST(ServerApi, CyclesDetected) {
 TEST(ServerApi, PoseSearchEqualsLibrary) {
   const Database db = Database::open(small_db(), true);
   const features::FeatureDatabase fdb = features::build_feature_database(db, {});
-  const index::KnnIndex idx(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex idx(fdb.values().data(), fdb.rows(), fdb.dim());
   const int ti = 2;
   const int64_t frame = 77;
   const auto& t = fdb.trials[ti];
@@ -195,10 +195,10 @@ TEST(ServerApi, PoseSearchEqualsLibrary) {
 TEST(ServerApi, MotionSearchEqualsLibrary) {
   const Database db = Database::open(small_db(), true);
   const features::FeatureDatabase fdb = features::build_feature_database(db, {});
-  const index::KnnIndex idx(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex idx(fdb.values().data(), fdb.rows(), fdb.dim());
   const int ti = 1;
   features::FeatureMatrix q;
-  q.layout = fdb.layout;
+  q.layout = fdb.layout();
   q.fps = fdb.trials[ti].fps;
   for (int64_t f = 30; f <= 70; ++f)
     q.values.insert(q.values.end(), fdb.row(fdb.row_of(ti, f)), fdb.row(fdb.row_of(ti, f)) + fdb.dim());

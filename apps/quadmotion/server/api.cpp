@@ -199,7 +199,7 @@ Api::Api(const ApiOptions& options) : state_(std::make_unique<State>()) {
   qf::FeatureOptions fo;  // pos at the trials' own rates: `quadmotion search pose|motion`'s defaults
   s.pose_fdb = qf::build_feature_database(*s.db, fo);
   s.pose_index =
-      std::make_unique<index::KnnIndex>(s.pose_fdb.values.data(), s.pose_fdb.rows(), s.pose_fdb.dim());
+      std::make_unique<index::KnnIndex>(s.pose_fdb.values().data(), s.pose_fdb.rows(), s.pose_fdb.dim());
   for (auto& t : s.trials) t.feature_index = s.pose_fdb.trial_index(t.info.id);
 }
 
@@ -239,7 +239,7 @@ const Recognition& Api::State::recognition_state() const {
         r->fdb = qf::build_feature_database(*db, r->features);
       }
       r->classes = qrec::class_map(r->fdb);
-      r->index = std::make_unique<index::KnnIndex>(r->fdb.values.data(), r->fdb.rows(), r->fdb.dim());
+      r->index = std::make_unique<index::KnnIndex>(r->fdb.values().data(), r->fdb.rows(), r->fdb.dim());
       // One gate for every request, calibrated on the whole database as `recognize --stream`
       // does (leaving out each calibration trial's subject, else its session).
       qrec::RecognizerOptions o;
@@ -293,8 +293,8 @@ ApiResponse Api::State::info() const {
                         {"sessions", se},
                         {"max_upload_bytes", options.max_body_bytes},
                         {"search",
-                         {{"features", qf::feature_set_name(pose_fdb.layout.set)},
-                          {"unit", pose_fdb.layout.unit},
+                         {{"features", qf::feature_set_name(pose_fdb.layout().set)},
+                          {"unit", pose_fdb.layout().unit},
                           {"fps", nullptr}}}});
 }
 
@@ -471,8 +471,8 @@ json Api::State::pose_answer(const float* feature, int k, qr::Exclude exclude, c
     }
     arr.push_back(std::move(n));
   }
-  return {{"features", qf::feature_set_name(pose_fdb.layout.set)},
-          {"unit", pose_fdb.layout.unit},
+  return {{"features", qf::feature_set_name(pose_fdb.layout().set)},
+          {"unit", pose_fdb.layout().unit},
           {"fps", nullptr},
           {"k", k},
           {"exclude", qr::exclude_name(exclude)},
@@ -512,7 +512,7 @@ ApiResponse Api::State::search_pose_posted(const Params& p, const std::string& b
     Motion m(1, names, 1.0);
     for (size_t i = 0; i < q.markers.size(); ++i)
       std::copy(q.markers[i].second.begin(), q.markers[i].second.end(), m.at(0, static_cast<int>(i)));
-    const qf::FeatureMatrix fm = qf::compute_features(m, *set, pose_fdb.layout.set);
+    const qf::FeatureMatrix fm = qf::compute_features(m, *set, pose_fdb.layout().set);
     if (!fm.valid[0])
       bad_request("the posted pose has no feature vector (root and heading coincide horizontally?)");
     feature.assign(fm.row(0), fm.row(0) + fm.dim());
@@ -543,7 +543,7 @@ ApiResponse Api::State::search_motion(const Params& p) const {
     bad_request(fmt::format("a motion query may span at most {} frames, found {}", kMaxMotionQueryFrames,
                             f1 - f0 + 1));
   qf::FeatureMatrix q;
-  q.layout = pose_fdb.layout;
+  q.layout = pose_fdb.layout();
   q.fps = ft.fps;
   q.frames = f1 - f0 + 1;
   q.valid.assign(static_cast<size_t>(q.frames), 1);
@@ -571,8 +571,8 @@ ApiResponse Api::State::search_motion(const Params& p) const {
                           {"start", first},
                           {"end", last},
                           {"frames", q.frames}}},
-                        {"features", qf::feature_set_name(pose_fdb.layout.set)},
-                        {"unit", pose_fdb.layout.unit},
+                        {"features", qf::feature_set_name(pose_fdb.layout().set)},
+                        {"unit", pose_fdb.layout().unit},
                         {"k", o.k},
                         {"s_max", o.graph.s_max},
                         {"exclude", qr::exclude_name(o.exclude)},
