@@ -59,7 +59,7 @@ target_compile_options(quadmotion PRIVATE -Wall -Wextra)
 set_target_properties(quadmotion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Each module lists its sources in src/<module>/sources.cmake; a missing list breaks the build.
-foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report eval)
+foreach(module core util io prepare db features index retrieval recognition camera reconstruction video synth report eval gait)
   include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
 endforeach()
 

@@ -7,6 +7,7 @@ add_executable(quadmotion_cli
   demo.cpp
   search.cpp
   cycles.cpp
+  gait.cpp
   eval.cpp
   eval_recognition.cpp
   recognize.cpp

@@ -14,6 +14,7 @@ void add_synth_command(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_search_command(CLI::App& app);
 void add_cycles_command(CLI::App& app);
+void add_gait_command(CLI::App& app);  // gait.cpp
 void add_eval_command(CLI::App& app);
 void add_recognize_command(CLI::App& app);
 // Subcommands of `eval` (called by add_eval_command on the `eval` parent).

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   quadmotion::cli::add_demo_command(app);
   quadmotion::cli::add_search_command(app);
   quadmotion::cli::add_cycles_command(app);
+  quadmotion::cli::add_gait_command(app);
   quadmotion::cli::add_eval_command(app);
   quadmotion::cli::add_recognize_command(app);
   quadmotion::cli::add_reconstruct_command(app);

@@ -40,7 +40,8 @@ struct CycleOptions {
   // Overground recordings: the ground does not move, the belt velocity is fixed at zero instead
   // of being estimated (estimation also finds about zero there; this only removes the guess).
   bool overground = false;
-  // Window (seconds) of the local linear fit that gives smoothed height and velocity.
+  // Window (seconds) of the local linear fit that gives smoothed height and velocity; 0 = the
+  // contact test reads the recorded heights (velocities from a 3-frame fit).
   double smoothing_seconds = 0.05;
   // Contact when height - floor <= max(height_tolerance_mm, height_fraction * swing height);
   // the swing height is the 95th percentile of height above the floor.
@@ -62,6 +63,9 @@ struct CycleOptions {
   // of the contact), searching back from the loose start over the preceding descent. This
   // keeps strikes within a frame of touch-down for hooves that land fast.
   double strike_tolerance_mm = 3.0;
+  // false: no refinement, a contact is exactly the frames within the loose limits (what a
+  // plain height-threshold analysis gives; the gait measures' default, include/quadmotion/gait.hpp).
+  bool refine_strikes = true;
 
   bool IsValid(std::string* error) const;
 };

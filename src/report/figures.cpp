@@ -13,11 +13,15 @@
 namespace quadmotion::report {
 namespace {
 
+// A label for a single-quoted gnuplot string in enhanced text mode: quotes doubled, and the
+// enhanced-mode control characters escaped so that trial names like H1_walk_1 print as written.
 std::string gp_text(const std::string& s) {
   std::string out;
   for (char c : s) {
     if (c == '\'')
       out += "''";
+    else if (c == '_' || c == '^' || c == '{' || c == '}' || c == '@' || c == '&' || c == '~')
+      out += std::string("\\") + c;
     else
       out += c;
   }

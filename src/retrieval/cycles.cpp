@@ -192,6 +192,11 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
     local_linear(raw[1], half, value, slope);
     vy[h] = slope;
     local_linear(raw[2], half, z[h], slope);
+    // No smoothing asked for: the contact test reads the heights as recorded (velocities
+    // still come from the 3-frame fit).
+    if (options.smoothing_seconds == 0)
+      for (int64_t f = 0; f < n; ++f)
+        if (!std::isnan(z[h][f])) z[h][f] = raw[2][f];
     zl[h].assign(static_cast<size_t>(n), kNaN);
     for (int64_t f = 0; f < n; ++f) {
       if (std::isnan(raw[2][f])) continue;
@@ -282,7 +287,9 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
         // walk back keeps at least one swing frame before the strike.
         std::vector<double> head(zl[h].begin() + f,
                                  zl[h].begin() + std::min(g, f + std::max<int64_t>(3, (g - f) / 2)));
-        const double lim = quantile(std::move(head), 0.5) + options.strike_tolerance_mm;
+        const double lim = options.refine_strikes
+                               ? quantile(std::move(head), 0.5) + options.strike_tolerance_mm
+                               : kNaN;  // NaN: both walks below stop at once
         while (std::isfinite(lim) && first - 2 >= 0 && f - (first - 1) <= max_back &&
                s[first - 2] == kSwing && zl[h][first - 1] <= lim) {
           s[first - 1] = kContact;

@@ -1,0 +1,1 @@
+quadmotion_test(gait)

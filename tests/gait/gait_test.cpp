@@ -1,0 +1,301 @@
+// Gait measures: against the synthetic generator's ground truth, against an independent
+// height-threshold analysis of the VHDC horse, 2D (projected) against 3D, outlier strides.
+#include "quadmotion/gait.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+
+#include "quadmotion/error.hpp"
+#include "quadmotion/io.hpp"
+#include "quadmotion/prepare.hpp"
+#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/synth.hpp"
+#include "test_support.hpp"
+
+namespace quadmotion {
+namespace {
+
+using testing::run_cli;
+using testing::shared_path;
+
+std::string fmt_path(const std::string& session, const std::string& gait, int take) {
+  return "Horse1_" + session + "_" + gait + std::to_string(take) + "_kinematics.csv";
+}
+
+std::string fmt_view(const std::string& gait, const gait::Gait2DView& v) {
+  return gait + " at azimuth " + std::to_string(static_cast<int>(v.azimuth)) + ", elevation " +
+         std::to_string(static_cast<int>(v.elevation));
+}
+
+double wrap(double x) { return x - std::floor(x); }
+
+// Circular distance between two phases in [0, 1).
+double phase_diff(double a, double b) {
+  const double d = wrap(a - b);
+  return std::min(d, 1.0 - d);
+}
+
+synth::SynthTrial synthetic(synth::Gait g, bool overground) {
+  synth::SynthOptions o;
+  o.horses = 1;
+  o.trials = 1;
+  o.seconds = 12;
+  o.fps = 120;
+  o.markerset = "horse-vhdc";
+  o.overground = overground;
+  return synth::generate_trial(o, 0, g, 1);
+}
+
+// The VHDC trial as the database import reads it: left/right label swaps repaired.
+Motion vhdc(const std::filesystem::path& file) {
+  Motion m = io::read_motion(file);
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  prepare::fix_swaps(m, prepare::check_quality(m, set).swaps);
+  return m;
+}
+
+// What a fixed camera films: the hooves and the root of the recorded (not root-centred)
+// motion, projected orthographically at `view` (x right, y up).
+struct Track {
+  std::vector<float> points, root;
+};
+Track project(const Motion& m, const RoleIndices& roles, const gait::Gait2DView& v) {
+  const reconstruction::View view{v.azimuth, v.elevation};
+  Track t;
+  t.points.assign(static_cast<size_t>(m.num_frames) * 10, 0.0f);
+  t.root.assign(static_cast<size_t>(m.num_frames) * 2, 0.0f);
+  auto put = [&](int64_t f, int marker, float* out) {
+    const float* p = m.at(f, marker);
+    const auto xy = reconstruction::project_point({double(p[0]), double(p[1]), double(p[2])}, view);
+    out[0] = static_cast<float>(xy[0]);
+    out[1] = static_cast<float>(xy[1]);
+  };
+  for (int64_t f = 0; f < m.num_frames; ++f) {
+    put(f, roles.head.front(), &t.points[f * 10]);
+    for (int h = 0; h < 4; ++h) put(f, roles.hooves[h], &t.points[f * 10 + 2 + 2 * h]);
+    put(f, roles.root, &t.root[f * 2]);
+  }
+  return t;
+}
+
+double mean_duty(const gait::GaitAnalysis& g) {
+  double s = 0;
+  for (int h = 0; h < 4; ++h) s += g.summary.duty[h].mean;
+  return s / 4;
+}
+
+TEST(Gait, SyntheticTrialsMatchTheGeneratorsPattern) {
+  for (bool overground : {false, true})
+    for (synth::Gait gait : {synth::Gait::kWalk, synth::Gait::kTrot}) {
+      SCOPED_TRACE(synth::gait_name(gait) + (overground ? " overground" : " treadmill"));
+      const synth::SynthTrial t = synthetic(gait, overground);
+      const MarkerSet& set = builtin_markerset("horse-vhdc");
+      gait::GaitOptions o;
+      o.overground = overground;
+      const auto g = gait::analyse_gait(t.motion, resolve_roles(set, t.motion), o);
+      const auto& p = synth::gait_pattern(gait);
+      ASSERT_GE(g.summary.used, 8);
+      EXPECT_EQ(g.summary.used, g.summary.strides);  // a steady trial has no outlier stride
+      EXPECT_NEAR(g.summary.frequency_hz.mean, t.stride_frequency_hz, 0.02 * t.stride_frequency_hz);
+      EXPECT_LT(g.summary.duration_s.cv, 0.03);
+      // Stride length: belt (or travel) speed / stride frequency.
+      const double nominal = t.speed_mm_s / t.stride_frequency_hz;
+      EXPECT_NEAR(g.summary.length_mm.mean, nominal, 0.05 * nominal);
+      for (int h = 0; h < 4; ++h) {
+        SCOPED_TRACE(retrieval::kHoofNames[h]);
+        EXPECT_NEAR(g.summary.duty[h].mean, p.duty[h], 0.06);
+        EXPECT_LT(phase_diff(g.summary.phase[h].mean, p.phase[h]), 0.04);
+      }
+      EXPECT_LT(std::abs(g.summary.si_stance_fore), 8.0);
+      EXPECT_LT(std::abs(g.summary.si_stance_hind), 8.0);
+      EXPECT_NEAR(g.summary.rf_after_lf, wrap(p.phase[1] - p.phase[0]), 0.04);
+    }
+}
+
+TEST(Gait, APauseIsAnOutlierStrideNotAHugeCoefficientOfVariation) {
+  const synth::SynthTrial t = synthetic(synth::Gait::kWalk, false);
+  // 1.5 s of one frame repeated in the middle: the animal stops.
+  const Motion& src = t.motion;
+  const int64_t at = src.num_frames / 2, pause = static_cast<int64_t>(1.5 * src.fps);
+  Motion m(src.num_frames + pause, src.markers, src.fps);
+  m.meta = src.meta;
+  for (int64_t f = 0; f < m.num_frames; ++f) {
+    const int64_t from = f < at ? f : (f < at + pause ? at : f - pause);
+    std::copy_n(src.at(from, 0), src.stride(), m.at(f, 0));
+  }
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  const auto g = gait::analyse_gait(m, resolve_roles(set, m));
+  int outliers = 0;
+  for (const auto& s : g.strides) outliers += s.outlier;
+  EXPECT_GE(outliers, 1);
+  EXPECT_LE(outliers, 2);
+  EXPECT_EQ(g.summary.used + outliers, g.summary.strides);
+  EXPECT_LT(g.summary.duration_s.cv, 0.03);
+  // Without the flags the pause dominates the spread.
+  std::vector<double> all;
+  for (const auto& s : g.strides) all.push_back(s.duration_s);
+  EXPECT_GT(gait::stat(all).cv, 0.15);
+}
+
+// The VHDC horse against an independent analysis of the same files by hoof heights only:
+// walks duty factor 0.57-0.58 with the left fore striking 0.23-0.26 of a stride after the
+// left hind; trots duty factor 0.41 with the right hind 0.05 after the left fore.
+TEST(Gait, VhdcMatchesAnIndependentHoofHeightAnalysis) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: VHDC gait check skipped";
+  double walk_phase = 0;
+  int walks = 0;
+  for (const char* session : {"M1", "M2"})
+    for (const char* gait_name : {"walk", "trot"})
+      for (int take = 1; take <= 3; ++take) {
+        const auto file = dir / fmt_path(session, gait_name, take);
+        SCOPED_TRACE(file.filename().string());
+        const Motion m = vhdc(file);
+        const auto g = gait::analyse_gait(m, resolve_roles(builtin_markerset("horse-vhdc"), m));
+        ASSERT_GE(g.summary.used, 6);
+        EXPECT_EQ(g.summary.used, g.summary.strides);
+        const double duty = mean_duty(g);
+        if (std::string(gait_name) == "walk") {
+          EXPECT_NEAR(duty, 0.575, 0.01);
+          const double lf_after_lh = g.summary.phase[0].mean;  // reference LH
+          EXPECT_GT(lf_after_lh, 0.20);
+          EXPECT_LT(lf_after_lh, 0.30);
+          walk_phase += lf_after_lh;
+          ++walks;
+        } else {
+          EXPECT_NEAR(duty, 0.41, 0.012);
+          EXPECT_NEAR(wrap(g.summary.phase[3].mean - g.summary.phase[0].mean), 0.05, 0.015);
+        }
+        // Treadmill: the stride length is the belt speed times the stride time.
+        EXPECT_NEAR(g.summary.length_mm.mean, g.belt_speed_mm_s * g.summary.duration_s.mean,
+                    0.03 * g.summary.length_mm.mean);
+      }
+  EXPECT_GT(walk_phase / walks, 0.23);
+  EXPECT_LT(walk_phase / walks, 0.26);
+}
+
+// 2D hoof tracks projected from the VHDC trials at 30 fps, at the views a camera beside a
+// treadmill or a walkway has: the stance durations agree with the 3D measures within one
+// frame at 30 fps.
+TEST(Gait, TwoDimensionalTracksGiveTheStanceDurationsOf3D) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait check skipped";
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  const double frame = 1.0 / 30.0;
+  for (const char* gait_name : {"walk", "trot"}) {
+    const Motion m = vhdc(dir / fmt_path("M1", gait_name, 1));
+    const auto g3 = gait::analyse_gait(m, resolve_roles(set, m));
+    prepare::ResampleOptions ro;
+    ro.target_fps = 30;
+    const Motion m30 = prepare::resample(m, ro);
+    for (const auto& view :
+         std::vector<gait::Gait2DView>{{90, 0}, {270, 0}, {60, 0}, {120, 0}, {0, 0}, {180, 0}}) {
+      SCOPED_TRACE(fmt_view(gait_name, view));
+      const Track track = project(m30, resolve_roles(set, m30), view);
+      const auto g2 = gait::analyse_gait_2d(track.points, track.root, m30.fps, view);
+      ASSERT_GE(g2.summary.used, 5);
+      for (int h = 0; h < 4; ++h) {
+        SCOPED_TRACE(retrieval::kHoofNames[h]);
+        EXPECT_NEAR(g2.summary.stance_s[h].mean, g3.summary.stance_s[h].mean, frame);
+        EXPECT_NEAR(g2.summary.duty[h].mean, g3.summary.duty[h].mean, 0.04);
+      }
+      EXPECT_NEAR(g2.summary.duration_s.mean, g3.summary.duration_s.mean, 0.5 * frame);
+    }
+  }
+}
+
+// The same through the CLI: a 2D CSV (image y down, a Time column) of the side view.
+TEST(GaitCli, TwoDimensionalFileGivesTheStanceDurationsOf3D) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait CLI check skipped";
+  const auto out = testing::temp_dir("gait-cli-2d");
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  const Motion m = vhdc(dir / fmt_path("M2", "trot", 1));
+  const auto g3 = gait::analyse_gait(m, resolve_roles(set, m));
+  prepare::ResampleOptions ro;
+  ro.target_fps = 30;
+  const Motion m30 = prepare::resample(m, ro);
+  const Track t = project(m30, resolve_roles(set, m30), {90, 0});
+  Track2D track(m30.num_frames, {"head", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh", "root"}, 30.0);
+  for (int64_t f = 0; f < track.num_frames; ++f) {
+    for (int p = 0; p < 5; ++p) {
+      track.at(f, p)[0] = t.points[f * 10 + 2 * p];
+      track.at(f, p)[1] = 2000.0f - t.points[f * 10 + 2 * p + 1];  // image y points down
+    }
+    track.at(f, 5)[0] = t.root[f * 2];
+    track.at(f, 5)[1] = 2000.0f - t.root[f * 2 + 1];
+  }
+  const auto file = out / "trot_side.csv";
+  io::write_csv2d(track, file);
+  auto r = run_cli("gait " + file.string() + " --2d --map roles --az 90 --el 0 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["input"], "2d");
+  EXPECT_EQ(j[0]["length_unit"], "px");
+  EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
+  for (int h = 0; h < 4; ++h)
+    EXPECT_NEAR(j[0]["summary"]["hooves"][retrieval::kHoofNames[h]]["stance_s"]["mean"].get<double>(),
+                g3.summary.stance_s[h].mean, 1.0 / 30.0)
+        << retrieval::kHoofNames[h];
+  std::filesystem::remove_all(out);
+}
+
+TEST(Gait, OptionsAreChecked) {
+  gait::GaitOptions o;
+  std::string error;
+  EXPECT_TRUE(o.IsValid(&error));
+  o.outlier_ratio = 1.0;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("outlier"), std::string::npos);
+  o = {};
+  o.belt_speed_mm_s = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_THROW(gait::parse_cue("force"), InvalidArgument);
+  EXPECT_EQ(gait::parse_cue("height+speed"), gait::ContactCue::kHeightAndSpeed);
+}
+
+TEST(GaitCli, TableJsonCsvAndFootfallFigure) {
+  const auto out = testing::temp_dir("gait-cli");
+  const synth::SynthTrial t = synthetic(synth::Gait::kTrot, false);
+  const auto file = out / "trot.csv";
+  io::write_motion(t.motion, file);
+  std::filesystem::create_directories(out / "fig");
+  auto r = run_cli("gait " + file.string() + " --csv " + (out / "strides.csv").string() + " --json-file " +
+                   (out / "gait.json").string() + " --figure " + (out / "fig" / "footfall").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("duty lf"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(out / "fig" / "footfall.svg"));
+  EXPECT_TRUE(std::filesystem::exists(out / "fig" / "footfall.png"));
+  std::ifstream js(out / "gait.json");
+  const auto j = nlohmann::json::parse(js);
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["reference_hoof"], "lh");
+  EXPECT_EQ(j[0]["cue"], "height");
+  EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
+  EXPECT_NEAR(j[0]["summary"]["hooves"]["lf"]["duty"]["mean"].get<double>(),
+              synth::gait_pattern(synth::Gait::kTrot).duty[0], 0.06);
+  // The CSV: one row per stride and hoof after the header.
+  std::ifstream cs(out / "strides.csv");
+  std::string line;
+  int rows = 0;
+  std::getline(cs, line);
+  EXPECT_EQ(line.rfind("trial,stride,first,last,", 0), 0u);
+  while (std::getline(cs, line)) ++rows;
+  EXPECT_EQ(rows, 4 * j[0]["strides"].size());
+
+  r = run_cli("gait " + file.string() + " --reference xx");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("xx"), std::string::npos) << r.err;
+  r = run_cli("gait " + file.string() + " --cue force");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("height or height+speed"), std::string::npos) << r.err;
+  std::filesystem::remove_all(out);
+}
+
+}  // namespace
+}  // namespace quadmotion
