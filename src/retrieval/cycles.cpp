@@ -163,7 +163,8 @@ struct HoofSignals {
   std::array<std::vector<double>, 4> z, vx, vy, zl;
 };
 
-HoofSignals hoof_signals(const Motion& motion, const RoleIndices& roles, int64_t half, int64_t max_gap) {
+HoofSignals hoof_signals(const Motion& motion, const RoleIndices& roles, const CycleOptions& options,
+                         int64_t half, int64_t max_gap) {
   const int64_t n = motion.num_frames;
   const double fps = motion.fps;
   HoofSignals sig;
@@ -182,6 +183,11 @@ HoofSignals hoof_signals(const Motion& motion, const RoleIndices& roles, int64_t
     local_linear(raw[1], half, value, slope);
     vy[h] = slope;
     local_linear(raw[2], half, z[h], slope);
+    // No smoothing asked for: the contact test reads the heights as recorded (velocities
+    // still come from the 3-frame fit).
+    if (options.smoothing_seconds == 0)
+      for (int64_t f = 0; f < n; ++f)
+        if (!std::isnan(z[h][f])) z[h][f] = raw[2][f];
     zl[h].assign(static_cast<size_t>(n), kNaN);
     for (int64_t f = 0; f < n; ++f) {
       if (std::isnan(raw[2][f])) continue;
@@ -291,7 +297,8 @@ void hoof_events(const HoofSignals& sig, int h, double hlim, double vlim, const 
       // walk back keeps at least one swing frame before the strike.
       std::vector<double> head(zl[h].begin() + f,
                                zl[h].begin() + std::min(g, f + std::max<int64_t>(3, (g - f) / 2)));
-      const double lim = quantile(std::move(head), 0.5) + options.strike_tolerance_mm;
+      const double lim = options.refine_strikes ? quantile(std::move(head), 0.5) + options.strike_tolerance_mm
+                                                : kNaN;  // NaN: both walks below stop at once
       while (std::isfinite(lim) && first - 2 >= 0 && f - (first - 1) <= max_back && s[first - 2] == kSwing &&
              zl[h][first - 1] <= lim) {
         s[first - 1] = kContact;
@@ -337,7 +344,7 @@ TrialCycles detect_cycles(const Motion& motion, const RoleIndices& roles, const 
     out.hooves[h].marker = motion.markers[roles.hooves[h]];
   }
 
-  const HoofSignals sig = hoof_signals(motion, roles, half, max_gap);
+  const HoofSignals sig = hoof_signals(motion, roles, options, half, max_gap);
   const std::array<double, 4> hlim = height_limits(sig, options, out);
   const std::array<double, 4> vlim = belt_and_speed_limits(sig, hlim, options, out);
   for (int h = 0; h < 4; ++h) hoof_events(sig, h, hlim[h], vlim[h], options, out);
