@@ -9,6 +9,7 @@
 
 #include <filesystem>
 
+#include "quadmotion/synth.hpp"
 #include "quadmotion/video.hpp"
 
 namespace qv = quadmotion::video;
@@ -27,7 +28,7 @@ struct Fixture {
     ro.width = 1280, ro.height = 720;
     quadmotion::synth::SynthOptions so;
     so.markerset = "horse-vhdc";
-    const auto motion = qv::synth_motion(so, 2, quadmotion::synth::Gait::kTrot, 1, 3.0, ro);
+    const auto motion = quadmotion::synth::video_motion(so, 2, quadmotion::synth::Gait::kTrot, 1, 3.0, ro);
     video = dir / "trot720.mp4";
     truth = qv::render_video(motion, ro, video);
     qv::render_frames(motion, ro, &frames);

@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/io_formats.hpp"
 
 namespace quadmotion::cli {
 
@@ -61,10 +62,13 @@ void add_convert_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   c->add_option("out", a->out, "Output file (.c3d, .trc, .csv)")->required();
-  c->add_option("--format", a->format, "Output format: auto|c3d|trc|csv|dlc|csv2d (auto: by extension)")
+  c->add_option("--format", a->format,
+                "Output format: auto|" +
+                    io::format_list([](const io::FormatSpec& s) { return s.writable(); }, "|", "|") +
+                    " (auto: by extension)")
       ->capture_default_str();
   c->add_option("--input-format", a->input_format,
-                "Input format: auto|c3d|bvh|trc|csv|dog-joints|dlc|dlc-h5|csv2d")
+                "Input format: auto|" + io::format_list([](const io::FormatSpec&) { return true; }, "|", "|"))
       ->capture_default_str();
   c->add_option("--unit", a->unit,
                 "Length unit of an input that states none (BVH, dog joints, CSV): mm|cm|m");

@@ -13,11 +13,16 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/import.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/io_formats.hpp"
 #include "quadmotion/progress.hpp"
 
 namespace quadmotion::cli {
 
 namespace {
+
+// The format table's rows that import reads (3D) and export writes.
+bool reads_3d(const io::FormatSpec& s) { return s.read != nullptr; }
+bool writes_3d(const io::FormatSpec& s) { return s.write != nullptr; }
 
 // Prints rows as a table with columns padded to their widest cell (numbers right-aligned).
 void print_table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows,
@@ -217,20 +222,19 @@ void run_export(const ExportArgs& a) {
     std::string ext = std::filesystem::path(a.out).extension().string();
     if (!ext.empty()) fmt_name = ext.substr(1);
   }
-  if (fmt_name != "csv" && fmt_name != "trc" && fmt_name != "c3d")
-    throw InvalidArgument("export format must be csv, trc or c3d, found '" + fmt_name + "'");
+  const io::FormatSpec* spec = nullptr;
+  for (const io::FormatSpec& s : io::formats())
+    if (writes_3d(s) && s.name == fmt_name) spec = &s;
+  if (!spec)
+    throw InvalidArgument("export format must be " + io::format_list(writes_3d, ", ", " or ") + ", found '" +
+                          fmt_name + "'");
   Database db = Database::open(a.db, true);
   TrialInfo t = find_or_fail(db, a.trial);
   Motion m = db.load(t.id);
   // The writers write beside the target and rename, so a failure never leaves a half-written
   // file; a missing folder is made under the current directory or named in the error.
   const std::filesystem::path out = io::prepare_output_path(a.out);
-  if (fmt_name == "csv")
-    io::write_marker_csv(m, out);
-  else if (fmt_name == "trc")
-    io::write_trc(m, out);
-  else
-    io::write_c3d(m, out);
+  spec->write(m, out);
   fmt::print("exported trial {} ({}, {} frames, {} markers) to {}\n", t.id, t.name, t.frames,
              t.markers.size(), a.out);
 }
@@ -266,7 +270,8 @@ void add_db_command(CLI::App& app) {
     CLI::App* c = dbc->add_subcommand("import", "Import motion files (one transaction for the whole batch)");
     c->add_option("db", a->db, "Database file")->required()->check(CLI::ExistingFile);
     c->add_option("files", a->files, "Motion files")->required()->check(CLI::ExistingFile);
-    c->add_option("--format", a->format, "auto|c3d|bvh|trc|csv|dog-joints")->capture_default_str();
+    c->add_option("--format", a->format, "auto|" + io::format_list(reads_3d, "|", "|"))
+        ->capture_default_str();
     c->add_option("--markerset", o.markerset, "Marker set: built-in name or JSON file (default: detect)");
     c->add_option("--meta-from-name", o.meta_from_name,
                   "File-name template with {subject} {session} {label} {take}, e.g. "
@@ -307,7 +312,8 @@ void add_db_command(CLI::App& app) {
     CLI::App* c = dbc->add_subcommand("export", "Write one trial to a CSV, TRC or C3D file");
     c->add_option("db", a->db, "Database file")->required()->check(CLI::ExistingFile);
     c->add_option("trial", a->trial, "Trial id or name")->required();
-    c->add_option("--format", a->format, "csv|trc|c3d (default: from the output's extension)");
+    c->add_option("--format", a->format,
+                  io::format_list(writes_3d, "|", "|") + " (default: from the output's extension)");
     c->add_option("-o,--output", a->out, "Output file")->required();
     c->callback([a] { run_export(*a); });
   }

@@ -5,6 +5,7 @@
 
 #include "demo.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/synth.hpp"
 #include "quadmotion/video.hpp"
 
 namespace quadmotion::cli {
@@ -14,7 +15,7 @@ void demo_step_video(DemoContext& ctx) {
   synth::SynthOptions so = ctx.db_options;
   so.markerset = "horse-vhdc";
   const double seconds = 4.0;
-  const Motion motion = video::synth_motion(so, 0, synth::Gait::kTrot, 1, seconds, ro);
+  const Motion motion = synth::video_motion(so, 0, synth::Gait::kTrot, 1, seconds, ro);
   const auto video_path = ctx.figures / "video_trot.mp4";
   const video::GroundTruth truth = video::render_video(motion, ro, video_path);
   const auto keys = truth.first_keyframes();  // one key frame per role

@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/io_formats.hpp"
 
 namespace quadmotion::cli {
 
@@ -108,6 +109,8 @@ std::vector<double> per_name_missing(int64_t frames, size_t names, Count missing
   return out;
 }
 
+// Over 80 lines: one reader branch per kind of file (2D, analog-only C3D, 3D) feeding one
+// printout, JSON or a table.
 void run_info(const InfoArgs& a) {
   io::Format fmt = io::parse_format(a.format);
   if (fmt == io::Format::kAuto) fmt = io::detect_format(a.file);
@@ -219,7 +222,8 @@ void add_info_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   c->add_flag("--json", args->json,
               "Print JSON (keys: format, fps, frames, markers|points, missing_fraction, ...)");
-  c->add_option("--format", args->format, "Input format: auto|c3d|bvh|trc|csv|dog-joints|dlc|dlc-h5|csv2d")
+  c->add_option("--format", args->format,
+                "Input format: auto|" + io::format_list([](const io::FormatSpec&) { return true; }, "|", "|"))
       ->capture_default_str();
   c->add_option(
       "--input-fps,--fps", args->fps,

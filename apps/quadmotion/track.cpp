@@ -15,6 +15,7 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/progress.hpp"
+#include "quadmotion/synth.hpp"
 #include "quadmotion/video.hpp"
 
 namespace quadmotion::cli {
@@ -64,7 +65,7 @@ void run_render(TrackArgs& a) {
   so.seed = a.seed;
   so.markerset = a.markerset;
   so.horses = std::max(5, a.horse + 1);
-  const Motion motion = video::synth_motion(so, a.horse, synth::parse_gait(a.gait), a.take, a.seconds, ro);
+  const Motion motion = synth::video_motion(so, a.horse, synth::parse_gait(a.gait), a.take, a.seconds, ro);
   const std::filesystem::path out = a.render;
   Progress progress("render", static_cast<int64_t>(motion.num_frames / ro.step()));
   const video::GroundTruth gt = video::render_video(motion, ro, out, &progress);

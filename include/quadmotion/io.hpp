@@ -43,6 +43,8 @@ struct ReadOptions {
   double unit_mm = 0.0;
   // Up axis of the source; default per format (BVH and dog joints: Y; others: Z).
   std::optional<UpAxis> up;
+  // fps and unit_mm finite and >= 0 (the format is any value of Format).
+  bool IsValid(std::string* error) const;
 };
 
 // Millimetres per unit for a --unit option: "mm", "cm", "m" (also "in"); throws InvalidArgument
@@ -136,6 +138,8 @@ struct Read2DOptions {
   // Multi-animal DeepLabCut (an `individuals` header level): keep only this individual, its
   // points named by body part. Empty: every individual, points named <individual>_<bodypart>.
   std::string individual;
+  // A 2D format (or kAuto), the threshold in [0, 1], fps finite and >= 0.
+  bool IsValid(std::string* error) const;
 };
 
 // The sidecar of a 2D track file: `<file>.json` beside it (tracks.csv -> tracks.csv.json).

@@ -30,6 +30,9 @@
 namespace quadmotion {
 class Progress;
 }
+namespace quadmotion::video {
+struct RenderOptions;
+}
 
 namespace quadmotion::synth {
 
@@ -124,6 +127,10 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
 // The same into `out`, reusing its buffers (same result as the by-value form, whatever `out`
 // held before); the streaming writer passes stored trials back in to avoid reallocating.
 void generate_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out);
+// A trial to film with video::render_video: generate_trial at options.motion_fps() for
+// `seconds` (the rest of synth_options as given). Throws InvalidArgument on bad options.
+Motion video_motion(const SynthOptions& synth_options, int horse, Gait gait, int take, double seconds,
+                    const video::RenderOptions& options);
 
 struct SynthSummary {
   int64_t trials = 0;
@@ -156,6 +163,7 @@ struct GaitMeasureOptions {
   double min_speed_tolerance_mm_s = 150.0;       // (or of this absolute speed, whichever is larger)
   double vertical_speed_tolerance_mm_s = 200.0;  // ... and hardly moving vertically
   int min_run_frames = 3;                        // shorter stance or swing runs are merged away
+  bool IsValid(std::string* error) const;
 };
 
 struct HoofContacts {

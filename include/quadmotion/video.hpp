@@ -44,7 +44,6 @@
 
 #include "quadmotion/camera.hpp"
 #include "quadmotion/motion.hpp"
-#include "quadmotion/synth.hpp"
 
 namespace quadmotion {
 class Progress;
@@ -129,9 +128,8 @@ GroundTruth render_video(const Motion& motion, const RenderOptions& options,
 // The same into memory (grey frames), for tests and the benchmark.
 GroundTruth render_frames(const Motion& motion, const RenderOptions& options, std::vector<GrayImage>* frames);
 
-// A synthetic trial sampled for rendering: generate_trial at options.motion_fps() for `seconds`.
-Motion synth_motion(const synth::SynthOptions& synth_options, int horse, synth::Gait gait, int take,
-                    double seconds, const RenderOptions& options);
+// A synthetic trial sampled for rendering is synth::video_motion (synth.hpp): the generator
+// sits above this module.
 
 // ---- detection ----
 

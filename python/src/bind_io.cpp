@@ -5,6 +5,7 @@
 
 #include "common.hpp"
 #include "quadmotion/io.hpp"
+#include "quadmotion/io_formats.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/motion.hpp"
 
@@ -191,9 +192,7 @@ void bind_io(py::module_& m) {
       "formats",
       [] {
         std::vector<std::string> out;
-        for (auto f : {io::Format::kC3d, io::Format::kBvh, io::Format::kTrc, io::Format::kCsv,
-                       io::Format::kDogJoints, io::Format::kDlc, io::Format::kCsv2d})
-          out.push_back(io::format_name(f));
+        for (const io::FormatSpec& s : io::formats()) out.push_back(std::string(s.name));
         return out;
       },
       "names of the file formats (as on the command line)");

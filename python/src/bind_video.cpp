@@ -50,7 +50,7 @@ void bind_video(py::module_& m) {
         video::GroundTruth gt;
         {
           py::gil_scoped_release release;
-          const Motion motion = video::synth_motion(so, horse, synth::parse_gait(gait), take, seconds, ro);
+          const Motion motion = synth::video_motion(so, horse, synth::parse_gait(gait), take, seconds, ro);
           gt = video::render_video(motion, ro, path);
         }
         py::dict d;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "quadmotion/error.hpp"
+#include "quadmotion/io_formats.hpp"
 #include "quadmotion/prepare.hpp"
 
 namespace quadmotion::db {
@@ -132,7 +133,7 @@ bool ImportOptions::IsValid(std::string* error) const {
       return fail(strip_prefix(e.what()));
     }
   }
-  if (format == io::Format::kDlc || format == io::Format::kCsv2d)
+  if (io::is_2d_format(format))
     return fail("2D keypoint files cannot be imported as 3D motion (format " + io::format_name(format) + ")");
   return true;
 }
@@ -159,6 +160,8 @@ bool has_no_roles(const MarkerSet& set) {
 }
 
 namespace {
+// Over 80 lines: the import steps in their required order (metadata, marker set and roles,
+// gap filling, swap repair at the source rate, resampling, summary).
 PreparedTrial prepare_motion_impl(Motion motion, const ImportOptions& options, const std::string& file) {
   std::string why;
   if (!options.IsValid(&why)) throw InvalidArgument("import options: " + why);
@@ -283,7 +286,7 @@ PreparedTrial prepare_file(const std::filesystem::path& file, const ImportOption
     std::optional<MarkerSet> explicit_set;
     if (!options.markerset.empty()) {
       explicit_set = resolve_markerset(options.markerset);
-      if (fmt == io::Format::kC3d || fmt == io::Format::kTrc || fmt == io::Format::kCsv) {
+      if (io::format_spec(fmt).z_up_by_default) {
         ro.up = explicit_set->up == 'x'   ? io::UpAxis::kX
                 : explicit_set->up == 'y' ? io::UpAxis::kY
                                           : io::UpAxis::kZ;

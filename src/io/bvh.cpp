@@ -15,6 +15,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "io/formats_internal.hpp"
 #include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -441,3 +442,43 @@ Motion read_bvh(const std::filesystem::path& path, const ReadOptions& options, W
 }
 
 }  // namespace quadmotion::io
+
+namespace quadmotion::io::detail {
+
+namespace {
+bool sniff_bvh(std::string_view head) { return trim(first_line(head)).substr(0, 9) == "HIERARCHY"; }
+
+Motion read_bvh_row(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
+  Motion m = read_bvh(path, options, warnings);
+  override_rate(&m, options.fps, path.string(), warnings);
+  return m;
+}
+
+Motion read_bvh_memory(std::span<const std::byte> bytes, const std::string& name, const ReadOptions& options,
+                       Warnings* warnings) {
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  Motion m = read_bvh_text(text, name, options, warnings);
+  apply_memory_options(&m, options, true);
+  return m;
+}
+}  // namespace
+
+const FormatSpec& bvh_format() {
+  static const FormatSpec spec{
+      .format = Format::kBvh,
+      .name = "bvh",
+      .title = "BVH",
+      .extensions = {".bvh"},
+      .extension_decides = true,
+      .sniff_scope = SniffScope::kAnyExtension,
+      .sniff = sniff_bvh,
+      .read = read_bvh_row,
+      .read_memory = read_bvh_memory,
+      .read_only_reason =
+          "BVH is read only: a BVH file is a skeleton with joint rotations and quadmotion keeps "
+          "joint positions; write c3d, trc or csv",
+  };
+  return spec;
+}
+
+}  // namespace quadmotion::io::detail

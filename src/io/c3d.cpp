@@ -15,6 +15,7 @@
 // docs/formats-c3d.md documents which header field or parameter wins when they disagree.
 #include <algorithm>
 #include <bit>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -24,6 +25,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "io/formats_internal.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
 
@@ -469,13 +471,18 @@ std::vector<MotionEvent> parse_events(const Bytes& in, const Parameters& P,
   return out;
 }
 
-// `always_labels`: build the label list even when the data section holds no whole frame
-// (read_c3d rejects such files, so it skips the work on damaged headers with 65535 points).
-Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
+// The 512-byte header's words that the layout needs (the parameters may override them).
+struct Header {
+  size_t param_start = 0;
+  int points = 0, analog = 0;
+  int64_t first = 0, last = 0;
+  float scale = 0, rate = 0;
+  unsigned data_block = 0;
+};
+
+// Checks the key and the processor type, sets the byte order and reads the header words.
+Header parse_header(Bytes& in, C3dInfo* info) {
   const std::string& file = in.file();
-  auto warn = [&](const std::string& w) {
-    if (warnings) warnings->push_back(file + ": " + w);
-  };
   if (in.size() < kBlock)
     throw FormatError(file, "byte 0",
                       "expected a 512-byte C3D header, found " + std::to_string(in.size()) + " bytes");
@@ -486,117 +493,125 @@ Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
     throw FormatError(
         file, "byte 0",
         "expected a parameter section block number of at least 2, found " + std::to_string(param_block));
-  const size_t param_start = (param_block - 1) * kBlock;
-  in.require(param_start, 4, "the parameter section header");
-  const int proc = in.u8(param_start + 3);
+  Header h;
+  h.param_start = (param_block - 1) * kBlock;
+  in.require(h.param_start, 4, "the parameter section header");
+  const int proc = in.u8(h.param_start + 3);
   if (proc != kIntel && proc != kDec && proc != kMips)
     throw FormatError(
-        file, byte_place(param_start + 3),
+        file, byte_place(h.param_start + 3),
         "expected processor type 84 (Intel), 85 (DEC) or 86 (MIPS), found " + std::to_string(proc));
   in.set_processor(proc);
+  info->processor = proc == kIntel ? "intel" : proc == kDec ? "dec" : "mips";
+  h.points = in.u16(2);
+  h.analog = in.u16(4);
+  h.first = in.u16(6);
+  h.last = in.u16(8);
+  h.scale = in.f32(12);
+  h.data_block = in.u16(16);
+  h.rate = in.f32(20);
+  return h;
+}
 
-  Layout L;
-  C3dInfo& info = L.info;
-  info.processor = proc == kIntel ? "intel" : proc == kDec ? "dec" : "mips";
-  const int hdr_points = in.u16(2);
-  const int hdr_analog = in.u16(4);
-  const int64_t hdr_first = in.u16(6);
-  const int64_t hdr_last = in.u16(8);
-  const float hdr_scale = in.f32(12);
-  const unsigned hdr_data_block = in.u16(16);
-  const float hdr_rate = in.f32(20);
+using Warn = std::function<void(const std::string&)>;
 
-  // The parameters end where the data begin (when the data follow them) or at the file end;
-  // the block count in the section header is not trusted (parameterOverflow.c3d).
-  size_t param_end = in.size();
-  if (hdr_data_block >= 2 && (hdr_data_block - 1) * kBlock > param_start)
-    param_end = std::min(param_end, (hdr_data_block - 1) * kBlock);
-  const Parameters P = parse_parameters(in, param_start + 4, param_end, warnings);
-
-  // Points: the header count lays out the data; POINT:USED should agree.
-  info.points = hdr_points;
-  if (auto used = first_number(in, P.find("POINT:USED"), true); used && static_cast<int>(*used) != hdr_points)
+// Points (the header count lays out the data; POINT:USED should agree), the scale (its sign
+// chooses integer or float storage) and the rate.
+void parse_points(const Bytes& in, const Parameters& P, const Header& h, C3dInfo* info, const Warn& warn) {
+  const std::string& file = in.file();
+  info->points = h.points;
+  if (auto used = first_number(in, P.find("POINT:USED"), true); used && static_cast<int>(*used) != h.points)
     warn("POINT:USED is " + std::to_string(static_cast<int>(*used)) + " but the header (byte 2) says " +
-         std::to_string(hdr_points) + "; using the header");
+         std::to_string(h.points) + "; using the header");
 
-  // Scale: POINT:SCALE, else the header; its sign chooses integer or float storage.
-  double scale = hdr_scale;
+  // Scale: POINT:SCALE, else the header.
+  double scale = h.scale;
   if (auto s = first_number(in, P.find("POINT:SCALE")); s && *s != 0.0) {
-    if (std::isfinite(hdr_scale) && hdr_scale != 0.0f && (*s < 0) != (hdr_scale < 0))
+    if (std::isfinite(h.scale) && h.scale != 0.0f && (*s < 0) != (h.scale < 0))
       warn("POINT:SCALE and the header scale (byte 12) differ in sign; using POINT:SCALE");
     scale = *s;
   }
   if (!std::isfinite(scale) || scale == 0.0) {
-    if (info.points > 0)
+    if (info->points > 0)
       throw FormatError(file, "byte 12",
                         "expected a non-zero POINT:SCALE or header scale, found " + std::to_string(scale));
     scale = -1.0;
   }
-  info.scale = scale;
-  info.float_storage = scale < 0;
+  info->scale = scale;
+  info->float_storage = scale < 0;
 
   // Rate: POINT:RATE, else the header.
-  double rate = hdr_rate;
+  double rate = h.rate;
   if (auto r = first_number(in, P.find("POINT:RATE")); r && *r > 0) rate = *r;
   if (!std::isfinite(rate) || !(rate > 0) || rate > 1e7)
     throw FormatError(
         file, "byte 20",
         "expected a positive frame rate in POINT:RATE or the header, found " + std::to_string(rate));
-  info.rate = rate;
+  info->rate = rate;
+}
 
-  // Analog samples per frame: header word 3 (channels x samples per point frame). When that
-  // overflowed 16 bits the parameters give it.
-  info.analog_per_frame = hdr_analog;
+// Analog samples per frame: header word 3 (channels x samples per point frame). When that
+// overflowed 16 bits the parameters give it.
+void parse_analog_counts(const Bytes& in, const Parameters& P, const Header& h, C3dInfo* info,
+                         const Warn& warn) {
+  info->analog_per_frame = h.analog;
   const auto analog_used = first_number(in, P.find("ANALOG:USED"), true);
   const auto analog_rate = first_number(in, P.find("ANALOG:RATE"));
-  info.analog_channels = analog_used ? static_cast<int>(*analog_used) : 0;
-  info.analog_rate = analog_rate && *analog_rate > 0 ? *analog_rate : 0.0;
+  info->analog_channels = analog_used ? static_cast<int>(*analog_used) : 0;
+  info->analog_rate = analog_rate && *analog_rate > 0 ? *analog_rate : 0.0;
   if (analog_used && analog_rate && *analog_rate > 0) {
-    const double per = std::round(*analog_rate / rate);
+    const double per = std::round(*analog_rate / info->rate);
     const double total = *analog_used * per;
-    if (total > 65535 && total < 1e9 && static_cast<int64_t>(total) % 65536 == hdr_analog) {
-      info.analog_per_frame = static_cast<int>(total);
+    if (total > 65535 && total < 1e9 && static_cast<int64_t>(total) % 65536 == h.analog) {
+      info->analog_per_frame = static_cast<int>(total);
       warn(
           "analog samples per frame overflow the header (byte 4); using ANALOG:USED x ANALOG:RATE / "
           "POINT:RATE = " +
-          std::to_string(info.analog_per_frame));
+          std::to_string(info->analog_per_frame));
     }
   }
+}
 
-  // Units.
-  info.unit_mm = 1.0;
+void parse_units(const Bytes& in, const Parameters& P, C3dInfo* info, const Warn& warn) {
+  info->unit_mm = 1.0;
   const auto units = strings(in, P.find("POINT:UNITS"));
-  if (!units.empty()) info.units = clean_text(units.front());
-  if (info.points > 0) {
-    if (info.units.empty()) {
+  if (!units.empty()) info->units = clean_text(units.front());
+  if (info->points > 0) {
+    if (info->units.empty()) {
       warn("no POINT:UNITS; assuming mm");
-    } else if (double f = unit_to_mm(info.units); f > 0) {
-      info.unit_mm = f;
+    } else if (double f = unit_to_mm(info->units); f > 0) {
+      info->unit_mm = f;
     } else {
-      warn("unknown POINT:UNITS '" + info.units + "'; assuming mm");
+      warn("unknown POINT:UNITS '" + info->units + "'; assuming mm");
     }
   }
+}
 
-  // Data start: header word 9, else POINT:DATA_START.
-  unsigned data_block = hdr_data_block;
+// Data start: header word 9, else POINT:DATA_START.
+void parse_data_start(const Bytes& in, const Parameters& P, const Header& h, C3dInfo* info) {
+  unsigned data_block = h.data_block;
   if (data_block < 2) {
     if (auto d = first_number(in, P.find("POINT:DATA_START"), true)) data_block = static_cast<unsigned>(*d);
   }
   if (data_block < 2 || (data_block - 1) * kBlock > in.size())
-    throw FormatError(file, "byte 16",
+    throw FormatError(in.file(), "byte 16",
                       "expected a data start block within the file (2.." +
                           std::to_string(in.size() / kBlock + 1) + "), found " + std::to_string(data_block));
-  info.data_start = static_cast<int64_t>((data_block - 1) * kBlock);
+  info->data_start = static_cast<int64_t>((data_block - 1) * kBlock);
+}
 
-  // Frame layout and count.
+// Frame layout and count: the header's first/last frame, POINT:FRAMES and TRIAL:ACTUAL_*
+// (which hold counts past 16 bits), checked against the whole frames the data section holds.
+void parse_frames(const Bytes& in, const Parameters& P, const Header& h, Layout* L, const Warn& warn) {
+  C3dInfo& info = L->info;
   const size_t word = info.float_storage ? 4 : 2;
-  L.point_bytes = static_cast<size_t>(info.points) * 4 * word;
-  L.frame_bytes = L.point_bytes + static_cast<size_t>(info.analog_per_frame) * word;
+  L->point_bytes = static_cast<size_t>(info.points) * 4 * word;
+  L->frame_bytes = L->point_bytes + static_cast<size_t>(info.analog_per_frame) * word;
   const size_t data_bytes = in.size() - static_cast<size_t>(info.data_start);
-  const int64_t available = L.frame_bytes > 0 ? static_cast<int64_t>(data_bytes / L.frame_bytes) : 0;
+  const int64_t available = L->frame_bytes > 0 ? static_cast<int64_t>(data_bytes / L->frame_bytes) : 0;
 
-  int64_t n = hdr_last >= hdr_first ? hdr_last - hdr_first + 1 : 0;
-  info.first_frame = hdr_first;
+  int64_t n = h.last >= h.first ? h.last - h.first + 1 : 0;
+  info.first_frame = h.first;
   int64_t param_n = 0;
   if (const Param* f = P.find("POINT:FRAMES")) {
     if (auto v = first_number(in, f, true); v && *v >= 0 && *v < 1e12)
@@ -612,9 +627,9 @@ Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
       if (last >= trial_first) trial_n = last - trial_first + 1;
     }
   }
-  if (trial_first > 65535 && trial_first % 65536 == hdr_first) info.first_frame = trial_first;
+  if (trial_first > 65535 && trial_first % 65536 == h.first) info.first_frame = trial_first;
   for (int64_t c : {param_n, trial_n}) {
-    if (c > n && (n == 0 || c > 65535 || hdr_last == 65535 || (c - n) % 65536 == 0)) n = c;
+    if (c > n && (n == 0 || c > 65535 || h.last == 65535 || (c - n) % 65536 == 0)) n = c;
   }
   if (n > 0 && available > n && (available - n) % 65536 == 0) {
     warn("the frame count overflowed 16 bits in the header and parameters; using the data size (" +
@@ -628,7 +643,32 @@ Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
   }
   info.frames_declared = n;
   info.frames = std::min(n, available);
+  assert(info.frames >= 0 && info.frames <= available);
+}
 
+// `always_labels`: build the label list even when the data section holds no whole frame
+// (read_c3d rejects such files, so it skips the work on damaged headers with 65535 points).
+Layout parse_layout(Bytes& in, Warnings* warnings, bool always_labels) {
+  const std::string& file = in.file();
+  auto warn = [&](const std::string& w) {
+    if (warnings) warnings->push_back(file + ": " + w);
+  };
+  Layout L;
+  C3dInfo& info = L.info;
+  const Header h = parse_header(in, &info);
+
+  // The parameters end where the data begin (when the data follow them) or at the file end;
+  // the block count in the section header is not trusted (parameterOverflow.c3d).
+  size_t param_end = in.size();
+  if (h.data_block >= 2 && (h.data_block - 1) * kBlock > h.param_start)
+    param_end = std::min(param_end, (h.data_block - 1) * kBlock);
+  const Parameters P = parse_parameters(in, h.param_start + 4, param_end, warnings);
+
+  parse_points(in, P, h, &info, warn);
+  parse_analog_counts(in, P, h, &info, warn);
+  parse_units(in, P, &info, warn);
+  parse_data_start(in, P, h, &info);
+  parse_frames(in, P, h, &L, warn);
   if (info.frames == 0 && !always_labels) return L;
 
   // Labels: POINT:LABELS, LABELS2, LABELS3, ... in order, the first `points` of them.
@@ -853,6 +893,8 @@ C3dInfo read_c3d_info(const std::filesystem::path& path, Warnings* warnings) {
   return parse_layout(in, warnings, true).info;
 }
 
+// Over 80 lines: the file is built in one pass (data, parameter records, header), each block
+// using the counts fixed by the one before; the blocks are commented inside.
 void write_c3d(const Motion& motion, const std::filesystem::path& path) {
   motion.validate();
   const std::string where = "write_c3d " + path.string() + ": ";
@@ -1121,3 +1163,44 @@ void write_c3d(const Motion& motion, const std::filesystem::path& path) {
 }
 
 }  // namespace quadmotion::io
+
+namespace quadmotion::io::detail {
+
+namespace {
+// C3D header word 1: the parameter section's block number, 0x50 ('P') in byte 2.
+bool sniff_c3d(std::string_view head) { return head.size() >= 512 && head[1] == 'P'; }
+
+Motion read_c3d_row(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
+  Motion m = read_c3d(path, warnings);
+  apply_read_options(&m, options, path, "c3d", warnings);
+  return m;
+}
+
+Motion read_c3d_memory(std::span<const std::byte> bytes, const std::string& name, const ReadOptions& options,
+                       Warnings* warnings) {
+  Motion m = read_c3d_bytes(bytes, name, warnings);
+  apply_memory_options(&m, options, false);
+  return m;
+}
+}  // namespace
+
+const FormatSpec& c3d_format() {
+  static const FormatSpec spec{
+      .format = Format::kC3d,
+      .name = "c3d",
+      .title = "C3D",
+      .extensions = {".c3d"},
+      .extension_decides = true,
+      .sniff_scope = SniffScope::kAnyExtension,
+      .sniff = sniff_c3d,
+      .binary = true,
+      .z_up_by_default = true,
+      .holds = kHoldsAnalog | kHoldsForcePlatforms | kHoldsEvents | kHoldsLengthUnit,
+      .read = read_c3d_row,
+      .read_memory = read_c3d_memory,
+      .write = write_c3d,
+  };
+  return spec;
+}
+
+}  // namespace quadmotion::io::detail

@@ -9,36 +9,19 @@
 #include <nlohmann/json.hpp>
 
 #include "quadmotion/error.hpp"
+#include "quadmotion/io_formats.hpp"
 #include "quadmotion/prepare.hpp"
 
 namespace quadmotion::io {
 
 namespace {
 
-std::string lower_ext(const std::filesystem::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return e;
-}
-
-bool writable(Format f) {
-  return f == Format::kC3d || f == Format::kTrc || f == Format::kCsv || f == Format::kDlc ||
-         f == Format::kCsv2d;
-}
+bool writable(Format f) { return format_spec(f).writable(); }
 
 std::string read_only_reason(Format f) {
-  switch (f) {
-    case Format::kBvh:
-      return "BVH is read only: a BVH file is a skeleton with joint rotations and quadmotion keeps joint "
-             "positions; write c3d, trc or csv";
-    case Format::kDogJoints:
-      return "the MANN dog joint text is read only; write c3d, trc or csv";
-    case Format::kDlcH5:
-      return "DeepLabCut .h5 is read only; write the DeepLabCut CSV (dlc), which DeepLabCut reads too";
-    default:
-      return format_name(f) + " cannot be written";
-  }
+  const FormatSpec& spec = format_spec(f);
+  if (!spec.read_only_reason.empty()) return std::string(spec.read_only_reason);
+  return format_name(f) + " cannot be written";
 }
 
 std::string fmt_rate(double hz) {
@@ -47,10 +30,24 @@ std::string fmt_rate(double hz) {
   return buf;
 }
 
-void write_motion_as(const Motion& m, const std::filesystem::path& out, Format f) {
-  if (f == Format::kC3d) return write_c3d(m, out);
-  if (f == Format::kTrc) return write_trc(m, out);
-  return write_marker_csv(m, out);
+// Lists what the target cannot hold and removes it from `m` (the writer then writes the rest).
+void note_dropped(const FormatSpec& target, Motion* m, std::vector<std::string>* dropped) {
+  const std::string name(target.name);
+  if (!(target.holds & kHoldsAnalog) && !m->analog.empty())
+    dropped->push_back(std::to_string(m->analog.num_channels()) + " analog channels (" +
+                       std::to_string(m->analog.num_samples) + " samples at " + fmt_rate(m->analog.rate) +
+                       " Hz): " + name + " holds no analog data");
+  if (!(target.holds & kHoldsForcePlatforms) && !m->analog.platforms.empty())
+    dropped->push_back(std::to_string(m->analog.platforms.size()) + " force platforms: " + name +
+                       " holds none");
+  if (!(target.holds & kHoldsEvents) && !m->events.empty())
+    dropped->push_back(std::to_string(m->events.size()) + " events: " + name + " holds none");
+  if (!(target.holds & kHoldsForcePlatforms)) m->analog.platforms.clear();
+  if (!(target.holds & kHoldsAnalog)) m->analog = {};
+  if (!(target.holds & kHoldsEvents)) m->events.clear();
+  const std::string& lu = m->meta.length_unit;
+  if (!(target.holds & kHoldsLengthUnit) && !lu.empty() && lu != "mm")
+    dropped->push_back("length unit " + lu + ": " + std::string(target.title) + " is written in mm");
 }
 
 }  // namespace
@@ -73,31 +70,40 @@ bool ConvertOptions::IsValid(std::string* error) const {
 
 Format output_format_for(const std::filesystem::path& out, Format input, Format requested) {
   const bool in2d = is_2d_format(input);
+  const auto writable_row = [](const FormatSpec& s) { return s.writable(); };
   Format f = requested;
   if (f == Format::kAuto) {
-    const std::string e = lower_ext(out);
-    if (e == ".c3d")
-      f = Format::kC3d;
-    else if (e == ".trc")
-      f = Format::kTrc;
-    else if (e == ".csv")
-      f = !in2d ? Format::kCsv : input == Format::kCsv2d ? Format::kCsv2d : Format::kDlc;
-    else if (e == ".bvh")
-      f = Format::kBvh;
-    else if (e == ".h5" || e == ".hdf5")
-      f = Format::kDlcH5;
-    else if (e == ".txt")
-      f = Format::kDogJoints;
-    else
+    // By extension: the input's own format when it has the extension and is written (a
+    // DeepLabCut CSV stays one), else the first row of the extension that holds what the input
+    // holds, else the first row of the extension (whose read-only or 3D/2D message follows).
+    const std::string e = lower_extension(out);
+    const FormatSpec* same = nullptr;
+    const FormatSpec* first = nullptr;
+    for (const FormatSpec& s : formats()) {
+      if (!s.has_extension(e)) continue;
+      if (!first) first = &s;
+      if (!same && s.writable() && s.two_d == in2d) same = &s;
+      if (s.format == input && s.writable()) {
+        same = &s;
+        break;
+      }
+    }
+    if (!first)
       throw InvalidArgument("convert: cannot tell the output format of " + out.string() +
-                            " from its extension (.c3d, .trc, .csv); pass --format c3d|trc|csv|dlc|csv2d");
+                            " from its extension (" + format_list(writable_row, ", ", ", ", true) +
+                            "); pass --format " + format_list(writable_row, "|", "|"));
+    f = same ? same->format : first->format;
   }
   if (!writable(f)) throw InvalidArgument("convert: " + out.string() + ": " + read_only_reason(f));
-  if (in2d != is_2d_format(f))
-    throw InvalidArgument("convert: " + format_name(input) + " holds " +
-                          (in2d ? "2D keypoints" : "3D motion") + " and " + format_name(f) + " holds " +
-                          (in2d ? "3D motion" : "2D keypoints") + "; choose a " +
-                          (in2d ? "2D format (dlc or csv2d)" : "3D format (c3d, trc or csv)"));
+  if (in2d != is_2d_format(f)) {
+    const auto choices = [&](bool two_d) {
+      return format_list([&](const FormatSpec& s) { return s.writable() && s.two_d == two_d; }, ", ", " or ");
+    };
+    throw InvalidArgument(
+        "convert: " + format_name(input) + " holds " + (in2d ? "2D keypoints" : "3D motion") + " and " +
+        format_name(f) + " holds " + (in2d ? "3D motion" : "2D keypoints") + "; choose a " +
+        (in2d ? "2D format (" + choices(true) + ")" : "3D format (" + choices(false) + ")"));
+  }
   return f;
 }
 
@@ -127,17 +133,16 @@ ConvertSummary convert(const std::filesystem::path& in, const std::filesystem::p
     ro.individual = options.individual;
     ro.fps = options.fps;
     Track2D t = read_track2d(in, ro, &s.warnings);
-    if (s.output_format == Format::kDlc)
-      write_dlc_csv(t, out);
-    else
-      write_csv2d(t, out);
+    format_spec(s.output_format).write_track(t, out);
     s.frames = t.num_frames;
     s.names = t.num_points();
     s.fps = t.fps;
     s.length_unit = "px";
     s.missing_fraction = t.missing_fraction();
-    if (s.output_format == Format::kCsv2d && t.individuals.size() > 1)
-      s.dropped.push_back("individuals as a header level: the 2D CSV names points <individual>_<bodypart>");
+    const FormatSpec& target = format_spec(s.output_format);
+    if (!(target.holds & kHoldsIndividuals) && t.individuals.size() > 1)
+      s.dropped.push_back("individuals as a header level: the " + std::string(target.title) +
+                          " names points <individual>_<bodypart>");
     return s;
   }
 
@@ -153,30 +158,15 @@ ConvertSummary convert(const std::filesystem::path& in, const std::filesystem::p
     go.max_gap_seconds = options.fill_gaps_seconds;
     s.samples_filled = prepare::fill_gaps(m, go).samples_filled;
   }
-  const bool c3d = s.output_format == Format::kC3d;
-  const std::string target = format_name(s.output_format);
-  if (!c3d) {
-    if (!m.analog.empty())
-      s.dropped.push_back(std::to_string(m.analog.num_channels()) + " analog channels (" +
-                          std::to_string(m.analog.num_samples) + " samples at " + fmt_rate(m.analog.rate) +
-                          " Hz): " + target + " holds no analog data");
-    if (!m.analog.platforms.empty())
-      s.dropped.push_back(std::to_string(m.analog.platforms.size()) + " force platforms: " + target +
-                          " holds none");
-    if (!m.events.empty())
-      s.dropped.push_back(std::to_string(m.events.size()) + " events: " + target + " holds none");
-    m.analog = {};
-    m.events.clear();
-  }
-  if (s.output_format == Format::kCsv && !m.meta.length_unit.empty() && m.meta.length_unit != "mm")
-    s.dropped.push_back("length unit " + m.meta.length_unit + ": marker CSV is written in mm");
-  write_motion_as(m, out, s.output_format);
+  const FormatSpec& spec = format_spec(s.output_format);
+  note_dropped(spec, &m, &s.dropped);
+  spec.write(m, out);
   s.frames = m.num_frames;
   s.names = m.num_markers();
   s.fps = m.fps;
   s.first_frame = m.first_frame;
   const std::string& lu = m.meta.length_unit;
-  s.length_unit = s.output_format == Format::kCsv ? "mm" : (lu == "cm" || lu == "m" ? lu : "mm");
+  s.length_unit = !(spec.holds & kHoldsLengthUnit) ? "mm" : (lu == "cm" || lu == "m" ? lu : "mm");
   s.analog_channels = m.analog.num_channels();
   s.force_platforms = static_cast<int>(m.analog.platforms.size());
   s.events = static_cast<int>(m.events.size());

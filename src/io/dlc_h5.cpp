@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "io/dlc_columns.hpp"
+#include "io/formats_internal.hpp"
 #include "io/pickle.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -179,6 +180,8 @@ std::vector<std::string> column_level_names(const std::string& file, hid_t group
   return {};
 }
 
+// Over 80 lines: the pandas "table" layout in one pass (index column, column labels, value
+// blocks), each part needing the names read before it.
 detail::DlcTable read_table_layout(const H5File& h5, const std::string& key) {
   const std::string& file = h5.name();
   const std::string gpath = "/" + key, dpath = gpath + "/table";
@@ -463,3 +466,31 @@ Track2D read_dlc_h5(const std::filesystem::path& path, const Read2DOptions& opti
 }
 
 }  // namespace quadmotion::io
+
+namespace quadmotion::io::detail {
+
+namespace {
+// The HDF5 signature; it wins over a shared extension (an .h5 saved as .csv).
+bool sniff_hdf5(std::string_view head) { return head.rfind("\x89HDF\r\n\x1a\n", 0) == 0; }
+}  // namespace
+
+const FormatSpec& dlc_h5_format() {
+  static const FormatSpec spec{
+      .format = Format::kDlcH5,
+      .name = "dlc-h5",
+      .title = "DeepLabCut .h5",
+      .extensions = {".h5", ".hdf5", ".hdf"},
+      .extension_decides = true,
+      .sniff_scope = SniffScope::kOverExtension,
+      .sniff = sniff_hdf5,
+      .binary = true,
+      .two_d = true,
+      .holds = kHoldsIndividuals,
+      .read_track = read_dlc_h5,
+      .read_only_reason =
+          "DeepLabCut .h5 is read only; write the DeepLabCut CSV (dlc), which DeepLabCut reads too",
+  };
+  return spec;
+}
+
+}  // namespace quadmotion::io::detail

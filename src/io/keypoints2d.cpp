@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "io/dlc_columns.hpp"
+#include "io/formats_internal.hpp"
 #include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -297,20 +298,32 @@ bool looks_like_dlc(std::string_view text) {
 
 }  // namespace
 
-Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options, Warnings* warnings) {
-  if (options.format != Format::kAuto && !is_2d_format(options.format))
-    throw InvalidArgument("2D input format must be dlc, dlc-h5 or csv2d, found " +
-                          format_name(options.format));
-  if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
-    throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
-                          std::to_string(options.likelihood_threshold));
-  if (!(options.fps >= 0) || !std::isfinite(options.fps))
-    throw InvalidArgument("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
-                          detail::fmt_rate(options.fps));
+bool Read2DOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (format != Format::kAuto && !is_2d_format(format))
+    return fail("2D input format must be " +
+                format_list([](const FormatSpec& s) { return s.two_d; }, ", ", " or ") + ", found " +
+                format_name(format));
+  if (likelihood_threshold < 0 || likelihood_threshold > 1)
+    return fail("likelihood threshold must lie in [0, 1], found " + std::to_string(likelihood_threshold));
+  if (!(fps >= 0) || !std::isfinite(fps))
+    return fail("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
+                detail::fmt_rate(fps));
+  return true;
+}
+
+namespace {
+void check_read2d_options(const Read2DOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument(error);
+}
+
+// The text rows' reader (DeepLabCut CSV and 2D CSV; read_track2d_text tells them apart).
+Track2D read_text_track(const std::filesystem::path& path, const Read2DOptions& options, Warnings* warnings) {
   const std::string file = path.string();
-  const Format f = options.format;
-  if (f == Format::kDlcH5 || (f == Format::kAuto && detect_format(path) == Format::kDlcH5))
-    return read_dlc_h5(path, options, warnings);
   // The text's own rate first (its Time column); the sidecar and the option are settled here.
   Read2DOptions own = options;
   own.fps = 0;
@@ -337,17 +350,23 @@ Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& opt
   }
   return track;
 }
+}  // namespace
+
+Track2D read_track2d(const std::filesystem::path& path, const Read2DOptions& options, Warnings* warnings) {
+  check_read2d_options(options);
+  // The format table's 2D reader; a file detected as another format goes to the text reader,
+  // whose message names what it expected.
+  const Format f = options.format == Format::kAuto ? detect_format(path) : options.format;
+  const FormatSpec& spec = format_spec(f);
+  if (spec.read_track) return spec.read_track(path, options, warnings);
+  return read_text_track(path, options, warnings);
+}
 
 Track2D read_track2d_text(std::string_view text, const std::string& name, const Read2DOptions& options,
                           Warnings* warnings) {
   if (options.format != Format::kAuto && options.format != Format::kDlc && options.format != Format::kCsv2d)
     throw InvalidArgument("2D input format must be dlc or csv2d, found " + format_name(options.format));
-  if (options.likelihood_threshold < 0 || options.likelihood_threshold > 1)
-    throw InvalidArgument("likelihood threshold must lie in [0, 1], found " +
-                          std::to_string(options.likelihood_threshold));
-  if (!(options.fps >= 0) || !std::isfinite(options.fps))
-    throw InvalidArgument("2D input: the frame rate must be > 0 (or 0 for the file's own), found " +
-                          detail::fmt_rate(options.fps));
+  check_read2d_options(options);
   const std::string& file = name;
   const std::string body(text);
   Format f = options.format;
@@ -590,3 +609,77 @@ void write_dlc_csv(const Track2D& track, const std::filesystem::path& path, cons
 }
 
 }  // namespace quadmotion::io
+
+namespace quadmotion::io::detail {
+
+namespace {
+// Cells of the first non-blank line of a CSV head (',' when the line has one, else ';').
+std::vector<std::string_view> header_cells(std::string_view head) {
+  const std::string_view line = first_line(head);
+  std::vector<std::string_view> cells;
+  split_cells(line, line.find(',') != std::string_view::npos ? ',' : ';', &cells);
+  return cells;
+}
+
+// DeepLabCut CSV: the first cell is "scorer".
+bool sniff_dlc(std::string_view head) {
+  const auto cells = header_cells(head);
+  return !cells.empty() && cells[0] == "scorer";
+}
+
+// 2D CSV: point columns that are x/y pairs without any Z column. Axis columns: "<Name>X"
+// (upper case) or "<name>_x" / ".x" / " x" (any case).
+bool sniff_csv2d(std::string_view head) {
+  const auto cells = header_cells(head);
+  if (!cells.empty() && cells[0] == "scorer") return false;
+  auto axis_of = [](std::string_view c) -> char {
+    if (c.size() < 2) return 0;
+    const char b = c.back(), sep = c[c.size() - 2];
+    if (b == 'X' || b == 'Y' || b == 'Z') return static_cast<char>(b - 'A' + 'a');
+    if ((b == 'x' || b == 'y' || b == 'z') && (sep == '_' || sep == '.' || sep == ' ')) return b;
+    return 0;
+  };
+  bool has_z = false, has_x = false;
+  for (auto c : cells) {
+    const char a = axis_of(c);
+    has_z |= a == 'z';
+    has_x |= a == 'x';
+  }
+  return has_x && !has_z;
+}
+
+void write_dlc_row(const Track2D& track, const std::filesystem::path& path) { write_dlc_csv(track, path); }
+}  // namespace
+
+const FormatSpec& dlc_format() {
+  static const FormatSpec spec{
+      .format = Format::kDlc,
+      .name = "dlc",
+      .title = "DeepLabCut CSV",
+      .extensions = {".csv"},
+      .sniff_scope = SniffScope::kWithExtension,
+      .sniff = sniff_dlc,
+      .two_d = true,
+      .holds = kHoldsIndividuals,
+      .read_track = read_text_track,
+      .write_track = write_dlc_row,
+  };
+  return spec;
+}
+
+const FormatSpec& csv2d_format() {
+  static const FormatSpec spec{
+      .format = Format::kCsv2d,
+      .name = "csv2d",
+      .title = "2D CSV",
+      .extensions = {".csv"},
+      .sniff_scope = SniffScope::kWithExtension,
+      .sniff = sniff_csv2d,
+      .two_d = true,
+      .read_track = read_text_track,
+      .write_track = write_csv2d,
+  };
+  return spec;
+}
+
+}  // namespace quadmotion::io::detail

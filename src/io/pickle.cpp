@@ -232,6 +232,7 @@ class Unpickler {
     stack_.push_back(deep_copy(it->second));
   }
 
+  // Over 80 lines: one case per pickle opcode (protocols 0-5), as pickletools lists them.
   void step(unsigned op, size_t at) {
     using K = PyValue::Kind;
     switch (op) {

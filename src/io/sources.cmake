@@ -1,5 +1,6 @@
 target_sources(quadmotion PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/io.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/formats.cpp
   ${CMAKE_CURRENT_LIST_DIR}/c3d.cpp
   ${CMAKE_CURRENT_LIST_DIR}/bvh.cpp
   ${CMAKE_CURRENT_LIST_DIR}/text.cpp

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "io/formats_internal.hpp"
 #include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -345,6 +346,8 @@ Motion read_trc(const std::filesystem::path& path, Warnings* warnings) {
   return read_trc_text(detail::slurp(path), path.string(), warnings);
 }
 
+// Over 80 lines: the five TRC header rows and the data rows are read in file order, each row
+// checked against the counts of the rows before it.
 Motion read_trc_text(std::string_view text, const std::string& name, Warnings* warnings) {
   const std::string& file = name;
   const std::filesystem::path path(name);
@@ -579,3 +582,91 @@ void write_trc(const Motion& motion, const std::filesystem::path& path) {
 }
 
 }  // namespace quadmotion::io
+
+namespace quadmotion::io::detail {
+
+namespace {
+bool sniff_trc(std::string_view head) { return trim(first_line(head)).substr(0, 12) == "PathFileType"; }
+
+bool sniff_dog_joints(std::string_view head) {
+  const std::string_view line = first_line(head);
+  std::vector<std::string_view> cells;
+  split_runs(line, ", \t;", &cells);
+  if (cells.size() != kDogJointNames.size() * 3) return false;
+  double v;
+  for (auto c : cells)
+    if (!parse_double(c, &v)) return false;
+  return true;
+}
+
+Motion read_trc_row(const std::filesystem::path& path, const ReadOptions& options, Warnings* warnings) {
+  Motion m = read_trc(path, warnings);
+  apply_read_options(&m, options, path, "trc", warnings);
+  return m;
+}
+
+Motion read_trc_memory(std::span<const std::byte> bytes, const std::string& name, const ReadOptions& options,
+                       Warnings* warnings) {
+  Motion m = read_trc_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), name,
+                           warnings);
+  apply_memory_options(&m, options, false);
+  return m;
+}
+
+// The marker CSV reader takes the options itself (up axis, rate, unit).
+Motion read_marker_csv_memory(std::span<const std::byte> bytes, const std::string& name,
+                              const ReadOptions& options, Warnings* warnings) {
+  return read_marker_csv_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+                              name, options, warnings);
+}
+}  // namespace
+
+const FormatSpec& trc_format() {
+  static const FormatSpec spec{
+      .format = Format::kTrc,
+      .name = "trc",
+      .title = "TRC",
+      .extensions = {".trc"},
+      .extension_decides = true,
+      .sniff_scope = SniffScope::kAnyExtension,
+      .sniff = sniff_trc,
+      .z_up_by_default = true,
+      .holds = kHoldsLengthUnit,
+      .read = read_trc_row,
+      .read_memory = read_trc_memory,
+      .write = write_trc,
+  };
+  return spec;
+}
+
+// The fallback of .csv: a CSV that is neither DeepLabCut nor 2D (keypoints2d.cpp's sniffs).
+const FormatSpec& marker_csv_format() {
+  static const FormatSpec spec{
+      .format = Format::kCsv,
+      .name = "csv",
+      .title = "marker CSV",
+      .extensions = {".csv"},
+      .z_up_by_default = true,
+      .read = read_marker_csv,
+      .read_memory = read_marker_csv_memory,
+      .write = write_marker_csv,
+  };
+  return spec;
+}
+
+const FormatSpec& dog_joints_format() {
+  static const FormatSpec spec{
+      .format = Format::kDogJoints,
+      .name = "dog-joints",
+      .title = "MANN dog joint text",
+      .extensions = {".txt"},
+      .sniff_scope = SniffScope::kAnyExtension,
+      .sniff = sniff_dog_joints,
+      .sniff_failure = "a .txt file must hold 81 numbers per line (MANN dog joints); pass --format",
+      .read = read_dog_joints,
+      .read_only_reason = "the MANN dog joint text is read only; write c3d, trc or csv",
+  };
+  return spec;
+}
+
+}  // namespace quadmotion::io::detail

@@ -1,5 +1,5 @@
-// Marker sets: role names, the JSON format, the built-in templates, template detection and
-// resolving roles to marker indices of one Motion.
+// Marker sets: role names, the JSON format, template detection and resolving roles to marker
+// indices of one Motion. The built-in templates are the table in markersets_builtin.cpp.
 #include "quadmotion/markerset.hpp"
 
 #include <algorithm>
@@ -31,92 +31,6 @@ constexpr std::array<std::pair<Role, const char*>, 8> kRoleNames = {{{Role::kOth
 // marker (head may have several, the others exactly one).
 constexpr std::array<Role, 7> kRequiredRoles = {Role::kRoot,   Role::kHeading, Role::kHead,  Role::kHoofLF,
                                                 Role::kHoofRF, Role::kHoofLH,  Role::kHoofRH};
-
-MarkerSet make_horse_vhdc() {
-  MarkerSet s;
-  s.name = "horse-vhdc";
-  s.up = 'z';
-  s.markers = {{"Head", Role::kHead},  {"Withers", Role::kRoot}, {"Sacrum", Role::kHeading},
-               {"HFL", Role::kHoofLF}, {"HFR", Role::kHoofRF},   {"HHL", Role::kHoofLH},
-               {"HHR", Role::kHoofRH}};
-  s.edges = {{"Head", "Withers"}, {"Withers", "Sacrum"}, {"Withers", "HFL"},
-             {"Withers", "HFR"},  {"Sacrum", "HHL"},     {"Sacrum", "HHR"}};
-  return s;
-}
-
-MarkerSet make_horse14() {
-  MarkerSet s;
-  s.name = "horse14";
-  s.up = 'z';
-  s.markers = {{"HeadL", Role::kHead},     {"HeadR", Role::kHead},  {"Neck1", Role::kOther},
-               {"Neck2", Role::kOther},    {"Neck3", Role::kOther}, {"Neck4", Role::kOther},
-               {"Neck5", Role::kOther},    {"Neck6", Role::kOther}, {"Withers", Role::kRoot},
-               {"Sacrum", Role::kHeading}, {"HFL", Role::kHoofLF},  {"HFR", Role::kHoofRF},
-               {"HHL", Role::kHoofLH},     {"HHR", Role::kHoofRH}};
-  // Neck1 is nearest the head, Neck6 nearest the withers.
-  s.edges = {{"HeadL", "HeadR"},   {"HeadL", "Neck1"},    {"HeadR", "Neck1"}, {"Neck1", "Neck2"},
-             {"Neck2", "Neck3"},   {"Neck3", "Neck4"},    {"Neck4", "Neck5"}, {"Neck5", "Neck6"},
-             {"Neck6", "Withers"}, {"Withers", "Sacrum"}, {"Withers", "HFL"}, {"Withers", "HFR"},
-             {"Sacrum", "HHL"},    {"Sacrum", "HHR"}};
-  return s;
-}
-
-MarkerSet make_dog_mann() {
-  MarkerSet s;
-  s.name = "dog-mann";
-  s.up = 'z';  // the readers turn the file's Y up into Z up
-  // Joint order of the MANN joint-position files (BVH traversal order with end sites).
-  // Root is Neck: its position is the front end of the Spine1 bone, beside the shoulder
-  // attachments, i.e. the withers; it moves with the thorax, not with the head (see
-  // docs/markersets.md).
-  s.markers = {{"Hips", Role::kHeading},        {"Spine", Role::kOther},
-               {"Spine1", Role::kOther},        {"Neck", Role::kRoot},
-               {"Head", Role::kHead},           {"HeadSite", Role::kOther},
-               {"LeftShoulder", Role::kOther},  {"LeftArm", Role::kOther},
-               {"LeftForeArm", Role::kOther},   {"LeftHand", Role::kOther},
-               {"LeftHandSite", Role::kHoofLF}, {"RightShoulder", Role::kOther},
-               {"RightArm", Role::kOther},      {"RightForeArm", Role::kOther},
-               {"RightHand", Role::kOther},     {"RightHandSite", Role::kHoofRF},
-               {"LeftUpLeg", Role::kOther},     {"LeftLeg", Role::kOther},
-               {"LeftFoot", Role::kOther},      {"LeftFootSite", Role::kHoofLH},
-               {"RightUpLeg", Role::kOther},    {"RightLeg", Role::kOther},
-               {"RightFoot", Role::kOther},     {"RightFootSite", Role::kHoofRH},
-               {"Tail", Role::kOther},          {"Tail1", Role::kOther},
-               {"Tail1Site", Role::kOther}};
-  // Parent -> child along the BVH hierarchy (the shoulders hang from Spine1).
-  s.edges = {{"Hips", "Spine"},
-             {"Spine", "Spine1"},
-             {"Spine1", "Neck"},
-             {"Neck", "Head"},
-             {"Head", "HeadSite"},
-             {"Spine1", "LeftShoulder"},
-             {"LeftShoulder", "LeftArm"},
-             {"LeftArm", "LeftForeArm"},
-             {"LeftForeArm", "LeftHand"},
-             {"LeftHand", "LeftHandSite"},
-             {"Spine1", "RightShoulder"},
-             {"RightShoulder", "RightArm"},
-             {"RightArm", "RightForeArm"},
-             {"RightForeArm", "RightHand"},
-             {"RightHand", "RightHandSite"},
-             {"Hips", "LeftUpLeg"},
-             {"LeftUpLeg", "LeftLeg"},
-             {"LeftLeg", "LeftFoot"},
-             {"LeftFoot", "LeftFootSite"},
-             {"Hips", "RightUpLeg"},
-             {"RightUpLeg", "RightLeg"},
-             {"RightLeg", "RightFoot"},
-             {"RightFoot", "RightFootSite"},
-             {"Hips", "Tail"},
-             {"Tail", "Tail1"},
-             {"Tail1", "Tail1Site"}};
-  return s;
-}
-
-const std::vector<MarkerSet>& builtins() {
-  static const std::vector<MarkerSet> sets = {make_horse_vhdc(), make_horse14(), make_dog_mann()};
-  return sets;
-}
 
 std::string join(const std::vector<std::string>& items, const std::string& sep) {
   std::string s;
@@ -272,7 +186,7 @@ MarkerSet MarkerSet::load(const std::filesystem::path& path) {
 }
 
 const MarkerSet& builtin_markerset(const std::string& name) {
-  for (const auto& s : builtins())
+  for (const auto& s : prepare::detail::builtin_markersets())
     if (s.name == name) return s;
   throw InvalidArgument("unknown built-in marker set \"" + name +
                         "\" (built-in: " + join(builtin_markerset_names(), ", ") + ")");
@@ -280,12 +194,12 @@ const MarkerSet& builtin_markerset(const std::string& name) {
 
 std::vector<std::string> builtin_markerset_names() {
   std::vector<std::string> names;
-  for (const auto& s : builtins()) names.push_back(s.name);
+  for (const auto& s : prepare::detail::builtin_markersets()) names.push_back(s.name);
   return names;
 }
 
 MarkerSet resolve_markerset(const std::string& name_or_path) {
-  for (const auto& s : builtins())
+  for (const auto& s : prepare::detail::builtin_markersets())
     if (s.name == name_or_path) return s;
   std::error_code ec;
   if (std::filesystem::is_regular_file(name_or_path, ec)) return MarkerSet::load(name_or_path);
@@ -322,7 +236,7 @@ std::optional<MarkerSet> detect_markerset(const std::vector<std::string>& marker
   const MarkerSet* best = nullptr;
   size_t best_covered = 0;
   double best_fraction = 0.0;
-  for (const auto& s : builtins()) {
+  for (const auto& s : prepare::detail::builtin_markersets()) {
     bool roles_ok = true;
     size_t covered = 0;
     for (const auto& [name, role] : s.markers) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "quadmotion/markerset.hpp"
 #include "quadmotion/motion.hpp"
 
 namespace quadmotion::prepare::detail {
@@ -27,6 +28,9 @@ std::vector<GapRun> find_gaps(const Motion& motion, int m);
 // Index of marker `name` in `motion`: the exact name, else a marker named "<prefix>:<name>"
 // (Vicon prefixes labels with the subject name); -1 when absent.
 int find_marker(const Motion& motion, const std::string& name);
+
+// The built-in marker sets (markersets_builtin.cpp), in the order they are listed and tried.
+const std::vector<MarkerSet>& builtin_markersets();
 
 // Windowed-sinc (Blackman) low-pass FIR with unit DC gain; frequencies in cycles per sample.
 std::vector<double> lowpass_kernel(double cutoff_cycles_per_sample, double transition_cycles_per_sample);

@@ -62,7 +62,7 @@ std::vector<std::string> right_names(const std::string& a) {
   if (a.size() > 1 && a.back() == 'l' && !std::isalpha(static_cast<unsigned char>(a[a.size() - 2])))
     out.push_back(a.substr(0, a.size() - 1) + "r");
   if (a.size() > 1 && a[0] == 'L' && (std::isupper(static_cast<unsigned char>(a[1])) || a[1] == '_'))
-    out.push_back("R" + a.substr(1));
+    out.push_back(std::string(1, 'R').append(a, 1));
   return out;
 }
 
@@ -246,6 +246,8 @@ bool QualityOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// Over 80 lines: the checks (gaps, spikes, role markers, near-rigid distances) fill one report
+// from one pass per marker; each check is a commented block.
 QualityReport check_quality(const Motion& motion, const MarkerSet& set, const QualityOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quality check: " + error);

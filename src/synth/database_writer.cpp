@@ -54,6 +54,8 @@ std::string SynthSummary::to_json() const {
   return j.dump();
 }
 
+// Over 80 lines: the two-stage pipeline (worker thread, bounded queue, recycled buffers) and
+// its timing are one piece; see the comment inside.
 SynthSummary write_database(const SynthOptions& options, Database& db, Progress* progress) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument(error);

@@ -2,10 +2,12 @@
 // See include/quadmotion/synth.hpp for the model and docs/synth.md for the sources of the
 // numbers.
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <sstream>
 
 #include "quadmotion/error.hpp"
+#include "quadmotion/markerset.hpp"
 #include "quadmotion/synth.hpp"
 #include "synth/random.hpp"
 
@@ -218,29 +220,23 @@ int64_t SynthOptions::frames_per_trial() const {
   return static_cast<int64_t>(std::llround(seconds * fps));
 }
 
+namespace {
+// The generator places the markers of these built-in sets (by name, in the set's order).
+const MarkerSet& synthetic_markerset(const std::string& markerset) {
+  if (markerset != "horse14" && markerset != "horse-vhdc")
+    throw InvalidArgument("unknown synthetic marker set '" + markerset + "', expected horse14 or horse-vhdc");
+  return builtin_markerset(markerset);
+}
+}  // namespace
+
 std::vector<std::string> marker_names(const std::string& markerset) {
-  if (markerset == "horse14")
-    return {"HeadL", "HeadR",   "Neck1",  "Neck2", "Neck3", "Neck4", "Neck5",
-            "Neck6", "Withers", "Sacrum", "HFL",   "HFR",   "HHL",   "HHR"};
-  if (markerset == "horse-vhdc") return {"Head", "Withers", "Sacrum", "HFL", "HFR", "HHL", "HHR"};
-  throw InvalidArgument("unknown synthetic marker set '" + markerset + "', expected horse14 or horse-vhdc");
+  std::vector<std::string> names;
+  for (const auto& [name, role] : synthetic_markerset(markerset).markers) names.push_back(name);
+  return names;
 }
 
 std::vector<std::pair<std::string, std::string>> stick_edges(const std::string& markerset) {
-  std::vector<std::pair<std::string, std::string>> e;
-  if (markerset == "horse14") {
-    e = {{"HeadL", "HeadR"}, {"HeadL", "Neck1"}, {"HeadR", "Neck1"}};
-    for (int i = 1; i < 6; ++i) e.push_back({"Neck" + std::to_string(i), "Neck" + std::to_string(i + 1)});
-    e.push_back({"Neck6", "Withers"});
-  } else if (markerset == "horse-vhdc") {
-    e = {{"Head", "Withers"}};
-  } else {
-    throw InvalidArgument("unknown synthetic marker set '" + markerset + "', expected horse14 or horse-vhdc");
-  }
-  e.insert(
-      e.end(),
-      {{"Withers", "Sacrum"}, {"Withers", "HFL"}, {"Withers", "HFR"}, {"Sacrum", "HHL"}, {"Sacrum", "HHR"}});
-  return e;
+  return synthetic_markerset(markerset).edges;
 }
 
 SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int take) {
@@ -249,60 +245,24 @@ SynthTrial generate_trial(const SynthOptions& options, int horse, Gait gait, int
   return out;
 }
 
-void generate_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InvalidArgument(error);
-  if (horse < 0 || take < 1) throw InvalidArgument("generate_trial: horse must be >= 0 and take >= 1");
+namespace {
 
-  out.annotations.clear();
-  const Subject subj = make_subject(options.seed, horse, options.horses);
-  out.subject = subj;
-  Rng rng(mix_seed({options.seed, 0x7121aULL, static_cast<uint64_t>(horse), static_cast<uint64_t>(gait),
-                    static_cast<uint64_t>(take)}));
-
-  const double h = subj.withers_height;
-  const bool left_lead = rng.uniform() < 0.5;
-  GaitPattern pat = gait_pattern(gait);
-  const bool has_lead = gait == Gait::kCanter || gait == Gait::kGallop;
-  if (has_lead && !left_lead) pat = mirrored(pat);
-
-  // Speed and stride frequency by dynamic similarity with the withers height, plus a
-  // per-trial variation of a few percent (the treadmill is set per trial).
-  const double speed = std::sqrt(pat.froude * kG * h) * (1.0 + 0.04 * rng.normal_clipped());
-  const double freq =
-      pat.frequency_hat * std::sqrt(kG / h) * subj.tempo * (1.0 + 0.025 * rng.normal_clipped());
-  const double period = 1.0 / freq;
-  out.speed_mm_s = speed;
-
-  const double duration = options.seconds;
-  const int64_t n = options.frames_per_trial();
-  const double fps = options.fps;
-
-  // ---- stride schedule: LH strikes from two strides before 0 to two after the end ----
+// Everything about one trial that is drawn before its frames: the gait pattern (mirrored for
+// a right lead), speed and stride timing, the slow wanders, the path and the hoof stances with
+// their footprints. The draws keep one order, so a seed gives the same trial.
+struct TrialPlan {
+  Subject subj;
+  GaitPattern pat;
+  double h = 0, speed = 0, period = 0, curve = 0;
   std::vector<Stride> strides;
-  {
-    double t = -period * (2.0 + rng.uniform());
-    while (t < duration + 2.0 * period) {
-      const double p = period * (1.0 + 0.022 * rng.normal_clipped());
-      strides.push_back({t, p});
-      t += p;
-    }
-  }
-  double mean_period = 0;
-  for (const auto& s : strides) mean_period += s.period;
-  out.stride_frequency_hz = strides.size() / mean_period;
+  Wander drift_x, drift_y, neck_wander, head_wander, head_yaw;
+  double yaw_amp = 0, yaw_phase = 0, surge_amp = 0;
+  std::array<std::vector<Stance>, 4> stances;
 
-  // Slow wanders: the horse drifts on the belt and moves its head about.
-  Wander drift_x(rng, 0.025 * h, 4.0, 9.0), drift_y(rng, 0.015 * h, 5.0, 11.0);
-  Wander neck_wander(rng, 2.0, 6.0, 15.0), head_wander(rng, 2.0, 5.0, 12.0), head_yaw(rng, 4.0, 4.0, 12.0);
-  const double yaw_amp = rng.uniform(0.8, 1.6) * kDeg, yaw_phase = rng.uniform();
-  const double surge_amp = 0.006 * h;
-  const double curve =
-      options.overground && options.curve_radius_m > 0 ? 1.0 / (options.curve_radius_m * 1000.0) : 0.0;
-
-  // Body progression along the path (mm) and the ground-frame pose of the path at s.
-  auto progression = [&](double t) { return speed * t + drift_x(t); };
-  auto path = [&](double s, double dx, double dy, double& x, double& y) {
+  // Body progression along the path (mm).
+  double progression(double t) const { return speed * t + drift_x(t); }
+  // The ground-frame pose of the path at s, offset (dx along, dy across).
+  void path(double s, double dx, double dy, double& x, double& y) const {
     if (curve == 0.0) {
       x = s + dx;
       y = dy;
@@ -311,34 +271,99 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
     const double psi = s * curve, c = std::cos(psi), sn = std::sin(psi);
     x = std::sin(psi) / curve + dx * c - dy * sn;
     y = (1.0 - std::cos(psi)) / curve + dx * sn + dy * c;
-  };
+  }
+};
 
-  // ---- per-hoof stances with footprints ----
-  const double side[4] = {1, -1, 1, -1};  // +Y is left
+constexpr double kSide[4] = {1, -1, 1, -1};  // +Y is left
+
+// LH strikes from two strides before 0 to two after the end.
+std::vector<Stride> stride_schedule(Rng& rng, double period, double duration) {
+  std::vector<Stride> strides;
+  double t = -period * (2.0 + rng.uniform());
+  while (t < duration + 2.0 * period) {
+    const double p = period * (1.0 + 0.022 * rng.normal_clipped());
+    strides.push_back({t, p});
+    t += p;
+  }
+  return strides;
+}
+
+// Per-hoof stances with footprints.
+void plan_stances(Rng& rng, TrialPlan& plan) {
+  const Subject& subj = plan.subj;
+  const GaitPattern& pat = plan.pat;
+  const double h = plan.h;
   const double reach[4] = {subj.fore_reach, subj.fore_reach, -subj.body_length - subj.hind_reach,
                            -subj.body_length - subj.hind_reach};
   const double half_width[4] = {subj.fore_half_width, subj.fore_half_width, subj.hind_half_width,
                                 subj.hind_half_width};
-  std::array<std::vector<Stance>, 4> stances;
   for (int hf = 0; hf < 4; ++hf) {
     const bool fore = hf < 2;
-    for (size_t k = 0; k < strides.size(); ++k) {
-      const auto& st = strides[k];
+    for (size_t k = 0; k < plan.strides.size(); ++k) {
+      const auto& st = plan.strides[k];
       Stance s;
       s.strike = st.start + pat.phase[hf] * st.period + 0.008 * st.period * rng.normal_clipped();
       s.liftoff = s.strike + pat.duty[hf] * st.period * (1.0 + 0.02 * rng.normal_clipped());
       const double mid = 0.5 * (s.strike + s.liftoff);
-      path(progression(mid), reach[hf] + 0.008 * h * rng.normal_clipped(),
-           drift_y(mid) + side[hf] * half_width[hf] + 0.005 * h * rng.normal_clipped(), s.x, s.y);
+      plan.path(plan.progression(mid), reach[hf] + 0.008 * h * rng.normal_clipped(),
+                plan.drift_y(mid) + kSide[hf] * half_width[hf] + 0.005 * h * rng.normal_clipped(), s.x, s.y);
       s.lift = pat.lift[fore ? 0 : 1] * h * subj.action * (1.0 + 0.08 * rng.normal_clipped());
-      stances[hf].push_back(s);
+      plan.stances[hf].push_back(s);
     }
     // Keep every swing at least 15% of a stride long whatever the jitter did.
-    for (size_t k = 0; k + 1 < stances[hf].size(); ++k)
-      stances[hf][k].liftoff = std::min(stances[hf][k].liftoff, stances[hf][k + 1].strike - 0.15 * period);
+    auto& list = plan.stances[hf];
+    for (size_t k = 0; k + 1 < list.size(); ++k)
+      list[k].liftoff = std::min(list[k].liftoff, list[k + 1].strike - 0.15 * plan.period);
   }
+}
 
-  // ---- ground truth annotations ----
+TrialPlan plan_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out) {
+  TrialPlan plan;
+  plan.subj = make_subject(options.seed, horse, options.horses);
+  out.subject = plan.subj;
+  const Subject& subj = plan.subj;
+  Rng rng(mix_seed({options.seed, 0x7121aULL, static_cast<uint64_t>(horse), static_cast<uint64_t>(gait),
+                    static_cast<uint64_t>(take)}));
+
+  const double h = plan.h = subj.withers_height;
+  const bool left_lead = rng.uniform() < 0.5;
+  plan.pat = gait_pattern(gait);
+  const bool has_lead = gait == Gait::kCanter || gait == Gait::kGallop;
+  if (has_lead && !left_lead) plan.pat = mirrored(plan.pat);
+  const GaitPattern& pat = plan.pat;
+
+  // Speed and stride frequency by dynamic similarity with the withers height, plus a
+  // per-trial variation of a few percent (the treadmill is set per trial).
+  plan.speed = std::sqrt(pat.froude * kG * h) * (1.0 + 0.04 * rng.normal_clipped());
+  const double freq =
+      pat.frequency_hat * std::sqrt(kG / h) * subj.tempo * (1.0 + 0.025 * rng.normal_clipped());
+  plan.period = 1.0 / freq;
+  out.speed_mm_s = plan.speed;
+
+  plan.strides = stride_schedule(rng, plan.period, options.seconds);
+  double mean_period = 0;
+  for (const auto& s : plan.strides) mean_period += s.period;
+  out.stride_frequency_hz = plan.strides.size() / mean_period;
+
+  // Slow wanders: the horse drifts on the belt and moves its head about.
+  plan.drift_x = Wander(rng, 0.025 * h, 4.0, 9.0);
+  plan.drift_y = Wander(rng, 0.015 * h, 5.0, 11.0);
+  plan.neck_wander = Wander(rng, 2.0, 6.0, 15.0);
+  plan.head_wander = Wander(rng, 2.0, 5.0, 12.0);
+  plan.head_yaw = Wander(rng, 4.0, 4.0, 12.0);
+  plan.yaw_amp = rng.uniform(0.8, 1.6) * kDeg;
+  plan.yaw_phase = rng.uniform();
+  plan.surge_amp = 0.006 * h;
+  plan.curve =
+      options.overground && options.curve_radius_m > 0 ? 1.0 / (options.curve_radius_m * 1000.0) : 0.0;
+
+  plan_stances(rng, plan);
+  return plan;
+}
+
+// Ground truth annotations: the gait, per-hoof contacts and strikes, left-fore cycles.
+void add_ground_truth(const TrialPlan& plan, Gait gait, int64_t n, double fps, SynthTrial& out) {
+  const auto& stances = plan.stances;
   auto frame_at_or_after = [&](double t) { return static_cast<int64_t>(std::ceil(t * fps - 1e-9)); };
   out.annotations.push_back({0, 0, 0, n - 1, "class", gait_name(gait), "synth"});
   for (int hf = 0; hf < 4; ++hf) {
@@ -354,36 +379,54 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
       const int64_t a = frame_at_or_after(s.strike);
       if (s.strike >= 0 && a < n) out.annotations.push_back({0, 0, a, a, "strike", kHoofLabels[hf], "synth"});
     }
-  {
-    std::vector<int64_t> lf;
-    for (const auto& s : stances[0]) {
-      const int64_t a = frame_at_or_after(s.strike);
-      if (s.strike >= 0 && a < n) lf.push_back(a);
-    }
-    for (size_t i = 0; i + 1 < lf.size(); ++i)
-      out.annotations.push_back({0, 0, lf[i], lf[i + 1] - 1, "cycle", "lf", "synth"});
+  std::vector<int64_t> lf;
+  for (const auto& s : stances[0]) {
+    const int64_t a = frame_at_or_after(s.strike);
+    if (s.strike >= 0 && a < n) lf.push_back(a);
   }
+  for (size_t i = 0; i + 1 < lf.size(); ++i)
+    out.annotations.push_back({0, 0, lf[i], lf[i + 1] - 1, "cycle", "lf", "synth"});
+}
 
-  // ---- per-frame kinematics ----
-  const bool vhdc = options.markerset == "horse-vhdc";
-  Motion& m = out.motion;
-  {
-    // Reuse the buffer of the trial passed in (the streaming writer recycles them): a fresh
-    // allocation per trial costs page faults that showed up as 10% of `synth`'s CPU time.
-    std::vector<float> buffer = std::move(m.xyz);
-    m = Motion();
-    m.fps = fps;
-    m.markers = marker_names(options.markerset);
-    m.num_frames = n;
-    buffer.assign(static_cast<size_t>(n) * m.markers.size() * 3, kMissing);
-    m.xyz = std::move(buffer);
-  }
+// The trial's Motion: every sample missing, the names of the marker set, the metadata.
+void reset_motion(const SynthOptions& options, const Subject& subj, Gait gait, int take, int64_t n,
+                  Motion& m) {
+  // Reuse the buffer of the trial passed in (the streaming writer recycles them): a fresh
+  // allocation per trial costs page faults that showed up as 10% of `synth`'s CPU time.
+  std::vector<float> buffer = std::move(m.xyz);
+  m = Motion();
+  m.fps = options.fps;
+  m.markers = marker_names(options.markerset);
+  m.num_frames = n;
+  buffer.assign(static_cast<size_t>(n) * m.markers.size() * 3, kMissing);
+  m.xyz = std::move(buffer);
   m.meta.subject = subj.name;
   m.meta.session = options.session;
   m.meta.label = gait_name(gait);
   m.meta.take = std::to_string(take);
   m.meta.name = subj.name + "_" + gait_name(gait) + "_" + std::to_string(take);
   m.meta.source = "synth";
+}
+
+// Per-frame kinematics: hooves, trunk, neck and head of every frame into m.xyz, in the marker
+// order of the set. One loop body on purpose: it is the generator's hot path and its values
+// (loads, trunk pose, head frame) feed each other within the frame.
+void write_frames(TrialPlan& plan, const SynthOptions& options, Motion& m) {
+  const Subject& subj = plan.subj;
+  const GaitPattern& pat = plan.pat;
+  const auto& strides = plan.strides;
+  const auto& stances = plan.stances;
+  const double h = plan.h, speed = plan.speed, curve = plan.curve;
+  const double yaw_amp = plan.yaw_amp, yaw_phase = plan.yaw_phase, surge_amp = plan.surge_amp;
+  Wander& drift_x = plan.drift_x;
+  Wander& drift_y = plan.drift_y;
+  Wander& neck_wander = plan.neck_wander;
+  Wander& head_wander = plan.head_wander;
+  Wander& head_yaw = plan.head_yaw;
+  const int64_t n = m.num_frames;
+  const double fps = options.fps;
+  const bool vhdc = options.markerset == "horse-vhdc";
+  const double* side = kSide;
 
   const double mean_fore = (pat.duty[0] + pat.duty[1]) * (2.0 / kPi);
   const double mean_hind = (pat.duty[2] + pat.duty[3]) * (2.0 / kPi);
@@ -447,7 +490,7 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
     else
       cy = std::cos(yaw), sy = std::sin(yaw);
     double wx, wy;
-    path(sb, 0.0, drift_y.value() + sway * lateral, wx, wy);
+    plan.path(sb, 0.0, drift_y.value() + sway * lateral, wx, wy);
     const double wz = h + bounce * fore_load;
     const double sx = wx - subj.body_length * cy, sy_ = wy - subj.body_length * sy;
     const double sz = h - subj.sacrum_drop + bounce * hind_load;
@@ -511,9 +554,15 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
     put(i++, wx, wy, wz);
     put(i++, sx, sy_, sz);
     for (int hf = 0; hf < 4; ++hf) put(i++, hx[hf], hy[hf], hz[hf]);
+    assert(i == M);  // the marker set's order: head(s), neck, withers, sacrum, hooves
   }
+}
 
-  // ---- measurement noise and occlusion gaps ----
+// Measurement noise and occlusion gaps, each from its own seed (so noise does not move gaps).
+void add_noise_and_gaps(const SynthOptions& options, int horse, Gait gait, int take, Motion& m) {
+  const int64_t n = m.num_frames;
+  const double fps = options.fps;
+  const int M = m.num_markers();
   if (options.noise_mm > 0) {
     Rng nr(mix_seed({options.seed, 0x40153ULL, static_cast<uint64_t>(horse), static_cast<uint64_t>(gait),
                      static_cast<uint64_t>(take)}));
@@ -540,6 +589,22 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
       }
     }
   }
+}
+
+}  // namespace
+
+void generate_trial(const SynthOptions& options, int horse, Gait gait, int take, SynthTrial& out) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InvalidArgument(error);
+  if (horse < 0 || take < 1) throw InvalidArgument("generate_trial: horse must be >= 0 and take >= 1");
+
+  out.annotations.clear();
+  TrialPlan plan = plan_trial(options, horse, gait, take, out);
+  const int64_t n = options.frames_per_trial();
+  add_ground_truth(plan, gait, n, options.fps, out);
+  reset_motion(options, plan.subj, gait, take, n, out.motion);
+  write_frames(plan, options, out.motion);
+  add_noise_and_gaps(options, horse, gait, take, out.motion);
 }
 
 }  // namespace quadmotion::synth

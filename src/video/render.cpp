@@ -520,14 +520,4 @@ GroundTruth render_frames(const Motion& motion, const RenderOptions& options,
       motion, options, [&](const cv::Mat& gray) { frames->push_back(detail::to_gray_image(gray)); }, nullptr);
 }
 
-Motion synth_motion(const synth::SynthOptions& synth_options, int horse, synth::Gait gait, int take,
-                    double seconds, const RenderOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InvalidArgument(error);
-  synth::SynthOptions so = synth_options;
-  so.fps = options.motion_fps();
-  so.seconds = seconds;
-  return synth::generate_trial(so, horse, gait, take).motion;
-}
-
 }  // namespace quadmotion::video

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -24,7 +25,8 @@ Motion small_motion(int64_t frames, double fps) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-1500.0f, 1500.0f);
   for (auto& v : m.xyz) v = u(rng);
-  for (int64_t f = 2; f < 6; ++f)
+  // A gap in Withers over frames 2-5 (as far as the motion reaches: a 5-frame motion ends at 4).
+  for (int64_t f = 2; f < std::min<int64_t>(6, frames); ++f)
     for (int a = 0; a < 3; ++a) m.at(f, 1)[a] = kMissing;
   return m;
 }

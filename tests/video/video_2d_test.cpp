@@ -62,7 +62,7 @@ const TrackedVideo& tracked(qs::Gait gait) {
   qs::SynthOptions so;
   so.seed = 1;
   so.markerset = "horse-vhdc";
-  const auto motion = qv::synth_motion(so, 0, gait, 1, 6.0, ro);
+  const auto motion = quadmotion::synth::video_motion(so, 0, gait, 1, 6.0, ro);
   const auto path = dir / (qs::gait_name(gait) + ".mp4");
   TrackedVideo v;
   v.truth = qv::render_video(motion, ro, path);

@@ -2,6 +2,8 @@
 // key-frame parsing, rendering ground truth, tracking rendered walk and trot videos from one key
 // frame per role (95% of visible markers within 2 px is the goal; ID switches counted), the
 // role repairs, key-frame correction and bad input.
+#include "quadmotion/video.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +16,7 @@
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
-#include "quadmotion/video.hpp"
+#include "quadmotion/synth.hpp"
 #include "test_support.hpp"
 
 namespace qv = quadmotion::video;
@@ -173,7 +175,7 @@ const Rendered& rendered(quadmotion::synth::Gait gait) {
   qv::RenderOptions ro;  // 640x360, 30 fps
   quadmotion::synth::SynthOptions so;
   so.markerset = "horse-vhdc";
-  const auto motion = qv::synth_motion(so, 1, gait, 1, 5.0, ro);
+  const auto motion = quadmotion::synth::video_motion(so, 1, gait, 1, 5.0, ro);
   Rendered r;
   r.video = dir / (quadmotion::synth::gait_name(gait) + ".mp4");
   r.truth = qv::render_video(motion, ro, r.video);
