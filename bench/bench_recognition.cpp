@@ -62,7 +62,7 @@ void run(benchmark::State& state, bool lng, bool vel = false) {
   const Fixture& f = fixture(vel);
   recognition::RecognizerOptions o;
   o.k = static_cast<int>(state.range(0));
-  o.window = static_cast<int>(state.range(1));
+  o.graph.window = static_cast<int>(state.range(1));
   o.lng = lng;
   o.radius = f.gate.radius;
   o.path_radius = f.gate.path_radius;
@@ -71,8 +71,8 @@ void run(benchmark::State& state, bool lng, bool vel = false) {
   int64_t r = 0, frames = 0, voters = 0;
   for (auto _ : state) {
     const auto& res = rec.push(f.db.row(t.first_row + r));
-    voters += lng ? res.lng.voters : res.knn.voters;
-    benchmark::DoNotOptimize(res.knn.label);
+    voters += res.votes(lng ? recognition::Method::kLng : recognition::Method::kKnn).voters;
+    benchmark::DoNotOptimize(res.votes(recognition::Method::kKnn).label);
     if (++r == t.num_rows) r = 0;  // wrap around: the window keeps sliding
     ++frames;
   }

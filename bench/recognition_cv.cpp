@@ -1,7 +1,7 @@
 // Cross-validation of the recognition defaults on the stand-ins for data from elsewhere
-// (docs/recognition.md, "Choosing the defaults"). Not a timing benchmark: it prints one table
-// row per (condition, configuration) with the frames correct, unknown and wrong per method,
-// and for open-set conditions the dropped class's unknown rate.
+// (docs/recognition.md, "Stand-ins for data from elsewhere"). Not a timing benchmark: it
+// prints one table row per (condition, configuration) with the frames correct, unknown and
+// wrong per method, and for open-set conditions the dropped class's unknown rate.
 //
 // Conditions (each a query never sees its own trial, session, subject or clip):
 //   vhdc      one VHDC session as the database, the other as queries, both directions
@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/import.hpp"
 #include "quadmotion/index.hpp"
@@ -32,9 +33,9 @@
 #include "quadmotion/synth.hpp"
 
 namespace qm = quadmotion;
+using qm::eval::RecognitionEvaluation;
+using qm::eval::RecognitionOptions;
 using qm::features::FeatureDatabase;
-using qm::recognition::EvalOptions;
-using qm::recognition::EvalResult;
 using qm::recognition::Method;
 
 namespace {
@@ -122,29 +123,29 @@ Source synthetic(bool six) {
 
 struct Config {
   std::string name;
-  std::function<void(EvalOptions&)> apply;
+  std::function<void(RecognitionOptions&)> apply;
 };
 
-// The configurations compared (docs/recognition.md, "Choosing the defaults"); each changes
-// one setting of the defaults, except "paper" (the configuration before this comparison).
+// The configurations compared (docs/recognition.md, "Decisions"); each changes
+// one setting of the defaults, except "paper" (the one-sided gate without zero steps).
 std::vector<Config> configs() {
-  using O = EvalOptions;
+  using O = RecognitionOptions;
   return {
       {"defaults", [](O&) {}},
       {"paper",
        [](O& o) {
          o.recognizer.gate_novel_quantile = 0;
-         o.recognizer.allow_zero_step = false;
+         o.recognizer.graph.allow_zero_step = false;
        }},
       {"onesided", [](O& o) { o.recognizer.gate_novel_quantile = 0; }},
-      {"nozero", [](O& o) { o.recognizer.allow_zero_step = false; }},
+      {"nozero", [](O& o) { o.recognizer.graph.allow_zero_step = false; }},
       {"nogate", [](O& o) { o.recognizer.gate_quantile = 0; }},
-      {"gap1", [](O& o) { o.recognizer.max_gap = 1; }},
-      {"gap2", [](O& o) { o.recognizer.max_gap = 2; }},
+      {"gap1", [](O& o) { o.recognizer.graph.max_gap = 1; }},
+      {"gap2", [](O& o) { o.recognizer.graph.max_gap = 2; }},
       {"distinct", [](O& o) { o.recognizer.distinct_paths = true; }},
       {"gap2-distinct",
        [](O& o) {
-         o.recognizer.max_gap = 2;
+         o.recognizer.graph.max_gap = 2;
          o.recognizer.distinct_paths = true;
        }},
       {"frac0.5", [](O& o) { o.recognizer.path_fraction = 0.5; }},
@@ -190,13 +191,13 @@ void run(const std::string& condition, const Config& config, int threads) {
   for (auto& m : scaled) m.fps *= scale;
   const FeatureDatabase test = qm::features::build_feature_database(scaled, src.markerset, fo);
   const qm::index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
+  RecognitionOptions o;
   o.exclude = src.exclude;
   if (!dropped.empty()) o.drop_classes = {dropped};
   config.apply(o);
   // A test database is searched with its session or subject left out (it holds the same
   // recordings); the gate then leaves out sessions, as `recognize` does for a new session.
-  const EvalResult r = qm::recognition::evaluate(db, index, &test, o, threads);
+  const RecognitionEvaluation r = qm::eval::evaluate_recognition(db, index, &test, o, threads);
   for (const auto& me : r.methods) {
     std::printf("%-14s %-10s %-4s known %6.2f%% unk %6.2f%% wrong %6.2f%%", condition.c_str(),
                 config.name.c_str(), qm::recognition::method_name(me.method).c_str(),

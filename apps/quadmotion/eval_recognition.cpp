@@ -13,8 +13,8 @@
 #include "commands.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/recognition.hpp"
 #include "quadmotion/report.hpp"
 #include "recognizer_args.hpp"
 
@@ -26,12 +26,12 @@ struct EvalRecognitionArgs {
   std::vector<std::string> drop;
   int threads = 0;
   double fps = 30.0;
-  recognition::EvalOptions eval;  // the recognizer's, the gate's and the segments' options, bound directly
+  eval::RecognitionOptions eval;  // the recognizer's, the gate's and the segments' options, bound directly
   bool json = false, no_figures = false;
 };
 
 void run_eval_recognition(const EvalRecognitionArgs& a) {
-  recognition::EvalOptions eo = a.eval;
+  eval::RecognitionOptions eo = a.eval;
   eo.methods = recognition::parse_methods(a.method);
   eo.drop_classes = a.drop;
   if (a.split == "trial")
@@ -62,13 +62,13 @@ void run_eval_recognition(const EvalRecognitionArgs& a) {
   int64_t total = 0;
   for (const auto& t : (a.test.empty() ? fdb : tdb).trials) total += t.frames;
   Progress progress("recognition", total);
-  recognition::EvalResult result =
-      recognition::evaluate(fdb, index, a.test.empty() ? nullptr : &tdb, eo, a.threads, &progress);
+  eval::RecognitionEvaluation result =
+      eval::evaluate_recognition(fdb, index, a.test.empty() ? nullptr : &tdb, eo, a.threads, &progress);
   progress.finish();
 
   if (!a.out.empty()) {
     std::filesystem::create_directories(a.out);
-    if (!a.no_figures) recognition::write_figures(result, a.out);
+    if (!a.no_figures) eval::write_recognition_figures(result, a.out);
     const auto path = std::filesystem::path(a.out) / "recognition.json";
     const auto tmp = path.string() + ".tmp";
     {

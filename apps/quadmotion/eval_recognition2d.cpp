@@ -30,17 +30,17 @@ struct EvalRecognition2DArgs {
   std::string noise_model = "none", pipeline = "auto";
   uint64_t seed = 1;
   bool json = false;
-  bool zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
+  bool zero_step = reconstruction::recognizer_2d_defaults().graph.allow_zero_step;
   Robust2DArgs robust2d;
 };
 
 void run(const EvalRecognition2DArgs& a) {
   reconstruction::Recognition2DEvalOptions o;
   o.recognition.methods = recognition::parse_methods(a.method);
-  o.recognition.recognizer.allow_zero_step = a.zero_step;  // 2D default: off (recognizer_2d_defaults)
+  o.recognition.recognizer.graph.allow_zero_step = a.zero_step;  // 2D default: off (recognizer_2d_defaults)
   o.recognition.recognizer.k = a.k;
-  o.recognition.recognizer.window = a.window;
-  o.recognition.recognizer.s_max = a.s_max;
+  o.recognition.recognizer.graph.window = a.window;
+  o.recognition.recognizer.graph.s_max = a.s_max;
   o.recognition.recognizer.min_votes = a.min_votes;
   o.recognition.recognizer.margin = a.margin;
   if (a.split == "trial")

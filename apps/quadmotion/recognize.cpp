@@ -21,6 +21,7 @@
 #include "input2d_args.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/progress.hpp"
 #include "quadmotion/recognition.hpp"
@@ -49,7 +50,7 @@ recognition::RecognizerOptions recognizer_options(const RecognizeArgs& a) {
 }
 
 // Calibration trials: as evaluate() by default (every third trial of each subject, session, class).
-const int kGateStride = recognition::EvalOptions{}.gate_stride;
+const int kGateStride = eval::RecognitionOptions{}.gate_stride;
 
 // The distance gate (docs/recognition.md): a fixed --radius / --path-radius, else both radii
 // calibrated on the database without the rows the query may not see, leaving out each
@@ -172,9 +173,9 @@ nlohmann::json settings_json(const RecognizeArgs& a, const recognition::Recogniz
                              retrieval::Exclude exclude, const std::string& excluded_trial) {
   nlohmann::json j;
   j["k"] = ro.k;
-  j["window"] = ro.window;
-  j["s_max"] = ro.s_max;
-  j["allow_zero_step"] = ro.allow_zero_step;
+  j["window"] = ro.graph.window;
+  j["s_max"] = ro.graph.s_max;
+  j["allow_zero_step"] = ro.graph.allow_zero_step;
   j["path_fraction"] = ro.path_fraction;
   j["features"] = a.features;
   j["fps"] = a.fps;
@@ -216,6 +217,44 @@ void emit(const RecognizeArgs& a, const recognition::RecognitionResult& result, 
   print_segments(result, segments, method);
 }
 
+// One data line of the stream into `mapped` (the marker columns in the set's order): all of
+// its numbers, or with a header (`column_of`) the fields it named, and the line's time stamp
+// when the header has a time column. False with `error` set when the line is unusable.
+bool read_stream_line(const std::string& line, int columns, const std::vector<int>& column_of, int time_col,
+                      StreamClock& clock, std::vector<float>& values, std::vector<float>& mapped,
+                      std::string* error) {
+  if (column_of.empty()) {
+    const bool ok = recognition::parse_stream_line(line, columns, values, error);
+    if (ok) mapped = values;
+    return ok;
+  }
+  // A header told where the columns are: take those fields, ignore the rest.
+  bool ok = recognition::parse_stream_line(line, -1, values, error);
+  const int fields = static_cast<int>(values.size());
+  if (ok)
+    for (size_t i = 0; i < column_of.size(); ++i) {
+      if (column_of[i] >= fields) {
+        ok = false;
+        *error = "expected at least " + std::to_string(column_of[i] + 1) + " fields, found " +
+                 std::to_string(fields);
+        break;
+      }
+      mapped[i] = values[static_cast<size_t>(column_of[i])];
+    }
+  clock.time_error = false;
+  if (ok && time_col >= 0) ok = clock.stamp(values, time_col, error);
+  return ok;
+}
+
+// A bad stream line: one JSON line on stdout (the stream goes on) and the same on stderr.
+void report_stream_error(int64_t line_no, const std::string& error) {
+  nlohmann::json e = {{"line", line_no}, {"error", "line " + std::to_string(line_no) + ": " + error}};
+  std::fprintf(stdout, "%s\n", e.dump().c_str());
+  std::fflush(stdout);
+  std::fprintf(stderr, "quadmotion: <stdin>: line %lld: %s\n", static_cast<long long>(line_no),
+               error.c_str());
+}
+
 void run_stream(const RecognizeArgs& a, const Database& db, const features::FeatureDatabase& fdb,
                 const index::KnnIndex& index, const recognition::ClassMap& classes,
                 const recognition::RecognizerOptions& ro, recognition::Method method) {
@@ -253,34 +292,11 @@ void run_stream(const RecognizeArgs& a, const Database& db, const features::Feat
           kAssumedStreamFps);
     first_data = false;
     std::string error;
-    bool ok;
-    if (column_of.empty()) {
-      ok = recognition::parse_stream_line(line, feeder.columns(), values, &error);
-      if (ok) mapped = values;
-    } else {
-      // A header told where the columns are: take those fields, ignore the rest.
-      ok = recognition::parse_stream_line(line, -1, values, &error);
-      const int fields = static_cast<int>(values.size());
-      if (ok)
-        for (size_t i = 0; i < column_of.size(); ++i) {
-          if (column_of[i] >= fields) {
-            ok = false;
-            error = "expected at least " + std::to_string(column_of[i] + 1) + " fields, found " +
-                    std::to_string(fields);
-            break;
-          }
-          mapped[i] = values[static_cast<size_t>(column_of[i])];
-        }
-      clock.time_error = false;
-      if (ok && time_col >= 0) ok = clock.stamp(values, time_col, &error);
-    }
+    const bool ok =
+        read_stream_line(line, feeder.columns(), column_of, time_col, clock, values, mapped, &error);
     bool fresh = false;
     if (!ok) {
-      nlohmann::json e = {{"line", line_no}, {"error", "line " + std::to_string(line_no) + ": " + error}};
-      std::fprintf(stdout, "%s\n", e.dump().c_str());
-      std::fflush(stdout);
-      std::fprintf(stderr, "quadmotion: <stdin>: line %lld: %s\n", static_cast<long long>(line_no),
-                   error.c_str());
+      report_stream_error(line_no, error);
       // The frame is there but unusable: its time passes with every marker missing.
       std::fill(mapped.begin(), mapped.end(), kMissing);
     }
@@ -332,7 +348,7 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   o.recognizer = ro;
   // 2D input has its own default for zero steps (recognizer_2d_defaults); --zero-step sets it.
   if (!a.zero_step_given)
-    o.recognizer.allow_zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
+    o.recognizer.graph.allow_zero_step = reconstruction::recognizer_2d_defaults().graph.allow_zero_step;
   o.min_likelihood = in.likelihood;
   o.scale = q.scale;
   // Robust recognition (docs/recognition2d.md); throws a one-line error naming the file when
@@ -353,7 +369,7 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
            "per unit, size trend {:+.3f}/s): {} frames of {} ({} usable: at least {} of the five points at "
            "likelihood >= {:g}; {} with all five; {} leg-pair labels exchanged by the swap repair; {} frames "
            "matched best through a left/right swap), smoothed over {:g} s",
-           method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, mv.grid().size(),
+           recognition::method_info(method).title, ro.k, ro.graph.window, mv.grid().size(),
            mv.poses().points.rows(), a.fps, q.input.fps, r.scale, r.size_trend_per_s, r.result.frames.size(),
            q.input.source, r.usable, o.min_points, o.min_likelihood, r.complete, r.unswapped, r.swapped,
            o.smooth_seconds));
@@ -400,6 +416,53 @@ int same_trial(const Database& db, const features::FeatureDatabase& fdb, const s
   return -1;
 }
 
+// The query of `--input FILE`: the motion read (rate and unit from the options), its marker
+// set given or detected, its features; the file's session and subject, or with --exclude
+// same-trial the database trial that the file is (by name, source file or content).
+struct FileQuery {
+  features::FeatureMatrix features;
+  retrieval::QueryIdentity who;
+  std::string excluded_trial;
+};
+
+FileQuery file_query(const RecognizeArgs& a, const Database& db, const features::FeatureDatabase& fdb,
+                     const features::FeatureOptions& fo) {
+  FileQuery out;
+  if (!std::filesystem::exists(a.input))
+    throw InvalidArgument("recognize: --input '" + a.input + "' is neither a file nor a trial of " + a.db);
+  if (!(a.in2d.input_fps >= 0) || !std::isfinite(a.in2d.input_fps))
+    throw InvalidArgument(fmt::format("recognize: --input-fps must be > 0, found {:g}", a.in2d.input_fps));
+  io::ReadOptions rd;
+  rd.fps = a.in2d.input_fps;
+  if (!a.unit.empty()) rd.unit_mm = io::parse_length_unit(a.unit);
+  io::Warnings warnings;
+  const Motion motion = io::read_motion(a.input, rd, &warnings);
+  for (const auto& w : warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  std::string set_name = a.markerset;
+  if (set_name.empty()) {
+    auto detected = detect_markerset(motion.markers);
+    if (!detected)
+      throw InvalidArgument("recognize: cannot tell the marker set of " + a.input + "; give --markerset");
+    set_name = detected->name;
+  }
+  out.features = features::query_features(motion, resolve_markerset(set_name), fo);
+  out.who = {-1, motion.meta.session, motion.meta.subject};
+  // --exclude same-trial on a file: the database trial that the file is, by name or content.
+  if (!a.exclude.empty() && retrieval::parse_exclude(a.exclude) == retrieval::Exclude::kSameTrial) {
+    const int same = same_trial(db, fdb, a.input, out.features);
+    if (same < 0)
+      fmt::print(stderr,
+                 "quadmotion: warning: --exclude same-trial: no trial of {} is {} (by name, source file or "
+                 "content); nothing excluded\n",
+                 a.db, a.input);
+    else {
+      out.who = retrieval::identity_of(fdb, same);
+      out.excluded_trial = fdb.trials[static_cast<size_t>(same)].name;
+    }
+  }
+  return out;
+}
+
 void run_recognize(const RecognizeArgs& a) {
   const recognition::Method method = recognition::parse_method(a.method);
   recognition::RecognizerOptions ro = recognizer_options(a);
@@ -442,38 +505,10 @@ void run_recognize(const RecognizeArgs& a) {
     who = retrieval::identity_of(fdb, ti);
     exclude = retrieval::Exclude::kSameTrial;  // a trial never finds itself
   } else {
-    if (!std::filesystem::exists(a.input))
-      throw InvalidArgument("recognize: --input '" + a.input + "' is neither a file nor a trial of " + a.db);
-    if (!(a.in2d.input_fps >= 0) || !std::isfinite(a.in2d.input_fps))
-      throw InvalidArgument(fmt::format("recognize: --input-fps must be > 0, found {:g}", a.in2d.input_fps));
-    io::ReadOptions rd;
-    rd.fps = a.in2d.input_fps;
-    if (!a.unit.empty()) rd.unit_mm = io::parse_length_unit(a.unit);
-    io::Warnings warnings;
-    const Motion motion = io::read_motion(a.input, rd, &warnings);
-    for (const auto& w : warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
-    std::string set_name = a.markerset;
-    if (set_name.empty()) {
-      auto detected = detect_markerset(motion.markers);
-      if (!detected)
-        throw InvalidArgument("recognize: cannot tell the marker set of " + a.input + "; give --markerset");
-      set_name = detected->name;
-    }
-    query = features::query_features(motion, resolve_markerset(set_name), fo);
-    who = {-1, motion.meta.session, motion.meta.subject};
-    // --exclude same-trial on a file: the database trial that the file is, by name or content.
-    if (!a.exclude.empty() && retrieval::parse_exclude(a.exclude) == retrieval::Exclude::kSameTrial) {
-      const int same = same_trial(db, fdb, a.input, query);
-      if (same < 0)
-        fmt::print(stderr,
-                   "quadmotion: warning: --exclude same-trial: no trial of {} is {} (by name, source file or "
-                   "content); nothing excluded\n",
-                   a.db, a.input);
-      else {
-        who = retrieval::identity_of(fdb, same);
-        excluded_trial = fdb.trials[static_cast<size_t>(same)].name;
-      }
-    }
+    FileQuery file = file_query(a, db, fdb, fo);
+    query = std::move(file.features);
+    who = file.who;
+    excluded_trial = file.excluded_trial;
   }
   if (!a.exclude.empty()) exclude = retrieval::parse_exclude(a.exclude);
   if (ti >= 0) excluded_trial = fdb.trials[static_cast<size_t>(ti)].name;
@@ -484,7 +519,7 @@ void run_recognize(const RecognizeArgs& a) {
   emit(a, result, method,
        settings_json(a, ro, exclude, exclude == retrieval::Exclude::kNone ? "" : excluded_trial),
        fmt::format("{} voting (k = {}, w = {}, {} features at {:g} Hz, {}): {} frames of {}",
-                   method == recognition::Method::kKnn ? "kNN" : "LNG", ro.k, ro.window, a.features, a.fps,
+                   recognition::method_info(method).title, ro.k, ro.graph.window, a.features, a.fps,
                    ro.radius > 0 || ro.path_radius > 0
                        ? fmt::format("gate radius {:.4g}, path radius {:.4g}", ro.radius,
                                      ro.path_radius > 0 ? ro.path_radius : ro.radius)

@@ -1,5 +1,6 @@
-// The recognizer's options on the command line, bound directly to RecognizerOptions (one
-// definition of each default: the struct's), shared by `recognize` and `eval recognition`.
+// The recognizer's options on the command line, bound directly to RecognizerOptions and the
+// LngGraphOptions it embeds (one definition of each default: the structs'), shared by
+// `recognize` and `eval recognition`.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -10,10 +11,11 @@ namespace quadmotion::cli {
 
 inline void add_recognizer_options(CLI::App* cmd, recognition::RecognizerOptions& o) {
   cmd->add_option("--k", o.k, "neighbours per frame")->capture_default_str();
-  cmd->add_option("--window", o.window, "LNG window w in feature frames (>= 1)")->capture_default_str();
-  cmd->add_option("--s-max", o.s_max, "LNG: largest database step per query frame")->capture_default_str();
+  cmd->add_option("--window", o.graph.window, "LNG window w in feature frames (>= 1)")->capture_default_str();
+  cmd->add_option("--s-max", o.graph.s_max, "LNG: largest database step per query frame")
+      ->capture_default_str();
   cmd->add_option(
-         "--zero-step", o.allow_zero_step,
+         "--zero-step", o.graph.allow_zero_step,
          "LNG: a path may stay on a database frame (true: the database may play slower than the query)")
       ->capture_default_str();
   cmd->add_option(
@@ -21,7 +23,7 @@ inline void add_recognizer_options(CLI::App* cmd, recognition::RecognizerOptions
          "LNG: when no path spans the window, the longest paths vote if they span this fraction of it "
          "(1 = full-length paths only)")
       ->capture_default_str();
-  cmd->add_option("--max-gap", o.max_gap,
+  cmd->add_option("--max-gap", o.graph.max_gap,
                   "LNG: query frames a path may skip where a kNN set lacks its continuation (0 = none)")
       ->capture_default_str();
   cmd->add_option("--distinct-paths", o.distinct_paths,

@@ -20,16 +20,19 @@
 // each frame's nearest-neighbour distance and its cheapest voting path's cost, i.e. how far
 // a new recording of a known class lies from the database. A motion unlike every class then
 // finds no neighbours and no paths within the radii and comes out unknown. The gate is on by
-// default in evaluate() and the CLI (gate_quantile 0.99); it needs two subjects (sessions)
+// default in the evaluation and the CLI (gate_quantile 0.99); it needs two subjects (sessions)
 // in the visible database, else there is none.
 //
 // The Recognizer is the online form: it takes one feature frame at a time and keeps only
 // the last w kNN sets (an LngGraph with a window), so a frame costs one kNN search plus
 // O(w k log k). recognize() (offline) runs the same Recognizer over a whole query, and
-// evaluate() runs it over every query trial of a split. Classes are the trials' labels.
+// eval::evaluate_recognition (eval/recognition.hpp) runs it over every query trial of a
+// split. Classes are the trials' labels.
 // Thread safety: a Recognizer is single-threaded; several may share one database and index.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -43,20 +46,34 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/markerset.hpp"
 
-namespace quadmotion {
-class Database;
-class Progress;
-namespace report {
-class HtmlReport;
-struct Table;
-}  // namespace report
-}  // namespace quadmotion
-
 namespace quadmotion::recognition {
 
+// The recognition methods. Each is a row of kMethods (methods.cpp) with a vote function in a
+// source file of its own (knn_voting.cpp, lng_voting.cpp); results, evaluations, figures,
+// the CLI and the bindings index per-method data by this enum and read names and captions
+// from the table (docs/extending.md, "A recognition method").
 enum class Method { kKnn, kLng };
-std::string method_name(Method m);  // "knn", "lng"
-// Parses "knn" | "lng"; throws InvalidArgument naming the accepted values.
+inline constexpr size_t kMethodCount = 2;
+
+struct Votes;
+struct FrameResult;
+struct VoteContext;  // what a vote function sees (src/recognition/voting.hpp)
+
+struct MethodInfo {
+  Method method;
+  const char* name;            // CLI, JSON keys and file names: "knn", "lng"
+  const char* title;           // for people: "kNN", "LNG"
+  const char* figure;          // the paper's figure of its per-frame votes: "fig4", "fig5"
+  const char* figure_caption;  // the report's caption of that figure
+  bool uses_graph;             // votes from the LNG (RecognizerOptions::lng switches it off)
+  // Fills the frame's votes (counts zeroed, one per class) from the kNN set and the graph.
+  void (*vote)(const VoteContext& context, Votes& votes, FrameResult& frame);
+};
+// In Method order: kMethods[static_cast<size_t>(m)].method == m.
+extern const std::array<MethodInfo, kMethodCount> kMethods;
+const MethodInfo& method_info(Method m);
+std::string method_name(Method m);  // method_info(m).name
+// Parses a method's name ("knn" | "lng"); throws InvalidArgument naming the accepted values.
 Method parse_method(const std::string& name);
 // Parses a comma-separated list such as "knn,lng" (duplicates removed, order kept).
 std::vector<Method> parse_methods(const std::string& list);
@@ -74,14 +91,15 @@ struct ClassMap {
 ClassMap class_map(const features::FeatureDatabase& db);
 
 struct RecognizerOptions {
-  int k = 256;      // neighbours per frame
-  int window = 10;  // w: LNG window in feature frames (10 at 30 Hz = 1/3 s)
-  int s_max = 3;    // LNG: largest database step per query frame
-  // LNG: a path may also stay on a database frame (the query slower than every database
-  // motion of its class: a new animal or session walking slower). On by default: chosen by
-  // cross-validation (docs/recognition.md: a new horse at 0.8 x speed 34.7% -> 100% with
-  // the two-sided gate; VHDC session against session 99.08% -> 98.92%; open set unchanged).
-  bool allow_zero_step = true;
+  int k = 256;  // neighbours per frame
+  // The LNG: s_max (largest database step per query frame, the graph's default 3), window w
+  // in feature frames (10 at 30 Hz = 1/3 s; must be >= 1 here), max_gap (query frames a path
+  // may skip, 0) and allow_zero_step: a path may also stay on a database frame (the query
+  // slower than every database motion of its class: a new animal or session walking
+  // slower). Zero steps are on here: chosen by cross-validation (docs/recognition.md,
+  // "Decisions": a new horse at 0.8 x speed 34.7% -> 100% with the two-sided gate; VHDC
+  // session against session 99.08% -> 98.92%; open set unchanged).
+  retrieval::LngGraphOptions graph{.allow_zero_step = true, .window = 10};
   int min_votes = 1;  // fewer votes than this: unknown
   double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
   bool lng = true;    // run the LNG (kNN votes are always counted; they are free)
@@ -90,7 +108,6 @@ struct RecognizerOptions {
   // the database lacks), the longest paths present vote if they cover at least
   // `path_fraction` of min(t, w). 1 = only full-length paths (the paper's rule).
   double path_fraction = 1.0;
-  int max_gap = 0;  // LNG: query frames a path may skip (LngGraphOptions::max_gap)
   // LNG: voting paths whose database segments overlap in one trial are one match and cast
   // one vote (the cheapest stands for them), so a stretch of database frames that stays near
   // the query for long (a slow or still phase, whose consecutive frames all join the kNN
@@ -99,12 +116,12 @@ struct RecognizerOptions {
   // Distance gate in feature units (mm, mm/s, ...; the index's Euclidean distance): kNN
   // neighbours farther than `radius` do not vote; LNG paths whose cost exceeds
   // `path_radius` do not vote (path_radius 0 = use `radius` for the paths too). 0 and 0 = no
-  // gate. Set them from calibrate_gate(); evaluate() and the CLI do that when
+  // gate. Set them from calibrate_gate(); the evaluation and the CLI do that when
   // gate_quantile > 0 and radius == 0.
   double radius = 0;
   double path_radius = 0;
   // Quantile of the calibration frames' nearest-neighbour distances (-> radius) and cheapest
-  // voting-path costs (-> path_radius) used by evaluate() and the CLI; 0 = no gate. The
+  // voting-path costs (-> path_radius) used by the evaluation and the CLI; 0 = no gate. The
   // default 0.99 was fixed before any open-set run (the gate then turns away about 1% of
   // the database's own frames of a left-out horse) and not tuned on the queries. The
   // Recognizer itself only uses radius and path_radius.
@@ -121,7 +138,7 @@ struct RecognizerOptions {
   bool IsValid(std::string* error) const;
 };
 
-// The first gate's radius (kept for comparison; evaluate() and the CLI use calibrate_gate):
+// The first gate's radius (kept for comparison; the evaluation and the CLI use calibrate_gate):
 // the nearest-neighbour distance alone, for every `stride`-th database row
 // not in `hidden` (rows the queries will not see either), the distance to its nearest row
 // that is neither hidden nor shares its subject (`by` = kSameSubject), session
@@ -171,11 +188,14 @@ struct Votes {
 struct FrameResult {
   int64_t frame = 0;  // 0-based feature frame of the query (or stream)
   bool valid = true;  // false: the frame had no feature vector; no votes, both unknown
-  Votes knn, lng;     // lng is empty (no counts) when options.lng is false
+  // Per method (indexed by Method); a method that uses the graph has no counts when
+  // options.lng is false.
+  std::array<Votes, kMethodCount> method_votes;
   // Before the gate: distance of the nearest neighbour found (infinity: none), and the cost
   // of the cheapest LNG path of the voting length (infinity: none or options.lng false).
   double nearest = 0, best_path = 0;
-  const Votes& votes(Method m) const { return m == Method::kKnn ? knn : lng; }
+  const Votes& votes(Method m) const { return method_votes[static_cast<size_t>(m)]; }
+  Votes& votes(Method m) { return method_votes[static_cast<size_t>(m)]; }
 };
 
 // The decision rule shared by both methods: unknown (-1) when voters < min_votes, or when
@@ -295,115 +315,5 @@ bool parse_stream_header(const std::string& line, const std::vector<std::string>
 // The field of a header line that holds time in seconds ("Time", "time", "t", "Time (s)",
 // "seconds", any case), or -1.
 int stream_time_column(const std::string& line);
-
-// ---- evaluation ----
-
-// Settings of the segmentation of per-frame votes (segments.hpp has the model).
-struct SegmentOptions {
-  double min_segment_seconds = 0.5;   // shorter segments are merged into a neighbour
-  double mean_segment_seconds = 5.0;  // expected length of a segment (switching probability)
-  double vote_prior = 0.5;            // a: pseudo-votes per class
-  double unknown_empty = 0.9;         // u_t for a frame without voters
-  double unknown_voted = 0.02;        // u_t for a frame with voters
-  bool IsValid(std::string* error) const;
-};
-
-struct EvalOptions {
-  RecognizerOptions recognizer;
-  std::vector<Method> methods = {Method::kKnn, Method::kLng};
-  // What a query must not find: kSameTrial (split trial), kSameSession, kSameSubject; with
-  // a separate test database kNone is usual (its trials are not in the database).
-  retrieval::Exclude exclude = retrieval::Exclude::kSameTrial;
-  // Open set: classes left out of the search database (queries of these classes stay, and
-  // `unknown` is their right answer).
-  std::vector<std::string> drop_classes;
-  int figure_frames = 90;  // frames shown in the per-frame vote figures (0 = whole query)
-  // With recognizer.gate_quantile > 0 (and recognizer.radius 0), the gate's radii are
-  // calibrated (calibrate_gate) per group of queries on the search database without the
-  // rows those queries may not see, leaving out the calibration trial's own subject
-  // (subject split), session (session split or test database) or trial, on every
-  // `gate_stride`-th trial of each subject, session and class.
-  int gate_stride = 3;
-  // The segmentation scored beside the per-frame labels (segments.hpp).
-  SegmentOptions segments;
-  bool IsValid(std::string* error) const;
-};
-
-struct Score {
-  int64_t frames = 0, correct = 0, unknown = 0, wrong = 0;
-  double accuracy() const { return frames ? static_cast<double>(correct) / frames : 0.0; }
-  double unknown_rate() const { return frames ? static_cast<double>(unknown) / frames : 0.0; }
-  void add(int truth, int label);  // truth = database class index or -1 (class not in the database)
-};
-
-struct MethodEval {
-  Method method = Method::kLng;
-  // Frames whose true class is in the database: correct = right label.
-  Score known;
-  // Frames whose true class is not in the database (open set): `unknown` is the right answer.
-  Score novel;
-  std::vector<Score> per_class;  // per query class (EvalResult::query_classes)
-  // confusion[true query class][predicted database class, or the last column = unknown]
-  std::vector<std::vector<int64_t>> confusion;
-  // Per group of queries: the query session for a session split, the subject for a subject
-  // split, the test database's session for a test database, "all" otherwise.
-  std::map<std::string, Score> groups;
-  std::map<std::string, std::vector<Score>> group_class;  // group -> per query class
-  double mean_voters = 0;                                 // per valid frame
-  // The same frames labelled by their segments (segment_votes over each query trial).
-  Score segments_known, segments_novel;
-  std::map<std::string, Score> segment_groups;
-};
-
-// The per-frame votes of one representative query (the paper's figures 4 and 5).
-struct QueryTrace {
-  std::string trial, label, group;
-  std::vector<FrameResult> frames;  // the first figure_frames frames
-};
-
-struct EvalResult {
-  std::string split;                       // "trial", "session", "subject" or "test"
-  std::vector<std::string> classes;        // database classes (after drop_classes)
-  std::vector<std::string> dropped;        // EvalOptions::drop_classes
-  std::vector<std::string> query_classes;  // classes of the queries (database ones first)
-  RecognizerOptions recognizer;
-  std::string features;  // "pos", "vel", "acc", "posvel"
-  double fps = 0;
-  int64_t database_rows = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
-  std::vector<MethodEval> methods;
-  std::vector<QueryTrace> traces;            // first walk and trot query (or the first two classes)
-  std::vector<std::string> figures;          // files written by write_figures (relative to its dir)
-  std::map<std::string, double> radius;      // gate: LNG path radius per query group (empty: no gate)
-  std::map<std::string, double> knn_radius;  // gate: kNN neighbour radius per query group
-  std::map<std::string, GateRadii> gates;    // gate: both sides of the calibration per query group
-  double seconds = 0;
-
-  const MethodEval* find(Method m) const;
-  std::string to_json() const;  // recognition.json (keys documented in docs/recognition.md)
-  // Headline table (method x known accuracy, unknown rate, open-set unknown rate) and the
-  // per-class / per-group / confusion tables for people.
-  std::vector<report::Table> tables() const;
-};
-
-// Recognises every frame of every labelled query trial: the trials of `test` when given
-// (no rows of `db` are then the query itself; options.exclude still applies by session or
-// subject name), else every trial of `db` with options.exclude. With drop_classes the
-// search runs on subset(db) without them (its index built here) while the queries keep them. Queries run in
-// parallel over `threads` (0 = hardware concurrency); results do not depend on it.
-EvalResult evaluate(const features::FeatureDatabase& db, const index::KnnIndex& index,
-                    const features::FeatureDatabase* test, const EvalOptions& options, int threads = 1,
-                    Progress* progress = nullptr);
-
-// Writes the figures (per-frame class votes, white = 0 to black = k, like the paper's
-// figures 4 and 5) as SVG and PNG into `dir` and records them in result.figures.
-void write_figures(EvalResult& result, const std::filesystem::path& dir);
-
-// The demo's step: builds the feature database of `db` at 30 Hz (vel features, the recognition default),
-// evaluates with options.exclude (the demo uses kSameSubject), writes recognition.json and the figures into
-// `dir`, and adds a heading, the headline and per-group tables and the figures to `report` (figure references
-// are `figure_prefix` + file name, e.g. "figures/recognition/"). Returns the result.
-EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
-                               const std::string& figure_prefix, report::HtmlReport& report,
-                               const EvalOptions& options = {});
 
 }  // namespace quadmotion::recognition

@@ -53,6 +53,7 @@
 #include <vector>
 
 #include "quadmotion/camera.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/lng.hpp"
@@ -530,7 +531,7 @@ EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& 
 // true` and `eval recognition-2d --zero-step true` turn them on.
 inline recognition::RecognizerOptions recognizer_2d_defaults() {
   recognition::RecognizerOptions o;
-  o.allow_zero_step = false;
+  o.graph.allow_zero_step = false;
   return o;
 }
 
@@ -585,7 +586,7 @@ std::vector<index::Neighbour> subset_knn(const MultiViewIndex& mv, const float* 
                                          bool swap_invariant, const index::RowRanges* excluded = nullptr);
 
 struct Recognition2DEvalOptions {
-  recognition::EvalOptions recognition;                      // methods, k, window, exclude
+  eval::RecognitionOptions recognition;                      // methods, k, window, exclude
   ViewGrid views = ViewGrid::parse("60:10:120", "0:10:40");  // input views (the side half)
   MultiViewOptions index;
   double noise_mm = 0;
@@ -617,10 +618,10 @@ struct Recognition2DEvalResult {
   double index_seconds = 0, seconds = 0;
   // accuracy[method][view index] over all query frames of that view; per class in per_class.
   std::map<std::string, std::vector<double>> accuracy;
-  std::map<std::string, std::map<std::string, recognition::Score>> per_class;  // method -> class
-  std::map<std::string, recognition::Score> overall;                           // method
+  std::map<std::string, std::map<std::string, eval::Score>> per_class;  // method -> class
+  std::map<std::string, eval::Score> overall;                           // method
   // per_view_class[method][view index][query class]: correct / unknown / wrong frames.
-  std::map<std::string, std::vector<std::map<std::string, recognition::Score>>> per_view_class;
+  std::map<std::string, std::vector<std::map<std::string, eval::Score>>> per_view_class;
   int64_t tracks = 0, refused_tracks = 0;  // DeepLabCut stand-in: tracks, and those without a usable frame
   std::string to_json() const;
   std::vector<report::Table> tables() const;

@@ -28,7 +28,15 @@
 
 namespace quadmotion::recognition {
 
-// SegmentOptions (the model's settings) is declared in recognition.hpp, beside EvalOptions.
+// The model's settings (above).
+struct SegmentOptions {
+  double min_segment_seconds = 0.5;   // shorter segments are merged into a neighbour
+  double mean_segment_seconds = 5.0;  // expected length of a segment (switching probability)
+  double vote_prior = 0.5;            // a: pseudo-votes per class
+  double unknown_empty = 0.9;         // u_t for a frame without voters
+  double unknown_voted = 0.02;        // u_t for a frame with voters
+  bool IsValid(std::string* error) const;
+};
 
 struct Segment {
   int64_t first = 0, last = 0;  // feature frames, inclusive

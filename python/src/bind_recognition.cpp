@@ -6,6 +6,7 @@
 #include "common.hpp"
 #include "pyindex.hpp"
 #include "quadmotion/database.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/recognition.hpp"
 
 namespace quadmotion::python {
@@ -16,11 +17,14 @@ namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
 namespace rc = quadmotion::recognition;
 
+// The defaults of every binding below: RecognizerOptions' own (k 256, w 10, s_max 3).
+const rc::RecognizerOptions kDefaults;
+
 rc::RecognizerOptions recognizer_options(int k, int window, int s_max, bool allow_zero_step, int min_votes,
                                          double margin, bool lng, double radius, double path_radius,
                                          double gate_quantile) {
   rc::RecognizerOptions o;
-  o.k = k, o.window = window, o.s_max = s_max, o.allow_zero_step = allow_zero_step;
+  o.k = k, o.graph.window = window, o.graph.s_max = s_max, o.graph.allow_zero_step = allow_zero_step;
   o.min_votes = min_votes, o.margin = margin, o.lng = lng, o.radius = radius, o.path_radius = path_radius;
   o.gate_quantile = gate_quantile;
   std::string error;
@@ -35,7 +39,7 @@ void set_gate(rc::RecognizerOptions& o, const qf::FeatureDatabase& fdb, const in
               const rc::ClassMap& classes, qr::Exclude exclude, const index::RowRanges& excluded) {
   if (o.radius > 0 || o.path_radius > 0 || o.gate_quantile == 0) return;
   const qr::Exclude by = exclude == qr::Exclude::kSameSession ? exclude : qr::Exclude::kSameSubject;
-  const int stride = rc::EvalOptions{}.gate_stride;
+  const int stride = eval::RecognitionOptions{}.gate_stride;
   rc::GateRadii g = rc::calibrate_gate(fdb, index, classes, o, by, o.gate_quantile, excluded, stride, 0);
   if (g.empty() && by == qr::Exclude::kSameSubject)
     g = rc::calibrate_gate(fdb, index, classes, o, qr::Exclude::kSameSession, o.gate_quantile, excluded,
@@ -58,13 +62,14 @@ py::dict frame_dict(const rc::FrameResult& r, const rc::ClassMap& c, bool lng) {
   py::dict d;
   d["frame"] = r.frame;
   d["valid"] = r.valid;
-  const rc::Votes& v = lng ? r.lng : r.knn;
+  const rc::Votes& v = r.votes(lng ? rc::Method::kLng : rc::Method::kKnn);
+  const rc::Votes& knn = r.votes(rc::Method::kKnn);
   d["label"] = label_of(c, v.label);
   d["votes"] = votes_dict(v, c);
   d["paths"] = v.voters;
-  d["knn_label"] = label_of(c, r.knn.label);
-  d["knn_votes"] = votes_dict(r.knn, c);
-  d["neighbours"] = r.knn.voters;
+  d["knn_label"] = label_of(c, knn.label);
+  d["knn_votes"] = votes_dict(knn, c);
+  d["neighbours"] = knn.voters;
   d["nearest"] = r.nearest;
   d["best_path"] = r.best_path;
   return d;
@@ -84,6 +89,7 @@ struct PyRecognizer {
 
 }  // namespace
 
+// One pybind11 registration list (each entry is a few lines of argument glue), longer than 80 lines.
 void bind_recognition(py::module_& m) {
   m.def(
       "class_map", [](const qf::FeatureDatabase& db) { return rc::class_map(db).names; }, py::arg("db"),
@@ -111,8 +117,9 @@ void bind_recognition(py::module_& m) {
              p->rec = std::make_unique<rc::Recognizer>(fdb, index, p->classes, o, ex);
              return p;
            }),
-           py::arg("db"), py::arg("index"), py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3,
-           py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step, py::arg("min_votes") = 1,
+           py::arg("db"), py::arg("index"), py::arg("k") = kDefaults.k,
+           py::arg("window") = kDefaults.graph.window, py::arg("s_max") = kDefaults.graph.s_max,
+           py::arg("allow_zero_step") = kDefaults.graph.allow_zero_step, py::arg("min_votes") = 1,
            py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0,
            py::arg("path_radius") = 0.0, py::arg("gate_quantile") = 0.99, py::arg("excluded") = py::none(),
            "`index` must be a KnnIndex over db.values. With radius = path_radius = 0 and gate_quantile > 0 "
@@ -209,11 +216,12 @@ void bind_recognition(py::module_& m) {
         out.result = rc::recognize(db, idx.index, classes, query, o, rows);
         return out;
       },
-      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = 256, py::arg("window") = 10,
-      py::arg("s_max") = 3, py::arg("allow_zero_step") = rc::RecognizerOptions{}.allow_zero_step,
-      py::arg("min_votes") = 1, py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0,
-      py::arg("path_radius") = 0.0, py::arg("gate_quantile") = 0.99, py::arg("exclude") = "none",
-      py::arg("query_trial_index") = -1, py::arg("session") = "", py::arg("subject") = "",
+      py::arg("db"), py::arg("index"), py::arg("query"), py::arg("k") = kDefaults.k,
+      py::arg("window") = kDefaults.graph.window, py::arg("s_max") = kDefaults.graph.s_max,
+      py::arg("allow_zero_step") = kDefaults.graph.allow_zero_step, py::arg("min_votes") = 1,
+      py::arg("margin") = 0.0, py::arg("lng") = true, py::arg("radius") = 0.0, py::arg("path_radius") = 0.0,
+      py::arg("gate_quantile") = 0.99, py::arg("exclude") = "none", py::arg("query_trial_index") = -1,
+      py::arg("session") = "", py::arg("subject") = "",
       "Recognises every frame of `query` (a FeatureMatrix of db's feature set and rate) as `quadmotion "
       "recognize` "
       "does: the rows `exclude` removes for the query's identity are skipped and the distance gate is "
@@ -231,9 +239,9 @@ void bind_recognition(py::module_& m) {
                                                    quantile, h, stride, threads);
         return std::make_pair(g.radius, g.path_radius);
       },
-      py::arg("db"), py::arg("index"), py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3,
-      py::arg("by") = "same-subject", py::arg("quantile") = 0.99, py::arg("hidden") = py::none(),
-      py::arg("stride") = 3, py::arg("threads") = 0,
+      py::arg("db"), py::arg("index"), py::arg("k") = kDefaults.k, py::arg("window") = kDefaults.graph.window,
+      py::arg("s_max") = kDefaults.graph.s_max, py::arg("by") = "same-subject", py::arg("quantile") = 0.99,
+      py::arg("hidden") = py::none(), py::arg("stride") = 3, py::arg("threads") = 0,
       "The distance gate's (radius, path_radius) from the database alone (recognition.hpp, calibrate_gate).");
 
   py::class_<PyStream>(m, "StreamFeatures",
@@ -280,9 +288,9 @@ void bind_recognition(py::module_& m) {
          const std::string& markerset, const std::string& methods, const std::string& exclude, int k,
          int window, int s_max, int min_votes, double margin, double gate_quantile,
          std::vector<std::string> drop_classes, int threads) {
-        rc::EvalOptions eo;
-        eo.recognizer = recognizer_options(k, window, s_max, rc::RecognizerOptions{}.allow_zero_step,
-                                           min_votes, margin, true, 0, 0, gate_quantile);
+        eval::RecognitionOptions eo;
+        eo.recognizer = recognizer_options(k, window, s_max, kDefaults.graph.allow_zero_step, min_votes,
+                                           margin, true, 0, 0, gate_quantile);
         eo.methods = rc::parse_methods(methods);
         eo.exclude = qr::parse_exclude(exclude);
         eo.drop_classes = std::move(drop_classes);
@@ -299,15 +307,16 @@ void bind_recognition(py::module_& m) {
           const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
           qf::FeatureDatabase tdb;
           if (test) tdb = qf::build_feature_database(*test, fo);
-          r = rc::evaluate(fdb, index, test ? &tdb : nullptr, eo, threads).to_json();
+          r = eval::evaluate_recognition(fdb, index, test ? &tdb : nullptr, eo, threads).to_json();
         }
         return json_loads(r);
       },
       py::arg("db"), py::arg("test") = nullptr, py::arg("set") = "vel", py::arg("fps") = 30.0,
       py::arg("markerset") = "", py::arg("methods") = "knn,lng", py::arg("exclude") = "same-trial",
-      py::arg("k") = 256, py::arg("window") = 10, py::arg("s_max") = 3, py::arg("min_votes") = 1,
-      py::arg("margin") = 0.0, py::arg("gate_quantile") = 0.99,
-      py::arg("drop_classes") = std::vector<std::string>{}, py::arg("threads") = 0,
+      py::arg("k") = kDefaults.k, py::arg("window") = kDefaults.graph.window,
+      py::arg("s_max") = kDefaults.graph.s_max, py::arg("min_votes") = 1, py::arg("margin") = 0.0,
+      py::arg("gate_quantile") = 0.99, py::arg("drop_classes") = std::vector<std::string>{},
+      py::arg("threads") = 0,
       "Recognition evaluation (`quadmotion eval recognition`): recognition.json as a dict "
       "(docs/recognition.md).");
 }

@@ -445,7 +445,7 @@ void bind_reconstruction(py::module_& m) {
       [](const rs::MultiViewIndex& mv, const py::object& input, int k, int window, int s_max, int min_votes,
          double margin, double scale, const py::object& excluded) {
         rc::RecognizerOptions o;
-        o.k = k, o.window = window, o.s_max = s_max, o.min_votes = min_votes, o.margin = margin;
+        o.k = k, o.graph.window = window, o.graph.s_max = s_max, o.min_votes = min_votes, o.margin = margin;
         std::string error;
         if (!o.IsValid(&error)) throw InvalidArgument("recognize_2d: " + error);
         const index::RowRanges ex = input_excluded(input, excluded);
@@ -506,7 +506,7 @@ void bind_reconstruction(py::module_& m) {
         rs::Recognition2DEvalOptions o;
         o.recognition.methods = rc::parse_methods(methods);
         o.recognition.recognizer.k = k;
-        o.recognition.recognizer.window = window;
+        o.recognition.recognizer.graph.window = window;
         o.recognition.exclude = qr::parse_exclude(exclude);
         o.views = rs::ViewGrid::parse(views_az, views_el);
         o.index.grid = rs::ViewGrid::parse(index_azimuths, index_elevations);

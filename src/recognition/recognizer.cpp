@@ -2,12 +2,14 @@
 // see include/quadmotion/recognition.hpp for the methods and the decision rule.
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <optional>
 #include <set>
 #include <thread>
@@ -16,32 +18,12 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/recognition.hpp"
+#include "voting.hpp"
 
 namespace quadmotion::recognition {
 
 using features::FeatureDatabase;
 using index::Neighbour;
-
-std::string method_name(Method m) { return m == Method::kKnn ? "knn" : "lng"; }
-
-Method parse_method(const std::string& name) {
-  if (name == "knn") return Method::kKnn;
-  if (name == "lng") return Method::kLng;
-  throw InvalidArgument("quadmotion: recognition method: expected knn or lng, found '" + name + "'");
-}
-
-std::vector<Method> parse_methods(const std::string& list) {
-  std::vector<Method> out;
-  size_t start = 0;
-  while (start <= list.size()) {
-    const size_t comma = std::min(list.find(',', start), list.size());
-    const std::string item = list.substr(start, comma - start);
-    const Method m = parse_method(item);
-    if (std::find(out.begin(), out.end(), m) == out.end()) out.push_back(m);
-    start = comma + 1;
-  }
-  return out;
-}
 
 int ClassMap::index_of(const std::string& name) const {
   auto it = std::lower_bound(names.begin(), names.end(), name);
@@ -74,16 +56,16 @@ bool RecognizerOptions::IsValid(std::string* error) const {
     return false;
   };
   if (k < 1) return fail("k must be >= 1, found " + std::to_string(k));
-  if (window < 1) return fail("window must be >= 1 frame, found " + std::to_string(window));
-  if (s_max < 1) return fail("s_max must be >= 1, found " + std::to_string(s_max));
+  if (graph.window < 1) return fail("window must be >= 1 frame, found " + std::to_string(graph.window));
+  if (!graph.IsValid(error)) return false;  // s_max >= 1, max_gap >= 0
   if (min_votes < 1) return fail("min_votes must be >= 1, found " + std::to_string(min_votes));
   if (!(margin >= 0 && margin < 1)) return fail("margin must be in [0, 1), found " + std::to_string(margin));
   if (!(radius >= 0) || !std::isfinite(radius))
     return fail("radius must be finite and >= 0 (0 = no gate), found " + std::to_string(radius));
   if (!(path_radius >= 0) || !std::isfinite(path_radius))
     return fail("path_radius must be finite and >= 0 (0 = radius), found " + std::to_string(path_radius));
-  if (max_gap < 0 || max_gap >= window)
-    return fail("max_gap must be in [0, window), found " + std::to_string(max_gap));
+  if (graph.max_gap >= graph.window)
+    return fail("max_gap must be in [0, window), found " + std::to_string(graph.max_gap));
   if (!(path_fraction > 0 && path_fraction <= 1))
     return fail("path_fraction must be in (0, 1], found " + std::to_string(path_fraction));
   if (!(gate_quantile >= 0 && gate_quantile <= 1))
@@ -115,14 +97,6 @@ int decide(std::span<const int32_t> counts, int32_t voters, const RecognizerOpti
 }
 
 namespace {
-retrieval::LngGraphOptions graph_options(const RecognizerOptions& o) {
-  retrieval::LngGraphOptions g;
-  g.s_max = o.s_max;
-  g.allow_zero_step = o.allow_zero_step;
-  g.window = o.window;
-  g.max_gap = o.max_gap;
-  return g;
-}
 const RecognizerOptions& checked(const RecognizerOptions& o) {
   std::string error;
   if (!o.IsValid(&error)) throw InvalidArgument("quadmotion: recognition: " + error);
@@ -137,15 +111,16 @@ Recognizer::Recognizer(const FeatureDatabase& db, const index::KnnIndex& index, 
       classes_(&classes),
       options_(checked(options)),
       excluded_(std::move(excluded)),
-      graph_(db, graph_options(options)) {
+      graph_(db, options.graph) {
   if (index.rows() != db.rows() || index.dim() != db.dim())
     throw InvalidArgument("quadmotion: recognition: the index (" + std::to_string(index.rows()) + " rows x " +
                           std::to_string(index.dim()) + ") was not built over the database (" +
                           std::to_string(db.rows()) + " x " + std::to_string(db.dim()) + ")");
   if (static_cast<int64_t>(classes.row_class.size()) != db.rows())
     throw InvalidArgument("quadmotion: recognition: the class map does not belong to the database");
-  result_.knn.counts.assign(static_cast<size_t>(classes.size()), 0);
-  if (options_.lng) result_.lng.counts.assign(static_cast<size_t>(classes.size()), 0);
+  for (const MethodInfo& m : kMethods)
+    if (!m.uses_graph || options_.lng)
+      result_.votes(m.method).counts.assign(static_cast<size_t>(classes.size()), 0);
   knn_.reserve(static_cast<size_t>(options_.k));
 }
 
@@ -158,10 +133,11 @@ void Recognizer::reset() {
 const FrameResult& Recognizer::push(const float* feature) {
   FrameResult& r = result_;
   r.frame = frames_++;
-  std::fill(r.knn.counts.begin(), r.knn.counts.end(), 0);
-  std::fill(r.lng.counts.begin(), r.lng.counts.end(), 0);
-  r.knn.voters = r.lng.voters = 0;
-  r.knn.label = r.lng.label = -1;
+  for (Votes& v : r.method_votes) {
+    std::fill(v.counts.begin(), v.counts.end(), 0);
+    v.voters = 0;
+    v.label = -1;
+  }
   r.nearest = r.best_path = std::numeric_limits<double>::infinity();
   const int dim = db_->dim();
   r.valid = true;
@@ -174,62 +150,24 @@ const FrameResult& Recognizer::push(const float* feature) {
     return r;
   }
   index_->knn(feature, options_.k, knn_, excluded_.empty() ? nullptr : &excluded_);
-  const int32_t* row_class = classes_->row_class.data();
-  // The gate: neighbours beyond the radius do not vote (they are sorted by distance).
+  assert(static_cast<int>(knn_.size()) <= options_.k);
+  if (!knn_.empty()) r.nearest = knn_.front().distance;
+  if (options_.lng) {
+    graph_.push(knn_);
+    assert(graph_.layers() >= 1 && graph_.layers() <= options_.graph.window);
+  }
+  // The gate: neighbours beyond the radius and paths beyond the path radius do not vote.
   const double kInf = std::numeric_limits<double>::infinity();
   const double radius = options_.radius > 0 ? options_.radius : kInf;
   const double path_radius = options_.path_radius > 0 ? options_.path_radius : radius;
-  if (!knn_.empty()) r.nearest = knn_.front().distance;
-  for (const Neighbour& n : knn_) {
-    if (n.distance > radius) break;
-    ++r.knn.counts[static_cast<size_t>(row_class[n.row])];
-    ++r.knn.voters;
-  }
-  r.knn.label = decide(r.knn.counts, r.knn.voters, options_);
-  if (options_.lng) {
-    graph_.push(knn_);
-    // Paths of length min(t, w): the graph holds min(t, w) layers since the last reset;
-    // else the longest present when they cover path_fraction of it.
-    int need = graph_.layers();
-    int longest = 0;
-    for (const retrieval::LngPath& p : graph_.paths()) longest = std::max(longest, p.length);
-    if (longest < need && longest >= std::ceil(options_.path_fraction * need - 1e-9)) need = longest;
-    if (!options_.distinct_paths) {
-      for (const retrieval::LngPath& p : graph_.paths()) {
-        if (p.length < need) continue;
-        const double cost = p.cost();
-        r.best_path = std::min(r.best_path, cost);
-        if (cost <= path_radius) {
-          ++r.lng.counts[static_cast<size_t>(row_class[p.row])];
-          ++r.lng.voters;
-        }
-      }
-    } else {
-      // Voting paths as database segments [start_row, row] (rows of a trial are contiguous,
-      // so overlapping segments are in one trial when their trials agree); a sweep by start
-      // joins the overlapping ones, and each join casts one vote.
-      segments_.clear();
-      for (const retrieval::LngPath& p : graph_.paths()) {
-        if (p.length < need) continue;
-        const double cost = p.cost();
-        r.best_path = std::min(r.best_path, cost);
-        if (cost <= path_radius) segments_.push_back({p.start_row, p.row});
-      }
-      std::sort(segments_.begin(), segments_.end());
-      const auto& row_trial = db_->row_trial;
-      for (size_t i = 0; i < segments_.size();) {
-        const int32_t trial = row_trial[static_cast<size_t>(segments_[i].first)];
-        int64_t end = segments_[i].second;
-        size_t j = i + 1;
-        while (j < segments_.size() && segments_[j].first <= end &&
-               row_trial[static_cast<size_t>(segments_[j].first)] == trial)
-          end = std::max(end, segments_[j++].second);
-        ++r.lng.counts[static_cast<size_t>(row_class[segments_[i].first])];
-        ++r.lng.voters;
-        i = j;
-      }
-    }
-    r.lng.label = decide(r.lng.counts, r.lng.voters, options_);
+  const VoteContext context{
+      knn_, graph_, classes_->row_class.data(), db_->row_trial, options_, radius, path_radius, segments_};
+  for (const MethodInfo& m : kMethods) {
+    if (m.uses_graph && !options_.lng) continue;
+    Votes& v = r.votes(m.method);
+    m.vote(context, v, r);
+    assert(std::accumulate(v.counts.begin(), v.counts.end(), int64_t{0}) == v.voters);
+    v.label = decide(v.counts, v.voters, options_);
   }
   return r;
 }
@@ -295,27 +233,42 @@ RecognitionResult recognize(const FeatureDatabase& db, const index::KnnIndex& in
   return out;
 }
 
-double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index, retrieval::Exclude by,
-                        double quantile, const index::RowRanges& hidden, int stride, int threads) {
+namespace {
+
+void check_calibration(double quantile, int stride) {
   if (!(quantile >= 0 && quantile <= 1))
     throw InvalidArgument("quadmotion: recognition: gate quantile must be in [0, 1], found " +
                           std::to_string(quantile));
   if (stride < 1) throw InvalidArgument("quadmotion: recognition: gate stride must be >= 1");
-  const retrieval::Exclude mode =
-      by == retrieval::Exclude::kSameSubject || by == retrieval::Exclude::kSameSession
-          ? by
-          : retrieval::Exclude::kSameTrial;
-  // Leaving out a subject (session) measures how far a new one lies only when the visible
-  // database has at least two; otherwise the distances between trials of one session
-  // would be taken for the distance of a new session, which they underestimate (VHDC:
-  // session M2 lies beyond every leave-one-trial-out distance of M1). No gate then.
-  if (mode != retrieval::Exclude::kSameTrial) {
-    std::set<std::string> groups;
-    for (const auto& t : db.trials)
-      if (t.num_rows > 0 && !hidden.contains(t.first_row))
-        groups.insert(mode == retrieval::Exclude::kSameSubject ? t.subject : t.session);
-    if (groups.size() < 2) return 0;
-  }
+}
+
+// What a calibration trial leaves out: its subject, its session, else its trial.
+retrieval::Exclude calibration_mode(retrieval::Exclude by) {
+  return by == retrieval::Exclude::kSameSubject || by == retrieval::Exclude::kSameSession
+             ? by
+             : retrieval::Exclude::kSameTrial;
+}
+
+// Leaving out a subject (session) measures how far a new one lies only when the visible
+// database has at least two; otherwise the distances between trials of one session would be
+// taken for the distance of a new session, which they underestimate (VHDC: session M2 lies
+// beyond every leave-one-trial-out distance of M1). No gate then.
+bool can_leave_out(const FeatureDatabase& db, retrieval::Exclude mode, const index::RowRanges& hidden) {
+  if (mode == retrieval::Exclude::kSameTrial) return true;
+  std::set<std::string> groups;
+  for (const auto& t : db.trials)
+    if (t.num_rows > 0 && !hidden.contains(t.first_row))
+      groups.insert(mode == retrieval::Exclude::kSameSubject ? t.subject : t.session);
+  return groups.size() >= 2;
+}
+
+}  // namespace
+
+double calibrate_radius(const FeatureDatabase& db, const index::KnnIndex& index, retrieval::Exclude by,
+                        double quantile, const index::RowRanges& hidden, int stride, int threads) {
+  check_calibration(quantile, stride);
+  const retrieval::Exclude mode = calibration_mode(by);
+  if (!can_leave_out(db, mode, hidden)) return 0;
   // The exclusion of each trial: its subject, session or trial, plus the hidden rows.
   const size_t nt = db.trials.size();
   std::vector<index::RowRanges> trial_excluded(nt);
@@ -366,47 +319,38 @@ double quantile_of(std::vector<double> v, double q) {
 }
 }  // namespace
 
-GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
-                         const RecognizerOptions& options, retrieval::Exclude by, double quantile,
-                         const index::RowRanges& hidden, int stride, int threads) {
-  if (!(quantile >= 0 && quantile <= 1))
-    throw InvalidArgument("quadmotion: recognition: gate quantile must be in [0, 1], found " +
-                          std::to_string(quantile));
-  if (stride < 1) throw InvalidArgument("quadmotion: recognition: gate stride must be >= 1");
-  RecognizerOptions ro = checked(options);
-  ro.radius = ro.path_radius = 0;
-  ro.lng = true;
-  const retrieval::Exclude mode =
-      by == retrieval::Exclude::kSameSubject || by == retrieval::Exclude::kSameSession
-          ? by
-          : retrieval::Exclude::kSameTrial;
-  auto visible = [&](const features::FeatureTrial& t) {
-    return t.num_rows > 0 && !hidden.contains(t.first_row);
-  };
-  // As in calibrate_radius: leaving out a subject (session) says how far a new one lies only
-  // when at least two are visible; trials of one session underestimate it (VHDC).
-  if (mode != retrieval::Exclude::kSameTrial) {
-    std::set<std::string> groups;
-    for (const auto& t : db.trials)
-      if (visible(t)) groups.insert(mode == retrieval::Exclude::kSameSubject ? t.subject : t.session);
-    if (groups.size() < 2) return {};
-  }
-  // Every stride-th trial of each (subject, session, class), in database order.
+namespace {
+
+// Every stride-th visible trial of each (subject, session, class), in database order.
+std::vector<int> calibration_trials(const FeatureDatabase& db, const index::RowRanges& hidden, int stride) {
   std::vector<int> trials;
-  {
-    std::map<std::tuple<std::string, std::string, std::string>, int> seen;
-    for (size_t ti = 0; ti < db.trials.size(); ++ti) {
-      const auto& t = db.trials[ti];
-      if (!visible(t)) continue;
-      if (seen[{t.subject, t.session, t.label}]++ % stride == 0) trials.push_back(static_cast<int>(ti));
-    }
+  std::map<std::tuple<std::string, std::string, std::string>, int> seen;
+  for (size_t ti = 0; ti < db.trials.size(); ++ti) {
+    const auto& t = db.trials[ti];
+    if (t.num_rows == 0 || hidden.contains(t.first_row)) continue;
+    if (seen[{t.subject, t.session, t.label}]++ % stride == 0) trials.push_back(static_cast<int>(ti));
   }
-  // The novel side needs a class to leave out and one to remain.
-  const bool novel_side = options.gate_novel_quantile > 0 && classes.size() >= 2;
-  std::vector<std::vector<double>> nearest(trials.size()), path(trials.size());
-  std::vector<std::vector<double>> novel_nearest(trials.size()), novel_path(trials.size());
+  return trials;
+}
+
+// Per calibration trial, over its valid frames: the nearest-neighbour distance and the
+// cheapest voting path's cost, with the trial's subject (session, trial) left out (known),
+// and also with its class left out (novel: a gait the database lacks).
+struct CalibrationFrames {
+  std::vector<std::vector<double>> nearest, path, novel_nearest, novel_path;
+};
+
+CalibrationFrames run_calibration(const FeatureDatabase& db, const index::KnnIndex& index,
+                                  const ClassMap& classes, const RecognizerOptions& ro,
+                                  retrieval::Exclude mode, const index::RowRanges& hidden,
+                                  const std::vector<int>& trials, bool novel_side, int threads) {
+  CalibrationFrames c;
+  c.nearest.resize(trials.size());
+  c.path.resize(trials.size());
+  c.novel_nearest.resize(trials.size());
+  c.novel_path.resize(trials.size());
   parallel_for(trials.size(), threads, [&] {
-    // Features are read from the index, as above.
+    // Features are read from the index (a multi-view index keeps no copy in `db`).
     return
         [&,
          nan_row = std::vector<float>(static_cast<size_t>(db.dim()), std::numeric_limits<float>::quiet_NaN()),
@@ -429,23 +373,29 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
             const float* x = row >= 0 ? features.data() : nan_row.data();
             const FrameResult& r = rec.push(x);
             if (r.valid) {
-              nearest[i].push_back(r.nearest);
-              path[i].push_back(r.best_path);
+              c.nearest[i].push_back(r.nearest);
+              c.path[i].push_back(r.best_path);
             }
             if (novel) {
               const FrameResult& n = novel->push(x);
               if (n.valid) {
-                novel_nearest[i].push_back(n.nearest);
-                novel_path[i].push_back(n.best_path);
+                c.novel_nearest[i].push_back(n.nearest);
+                c.novel_path[i].push_back(n.best_path);
               }
             }
           }
         };
   });
-  // The quantile per left-out subject (session), and the largest of them: the radius keeps
-  // `quantile` of the frames of every subject the database holds when that subject is the
-  // new one, the one farthest from the others included. A new animal is then not unknown
-  // just because the others are more alike among themselves. Leave-one-trial-out pools.
+  return c;
+}
+
+// The known side: the quantile per left-out subject (session), and the largest of them: the
+// radius keeps `quantile` of the frames of every subject the database holds when that
+// subject is the new one, the one farthest from the others included. A new animal is then
+// not unknown just because the others are more alike among themselves. Leave-one-trial-out
+// pools.
+void known_side(const FeatureDatabase& db, const std::vector<int>& trials, const CalibrationFrames& c,
+                retrieval::Exclude mode, double quantile, GateRadii& g) {
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_group;
   for (size_t i = 0; i < trials.size(); ++i) {
     const auto& t = db.trials[static_cast<size_t>(trials[i])];
@@ -453,35 +403,61 @@ GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index
                             : mode == retrieval::Exclude::kSameSession ? t.session
                                                                        : std::string();
     auto& [gn, gp] = by_group[key];
-    gn.insert(gn.end(), nearest[i].begin(), nearest[i].end());
-    gp.insert(gp.end(), path[i].begin(), path[i].end());
+    gn.insert(gn.end(), c.nearest[i].begin(), c.nearest[i].end());
+    gp.insert(gp.end(), c.path[i].begin(), c.path[i].end());
   }
-  GateRadii g;
   for (auto& [key, v] : by_group) {
     g.frames += static_cast<int64_t>(v.first.size());
     g.known_radius = std::max(g.known_radius, quantile_of(std::move(v.first), quantile));
     g.known_path_radius = std::max(g.known_path_radius, quantile_of(std::move(v.second), quantile));
   }
-  g.radius = g.known_radius;
-  g.path_radius = g.known_path_radius;
-  if (!novel_side) return g;
-  // The novel side: per left-out class, the low quantile of its distances to the other
-  // classes; the smallest over the classes (the class nearest to the others decides).
+}
+
+// The novel side: per left-out class, the low quantile of its distances to the other
+// classes; the smallest over the classes (the class nearest to the others decides).
+void novel_side_radii(const FeatureDatabase& db, const std::vector<int>& trials, const CalibrationFrames& c,
+                      double novel_quantile, GateRadii& g) {
   std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> by_class;
   for (size_t i = 0; i < trials.size(); ++i) {
     auto& [cn, cp] = by_class[db.trials[static_cast<size_t>(trials[i])].label];
-    cn.insert(cn.end(), novel_nearest[i].begin(), novel_nearest[i].end());
-    cp.insert(cp.end(), novel_path[i].begin(), novel_path[i].end());
+    cn.insert(cn.end(), c.novel_nearest[i].begin(), c.novel_nearest[i].end());
+    cp.insert(cp.end(), c.novel_path[i].begin(), c.novel_path[i].end());
   }
   const double kInf = std::numeric_limits<double>::infinity();
   double novel_r = kInf, novel_p = kInf;
   for (auto& [label, v] : by_class) {
     if (v.first.empty()) continue;
-    novel_r = std::min(novel_r, quantile_of(std::move(v.first), options.gate_novel_quantile));
-    novel_p = std::min(novel_p, quantile_of(std::move(v.second), options.gate_novel_quantile));
+    novel_r = std::min(novel_r, quantile_of(std::move(v.first), novel_quantile));
+    novel_p = std::min(novel_p, quantile_of(std::move(v.second), novel_quantile));
   }
   if (std::isfinite(novel_r)) g.novel_radius = novel_r;
   if (std::isfinite(novel_p)) g.novel_path_radius = novel_p;
+}
+
+}  // namespace
+
+GateRadii calibrate_gate(const FeatureDatabase& db, const index::KnnIndex& index, const ClassMap& classes,
+                         const RecognizerOptions& options, retrieval::Exclude by, double quantile,
+                         const index::RowRanges& hidden, int stride, int threads) {
+  check_calibration(quantile, stride);
+  RecognizerOptions ro = checked(options);
+  ro.radius = ro.path_radius = 0;
+  ro.lng = true;
+  const retrieval::Exclude mode = calibration_mode(by);
+  // As in calibrate_radius: leaving out a subject (session) says how far a new one lies only
+  // when at least two are visible; trials of one session underestimate it (VHDC).
+  if (!can_leave_out(db, mode, hidden)) return {};
+  const std::vector<int> trials = calibration_trials(db, hidden, stride);
+  // The novel side needs a class to leave out and one to remain.
+  const bool novel_side = options.gate_novel_quantile > 0 && classes.size() >= 2;
+  const CalibrationFrames frames =
+      run_calibration(db, index, classes, ro, mode, hidden, trials, novel_side, threads);
+  GateRadii g;
+  known_side(db, trials, frames, mode, quantile, g);
+  g.radius = g.known_radius;
+  g.path_radius = g.known_path_radius;
+  if (!novel_side) return g;
+  novel_side_radii(db, trials, frames, options.gate_novel_quantile, g);
   auto mix = [&](double known, double novel) {
     if (!(novel > known) || !(known > 0)) return known;
     return std::exp((1 - options.gate_mix) * std::log(known) + options.gate_mix * std::log(novel));

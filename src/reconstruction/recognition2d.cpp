@@ -39,7 +39,7 @@ std::string number(double v) {
   return ss.str();
 }
 
-Json score_json(const recognition::Score& s) {
+Json score_json(const eval::Score& s) {
   Json j;
   j["frames"] = s.frames;
   j["correct"] = s.correct;
@@ -57,8 +57,8 @@ struct Query {
 
 // Scores of one (query, view) job: per method, and per method for the job's own class.
 struct JobScores {
-  std::map<std::string, recognition::Score> method;
-  std::map<std::string, recognition::Score> method_class;
+  std::map<std::string, eval::Score> method;
+  std::map<std::string, eval::Score> method_class;
   int64_t frames = 0, invalid = 0, tracks = 0, refused = 0;
 };
 
@@ -111,8 +111,8 @@ void run_dlc_job_impl(const MultiViewIndex& mv, const recognition::ClassMap& cla
         const Recognition2DResult r = recognize_2d(mv, in, options.robust2d, excluded);
         for (const auto& fr : r.result.frames) {
           valid.push_back(fr.valid ? 1 : 0);
-          labels_knn.push_back(fr.knn.label);
-          labels_lng.push_back(fr.lng.label);
+          labels_knn.push_back(fr.votes(recognition::Method::kKnn).label);
+          labels_lng.push_back(fr.votes(recognition::Method::kLng).label);
         }
       } catch (const InvalidArgument&) {
         ++s.refused;  // no usable frame: every frame unknown
@@ -134,8 +134,8 @@ void run_dlc_job_impl(const MultiViewIndex& mv, const recognition::ClassMap& cla
           recognition::recognize(mv.entries(), mv.index(), classes, features_2d(in, scale), ro, excluded);
       for (const auto& fr : rr.frames) {
         valid.push_back(fr.valid ? 1 : 0);
-        labels_knn.push_back(fr.knn.label);
-        labels_lng.push_back(fr.lng.label);
+        labels_knn.push_back(fr.votes(recognition::Method::kKnn).label);
+        labels_lng.push_back(fr.votes(recognition::Method::kLng).label);
       }
     }
     for (size_t f = 0; f < valid.size(); ++f) {
@@ -262,8 +262,8 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
             const Recognition2DResult r = recognize_2d(mv, in, options.robust2d, excluded[q]);
             for (const auto& fr : r.result.frames) {
               valid.push_back(fr.valid ? 1 : 0);
-              kl.push_back(fr.knn.label);
-              ll.push_back(fr.lng.label);
+              kl.push_back(fr.votes(recognition::Method::kKnn).label);
+              ll.push_back(fr.votes(recognition::Method::kLng).label);
             }
           } catch (const InvalidArgument&) {
             ++s.refused;
@@ -328,13 +328,13 @@ Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Databa
   // Sum the jobs in a fixed order, so the result does not depend on the thread count.
   for (recognition::Method m : methods) {
     const std::string name = recognition::method_name(m);
-    std::vector<recognition::Score> per_view(static_cast<size_t>(nv));
-    recognition::Score all;
+    std::vector<eval::Score> per_view(static_cast<size_t>(nv));
+    eval::Score all;
     for (int64_t j = 0; j < jobs; ++j) {
       const JobScore& s = scores[static_cast<size_t>(j)];
       auto it = s.method.find(name);
       if (it == s.method.end()) continue;
-      auto add = [](recognition::Score& a, const recognition::Score& b) {
+      auto add = [](eval::Score& a, const eval::Score& b) {
         a.frames += b.frames;
         a.correct += b.correct;
         a.unknown += b.unknown;
@@ -447,7 +447,7 @@ std::vector<report::Table> Recognition2DEvalResult::tables() const {
         if (static_cast<size_t>(i) >= per.size()) continue;
         auto it = per[static_cast<size_t>(i)].find(c);
         if (it == per[static_cast<size_t>(i)].end() || it->second.frames == 0) continue;
-        const recognition::Score& sc = it->second;
+        const eval::Score& sc = it->second;
         pvc.rows.push_back({number(w.azimuth), number(w.elevation), c, m, std::to_string(sc.frames),
                             percent(sc.accuracy()), percent(sc.unknown_rate()),
                             percent(static_cast<double>(sc.wrong) / sc.frames)});

@@ -371,7 +371,7 @@ void smooth(std::vector<recognition::FrameResult>& frames, recognition::Method m
     label[f] = best;
   }
   for (size_t f = 0; f < n; ++f) {
-    recognition::Votes& v = m == recognition::Method::kKnn ? frames[f].knn : frames[f].lng;
+    recognition::Votes& v = frames[f].votes(m);
     v.label = label[f];
   }
 }
@@ -495,11 +495,11 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
   // 3. Per frame: neighbours under the swap-invariant distance over the points present.
   recognition::RecognizerOptions ro = options.recognizer;
   const double index_fps = mv.options().fps > 0 ? mv.options().fps : input.fps;
-  ro.s_max = std::max(1, static_cast<int>(std::ceil(ro.s_max * index_fps / input.fps - 1e-9)));
+  ro.graph.s_max = std::max(1, static_cast<int>(std::ceil(ro.graph.s_max * index_fps / input.fps - 1e-9)));
   retrieval::LngGraphOptions go;
-  go.s_max = ro.s_max;
-  go.allow_zero_step = ro.allow_zero_step;
-  go.window = ro.window;
+  go.s_max = ro.graph.s_max;
+  go.allow_zero_step = ro.graph.allow_zero_step;
+  go.window = ro.graph.window;
   retrieval::LngGraph graph(mv.entries(), go);
   const recognition::ClassMap classes = recognition::class_map(mv.entries());
   const int nc = classes.size();
@@ -509,9 +509,11 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
   std::vector<recognition::FrameResult> frames(static_cast<size_t>(n));
   for (int64_t f = 0; f < n; ++f) {
     recognition::FrameResult& r = frames[static_cast<size_t>(f)];
+    recognition::Votes& knn_votes = r.votes(recognition::Method::kKnn);
+    recognition::Votes& lng_votes = r.votes(recognition::Method::kLng);
     r.frame = f;
-    r.knn.counts.assign(static_cast<size_t>(nc), 0);
-    r.lng.counts.assign(static_cast<size_t>(nc), 0);
+    knn_votes.counts.assign(static_cast<size_t>(nc), 0);
+    lng_votes.counts.assign(static_cast<size_t>(nc), 0);
     r.nearest = r.best_path = std::numeric_limits<double>::infinity();
     r.valid = usable[static_cast<size_t>(f)] != 0;
     if (!r.valid) {
@@ -553,10 +555,10 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
     }
     if (!knn.empty()) r.nearest = knn.front().distance;
     for (const Neighbour& nb : knn) {
-      ++r.knn.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(nb.row)])];
-      ++r.knn.voters;
+      ++knn_votes.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(nb.row)])];
+      ++knn_votes.voters;
     }
-    r.knn.label = recognition::decide(r.knn.counts, r.knn.voters, ro);
+    knn_votes.label = recognition::decide(knn_votes.counts, knn_votes.voters, ro);
     if (ro.lng) {
       std::sort(knn.begin(), knn.end(), [](const Neighbour& a, const Neighbour& b) { return a.row < b.row; });
       graph.push(knn);
@@ -564,10 +566,10 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
       for (const retrieval::LngPath& p : graph.paths()) {
         if (p.length < layers) continue;
         r.best_path = std::min(r.best_path, p.cost());
-        ++r.lng.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(p.row)])];
-        ++r.lng.voters;
+        ++lng_votes.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(p.row)])];
+        ++lng_votes.voters;
       }
-      r.lng.label = recognition::decide(r.lng.counts, r.lng.voters, ro);
+      lng_votes.label = recognition::decide(lng_votes.counts, lng_votes.voters, ro);
     }
   }
   out.raw.classes = classes.names;

@@ -1,4 +1,3 @@
 quadmotion_test(cli)
-quadmotion_test(headline)
 quadmotion_test(recognizer)
 quadmotion_test(segments)

@@ -59,7 +59,7 @@ TEST(Options, Validation) {
   RecognizerOptions o;
   std::string error;
   EXPECT_TRUE(o.IsValid(&error));
-  o.window = 0;
+  o.graph.window = 0;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_NE(error.find("window"), std::string::npos);
   o = {};
@@ -72,7 +72,7 @@ TEST(Options, Validation) {
   const ClassMap classes = class_map(db);
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
   RecognizerOptions bad;
-  bad.window = 0;
+  bad.graph.window = 0;
   EXPECT_THROW(Recognizer(db, index, classes, bad), InvalidArgument);
 }
 
@@ -127,8 +127,8 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
   for (bool zero : {false, true}) {
     RecognizerOptions o;
     o.k = 24;
-    o.window = 6;
-    o.allow_zero_step = zero;
+    o.graph.window = 6;
+    o.graph.allow_zero_step = zero;
     int64_t lng_votes = 0, frames = 0;
     for (int ti : {0, 3, 5}) {
       const auto who = retrieval::identity_of(db, ti);
@@ -145,14 +145,15 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
           ASSERT_FALSE(excluded.contains(n.row)) << "a query found its own trial";
           ++knn_counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])];
         }
-        ASSERT_EQ(fr.knn.counts, knn_counts) << "trial " << ti << " row " << r;
-        ASSERT_EQ(fr.knn.voters, o.k);
-        const auto lng_counts = reference_lng(db, classes, sets, o.window, o.s_max, zero ? 0 : 1);
-        ASSERT_EQ(fr.lng.counts, lng_counts) << "trial " << ti << " row " << r;
+        ASSERT_EQ(fr.votes(Method::kKnn).counts, knn_counts) << "trial " << ti << " row " << r;
+        ASSERT_EQ(fr.votes(Method::kKnn).voters, o.k);
+        const auto lng_counts = reference_lng(db, classes, sets, o.graph.window, o.graph.s_max, zero ? 0 : 1);
+        ASSERT_EQ(fr.votes(Method::kLng).counts, lng_counts) << "trial " << ti << " row " << r;
         if (r == t.first_row) {
-          ASSERT_EQ(fr.lng.counts, fr.knn.counts) << "the first frame votes like kNN";
+          ASSERT_EQ(fr.votes(Method::kLng).counts, fr.votes(Method::kKnn).counts)
+              << "the first frame votes like kNN";
         }
-        lng_votes += fr.lng.voters;
+        lng_votes += fr.votes(Method::kLng).voters;
         ++frames;
       }
     }
@@ -168,7 +169,7 @@ TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
   RecognizerOptions o;
   o.k = 16;
-  o.window = 4;
+  o.graph.window = 4;
   Recognizer rec(db, index, classes, o);
   const auto& t = db.trials[0];
   for (int i = 0; i < 6; ++i) rec.push(db.row(t.first_row + i));
@@ -176,14 +177,15 @@ TEST(Recognizer, InvalidFrameIsUnknownAndRestartsTheWindow) {
   bad[4] = std::numeric_limits<float>::quiet_NaN();
   const FrameResult& r = rec.push(bad.data());
   EXPECT_FALSE(r.valid);
-  EXPECT_EQ(r.knn.label, -1);
-  EXPECT_EQ(r.lng.label, -1);
-  EXPECT_EQ(r.lng.voters, 0);
+  EXPECT_EQ(r.votes(Method::kKnn).label, -1);
+  EXPECT_EQ(r.votes(Method::kLng).label, -1);
+  EXPECT_EQ(r.votes(Method::kLng).voters, 0);
   EXPECT_EQ(r.frame, 6);
   const FrameResult& after = rec.push(db.row(t.first_row + 7));
   EXPECT_TRUE(after.valid);
   EXPECT_EQ(after.frame, 7);
-  EXPECT_EQ(after.lng.counts, after.knn.counts) << "after a gap the window starts again";
+  EXPECT_EQ(after.votes(Method::kLng).counts, after.votes(Method::kKnn).counts)
+      << "after a gap the window starts again";
 }
 
 TEST(Recognize, OfflineRunsTheOnlineCode) {
@@ -206,8 +208,8 @@ TEST(Recognize, OfflineRunsTheOnlineCode) {
   ASSERT_EQ(res.frames.size(), static_cast<size_t>(t.num_rows));
   for (int64_t f = 0; f < t.num_rows; ++f) {
     const FrameResult& r = rec.push(q.row(f));
-    ASSERT_EQ(res.frames[static_cast<size_t>(f)].lng.counts, r.lng.counts);
-    ASSERT_EQ(res.frames[static_cast<size_t>(f)].knn.counts, r.knn.counts);
+    ASSERT_EQ(res.frames[static_cast<size_t>(f)].votes(Method::kLng).counts, r.votes(Method::kLng).counts);
+    ASSERT_EQ(res.frames[static_cast<size_t>(f)].votes(Method::kKnn).counts, r.votes(Method::kKnn).counts);
   }
   // This trial's class is walk or trot; the summary adds up to one.
   double sum = 0;
@@ -301,7 +303,7 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
   const index::RowRanges excluded = retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, who);
   RecognizerOptions o;
   o.k = 32;
-  o.window = 6;
+  o.graph.window = 6;
   // Two horses: with H1 hidden only leave-one-trial-out is possible, so the radius is
   // calibrated on both horses leaving out the other subject (H1 never sees its own rows).
   o.radius = calibrate_radius(db, index, retrieval::Exclude::kSameSubject, 0.99);
@@ -318,10 +320,10 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
     for (const auto& n : nb)
       if (n.distance <= o.radius)
         ++counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(n.row)])], ++within;
-    ASSERT_EQ(fr.knn.counts, counts);
-    ASSERT_EQ(fr.knn.voters, within);
-    knn_correct += fr.knn.label == truth;
-    lng_correct += fr.lng.label == truth;
+    ASSERT_EQ(fr.votes(Method::kKnn).counts, counts);
+    ASSERT_EQ(fr.votes(Method::kKnn).voters, within);
+    knn_correct += fr.votes(Method::kKnn).label == truth;
+    lng_correct += fr.votes(Method::kLng).label == truth;
   }
   EXPECT_GE(lng_correct, 0.9 * static_cast<double>(t.num_rows));
   EXPECT_GE(knn_correct, 0.9 * static_cast<double>(t.num_rows));
@@ -331,9 +333,9 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
     std::vector<float> far(db.row(r), db.row(r) + db.dim());
     for (auto& v : far) v += 500.0f;
     const FrameResult& fr = rec.push(far.data());
-    EXPECT_EQ(fr.knn.voters, 0);
-    EXPECT_EQ(fr.lng.voters, 0);
-    unknown += fr.knn.label < 0 && fr.lng.label < 0;
+    EXPECT_EQ(fr.votes(Method::kKnn).voters, 0);
+    EXPECT_EQ(fr.votes(Method::kLng).voters, 0);
+    unknown += fr.votes(Method::kKnn).label < 0 && fr.votes(Method::kLng).label < 0;
   }
   EXPECT_EQ(unknown, t.num_rows);
   // Without the gate the same far motion gets a confident label from every neighbour.
@@ -341,7 +343,7 @@ TEST(Gate, FarMotionIsUnknownKnownMotionStaysCorrect) {
   Recognizer plain(db, index, classes, o, excluded);
   std::vector<float> far(db.row(t.first_row), db.row(t.first_row) + db.dim());
   for (auto& v : far) v += 500.0f;
-  EXPECT_EQ(plain.push(far.data()).knn.voters, o.k);
+  EXPECT_EQ(plain.push(far.data()).votes(Method::kKnn).voters, o.k);
 }
 
 // calibrate_gate against its definition: the Recognizer run over every stride-th trial of
@@ -354,9 +356,9 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
   RecognizerOptions o;
   o.k = 32;
-  o.window = 6;
+  o.graph.window = 6;
   o.gate_novel_quantile = 0;  // the one-sided gate; the two-sided one is checked below
-  o.allow_zero_step = false;  // the paper's steps, for the path-cost bound below
+  o.graph.allow_zero_step = false;  // the paper's steps, for the path-cost bound below
   auto quantile = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
     return v[static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1)))];
@@ -462,7 +464,7 @@ TEST(Gate, PathRadiusGatesPathsByCost) {
       retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
   RecognizerOptions o;
   o.k = 32;
-  o.window = 6;
+  o.graph.window = 6;
   const auto& t = db.trials[0];
   std::vector<double> best;
   {
@@ -479,9 +481,9 @@ TEST(Gate, PathRadiusGatesPathsByCost) {
     const FrameResult& fr = gated.push(db.row(r));
     const double b = best[static_cast<size_t>(r - t.first_row)];
     EXPECT_EQ(fr.best_path, b);  // the gate does not change the paths, only who votes
-    EXPECT_EQ(fr.lng.voters > 0, b <= o.path_radius) << r;
-    EXPECT_EQ(fr.knn.voters, o.k);  // radius 0: no kNN gate
-    with_votes += fr.lng.voters > 0;
+    EXPECT_EQ(fr.votes(Method::kLng).voters > 0, b <= o.path_radius) << r;
+    EXPECT_EQ(fr.votes(Method::kKnn).voters, o.k);  // radius 0: no kNN gate
+    with_votes += fr.votes(Method::kLng).voters > 0;
   }
   EXPECT_GE(with_votes, static_cast<int>(t.num_rows / 2));
   EXPECT_LT(with_votes, static_cast<int>(t.num_rows));

@@ -16,8 +16,8 @@ void add(std::vector<FrameResult>& frames, int n, std::vector<int32_t> votes) {
   for (int i = 0; i < n; ++i) {
     FrameResult f;
     f.frame = static_cast<int64_t>(frames.size());
-    f.lng.counts = votes;
-    for (int32_t v : votes) f.lng.voters += v;
+    f.votes(Method::kLng).counts = votes;
+    for (int32_t v : votes) f.votes(Method::kLng).voters += v;
     frames.push_back(f);
   }
 }

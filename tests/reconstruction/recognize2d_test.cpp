@@ -265,15 +265,20 @@ TEST(Recognize2D, SwapInvariantAndMissingPoints) {
   const Recognition2DResult s = recognize_2d(mv, sw, o);
   ASSERT_EQ(s.raw.frames.size(), r.raw.frames.size());
   for (size_t f = 0; f < r.raw.frames.size(); ++f) {
-    EXPECT_EQ(s.raw.frames[f].knn.counts, r.raw.frames[f].knn.counts) << f;
-    EXPECT_EQ(s.raw.frames[f].lng.counts, r.raw.frames[f].lng.counts) << f;
+    EXPECT_EQ(s.raw.frames[f].votes(recognition::Method::kKnn).counts,
+              r.raw.frames[f].votes(recognition::Method::kKnn).counts)
+        << f;
+    EXPECT_EQ(s.raw.frames[f].votes(recognition::Method::kLng).counts,
+              r.raw.frames[f].votes(recognition::Method::kLng).counts)
+        << f;
   }
   // Without swap invariance the swapped input does find other neighbours.
   o.swap_invariant = false;
   const Recognition2DResult plain = recognize_2d(mv, sw, o);
   int differ = 0;
   for (size_t f = 0; f < r.raw.frames.size(); ++f)
-    differ += plain.raw.frames[f].knn.counts != r.raw.frames[f].knn.counts;
+    differ += plain.raw.frames[f].votes(recognition::Method::kKnn).counts !=
+              r.raw.frames[f].votes(recognition::Method::kKnn).counts;
   EXPECT_GT(differ, 0);
   // A point under the likelihood threshold is missing; the frame still votes (4 of 5 points).
   Input2D lk = in;
@@ -283,7 +288,7 @@ TEST(Recognize2D, SwapInvariantAndMissingPoints) {
   const Recognition2DResult m = recognize_2d(mv, lk, o);
   EXPECT_EQ(m.usable, lk.frames);
   EXPECT_EQ(m.complete, lk.frames - (lk.frames + 2) / 3);
-  for (const auto& fr : m.raw.frames) EXPECT_EQ(fr.knn.voters, 32);
+  for (const auto& fr : m.raw.frames) EXPECT_EQ(fr.votes(recognition::Method::kKnn).voters, 32);
   // The same frames with missing_search off are not used.
   o.missing_search = false;
   const Recognition2DResult nm = recognize_2d(mv, lk, o);
@@ -354,16 +359,16 @@ TEST(Recognize2D, SmoothingFollowsTheWindowMajority) {
   for (size_t f = 0; f < r.raw.frames.size(); ++f) {
     double sums[2] = {0, 0};
     for (size_t g = f >= 15 ? f - 15 : 0; g <= std::min(r.raw.frames.size() - 1, f + 15); ++g) {
-      const auto& v = r.raw.frames[g].lng;
+      const auto& v = r.raw.frames[g].votes(recognition::Method::kLng);
       if (v.voters == 0) continue;
       sums[0] += static_cast<double>(v.counts[0]) / v.voters;
       sums[1] += static_cast<double>(v.counts[1]) / v.voters;
     }
     const int want = sums[0] > sums[1] ? 0 : sums[1] > sums[0] ? 1 : -1;
-    EXPECT_EQ(r.result.frames[f].lng.label, want) << f;
+    EXPECT_EQ(r.result.frames[f].votes(recognition::Method::kLng).label, want) << f;
   }
   int correct = 0;
-  for (const auto& fr : r.result.frames) correct += fr.lng.label == trot;
+  for (const auto& fr : r.result.frames) correct += fr.votes(recognition::Method::kLng).label == trot;
   EXPECT_GT(correct, static_cast<int>(r.result.frames.size()) / 2);
 }
 
@@ -409,7 +414,7 @@ Recognition2DEvalResult vhdc_standin(const std::string& db_session, bool robust)
 }
 
 double share(const Recognition2DEvalResult& r, const std::string& method, const std::string& cls, int what) {
-  const recognition::Score& s = r.per_class.at(method).at(cls);
+  const eval::Score& s = r.per_class.at(method).at(cls);
   const int64_t n = what == 0 ? s.correct : what == 1 ? s.wrong : s.unknown;
   return static_cast<double>(n) / static_cast<double>(s.frames);
 }
@@ -433,7 +438,7 @@ TEST(Recognize2DStandIn, VhdcOtherSessionDlcTracks) {
   // lng 96.2 / 97.5%).
   for (const std::string m : {"knn", "lng"})
     for (int v : {1, 3}) {
-      const recognition::Score& s = r.per_view_class.at(m).at(static_cast<size_t>(v)).at("walk");
+      const eval::Score& s = r.per_view_class.at(m).at(static_cast<size_t>(v)).at("walk");
       EXPECT_GE(static_cast<double>(s.correct) / s.frames, 0.95) << m << " view " << v;
     }
 }

@@ -104,11 +104,11 @@ Outcome run(const qr::Input2D& in, qs::Gait gait, double fixed_scale = 0) {
   const rec::ClassMap classes = rec::class_map(mv.entries());
   // LNG voting as `quadmotion recognize --input2d` runs it: k = 256, window 10, no distance gate.
   rec::RecognizerOptions ro = qr::recognizer_2d_defaults();  // as recognize --input2d
-  ro.k = 256, ro.window = 10, ro.radius = 0;
+  ro.k = 256, ro.graph.window = 10, ro.radius = 0;
   const auto result = rec::recognize(mv.entries(), mv.index(), classes, query, ro);
   const int want = classes.index_of(qs::gait_name(gait));
   for (const auto& f : result.frames) {
-    const int l = f.lng.label;
+    const int l = f.votes(rec::Method::kLng).label;
     o.labels.push_back(l);
     (l == want ? o.right : l < 0 ? o.unknown : o.wrong) += 1.0 / static_cast<double>(result.frames.size());
   }

@@ -19,6 +19,7 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/prepare.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/recognition.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "server/params.hpp"
@@ -243,7 +244,7 @@ const Recognition& Api::State::recognition_state() const {
       // One gate for every request, calibrated on the whole database as `recognize --stream`
       // does (leaving out each calibration trial's subject, else its session).
       qrec::RecognizerOptions o;
-      const int stride = qrec::EvalOptions{}.gate_stride;
+      const int stride = eval::RecognitionOptions{}.gate_stride;
       r->gate = qrec::calibrate_gate(r->fdb, *r->index, r->classes, o, qr::Exclude::kSameSubject,
                                      o.gate_quantile, {}, stride, 0);
       if (r->gate.empty())
@@ -590,7 +591,7 @@ ApiResponse Api::State::recognize(const Params& p, const std::string* body) cons
   const qrec::Method method = qrec::parse_method(p.choice("method", {"lng", "knn"}, "lng"));
   qrec::RecognizerOptions o;
   o.k = static_cast<int>(p.integer("k", 1, kMaxK, 256));
-  o.window = static_cast<int>(p.integer("window", 1, 300, 10));
+  o.graph.window = static_cast<int>(p.integer("window", 1, 300, 10));
   o.radius = r.gate.radius;
   o.path_radius = r.gate.path_radius;
   qf::FeatureMatrix query;
@@ -648,7 +649,7 @@ ApiResponse Api::State::recognize(const Params& p, const std::string* body) cons
   j["source_fps"] = source_fps;
   j["features"] = qf::feature_set_name(r.features.set);
   j["k"] = o.k;
-  j["window"] = o.window;
+  j["window"] = o.graph.window;
   j["exclude"] = qr::exclude_name(exclude);
   j["gate"] = {{"radius", r.gate.radius}, {"path_radius", r.gate.path_radius}};
   return json_response(j);

@@ -5,19 +5,21 @@
 
 #include <cstdio>
 
-#include "quadmotion/recognition.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/report.hpp"
-#include "recognition_support.hpp"
+#include "recognition/recognition_support.hpp"
 #include "test_support.hpp"
 
-namespace quadmotion::recognition {
+namespace quadmotion::eval {
 namespace {
 
 using features::FeatureDatabase;
+using recognition::Method;
+using recognition::method_name;
 
 constexpr int kThreads = 2;
 
-void print(const EvalResult& r) {
+void print(const RecognitionEvaluation& r) {
   for (const MethodEval& me : r.methods) {
     std::printf(
         "%s: known %lld frames, %.2f%% correct, %.2f%% unknown, %.2f%% wrong; novel %lld frames, %.2f%% "
@@ -47,13 +49,14 @@ const FeatureDatabase& six_gaits() {
 
 // Leave-one-horse-out with the default options (the gate on at 0.99), optionally with
 // classes left out of the database.
-EvalResult loho(const FeatureDatabase& db, std::vector<std::string> drop = {}, double gate_quantile = 0.99) {
+RecognitionEvaluation loho(const FeatureDatabase& db, std::vector<std::string> drop = {},
+                           double gate_quantile = 0.99) {
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
+  RecognitionOptions o;
   o.exclude = retrieval::Exclude::kSameSubject;
   o.drop_classes = std::move(drop);
   o.recognizer.gate_quantile = gate_quantile;
-  EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  RecognitionEvaluation r = evaluate_recognition(db, index, nullptr, o, kThreads);
   print(r);
   return r;
 }
@@ -62,13 +65,14 @@ EvalResult loho(const FeatureDatabase& db, std::vector<std::string> drop = {}, d
 // sessions differ by a constant offset of the markers relative to the withers (M2: head
 // about 100 mm lower, fore hooves 60 mm nearer, hind hooves 80 mm further back), which
 // positions see and velocities do not: with F_M15vel both targets hold at k = 256, w = 10.
-EvalResult vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set, bool fix_swaps = true) {
+RecognitionEvaluation vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set,
+                                bool fix_swaps = true) {
   const FeatureDatabase db = testing::vhdc_features(dir, 30.0, set, fix_swaps);
   EXPECT_EQ(db.trials.size(), 12u);
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
+  RecognitionOptions o;
   o.exclude = retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
-  EvalResult r = evaluate(db, index, nullptr, o, kThreads);
+  RecognitionEvaluation r = evaluate_recognition(db, index, nullptr, o, kThreads);
   print(r);
   // The gate is on by default, but a query sees one session of one horse: nothing to calibrate on.
   EXPECT_TRUE(r.radius.empty());
@@ -77,7 +81,7 @@ EvalResult vhdc_eval(const std::filesystem::path& dir, features::FeatureSet set,
 
 TEST(Headline, VhdcSessionAgainstSessionVelocity) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
-  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kVel);
+  const RecognitionEvaluation r = vhdc_eval(dir, features::FeatureSet::kVel);
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
@@ -97,11 +101,11 @@ TEST(Headline, VhdcSessionAgainstSessionVelocity) {
 
 TEST(Headline, VhdcSessionAgainstSessionPosition) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
-  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPos);
+  const RecognitionEvaluation r = vhdc_eval(dir, features::FeatureSet::kPos);
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
-  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.39%
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.19%
   // kNN on positions misses the 93% (measured 91.42%: M2 walk against M1 walk's
   // offset poses); LNG voting removes most of those votes, as the paper says.
   EXPECT_LT(knn->known.accuracy(), 0.93);
@@ -114,13 +118,13 @@ TEST(Headline, VhdcSessionAgainstSessionPosition) {
 // the positions, where one horse lies farther from another than tölt from walk (docs).
 TEST(Headline, VhdcSessionAgainstSessionPosVel) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
-  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPosVel);
+  const RecognitionEvaluation r = vhdc_eval(dir, features::FeatureSet::kPosVel);
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
   EXPECT_EQ(lng->known.frames, 3600);
   EXPECT_GE(knn->known.accuracy(), 0.99);  // measured 99.44%
-  EXPECT_GE(lng->known.accuracy(), 0.99);  // measured 99.64%
+  EXPECT_GE(lng->known.accuracy(), 0.99);  // measured 99.33%
   for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
   for (const auto& [g, s] : knn->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
 }
@@ -129,7 +133,7 @@ TEST(Headline, VhdcWithoutSwapRepair) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   // Horse1_M2_trot2 has LF and RF exchanged; without the import's repair its frames find
   // no connected paths in M1 (unknown rather than wrong, as LNG voting should behave).
-  const EvalResult r = vhdc_eval(dir, features::FeatureSet::kPos, /*fix_swaps=*/false);
+  const RecognitionEvaluation r = vhdc_eval(dir, features::FeatureSet::kPos, /*fix_swaps=*/false);
   const MethodEval* lng = r.find(Method::kLng);
   EXPECT_LT(lng->known.accuracy(), 0.95);
   EXPECT_LT(static_cast<double>(lng->known.wrong) / lng->known.frames, 0.01);
@@ -137,16 +141,16 @@ TEST(Headline, VhdcWithoutSwapRepair) {
 }
 
 // The synthetic default (two gaits) leave-one-horse-out with the default configuration:
-// velocity features and the two-sided gate, which costs 0.07% of the known frames (the
-// one-sided gate 0.6%, the first gate, a pooled nearest-neighbour quantile on positions, 20%).
+// velocity features and the two-sided gate, which leaves every known frame correct here (a
+// pooled nearest-neighbour quantile on positions left 20% of them unknown: docs, "Decisions").
 TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
   const FeatureDatabase db =
       testing::synthetic_features(synth::SynthOptions{}, 30.0, features::FeatureSet::kVel);
   ASSERT_EQ(db.trials.size(), 30u);
-  const EvalResult r = loho(db);
+  const RecognitionEvaluation r = loho(db);
   EXPECT_EQ(r.query_frames, 30 * 300);
   const MethodEval* lng = r.find(Method::kLng);
-  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.93% (99.39% with the one-sided gate)
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 100.00%
   EXPECT_EQ(r.radius.size(), 5u);          // one calibration per held-out horse
   EXPECT_EQ(r.knn_radius.size(), 5u);
   for (const auto& [group, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.95) << group;
@@ -155,16 +159,16 @@ TEST(Headline, SyntheticDefaultLeaveOneHorseOut) {
     EXPECT_LT(radius, 3000) << group;  // between the known (about 800) and novel (about 5,000) sides
   }
   // Without the gate nothing is unknown: the gate's whole cost is the unknown share.
-  const EvalResult plain = loho(db, {}, 0.0);
+  const RecognitionEvaluation plain = loho(db, {}, 0.0);
   EXPECT_TRUE(plain.radius.empty());
-  EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), 0.995);  // measured 99.93%
+  EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), 0.995);  // measured 100.00%
   EXPECT_GE(plain.find(Method::kLng)->known.accuracy(), lng->known.accuracy());
 }
 
 TEST(Headline, SixGaitsLeaveOneHorseOut) {
   const FeatureDatabase& db = six_gaits();
   ASSERT_EQ(db.trials.size(), 90u);
-  const EvalResult r = loho(db);
+  const RecognitionEvaluation r = loho(db);
   EXPECT_EQ(r.classes.size(), 6u);
   EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);  // measured 99.58%
 }
@@ -173,44 +177,44 @@ TEST(Headline, SixGaitsLeaveOneHorseOut) {
 // path costs): the hardest cases. Tölt was called walk from positions (1.4% unknown), and
 // gallop cost the known gaits 5.8% with the first gate on velocities (94.16% correct).
 TEST(Headline, OpenSetToltLeftOut) {
-  const EvalResult r = loho(six_gaits(), {"tolt"});
+  const RecognitionEvaluation r = loho(six_gaits(), {"tolt"});
   const MethodEval* lng = r.find(Method::kLng);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 87.38%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.56%
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 84.00%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.98%
 }
 
 TEST(Headline, OpenSetGallopLeftOut) {
-  const EvalResult r = loho(six_gaits(), {"gallop"});
+  const RecognitionEvaluation r = loho(six_gaits(), {"gallop"});
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);
   EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 100%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.75%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.98%
   EXPECT_GE(knn->novel.unknown_rate(), 0.80);  // measured 100%: no neighbour within the radius
   EXPECT_EQ(r.radius.size(), 5u);
   // Without the gate LNG calls much of gallop canter (connected, but far, paths).
-  const EvalResult plain = loho(six_gaits(), {"gallop"}, 0.0);
-  EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 77.2%
+  const RecognitionEvaluation plain = loho(six_gaits(), {"gallop"}, 0.0);
+  EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 76.44%
 }
 
 // ---- stand-ins for data from elsewhere (docs/recognition.md, "Data from elsewhere") ----
 
 // Database motions against query motions (the same recordings, possibly time-scaled), each
 // query with its subject or session left out, as a test database.
-EvalResult standin(const std::vector<Motion>& motions, const MarkerSet& set,
-                   const std::vector<Motion>& queries, retrieval::Exclude exclude,
-                   std::vector<std::string> drop = {}) {
+RecognitionEvaluation standin(const std::vector<Motion>& motions, const MarkerSet& set,
+                              const std::vector<Motion>& queries, retrieval::Exclude exclude,
+                              std::vector<std::string> drop = {}) {
   features::FeatureOptions fo;
   fo.set = features::FeatureSet::kVel;
   fo.fps = 30.0;
   const FeatureDatabase db = features::build_feature_database(motions, set, fo);
   const FeatureDatabase test = features::build_feature_database(queries, set, fo);
   const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
-  EvalOptions o;
+  RecognitionOptions o;
   o.exclude = exclude;
   o.drop_classes = std::move(drop);
-  EvalResult r = evaluate(db, index, &test, o, kThreads);
+  RecognitionEvaluation r = evaluate_recognition(db, index, &test, o, kThreads);
   print(r);
   return r;
 }
@@ -222,8 +226,9 @@ TEST(Headline, NewHorseAtAnotherSpeed) {
   const synth::SynthOptions so;
   const auto motions = testing::synthetic_motions(so);
   for (double scale : {0.8, 1.25}) {
-    const EvalResult r = standin(motions, builtin_markerset(so.markerset),
-                                 testing::time_scaled(motions, scale), retrieval::Exclude::kSameSubject);
+    const RecognitionEvaluation r =
+        standin(motions, builtin_markerset(so.markerset), testing::time_scaled(motions, scale),
+                retrieval::Exclude::kSameSubject);
     const MethodEval* lng = r.find(Method::kLng);
     const MethodEval* knn = r.find(Method::kKnn);
     EXPECT_EQ(r.radius.size(), 5u) << scale;  // a gate per held-out horse
@@ -241,7 +246,7 @@ TEST(Headline, DogLeaveOneClipOut) {
   QM_SHARED_OR_SKIP(dir, "dog-mann/joints");
   const auto motions = testing::dog_clips(dir);
   ASSERT_EQ(motions.size(), 13u);  // 8 walk, 4 run, 1 turn
-  const EvalResult r =
+  const RecognitionEvaluation r =
       standin(motions, builtin_markerset("dog-mann"), motions, retrieval::Exclude::kSameSubject);
   EXPECT_TRUE(r.radius.empty());
   const MethodEval* lng = r.find(Method::kLng);
@@ -254,4 +259,4 @@ TEST(Headline, DogLeaveOneClipOut) {
 }
 
 }  // namespace
-}  // namespace quadmotion::recognition
+}  // namespace quadmotion::eval

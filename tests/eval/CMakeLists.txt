@@ -1,0 +1,1 @@
+quadmotion_test(recognition_headline)
