@@ -23,7 +23,7 @@ eval::RecognitionEvaluation run_demo_evaluation(const Database& db, const std::f
   fo.set = features::FeatureSet::kVel;  // the recognition default (docs/recognition.md)
   fo.fps = 30.0;
   const features::FeatureDatabase fdb = features::build_feature_database(db, fo);
-  const index::KnnIndex index(fdb.values.data(), fdb.rows(), fdb.dim());
+  const index::KnnIndex index(fdb.values().data(), fdb.rows(), fdb.dim());
   eval::RecognitionEvaluation result = eval::evaluate_recognition(fdb, index, nullptr, options, 0);
   eval::write_recognition_figures(result, dir);
   {

@@ -67,12 +67,12 @@ const MethodEval* RecognitionEvaluation::find(Method m) const {
 
 namespace {
 
-std::string split_name(retrieval::Exclude e, bool test) {
+std::string split_name(quadmotion::retrieval::Exclude e, bool test) {
   if (test) return "test";
   switch (e) {
-    case retrieval::Exclude::kSameSession:
+    case quadmotion::retrieval::Exclude::kSameSession:
       return "session";
-    case retrieval::Exclude::kSameSubject:
+    case quadmotion::retrieval::Exclude::kSameSubject:
       return "subject";
     default:
       return "trial";
@@ -113,7 +113,7 @@ class SearchDatabase {
     });
     if (reduced_.trials.empty())
       throw InvalidArgument("quadmotion: recognition evaluation: dropping the classes leaves no trials");
-    reduced_index_ = index::KnnIndex(reduced_.values.data(), reduced_.rows(), reduced_.dim());
+    reduced_index_ = index::KnnIndex(reduced_.values().data(), reduced_.rows(), reduced_.dim());
     db_ = &reduced_;
     index_ = &reduced_index_;
   }
@@ -171,21 +171,21 @@ struct QueryScope {
   const FeatureDatabase& search;  // the searched database (db without dropped classes)
   const FeatureDatabase& queries;
   bool test;
-  retrieval::Exclude exclude;
+  quadmotion::retrieval::Exclude exclude;
 
   index::RowRanges excluded(int ti) const {
     const auto& t = queries.trials[static_cast<size_t>(ti)];
     // Trial ids of `db` survive subset(), so a query from `db` is excluded by id too.
-    retrieval::QueryIdentity who =
-        test ? retrieval::QueryIdentity{-1, t.session, t.subject} : retrieval::identity_of(db, ti);
-    return retrieval::excluded_rows(search, exclude, who);
+    quadmotion::retrieval::QueryIdentity who =
+        test ? quadmotion::retrieval::QueryIdentity{-1, t.session, t.subject} : quadmotion::retrieval::identity_of(db, ti);
+    return quadmotion::retrieval::excluded_rows(search, exclude, who);
   }
   std::string group(int ti, const index::RowRanges& excluded_rows) const {
     const auto& t = queries.trials[static_cast<size_t>(ti)];
-    switch (test ? retrieval::Exclude::kSameSession : exclude) {
-      case retrieval::Exclude::kSameSession:
+    switch (test ? quadmotion::retrieval::Exclude::kSameSession : exclude) {
+      case quadmotion::retrieval::Exclude::kSameSession:
         return (t.session.empty() ? "?" : t.session) + " -> " + visible_sessions(search, excluded_rows);
-      case retrieval::Exclude::kSameSubject:
+      case quadmotion::retrieval::Exclude::kSameSubject:
         return t.subject.empty() ? "?" : t.subject;
       default:
         return "all";
@@ -203,7 +203,7 @@ GateMap calibrate_gates(const QueryScope& scope, const index::KnnIndex& sindex, 
                         const RecognizerOptions& ropt, const std::vector<int>& queries, int gate_stride,
                         int threads, RecognitionEvaluation& result) {
   GateMap radius_of;
-  const retrieval::Exclude by = scope.test ? retrieval::Exclude::kSameSession : scope.exclude;
+  const quadmotion::retrieval::Exclude by = scope.test ? quadmotion::retrieval::Exclude::kSameSession : scope.exclude;
   for (int ti : queries) {
     const index::RowRanges ex = scope.excluded(ti);
     if (radius_of.count(ex.ranges)) continue;
@@ -322,16 +322,16 @@ RecognitionEvaluation evaluate_recognition(const FeatureDatabase& db, const inde
   const FeatureDatabase& sdb = search.db();
   const ClassMap classes = recognition::class_map(sdb);
   const FeatureDatabase& qdb = test ? *test : db;
-  if (qdb.dim() != db.dim() || qdb.layout.set != db.layout.set)
+  if (qdb.dim() != db.dim() || qdb.layout().set != db.layout().set)
     throw InvalidArgument("quadmotion: recognition evaluation: the test database has other features (" +
-                          features::feature_set_name(qdb.layout.set) + ") than the database (" +
-                          features::feature_set_name(db.layout.set) + ")");
+                          features::feature_set_name(qdb.layout().set) + ") than the database (" +
+                          features::feature_set_name(db.layout().set) + ")");
 
   RecognitionEvaluation result;
   result.split = split_name(options.exclude, test != nullptr);
   result.classes = classes.names;
   result.recognizer = options.recognizer;
-  result.features = features::feature_set_name(db.layout.set);
+  result.features = features::feature_set_name(db.layout().set);
   result.fps = db.fps;
   result.database_rows = sdb.rows();
   result.dropped = options.drop_classes;

@@ -51,9 +51,9 @@ const FeatureDatabase& six_gaits() {
 // classes left out of the database.
 RecognitionEvaluation loho(const FeatureDatabase& db, std::vector<std::string> drop = {},
                            double gate_quantile = 0.99) {
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognitionOptions o;
-  o.exclude = retrieval::Exclude::kSameSubject;
+  o.exclude = quadmotion::retrieval::Exclude::kSameSubject;
   o.drop_classes = std::move(drop);
   o.recognizer.gate_quantile = gate_quantile;
   RecognitionEvaluation r = evaluate_recognition(db, index, nullptr, o, kThreads);
@@ -69,9 +69,9 @@ RecognitionEvaluation vhdc_eval(const std::filesystem::path& dir, features::Feat
                                 bool fix_swaps = true) {
   const FeatureDatabase db = testing::vhdc_features(dir, 30.0, set, fix_swaps);
   EXPECT_EQ(db.trials.size(), 12u);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognitionOptions o;
-  o.exclude = retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
+  o.exclude = quadmotion::retrieval::Exclude::kSameSession;  // M1 queries see only M2 and vice versa
   RecognitionEvaluation r = evaluate_recognition(db, index, nullptr, o, kThreads);
   print(r);
   // The gate is on by default, but a query sees one session of one horse: nothing to calibrate on.
@@ -203,14 +203,14 @@ TEST(Headline, OpenSetGallopLeftOut) {
 // Database motions against query motions (the same recordings, possibly time-scaled), each
 // query with its subject or session left out, as a test database.
 RecognitionEvaluation standin(const std::vector<Motion>& motions, const MarkerSet& set,
-                              const std::vector<Motion>& queries, retrieval::Exclude exclude,
+                              const std::vector<Motion>& queries, quadmotion::retrieval::Exclude exclude,
                               std::vector<std::string> drop = {}) {
   features::FeatureOptions fo;
   fo.set = features::FeatureSet::kVel;
   fo.fps = 30.0;
   const FeatureDatabase db = features::build_feature_database(motions, set, fo);
   const FeatureDatabase test = features::build_feature_database(queries, set, fo);
-  const index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   RecognitionOptions o;
   o.exclude = exclude;
   o.drop_classes = std::move(drop);
@@ -228,7 +228,7 @@ TEST(Headline, NewHorseAtAnotherSpeed) {
   for (double scale : {0.8, 1.25}) {
     const RecognitionEvaluation r =
         standin(motions, builtin_markerset(so.markerset), testing::time_scaled(motions, scale),
-                retrieval::Exclude::kSameSubject);
+                quadmotion::retrieval::Exclude::kSameSubject);
     const MethodEval* lng = r.find(Method::kLng);
     const MethodEval* knn = r.find(Method::kKnn);
     EXPECT_EQ(r.radius.size(), 5u) << scale;  // a gate per held-out horse
@@ -247,7 +247,7 @@ TEST(Headline, DogLeaveOneClipOut) {
   const auto motions = testing::dog_clips(dir);
   ASSERT_EQ(motions.size(), 13u);  // 8 walk, 4 run, 1 turn
   const RecognitionEvaluation r =
-      standin(motions, builtin_markerset("dog-mann"), motions, retrieval::Exclude::kSameSubject);
+      standin(motions, builtin_markerset("dog-mann"), motions, quadmotion::retrieval::Exclude::kSameSubject);
   EXPECT_TRUE(r.radius.empty());
   const MethodEval* lng = r.find(Method::kLng);
   const MethodEval* knn = r.find(Method::kKnn);

@@ -31,7 +31,7 @@ struct RecognitionOptions {
   std::vector<recognition::Method> methods = {recognition::Method::kKnn, recognition::Method::kLng};
   // What a query must not find: kSameTrial (split trial), kSameSession, kSameSubject; with
   // a separate test database kNone is usual (its trials are not in the database).
-  retrieval::Exclude exclude = retrieval::Exclude::kSameTrial;
+  quadmotion::retrieval::Exclude exclude = quadmotion::retrieval::Exclude::kSameTrial;
   // Open set: classes left out of the search database (queries of these classes stay, and
   // `unknown` is their right answer).
   std::vector<std::string> drop_classes;
