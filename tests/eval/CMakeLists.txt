@@ -1,2 +1,3 @@
 quadmotion_test(retrieval)
 quadmotion_test(logical_session)
+quadmotion_test(recognition_headline)
