@@ -20,6 +20,6 @@ function(quadmotion_test name)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(module core io prepare db features index retrieval recognition camera reconstruction video synth report cli server web)
+foreach(module core io prepare db features index retrieval recognition camera reconstruction video synth eval report cli server web)
   add_subdirectory(${module})
 endforeach()

@@ -13,8 +13,8 @@
 #include "commands.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/recognition2d.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 #include "recognition2d_args.hpp"
 
@@ -35,7 +35,7 @@ struct EvalRecognition2DArgs {
 };
 
 void run(const EvalRecognition2DArgs& a) {
-  reconstruction::Recognition2DEvalOptions o;
+  eval::Recognition2DEvalOptions o;
   o.recognition.methods = recognition::parse_methods(a.method);
   o.recognition.recognizer.allow_zero_step = a.zero_step;  // 2D default: off (recognizer_2d_defaults)
   o.recognition.recognizer.k = a.k;
@@ -80,8 +80,7 @@ void run(const EvalRecognition2DArgs& a) {
   int64_t queries = 0;
   for (const auto& t : (test ? *test : db).trials()) queries += t.label.empty() ? 0 : 1;
   Progress progress("recognition-2d", queries * o.views.size());
-  const reconstruction::Recognition2DEvalResult r =
-      reconstruction::evaluate_recognition_2d(db, test.get(), o, &progress);
+  const eval::Recognition2DEvalResult r = eval::evaluate_recognition_2d(db, test.get(), o, &progress);
   progress.finish();
   if (!a.out.empty()) {
     std::filesystem::create_directories(a.out);

@@ -14,8 +14,8 @@
 #include "commands.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/reconstruction.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
 namespace quadmotion::cli {
@@ -32,8 +32,8 @@ struct EvalReconstructionArgs {
 };
 
 void run(const EvalReconstructionArgs& a) {
-  using namespace reconstruction;
-  EvalOptions eo;
+  using reconstruction::ViewGrid;
+  eval::ReconstructionEvalOptions eo;
   eo.views = ViewGrid::parse(a.az, a.el);
   eo.index.grid = ViewGrid::parse(a.index_az, a.index_el);
   eo.index.fps = a.fps;
@@ -43,7 +43,7 @@ void run(const EvalReconstructionArgs& a) {
   eo.max_queries_per_class = a.max_queries;
   eo.threads = a.threads;
   eo.noise_mm = a.noise;
-  eo.metric.align = parse_align(a.align);
+  eo.metric.align = eval::parse_align(a.align);
   eo.metric.include_root = a.include_root;
   eo.oracle_view = a.oracle_view;
   eo.oracle = a.oracle;
@@ -62,11 +62,11 @@ void run(const EvalReconstructionArgs& a) {
   std::unique_ptr<Database> test;
   if (!a.test.empty()) test = std::make_unique<Database>(Database::open(a.test, /*read_only=*/true));
   Progress progress("reconstruction", 1000);  // evaluate() reports per mille of its (trial, view) jobs
-  EvalResult result = evaluate(db, test.get(), eo, &progress);
+  eval::ReconstructionEvalResult result = eval::evaluate_reconstruction(db, test.get(), eo, &progress);
   progress.finish();
   if (!a.out.empty()) {
     std::filesystem::create_directories(a.out);
-    if (!a.no_figures) write_figures(result, a.out);
+    if (!a.no_figures) eval::write_reconstruction_figures(result, a.out);
     const auto path = std::filesystem::path(a.out) / "reconstruction.json";
     const auto tmp = path.string() + ".tmp";
     {

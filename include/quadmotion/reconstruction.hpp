@@ -63,10 +63,6 @@
 namespace quadmotion {
 class Database;
 class Progress;
-namespace report {
-class HtmlReport;
-struct Table;
-}  // namespace report
 }  // namespace quadmotion
 
 namespace quadmotion::reconstruction {
@@ -429,82 +425,6 @@ struct ReconstructionResult {
 ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
                                  const ReconstructionOptions& options, const index::RowRanges& excluded = {});
 
-// ---- evaluation (the paper's figure 6) ----
-
-// How a reconstructed (or baseline) pose is compared with the truth. Both are normalised
-// (root at the origin, facing +X, mm); the error is the mean Euclidean distance (cm) over the
-// head markers and the four hooves (plus the root marker with include_root).
-struct ErrorMetric {
-  enum class Align {
-    kRoot,      // as they are: root-relative (a rigid offset of the markers against the root counts)
-    kCentroid,  // the pose translated so that the centroid of the compared markers matches the truth's
-                // (centred 2D input carries no translation, so this offset is unobservable)
-  };
-  Align align = Align::kRoot;
-  bool include_root = false;  // count the root marker (Withers) too: 0 under kRoot
-};
-std::string align_name(ErrorMetric::Align align);         // "root", "centroid"
-ErrorMetric::Align parse_align(const std::string& name);  // throws InvalidArgument
-
-struct EvalOptions {
-  // The input views: paper grid azimuth 0-180 step 5 x elevation 0-60 step 10.
-  ViewGrid views = ViewGrid::parse("0:5:180", "0:10:60");
-  MultiViewOptions index;  // the index's own grid (360 views by default)
-  ReconstructionOptions reconstruction;
-  retrieval::Exclude exclude = retrieval::Exclude::kSameTrial;
-  double noise_mm = 0;
-  // Per query trial and view, at most this many consecutive frames from the trial's middle
-  // (0 = all); keeps a full grid affordable.
-  int frames_per_query = 0;
-  int max_queries_per_class = 0;  // 0 = every labelled trial
-  int threads = 0;                // 0 = hardware concurrency; results do not depend on it
-  ErrorMetric metric;
-  // Diagnostics (oracles, not methods): oracle_view gives the reconstructor each input's true
-  // view (ReconstructionOptions::known_view); oracle adds the method "oracle", the database
-  // frame nearest to the truth under the metric (among the frames the query may use): the
-  // lower bound of any method that returns a database pose.
-  bool oracle_view = false;
-  bool oracle = false;
-  bool IsValid(std::string* error) const;
-};
-
-struct EvalResult {
-  std::string split;  // "trial", "session", "subject" or "test"
-  ViewGrid views;
-  std::vector<std::string> classes;  // query gaits
-  ReconstructionOptions reconstruction;
-  ErrorMetric metric;
-  bool oracle_view = false;
-  std::vector<std::string> methods;  // "full", "nn", "mean" (and "oracle")
-  // error_cm[method][class][view index]: mean error over head+hooves (cm, options.metric);
-  // methods as listed; class "all" included. error_all_cm the same over all markers.
-  std::map<std::string, std::map<std::string, std::vector<double>>> error_cm, error_all_cm;
-  // view_error_deg[class][view index]: mean angle (degrees) between the estimated and the true view.
-  std::map<std::string, std::vector<double>> view_error_deg;
-  int64_t query_trials = 0, frames = 0;
-  std::vector<std::string> figures;
-  double seconds = 0;
-  std::string to_json() const;  // reconstruction.json, keys in docs/reconstruction.md
-  std::vector<report::Table> tables() const;
-  // Mean over the cells with azimuth in [az0, az1] and elevation in [el0, el1].
-  double mean_error(const std::string& method, const std::string& cls, double az0, double az1, double el0,
-                    double el1) const;
-  double mean_view_error(const std::string& cls, double az0, double az1, double el0, double el1) const;
-};
-
-// Reconstructs every labelled query trial (of `test`, else of `db` with options.exclude) at
-// every view of options.views from its synthetic 2D projection, with the full method and both
-// baselines on the same input.
-EvalResult evaluate(const Database& db, const Database* test, const EvalOptions& options,
-                    Progress* progress = nullptr);
-// Heat maps (azimuth x elevation, blue low to red high), one per gait and method, SVG + PNG.
-void write_figures(EvalResult& result, const std::filesystem::path& dir);
-// The demo's step: a coarse grid on the synthetic default (leave-one-horse-out), the JSON,
-// the figures and a table in `report`.
-EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
-                               const std::string& figure_prefix, report::HtmlReport& report,
-                               const EvalOptions& options = {});
-
 // ---- recognition from 2D ----
 
 // Robust recognition from real 2D keypoints (DeepLabCut tracks; docs/recognition2d.md):
@@ -583,51 +503,5 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
 // variants. A scan of every entry; sorted by (distance, row).
 std::vector<index::Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, int k,
                                          bool swap_invariant, const index::RowRanges* excluded = nullptr);
-
-struct Recognition2DEvalOptions {
-  recognition::EvalOptions recognition;                      // methods, k, window, exclude
-  ViewGrid views = ViewGrid::parse("60:10:120", "0:10:40");  // input views (the side half)
-  MultiViewOptions index;
-  double noise_mm = 0;
-  // Per query trial and view, at most this many consecutive frames from the trial's middle
-  // (0 = all); keeps a large grid affordable.
-  int frames_per_query = 0;
-  int threads = 0;  // 0 = hardware concurrency; results do not depend on it
-  // The stand-in for real DeepLabCut tracks: with dlc.enabled every (query, view) is cut into
-  // consecutive tracks of log-normal length (median track_median_frames, sigma 0.5, within
-  // [track_min_frames, track_max_frames]) at dlc.fps, each with its own noise, camera
-  // distance and pixel scale (x 0.7-1.4 of dlc's); noise_mm and frames_per_query are unused.
-  DlcNoiseOptions dlc;
-  double track_median_frames = 56;
-  int track_min_frames = 11, track_max_frames = 128;
-  // robust: recognize_2d with `robust2d` per track (likelihoods, missing points, swaps,
-  // smoothing; every frame is scored, an unusable or refused one as its label or unknown);
-  // else the plain path: features_2d (scale estimated for pixel input) and
-  // recognition::recognize, scoring the frames with all five points.
-  bool robust = false;
-  Recognition2DOptions robust2d;
-  uint64_t seed = 1;  // of the noise (per job and track derived from it)
-  bool IsValid(std::string* error) const;
-};
-struct Recognition2DEvalResult {
-  std::string split;  // "trial", "session", "subject" or "test"
-  ViewGrid views;
-  std::vector<std::string> classes;  // database classes
-  int64_t entries = 0, query_trials = 0, query_frames = 0, invalid_frames = 0;
-  double index_seconds = 0, seconds = 0;
-  // accuracy[method][view index] over all query frames of that view; per class in per_class.
-  std::map<std::string, std::vector<double>> accuracy;
-  std::map<std::string, std::map<std::string, recognition::Score>> per_class;  // method -> class
-  std::map<std::string, recognition::Score> overall;                           // method
-  // per_view_class[method][view index][query class]: correct / unknown / wrong frames.
-  std::map<std::string, std::vector<std::map<std::string, recognition::Score>>> per_view_class;
-  int64_t tracks = 0, refused_tracks = 0;  // DeepLabCut stand-in: tracks, and those without a usable frame
-  std::string to_json() const;
-  std::vector<report::Table> tables() const;
-};
-// Every labelled query trial at every view through recognition::recognize over mv.entries().
-Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Database* test,
-                                                const Recognition2DEvalOptions& options,
-                                                Progress* progress = nullptr);
 
 }  // namespace quadmotion::reconstruction

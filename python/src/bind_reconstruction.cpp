@@ -8,6 +8,8 @@
 #include "common.hpp"
 #include "pyindex.hpp"
 #include "quadmotion/database.hpp"
+#include "quadmotion/eval/recognition2d.hpp"
+#include "quadmotion/eval/reconstruction.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/reconstruction.hpp"
 
@@ -19,6 +21,7 @@ namespace qf = quadmotion::features;
 namespace qr = quadmotion::retrieval;
 namespace rc = quadmotion::recognition;
 namespace rs = quadmotion::reconstruction;
+namespace qe = quadmotion::eval;
 
 rs::MultiViewOptions multiview_options(const std::string& azimuths, const std::string& elevations, double fps,
                                        const std::string& markerset) {
@@ -471,7 +474,7 @@ void bind_reconstruction(py::module_& m) {
          const std::string& index_azimuths, const std::string& index_elevations, double fps, int k,
          const std::string& exclude, double noise_mm, int frames_per_query, int max_queries_per_class,
          bool refine_view, int threads) {
-        rs::EvalOptions eo;
+        qe::ReconstructionEvalOptions eo;
         eo.views = rs::ViewGrid::parse(azimuths, elevations);
         eo.index.grid = rs::ViewGrid::parse(index_azimuths, index_elevations);
         eo.index.fps = fps;
@@ -487,7 +490,7 @@ void bind_reconstruction(py::module_& m) {
         std::string r;
         {
           py::gil_scoped_release release;
-          r = rs::evaluate(db, test, eo).to_json();
+          r = qe::evaluate_reconstruction(db, test, eo).to_json();
         }
         return json_loads(r);
       },
@@ -503,7 +506,7 @@ void bind_reconstruction(py::module_& m) {
          const std::string& index_azimuths, const std::string& index_elevations, double fps,
          const std::string& methods, int k, int window, const std::string& exclude, double noise_mm,
          int frames_per_query, int threads) {
-        rs::Recognition2DEvalOptions o;
+        qe::Recognition2DEvalOptions o;
         o.recognition.methods = rc::parse_methods(methods);
         o.recognition.recognizer.k = k;
         o.recognition.recognizer.window = window;
@@ -519,7 +522,7 @@ void bind_reconstruction(py::module_& m) {
         std::string r;
         {
           py::gil_scoped_release release;
-          r = rs::evaluate_recognition_2d(db, test, o).to_json();
+          r = qe::evaluate_recognition_2d(db, test, o).to_json();
         }
         return json_loads(r);
       },

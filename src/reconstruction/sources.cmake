@@ -6,9 +6,6 @@ target_sources(quadmotion PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/views.cpp
   ${CMAKE_CURRENT_LIST_DIR}/multiview_index.cpp
   ${CMAKE_CURRENT_LIST_DIR}/input2d.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/recognition2d.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recognize2d.cpp
   ${CMAKE_CURRENT_LIST_DIR}/reconstructor.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/result.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/evaluation.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/figures.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/result.cpp)

@@ -1,8 +1,6 @@
 quadmotion_test(cli)
-quadmotion_test(eval)
 quadmotion_test(input2d)
 quadmotion_test(multiview_index)
-quadmotion_test(recognition2d)
 quadmotion_test(recognize2d)
 quadmotion_test(reconstructor)
 quadmotion_test(views)

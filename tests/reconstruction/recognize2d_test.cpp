@@ -9,6 +9,7 @@
 
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/recognition2d.hpp"
 #include "quadmotion/import.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/synth.hpp"
@@ -376,7 +377,7 @@ namespace {
 // The DeepLabCut stand-in on the VHDC sessions (docs/recognition2d.md): database = one
 // session, queries = the other session's walk and trot trials as 15 fps tracks with the
 // dlc noise model, seen from the left and right side, the front and the back (elevation 5).
-Recognition2DEvalResult vhdc_standin(const std::string& db_session, bool robust) {
+eval::Recognition2DEvalResult vhdc_standin(const std::string& db_session, bool robust) {
   const auto dir = testing::shared_data() / "horse-vhdc";
   const auto tmp = testing::temp_dir("recognize2d-vhdc");
   auto make = [&](const std::string& session) {
@@ -400,15 +401,16 @@ Recognition2DEvalResult vhdc_standin(const std::string& db_session, bool robust)
   const std::string other = db_session == "M1" ? "M2" : "M1";
   const Database db = Database::open(make(db_session), true);
   const Database test = Database::open(make(other), true);
-  Recognition2DEvalOptions o;
+  eval::Recognition2DEvalOptions o;
   o.views = ViewGrid::parse("0,90,180,270", "5");
   o.dlc.enabled = true;
   o.robust = robust;
   o.threads = 2;
-  return evaluate_recognition_2d(db, &test, o);
+  return eval::evaluate_recognition_2d(db, &test, o);
 }
 
-double share(const Recognition2DEvalResult& r, const std::string& method, const std::string& cls, int what) {
+double share(const eval::Recognition2DEvalResult& r, const std::string& method, const std::string& cls,
+             int what) {
   const recognition::Score& s = r.per_class.at(method).at(cls);
   const int64_t n = what == 0 ? s.correct : what == 1 ? s.wrong : s.unknown;
   return static_cast<double>(n) / static_cast<double>(s.frames);

@@ -1,5 +1,7 @@
 // The figure-6 evaluation: a small synthetic database leave-one-horse-out, its JSON, tables,
 // heat maps and the CLI; the VHDC session split on a few side views when the data is there.
+#include "quadmotion/eval/reconstruction.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,13 +12,14 @@
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/import.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 #include "quadmotion/synth.hpp"
 #include "test_support.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
 namespace {
+
+using namespace quadmotion::reconstruction;
 
 const std::filesystem::path& small_db() {
   static const std::filesystem::path p = [] {
@@ -32,8 +35,8 @@ const std::filesystem::path& small_db() {
   return p;
 }
 
-EvalOptions small_options() {
-  EvalOptions o;
+ReconstructionEvalOptions small_options() {
+  ReconstructionEvalOptions o;
   o.views = ViewGrid::parse("0,90", "0,20");
   o.index.grid = ViewGrid::parse("0:30:330", "0:30:60");
   o.exclude = retrieval::Exclude::kSameSubject;
@@ -44,7 +47,7 @@ EvalOptions small_options() {
 
 TEST(ReconstructionEval, OptionsValidate) {
   std::string error;
-  EvalOptions o;
+  ReconstructionEvalOptions o;
   EXPECT_TRUE(o.IsValid(&error)) << error;
   o.frames_per_query = -1;
   EXPECT_FALSE(o.IsValid(&error));
@@ -59,8 +62,8 @@ TEST(ReconstructionEval, OptionsValidate) {
 
 TEST(ReconstructionEval, LeaveOneHorseOutOnSyntheticData) {
   const Database db = Database::open(small_db(), true);
-  const EvalOptions o = small_options();
-  EvalResult r = evaluate(db, nullptr, o);
+  const ReconstructionEvalOptions o = small_options();
+  ReconstructionEvalResult r = evaluate_reconstruction(db, nullptr, o);
   EXPECT_EQ(r.split, "subject");
   EXPECT_EQ(r.query_trials, 6);  // 3 horses x walk, trot
   EXPECT_EQ(r.frames, 6 * 4 * 20);
@@ -88,14 +91,14 @@ TEST(ReconstructionEval, LeaveOneHorseOutOnSyntheticData) {
               0.5 * (r.error_cm.at("full").at("walk")[0] + r.error_cm.at("full").at("trot")[0]), 1e-9);
 
   // Threads do not change the answer.
-  EvalOptions o1 = o;
+  ReconstructionEvalOptions o1 = o;
   o1.threads = 1;
-  const EvalResult r1 = evaluate(db, nullptr, o1);
+  const ReconstructionEvalResult r1 = evaluate_reconstruction(db, nullptr, o1);
   EXPECT_EQ(r1.error_cm, r.error_cm);
 
   // JSON, tables, heat maps.
   const auto dir = quadmotion::testing::temp_dir("recon-eval-fig");
-  write_figures(r, dir);
+  write_reconstruction_figures(r, dir);
   EXPECT_EQ(r.figures.size(), 9u);  // (trot, walk, all) x (full, mean, nn)
   for (const std::string& f : r.figures) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
@@ -181,7 +184,7 @@ std::filesystem::path vhdc_session(const std::filesystem::path& dir, const std::
 TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
-  EvalOptions o;
+  ReconstructionEvalOptions o;
   o.views = ViewGrid::parse("30,90,150", "0,20");
   o.frames_per_query = 20;
   o.max_queries_per_class = 1;
@@ -192,8 +195,9 @@ TEST(ReconstructionEval, VhdcExactFitInTheDatabaseIsTheTruth) {
   o.reconstruction.variance = 1.0;
   o.reconstruction.beta = 100;
   o.reconstruction.refine_view = false;
-  o.reconstruction.placement_sigma = 0;       // its depth component is not in the 2D (see test_reconstructor)
-  const EvalResult r = evaluate(m1, &m1, o);  // --test with the database itself: no exclusion
+  o.reconstruction.placement_sigma = 0;  // its depth component is not in the 2D (see test_reconstructor)
+  const ReconstructionEvalResult r =
+      evaluate_reconstruction(m1, &m1, o);  // --test with the database itself: no exclusion
   EXPECT_EQ(r.frames, 2 * 6 * 20);
   EXPECT_LT(r.mean_error("full", "all", -1e9, 1e9, -90, 90), 0.1);  // cm
   EXPECT_LT(r.mean_error("nn", "all", -1e9, 1e9, -90, 90), 0.01);   // the frame itself
@@ -211,12 +215,12 @@ TEST(ReconstructionEval, VhdcOtherSessionMeetsTheSideViewGoals) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   const Database m1 = Database::open(vhdc_session(dir, "M1"), true);
   const Database m2 = Database::open(vhdc_session(dir, "M2"), true);
-  EvalOptions o;
+  ReconstructionEvalOptions o;
   o.views = ViewGrid::parse("60,90,120", "0,20");
   o.frames_per_query = 20;
   o.threads = 2;
   o.oracle = true;
-  EvalResult r = evaluate(m1, &m2, o);
+  ReconstructionEvalResult r = evaluate_reconstruction(m1, &m2, o);
   EXPECT_EQ(r.split, "test");
   EXPECT_EQ(r.methods, (std::vector<std::string>{"full", "nn", "mean", "oracle"}));
   const double full = r.mean_error("full", "all", 60, 120, 0, 20),
@@ -240,13 +244,13 @@ TEST(ReconstructionEval, VhdcOtherSessionMeetsTheSideViewGoals) {
   // the metric, halves the error (measured 4.90 cm).
   o.reconstruction.trunk_points = false;
   o.oracle = false;
-  const EvalResult five = evaluate(m1, &m2, o);
+  const ReconstructionEvalResult five = evaluate_reconstruction(m1, &m2, o);
   const double full5 = five.mean_error("full", "all", 60, 120, 0, 20);
   EXPECT_GT(full5, oracle);
   EXPECT_LT(full5, 0.97 * mean);
   EXPECT_GT(full5, full + 2.0);
   o.metric.align = ErrorMetric::Align::kCentroid;
-  const EvalResult c = evaluate(m1, &m2, o);
+  const ReconstructionEvalResult c = evaluate_reconstruction(m1, &m2, o);
   EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.7 * full5);
   EXPECT_LT(c.mean_error("full", "all", 60, 120, 0, 20), 0.85 * c.mean_error("mean", "all", 60, 120, 0, 20));
 }
@@ -276,4 +280,4 @@ TEST(ReconstructionEval, VhdcScaleEstimateFromShape) {
 }
 
 }  // namespace
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval

@@ -1,6 +1,8 @@
 // Recognition from 2D: evaluate_recognition_2d on a small synthetic database (counts, the
 // split, JSON keys, bad options) and on the VHDC sessions (one session as the database,
 // the other as queries, side views).
+#include "quadmotion/eval/recognition2d.hpp"
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -8,13 +10,14 @@
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/import.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 #include "quadmotion/synth.hpp"
 #include "test_support.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
 namespace {
+
+using namespace quadmotion::reconstruction;
 
 const std::filesystem::path& small_db() {
   static const std::filesystem::path path = [] {
@@ -113,4 +116,4 @@ TEST(Recognition2D, VhdcOtherSessionSideView) {
 }
 
 }  // namespace
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval

@@ -1,6 +1,8 @@
 // Recognition from 2D: every labelled query trial, projected at every input view, through
 // recognition::recognize over the multi-view index's entries (the Recognizer runs on them
 // unchanged: LNG paths stay inside one (trial, view) pseudo-trial).
+#include "quadmotion/eval/recognition2d.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -15,10 +17,11 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
+
+using namespace quadmotion::reconstruction;
 
 namespace {
 
@@ -457,4 +460,4 @@ std::vector<report::Table> Recognition2DEvalResult::tables() const {
   return out;
 }
 
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval

@@ -1,6 +1,8 @@
 // The reconstruction evaluation (the paper's figure 6): every labelled query trial seen
 // from every view of a grid, reconstructed with the full method and both baselines on the
 // same synthetic 2D input; mean errors per (view, gait).
+#include "quadmotion/eval/reconstruction.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -18,10 +20,11 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
+
+using namespace quadmotion::reconstruction;
 
 namespace {
 const char* const kMethods[4] = {"full", "nn", "mean", "oracle"};
@@ -108,7 +111,7 @@ ErrorMetric::Align parse_align(const std::string& name) {
   throw InvalidArgument("quadmotion: error alignment: expected root or centroid, found '" + name + "'");
 }
 
-bool EvalOptions::IsValid(std::string* error) const {
+bool ReconstructionEvalOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& m) {
     if (error) *error = m;
     return false;
@@ -124,8 +127,9 @@ bool EvalOptions::IsValid(std::string* error) const {
   return true;
 }
 
-EvalResult evaluate(const Database& db, const Database* test, const EvalOptions& options,
-                    Progress* progress) {
+ReconstructionEvalResult evaluate_reconstruction(const Database& db, const Database* test,
+                                                 const ReconstructionEvalOptions& options,
+                                                 Progress* progress) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: eval reconstruction: " + error);
@@ -133,7 +137,7 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
   const MarkerSet& set = mv.poses().markerset;
   const Database& qdb = test ? *test : db;
 
-  EvalResult result;
+  ReconstructionEvalResult result;
   result.split = test                                                  ? "test"
                  : options.exclude == retrieval::Exclude::kSameSubject ? "subject"
                  : options.exclude == retrieval::Exclude::kSameSession ? "session"
@@ -296,8 +300,8 @@ EvalResult evaluate(const Database& db, const Database* test, const EvalOptions&
   return result;
 }
 
-double EvalResult::mean_error(const std::string& method, const std::string& cls, double az0, double az1,
-                              double el0, double el1) const {
+double ReconstructionEvalResult::mean_error(const std::string& method, const std::string& cls, double az0,
+                                            double az1, double el0, double el1) const {
   auto mit = error_cm.find(method);
   if (mit == error_cm.end()) return std::numeric_limits<double>::quiet_NaN();
   auto cit = mit->second.find(cls);
@@ -317,8 +321,8 @@ double EvalResult::mean_error(const std::string& method, const std::string& cls,
   return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
-double EvalResult::mean_view_error(const std::string& cls, double az0, double az1, double el0,
-                                   double el1) const {
+double ReconstructionEvalResult::mean_view_error(const std::string& cls, double az0, double az1, double el0,
+                                                 double el1) const {
   auto it = view_error_deg.find(cls);
   if (it == view_error_deg.end()) return std::numeric_limits<double>::quiet_NaN();
   double sum = 0;
@@ -336,7 +340,7 @@ double EvalResult::mean_view_error(const std::string& cls, double az0, double az
   return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
-std::string EvalResult::to_json() const {
+std::string ReconstructionEvalResult::to_json() const {
   using nlohmann::json;
   json j;
   j["split"] = split;
@@ -416,7 +420,7 @@ std::string EvalResult::to_json() const {
   return j.dump(2);
 }
 
-std::vector<report::Table> EvalResult::tables() const {
+std::vector<report::Table> ReconstructionEvalResult::tables() const {
   std::vector<report::Table> out;
   report::Table t;
   t.title =
@@ -472,38 +476,4 @@ std::vector<report::Table> EvalResult::tables() const {
   return out;
 }
 
-EvalResult run_demo_evaluation(const Database& db, const std::filesystem::path& dir,
-                               const std::string& figure_prefix, report::HtmlReport& report,
-                               const EvalOptions& options) {
-  EvalOptions o = options;
-  // A coarse grid and a short stretch of every trial keep the step within seconds.
-  o.views = ViewGrid::parse("0:30:180", "0:30:60");
-  o.index.grid = ViewGrid::parse("0:20:340", "0:20:80");
-  o.exclude = retrieval::Exclude::kSameSubject;
-  if (o.frames_per_query == 0) o.frames_per_query = 30;
-  if (o.max_queries_per_class == 0) o.max_queries_per_class = 5;
-  EvalResult result = evaluate(db, nullptr, o);
-  std::filesystem::create_directories(dir);
-  write_figures(result, dir);
-  {
-    std::ofstream json(dir / "reconstruction.json");
-    json << result.to_json() << "\n";
-    if (!json) throw Error("quadmotion: cannot write " + (dir / "reconstruction.json").string());
-  }
-  report.add_heading("Reconstruction from 2D");
-  report.add_paragraph(
-      "3D poses reconstructed from 2D projections of every trial (the paper's section 6 and figure 6): the k "
-      "nearest (frame, view) entries of the multi-view 2D index give a local PCA prior; the pose minimises "
-      "prior, 2D control and smoothness energies, the view is taken from the neighbours and refined. Errors "
-      "are mean distances (cm) of head and hooves; the baselines are the nearest neighbour's pose and the "
-      "plain mean of the k neighbours. Queries never see their own horse.");
-  const auto tables = result.tables();
-  for (const auto& t : tables) report.add_table(t);
-  for (const std::string& f : result.figures)
-    if (f.find("_full") != std::string::npos)
-      report.add_figure(figure_prefix + f,
-                        "Reconstruction error per view (blue low, red high), like the paper's figure 6");
-  return result;
-}
-
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval

@@ -4,17 +4,17 @@
 #include <cmath>
 #include <cstdio>
 
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/eval/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
 
 namespace {
 
 // Azimuth on x, elevation on y, error as colour from blue (low) to red (high) on a colour
 // range shared by the three methods of one gait, so the panels compare directly.
-std::string heat_map_script(const EvalResult& r, const std::vector<double>& values, const std::string& title,
-                            double lo, double hi) {
+std::string heat_map_script(const ReconstructionEvalResult& r, const std::vector<double>& values,
+                            const std::string& title, double lo, double hi) {
   std::string s;
   char buf[256];
   s += "set title \"" + title + "\" noenhanced\n";
@@ -45,7 +45,7 @@ std::string heat_map_script(const EvalResult& r, const std::vector<double>& valu
 
 }  // namespace
 
-void write_figures(EvalResult& result, const std::filesystem::path& dir) {
+void write_reconstruction_figures(ReconstructionEvalResult& result, const std::filesystem::path& dir) {
   std::filesystem::create_directories(dir);
   result.figures.clear();
   std::vector<std::string> classes = result.classes;
@@ -77,4 +77,4 @@ void write_figures(EvalResult& result, const std::filesystem::path& dir) {
   }
 }
 
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval

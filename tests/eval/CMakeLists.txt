@@ -1,0 +1,2 @@
+quadmotion_test(recognition2d)
+quadmotion_test(reconstruction)
