@@ -2,6 +2,7 @@
 // from every view of a grid, reconstructed with the full method and both baselines on the
 // same synthetic 2D input; mean errors per (view, gait).
 #include "quadmotion/eval/reconstruction.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
 
 #include <algorithm>
 #include <atomic>

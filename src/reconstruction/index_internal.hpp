@@ -4,7 +4,7 @@
 #include <string>
 
 #include "quadmotion/features.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/views.hpp"
 
 namespace quadmotion::reconstruction::detail {
 

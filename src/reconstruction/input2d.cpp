@@ -1,6 +1,8 @@
 // 2D input for reconstruction and recognition: synthetic projections of database trials,
 // keypoint tracks (DeepLabCut, generic 2D CSV) mapped to the five feature roles, and the
 // centred F_2D10 rows the index is searched with.
+#include "quadmotion/reconstruction/input2d.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -12,7 +14,7 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/prepare.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
 
 namespace quadmotion::reconstruction {
 

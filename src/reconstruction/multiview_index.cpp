@@ -5,6 +5,8 @@
 // (database trial, view) pairs, trial-major, so entry rows of one trial (all its views) are
 // contiguous. Within a pseudo-trial the rows are exactly the valid pose rows of its trial in
 // frame order, so entry -> pose row is one subtraction and one addition (O(1)).
+#include "quadmotion/reconstruction/multiview_index.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,7 +18,6 @@
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/prepare.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 
 namespace quadmotion::reconstruction {
 

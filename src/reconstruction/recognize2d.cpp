@@ -2,6 +2,8 @@
 // likelihood threshold, an exact search over the points present, left/right swap
 // invariance, a size trend for walks towards / away from the camera, kNN and LNG voting over
 // the multi-view index, and temporal smoothing of the votes.
+#include "quadmotion/reconstruction/recognize2d.hpp"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -10,7 +12,8 @@
 #include <sstream>
 
 #include "quadmotion/error.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
 
 namespace quadmotion::reconstruction {
 

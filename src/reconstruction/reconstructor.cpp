@@ -24,7 +24,9 @@
 #include <string>
 
 #include "quadmotion/error.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
+#include "quadmotion/reconstruction/reconstructor.hpp"
 
 namespace quadmotion::reconstruction {
 

@@ -10,7 +10,9 @@
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
+#include "quadmotion/reconstruction/reconstructor.hpp"
 
 namespace quadmotion::reconstruction {
 

@@ -1,11 +1,13 @@
 // Views of the normalised animal: the grid of (azimuth, elevation) cameras, their image
-// basis and the orthographic F_2D10 projection (conventions in reconstruction.hpp).
+// basis and the orthographic F_2D10 projection (conventions in reconstruction/views.hpp).
+#include "quadmotion/reconstruction/views.hpp"
+
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <sstream>
 
 #include "quadmotion/error.hpp"
-#include "quadmotion/reconstruction.hpp"
 
 namespace quadmotion::reconstruction {
 

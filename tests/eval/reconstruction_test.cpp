@@ -1,6 +1,7 @@
 // The figure-6 evaluation: a small synthetic database leave-one-horse-out, its JSON, tables,
 // heat maps and the CLI; the VHDC session split on a few side views when the data is there.
 #include "quadmotion/eval/reconstruction.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
 
 #include <gtest/gtest.h>
 

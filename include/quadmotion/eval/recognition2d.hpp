@@ -9,7 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/recognition.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
+#include "quadmotion/reconstruction/recognize2d.hpp"
+#include "quadmotion/reconstruction/views.hpp"
 
 namespace quadmotion {
 class Database;

@@ -12,7 +12,9 @@
 #include <vector>
 
 #include "quadmotion/lng.hpp"
-#include "quadmotion/reconstruction.hpp"
+#include "quadmotion/reconstruction/multiview_index.hpp"
+#include "quadmotion/reconstruction/reconstructor.hpp"
+#include "quadmotion/reconstruction/views.hpp"
 
 namespace quadmotion {
 class Database;
