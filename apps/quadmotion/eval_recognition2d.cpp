@@ -24,25 +24,24 @@ namespace {
 struct EvalRecognition2DArgs {
   std::string db, test, split = "trial", method = "knn,lng", out, views_az = "60:10:120",
                         views_el = "0:10:40", index_az = "0:10:350", index_el = "0:10:90", markerset;
-  int k = 256, window = 10, s_max = 3, min_votes = 1, frames = 0, threads = 0;
-  double fps = 30.0, margin = 0.0, noise = 0.0,
-         likelihood = reconstruction::Recognition2DOptions{}.min_likelihood;
+  // The recognizer's k, window, s_max, min_votes, margin and zero steps are bound to the
+  // library's options (their defaults are the struct's; zero steps off as for all 2D input).
+  eval::Recognition2DEvalOptions o = [] {
+    eval::Recognition2DEvalOptions d;
+    d.recognition.recognizer.allow_zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
+    return d;
+  }();
+  int frames = 0, threads = 0;
+  double fps = 30.0, noise = 0.0, likelihood = reconstruction::Recognition2DOptions{}.min_likelihood;
   std::string noise_model = "none", pipeline = "auto";
   uint64_t seed = 1;
   bool json = false;
-  bool zero_step = reconstruction::recognizer_2d_defaults().allow_zero_step;
   Robust2DArgs robust2d;
 };
 
 void run(const EvalRecognition2DArgs& a) {
-  eval::Recognition2DEvalOptions o;
+  eval::Recognition2DEvalOptions o = a.o;
   o.recognition.methods = recognition::parse_methods(a.method);
-  o.recognition.recognizer.allow_zero_step = a.zero_step;  // 2D default: off (recognizer_2d_defaults)
-  o.recognition.recognizer.k = a.k;
-  o.recognition.recognizer.window = a.window;
-  o.recognition.recognizer.s_max = a.s_max;
-  o.recognition.recognizer.min_votes = a.min_votes;
-  o.recognition.recognizer.margin = a.margin;
   if (a.split == "trial")
     o.recognition.exclude = a.test.empty() ? retrieval::Exclude::kSameTrial : retrieval::Exclude::kNone;
   else if (a.split == "session")
@@ -127,15 +126,15 @@ void add_eval_recognition2d_command(CLI::App& eval) {
   cmd->add_option("--index-az", args->index_az, "azimuths of the index's views")->capture_default_str();
   cmd->add_option("--index-el", args->index_el, "elevations of the index's views")->capture_default_str();
   cmd->add_option("--method", args->method, "comma-separated methods: knn, lng")->capture_default_str();
-  cmd->add_option("--k", args->k, "neighbours per frame")->capture_default_str();
-  cmd->add_option("--window", args->window, "LNG window w in frames")->capture_default_str();
-  cmd->add_option("--s-max", args->s_max, "LNG: largest database step per query frame")
-      ->capture_default_str();
-  cmd->add_option("--min-votes", args->min_votes, "fewer votes than this: unknown")->capture_default_str();
-  cmd->add_option("--zero-step", args->zero_step,
+  recognition::RecognizerOptions& r = args->o.recognition.recognizer;
+  cmd->add_option("--k", r.k, "neighbours per frame")->capture_default_str();
+  cmd->add_option("--window", r.window, "LNG window w in frames")->capture_default_str();
+  cmd->add_option("--s-max", r.s_max, "LNG: largest database step per query frame")->capture_default_str();
+  cmd->add_option("--min-votes", r.min_votes, "fewer votes than this: unknown")->capture_default_str();
+  cmd->add_option("--zero-step", r.allow_zero_step,
                   "LNG: a path may stay on a database frame (2D default: false)")
       ->capture_default_str();
-  cmd->add_option("--margin", args->margin, "unknown when the lead is below this fraction of the votes")
+  cmd->add_option("--margin", r.margin, "unknown when the lead is below this fraction of the votes")
       ->capture_default_str();
   cmd->add_option("--noise", args->noise, "Gaussian noise per image coordinate, mm")->capture_default_str();
   cmd->add_option(

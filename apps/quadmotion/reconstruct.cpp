@@ -31,9 +31,12 @@ namespace {
 struct ReconstructArgs {
   std::string db, out, figure;
   Input2DArgs in;
-  int k = 64;
-  double alpha = -1, beta = -1, gamma = -1, scale = 0, placement_sigma = -1;
-  bool no_refine = false, json = false, no_distinct = false, moving_camera = false, no_trunk = false;
+  // k, alpha, beta, gamma, placement_sigma and the switches are bound to the library's
+  // options (one definition of each default: the struct's); the scale is taken apart because
+  // the input's own scale (mm input, a sidecar) fills it when the option is not given.
+  reconstruction::ReconstructionOptions r;
+  double scale = 0;
+  bool json = false;
 };
 
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers and the trunk points
@@ -158,16 +161,7 @@ void run_reconstruct(const ReconstructArgs& a) {
     throw InvalidArgument("reconstruct: -o: expected a .csv, .trc or .c3d file, found '" + a.out + "'");
   // Checked before the work: a missing folder is made only under the current directory.
   io::prepare_output_path(a.out);
-  reconstruction::ReconstructionOptions ro;
-  ro.k = a.k;
-  if (a.alpha >= 0) ro.alpha = a.alpha;
-  if (a.beta >= 0) ro.beta = a.beta;
-  if (a.gamma >= 0) ro.gamma = a.gamma;
-  if (a.placement_sigma >= 0) ro.placement_sigma = a.placement_sigma;
-  ro.refine_view = !a.no_refine;
-  ro.distinct_frames = !a.no_distinct;
-  ro.static_camera = !a.moving_camera;
-  ro.trunk_points = !a.no_trunk;
+  reconstruction::ReconstructionOptions ro = a.r;
   std::string error;
   if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
   const reconstruction::MultiViewOptions mo = multiview_options(a.in);
@@ -241,22 +235,23 @@ void add_reconstruct_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("reconstruct", "Reconstruct 3D motion from 2D input (paper section 6)");
   cmd->add_option("db", args->db, "database of 3D motions (the prior)")->required();
   add_input2d_options(cmd, args->in);
-  cmd->add_option("--k", args->k, "neighbours from the multi-view index")->capture_default_str();
-  cmd->add_option("--alpha", args->alpha, "prior weight (default: the library's)");
-  cmd->add_option("--beta", args->beta, "2D control weight (default: the library's)");
-  cmd->add_option("--gamma", args->gamma, "smoothness weight (default: the library's)");
-  cmd->add_option("--placement-sigma", args->placement_sigma,
-                  "with trunk points: prior sigma (mm) of the marker placement offset, 0 = off (default: the "
-                  "library's, 30)");
+  reconstruction::ReconstructionOptions& r = args->r;
+  cmd->add_option("--k", r.k, "neighbours from the multi-view index")->capture_default_str();
+  cmd->add_option("--alpha", r.alpha, "prior weight")->capture_default_str();
+  cmd->add_option("--beta", r.beta, "2D control weight (per mm^2)")->capture_default_str();
+  cmd->add_option("--gamma", r.gamma, "smoothness weight (per mm^2)")->capture_default_str();
+  cmd->add_option("--placement-sigma", r.placement_sigma,
+                  "with trunk points: prior sigma (mm) of the marker placement offset, 0 = off")
+      ->capture_default_str();
   cmd->add_option("--scale", args->scale, "mm per input unit (default: 1 for mm input, else estimated)");
-  cmd->add_flag("--no-refine", args->no_refine, "keep the view from the neighbours (no Ceres refinement)");
+  cmd->add_flag("!--no-refine", r.refine_view, "keep the view from the neighbours (no Ceres refinement)");
   cmd->add_flag(
-      "--moving-camera", args->moving_camera,
+      "!--moving-camera", r.static_camera,
       "estimate the view per frame (default: a static camera, the view pooled over the frames so far)");
-  cmd->add_flag("--no-trunk", args->no_trunk,
+  cmd->add_flag("!--no-trunk", r.trunk_points,
                 "only the five F_2D10 points in the control energy (default: also root and heading when "
                 "the input has them)");
-  cmd->add_flag("--no-distinct", args->no_distinct,
+  cmd->add_flag("!--no-distinct", r.distinct_frames,
                 "neighbours are the k nearest entries (default: k distinct database frames)");
   cmd->add_option("-o,--output", args->out, "output: .csv (markers, view, residuals per frame), .trc or .c3d")
       ->required();

@@ -132,6 +132,7 @@ bool CalibrationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// Over 80 lines: the DLT start, the Ceres refinement and the residual statistics share one parameter block.
 CalibrationResult calibrate(std::span<const Correspondence> cs, const CalibrationOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) fail(error);

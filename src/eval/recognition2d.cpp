@@ -184,6 +184,7 @@ bool Recognition2DEvalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// Over 80 lines: the job list, the parallel (query, view) loop and the merge of the scores in one place.
 Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Database* test,
                                                 const Recognition2DEvalOptions& options, Progress* progress) {
   std::string error;

@@ -2,7 +2,6 @@
 // from every view of a grid, reconstructed with the full method and both baselines on the
 // same synthetic 2D input; mean errors per (view, gait).
 #include "quadmotion/eval/reconstruction.hpp"
-#include "quadmotion/reconstruction/input2d.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -21,6 +20,7 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
 #include "quadmotion/report.hpp"
 
 namespace quadmotion::eval {
@@ -128,6 +128,7 @@ bool ReconstructionEvalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// Over 80 lines: the job list, the parallel (query, view) loop and the merge of the errors in one place.
 ReconstructionEvalResult evaluate_reconstruction(const Database& db, const Database* test,
                                                  const ReconstructionEvalOptions& options,
                                                  Progress* progress) {

@@ -129,6 +129,8 @@ class RunChain {
 // The DeepLabCut-like model on the normalised five points `pts` (frames x 15) and trunk
 // truth (frames x 2 x 3, may be empty): fills in.points, in.trunk, in.likelihood and
 // in.trunk_likelihood (pixels, x right, y up). See DlcNoiseOptions.
+// Over 80 lines: the geometry, dropout chains and swap runs draw from one generator in a fixed order
+// (determinism per seed).
 void apply_dlc_noise(const std::vector<float>& pts, const std::vector<float>& trunk3d,
                      const SyntheticInputOptions& options, Input2D& in) {
   const DlcNoiseOptions& d = options.dlc;
@@ -243,6 +245,7 @@ void apply_dlc_noise(const std::vector<float>& pts, const std::vector<float>& tr
 
 }  // namespace
 
+// Over 80 lines: resampling, projection, truth and the two noise models fill one Input2D in frame order.
 Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
                         const SyntheticInputOptions& options) {
   std::string error;
@@ -421,6 +424,7 @@ KeypointMap resolve_keypoint_map(const std::string& name_or_path) {
   return KeypointMap::load(name_or_path);
 }
 
+// Over 80 lines: role lookup, camera model and per-frame point checks in one pass over the track.
 Input2D input_from_track(const Track2D& track, const KeypointMap& map, const CameraModel& camera,
                          int min_points) {
   if (min_points < 1 || min_points > 5)
@@ -570,6 +574,7 @@ double f2d_size(const float* row) {
 }
 }  // namespace
 
+// Over 80 lines: the size ratio, its median refinement and the residual search share one frame sample.
 double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations,
                       const index::RowRanges* excluded) {
   const features::FeatureMatrix fm = features_2d(input, 1.0);

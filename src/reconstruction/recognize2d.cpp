@@ -381,6 +381,8 @@ void smooth(std::vector<recognition::FrameResult>& frames, recognition::Method m
 
 }  // namespace
 
+// Over 80 lines: one pass per track whose stages (unswap, scale, merged kNN, LNG, smoothing) share per-frame
+// buffers.
 Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
                                  const Recognition2DOptions& options, const index::RowRanges& excluded) {
   std::string error;

@@ -14,10 +14,13 @@
 // mirror views are not averaged together) and is refined with Ceres over (azimuth,
 // elevation[, scale]) with c eliminated (variable projection: every residual evaluation
 // solves the linear problem), so the refinement moves only 2-3 parameters.
+#include "quadmotion/reconstruction/reconstructor.hpp"
+
 #include <ceres/ceres.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -26,7 +29,6 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/reconstruction/input2d.hpp"
 #include "quadmotion/reconstruction/multiview_index.hpp"
-#include "quadmotion/reconstruction/reconstructor.hpp"
 
 namespace quadmotion::reconstruction {
 
@@ -172,6 +174,14 @@ struct Reconstructor::State {
     double count = 0;
     return top_view(&count);
   }
+  // A new stamp for `seen` (a frame's distinct database frames); on wrap-around every stamp
+  // is cleared.
+  void next_stamp() {
+    if (++stamp == 0) {
+      std::fill(seen.begin(), seen.end(), 0);
+      stamp = 1;
+    }
+  }
   double scale_sum = 0;
   int scale_count = 0;
   // Marker placement offset (mm, normalised frame): the translation of every marker but the
@@ -208,6 +218,7 @@ struct Reconstructor::State {
     const double a = v.azimuth * kDeg, e = v.elevation * kDeg;
     const double ca = std::cos(a), sa = std::sin(a), ce = std::cos(e), se = std::sin(e);
     const double r[3] = {-sa, ca, 0.0}, u[3] = {-se * ca, -se * sa, ce};
+    assert(np >= 1 && np <= kControl && nc >= 1);
     A.resize(2 * np, nc);
     b.resize(2 * np);
     // Projections of the mean and basis feature points, then centred over the present points.
@@ -228,6 +239,7 @@ struct Reconstructor::State {
       ay += A.row(row + 1);
       row += 2;
     }
+    assert(row == 2 * np);  // np counts the present control points
     mx /= np;
     my /= np;
     ax /= np;
@@ -371,28 +383,25 @@ void Reconstructor::reset() {
   s.clusters.clear();
 }
 
-const FrameReconstruction& Reconstructor::push(const float* points2d, const float* trunk2d) {
+const FrameReconstruction& Reconstructor::invalid(const std::string& why) {
+  State& s = *state_;
+  FrameReconstruction& out = s.out;
+  out.valid = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::fill(out.pose.begin(), out.pose.end(), nan);
+  std::fill(out.nn_pose.begin(), out.nn_pose.end(), nan);
+  std::fill(out.mean_pose.begin(), out.mean_pose.end(), nan);
+  out.e_prior = out.e_control = out.e_smooth = std::numeric_limits<double>::quiet_NaN();
+  out.offset = {0, 0, 0};
+  out.warning = "frame " + std::to_string(out.frame) + ": " + why;
+  s.history = 0;  // the smoothness term needs two consecutive reconstructed frames
+  return out;
+}
+
+bool Reconstructor::read_input(const float* points2d, const float* trunk2d, double* rms) {
   State& s = *state_;
   const ReconstructionOptions& o = options_;
-  const MultiViewIndex& mv = *mv_;
   FrameReconstruction& out = s.out;
-  out.frame = s.next_frame++;
-  out.warning.clear();
-  auto invalid = [&](const std::string& why) -> const FrameReconstruction& {
-    out.valid = false;
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    std::fill(out.pose.begin(), out.pose.end(), nan);
-    std::fill(out.nn_pose.begin(), out.nn_pose.end(), nan);
-    std::fill(out.mean_pose.begin(), out.mean_pose.end(), nan);
-    out.e_prior = out.e_control = out.e_smooth = std::numeric_limits<double>::quiet_NaN();
-    out.offset = {0, 0, 0};
-    out.warning = "frame " + std::to_string(out.frame) + ": " + why;
-    s.history = 0;  // the smoothness term needs two consecutive reconstructed frames
-    return out;
-  };
-
-  // 1. The input: the five points centred over those present (query, scale), and the control
-  // points (the five and the trunk points) centred over all present ones (E_c).
   s.np5 = 0;
   double cx = 0, cy = 0;
   for (int j = 0; j < 5; ++j) {
@@ -405,10 +414,7 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
   }
   out.points = s.np5;
   out.neighbours = 0;
-  if (s.np5 < kMinPoints) {
-    return invalid(std::to_string(s.np5) + " of 5 points, not reconstructed (at least " +
-                   std::to_string(kMinPoints) + " needed)");
-  }
+  if (s.np5 < kMinPoints) return false;
   double ss = 0;
   {
     const double mx = cx / s.np5, my = cy / s.np5;
@@ -437,114 +443,114 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
       ++s.np;
     }
   }
+  assert(s.np >= s.np5 && s.np <= State::kControl);
   cx /= s.np;
   cy /= s.np;
   for (int j = 0; j < State::kControl; ++j) {
     s.p[j * 2] = s.present[j] ? raw[j * 2] - cx : 0.0;
     s.p[j * 2 + 1] = s.present[j] ? raw[j * 2 + 1] - cy : 0.0;
   }
-  const double rms = std::sqrt(ss / s.np5);
-  const bool estimate_scale = o.scale <= 0;
-  double scale = o.scale;
-  if (estimate_scale) {
-    if (s.scale_count > 0)
-      scale = s.scale_sum / s.scale_count;
-    else if (o.scale_start > 0)
-      scale = o.scale_start;
-    else
-      scale = rms > 0 ? s.db_rms / rms : 1.0;
-  }
+  *rms = std::sqrt(ss / s.np5);
+  return true;
+}
 
-  // 2. The query: F_2D10 in mm; missing points from the previous reconstruction's projection
-  // (placed relative to the present points), else at the centroid of the present ones.
-  float query[kDim2D];
-  {
-    double q[10];
-    for (int j = 0; j < 10; ++j) q[j] = s.p5[j] * scale;
-    if (s.np5 < 5) {
-      if (s.history > 0) {
-        double f15[15];
-        s.feature_points(s.prev1, f15);
-        double xy[10], ox = 0, oy = 0;
-        const ViewBasis vb = view_basis(s.prev_view);
-        for (int j = 0; j < 5; ++j) {
-          xy[j * 2] = vb.right[0] * f15[j * 3] + vb.right[1] * f15[j * 3 + 1] + vb.right[2] * f15[j * 3 + 2];
-          xy[j * 2 + 1] = vb.up[0] * f15[j * 3] + vb.up[1] * f15[j * 3 + 1] + vb.up[2] * f15[j * 3 + 2];
-          if (s.present5[j]) {
-            ox += xy[j * 2];
-            oy += xy[j * 2 + 1];
-          }
+double Reconstructor::start_scale(double rms) const {
+  const State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  if (o.scale > 0) return o.scale;
+  if (s.scale_count > 0) return s.scale_sum / s.scale_count;
+  if (o.scale_start > 0) return o.scale_start;
+  return rms > 0 ? s.db_rms / rms : 1.0;
+}
+
+void Reconstructor::make_query(double scale, float* query) const {
+  const State& s = *state_;
+  double q[10];
+  for (int j = 0; j < 10; ++j) q[j] = s.p5[j] * scale;
+  if (s.np5 < 5) {
+    if (s.history > 0) {
+      double f15[15];
+      s.feature_points(s.prev1, f15);
+      double xy[10], ox = 0, oy = 0;
+      const ViewBasis vb = view_basis(s.prev_view);
+      for (int j = 0; j < 5; ++j) {
+        xy[j * 2] = vb.right[0] * f15[j * 3] + vb.right[1] * f15[j * 3 + 1] + vb.right[2] * f15[j * 3 + 2];
+        xy[j * 2 + 1] = vb.up[0] * f15[j * 3] + vb.up[1] * f15[j * 3 + 1] + vb.up[2] * f15[j * 3 + 2];
+        if (s.present5[j]) {
+          ox += xy[j * 2];
+          oy += xy[j * 2 + 1];
         }
-        ox /= s.np5;
-        oy /= s.np5;
-        for (int j = 0; j < 5; ++j)
-          if (!s.present5[j]) {
-            q[j * 2] = xy[j * 2] - ox;
-            q[j * 2 + 1] = xy[j * 2 + 1] - oy;
-          }
       }
-      double mx = 0, my = 0;
-      for (int j = 0; j < 5; ++j) {
-        mx += q[j * 2];
-        my += q[j * 2 + 1];
-      }
-      for (int j = 0; j < 5; ++j) {
-        q[j * 2] -= mx / 5;
-        q[j * 2 + 1] -= my / 5;
-      }
+      ox /= s.np5;
+      oy /= s.np5;
+      for (int j = 0; j < 5; ++j)
+        if (!s.present5[j]) {
+          q[j * 2] = xy[j * 2] - ox;
+          q[j * 2 + 1] = xy[j * 2 + 1] - oy;
+        }
     }
-    for (int j = 0; j < 10; ++j) query[j] = static_cast<float>(q[j]);
+    double mx = 0, my = 0;
+    for (int j = 0; j < 5; ++j) {
+      mx += q[j * 2];
+      my += q[j * 2 + 1];
+    }
+    for (int j = 0; j < 5; ++j) {
+      q[j * 2] -= mx / 5;
+      q[j * 2 + 1] -= my / 5;
+    }
   }
+  for (int j = 0; j < 10; ++j) query[j] = static_cast<float>(q[j]);
+}
 
-  // 3. kNN and the neighbours' poses.
+void Reconstructor::find_neighbours(const float* query) {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  const MultiViewIndex& mv = *mv_;
   const index::RowRanges* excluded = excluded_.empty() ? nullptr : &excluded_;
-  if (o.distinct_frames) {
-    const int64_t want = std::min<int64_t>(mv.size(), static_cast<int64_t>(o.k) * o.candidates);
-    mv.index().knn(query, static_cast<int>(want), s.candidates, excluded);
-    if (++s.stamp == 0) {  // wrapped: clear the stamps
-      std::fill(s.seen.begin(), s.seen.end(), 0);
-      s.stamp = 1;
-    }
-    s.knn.clear();
-    // The view gate: entries seen from a view far from the static camera's are not used.
-    double pooled = 0;
-    const View cam = s.top_view(&pooled);
-    const bool gate = o.static_camera && o.view_gate > 0 && !o.known_view && pooled >= 5;
-    if (gate || o.known_view) {
-      const std::array<double, 3> d = view_basis(o.known_view ? *o.known_view : cam).toward_camera;
-      const double lim = std::cos((o.view_gate > 0 ? o.view_gate : 180.0) * kDeg) - 1e-12;
-      for (size_t v = 0; v < s.grid_dirs.size(); ++v) {
-        const auto& g = s.grid_dirs[v];
-        s.view_ok[v] = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] >= lim ? 1 : 0;
-      }
-    }
-    const bool gated = (gate || (o.known_view && o.view_gate > 0));
-    auto take = [&](bool use_gate) {
-      for (const index::Neighbour& n : s.candidates) {
-        if (use_gate && !s.view_ok[static_cast<size_t>(mv.view_of(n.row))]) continue;
-        uint32_t& seen = s.seen[static_cast<size_t>(mv.pose_row(n.row))];
-        if (seen == s.stamp) continue;
-        seen = s.stamp;
-        s.knn.push_back(n);
-        if (static_cast<int>(s.knn.size()) == o.k) break;
-      }
-    };
-    take(gated);
-    if (gated && s.knn.empty()) {  // nothing within the gate among the candidates: ungated
-      if (++s.stamp == 0) {
-        std::fill(s.seen.begin(), s.seen.end(), 0);
-        s.stamp = 1;
-      }
-      take(false);
-    }
-  } else {
+  if (!o.distinct_frames) {
     mv.index().knn(query, o.k, s.knn, excluded);
+    return;
   }
+  const int64_t want = std::min<int64_t>(mv.size(), static_cast<int64_t>(o.k) * o.candidates);
+  mv.index().knn(query, static_cast<int>(want), s.candidates, excluded);
+  s.next_stamp();
+  s.knn.clear();
+  // The view gate: entries seen from a view far from the static camera's are not used.
+  double pooled = 0;
+  const View cam = s.top_view(&pooled);
+  const bool gate = o.static_camera && o.view_gate > 0 && !o.known_view && pooled >= 5;
+  if (gate || o.known_view) {
+    const std::array<double, 3> d = view_basis(o.known_view ? *o.known_view : cam).toward_camera;
+    const double lim = std::cos((o.view_gate > 0 ? o.view_gate : 180.0) * kDeg) - 1e-12;
+    for (size_t v = 0; v < s.grid_dirs.size(); ++v) {
+      const auto& g = s.grid_dirs[v];
+      s.view_ok[v] = g[0] * d[0] + g[1] * d[1] + g[2] * d[2] >= lim ? 1 : 0;
+    }
+  }
+  const bool gated = (gate || (o.known_view && o.view_gate > 0));
+  auto take = [&](bool use_gate) {
+    for (const index::Neighbour& n : s.candidates) {
+      if (use_gate && !s.view_ok[static_cast<size_t>(mv.view_of(n.row))]) continue;
+      uint32_t& seen = s.seen[static_cast<size_t>(mv.pose_row(n.row))];
+      if (seen == s.stamp) continue;
+      seen = s.stamp;
+      s.knn.push_back(n);
+      if (static_cast<int>(s.knn.size()) == o.k) break;
+    }
+  };
+  take(gated);
+  if (gated && s.knn.empty()) {  // nothing within the gate among the candidates: ungated
+    s.next_stamp();
+    take(false);
+  }
+}
+
+void Reconstructor::neighbour_poses() {
+  State& s = *state_;
+  const MultiViewIndex& mv = *mv_;
+  FrameReconstruction& out = s.out;
   const int k = static_cast<int>(s.knn.size());
-  out.neighbours = k;
-  if (k == 0) {
-    return invalid("no neighbours (every entry excluded)");
-  }
+  assert(k >= 1 && k <= s.X.rows());  // X holds options.k rows
   const PoseDatabase& pdb = mv.poses();
   const int D = s.D;
   s.M.setZero();
@@ -563,15 +569,18 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
     const float* q = pdb.pose(mv.pose_row(s.knn[static_cast<size_t>(i)].row));
     for (int d = 0; d < D; ++d) s.X(i, d) = std::isfinite(q[d]) ? q[d] - s.M(d) : 0.0;
   }
-  {
-    const float* q = pdb.pose(mv.pose_row(s.knn[0].row));
-    for (int d = 0; d < D; ++d) {
-      out.nn_pose[static_cast<size_t>(d)] = std::isfinite(q[d]) ? q[d] : static_cast<float>(s.M(d));
-      out.mean_pose[static_cast<size_t>(d)] = static_cast<float>(s.M(d));
-    }
+  const float* q = pdb.pose(mv.pose_row(s.knn[0].row));
+  for (int d = 0; d < D; ++d) {
+    out.nn_pose[static_cast<size_t>(d)] = std::isfinite(q[d]) ? q[d] : static_cast<float>(s.M(d));
+    out.mean_pose[static_cast<size_t>(d)] = static_cast<float>(s.M(d));
   }
+}
 
-  // 4. The local PCA prior.
+void Reconstructor::build_prior() {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  const int k = static_cast<int>(s.knn.size());
+  const int D = s.D;
   s.C.noalias() = s.X.topRows(k).transpose() * s.X.topRows(k);
   s.C /= std::max(1, k - 1);
   s.eig.compute(s.C);  // ascending eigenvalues
@@ -616,84 +625,87 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
   s.nc = nc;
   s.UtU.noalias() = s.U.transpose() * s.U;
   s.FU.resize(3 * State::kControl, nc);
-  {
-    double f21[3 * State::kControl];
-    s.control_points(s.M, f21);
-    for (int j = 0; j < 3 * State::kControl; ++j) s.FM(j) = f21[j];
-    for (int i = 0; i < nc; ++i) {
-      s.control_points(s.U.col(i), f21);
-      for (int j = 0; j < 3 * State::kControl; ++j) s.FU(j, i) = f21[j];
-    }
+  double f21[3 * State::kControl];
+  s.control_points(s.M, f21);
+  for (int j = 0; j < 3 * State::kControl; ++j) s.FM(j) = f21[j];
+  for (int i = 0; i < nc; ++i) {
+    s.control_points(s.U.col(i), f21);
+    for (int j = 0; j < 3 * State::kControl; ++j) s.FU(j, i) = f21[j];
   }
   s.smooth = o.gamma > 0 && s.history >= 2;
   if (s.smooth) s.rs = 2.0 * s.prev1 - s.prev2 - s.M;
+}
 
-  // 5. The view from the neighbours: weighted circular mean around the nearest's view.
+View Reconstructor::neighbour_view() {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  const MultiViewIndex& mv = *mv_;
+  const int k = static_cast<int>(s.knn.size());
   View view = mv.grid().view(mv.view_of(s.knn[0].row));
-  if (o.known_view) {
-    view = *o.known_view;
-  } else {
-    const View ref = view;
-    double sx = 0, sy = 0, se = 0, sw = 0;
-    for (int i = 0; i < k; ++i) {
-      const View v = mv.grid().view(mv.view_of(s.knn[static_cast<size_t>(i)].row));
-      if (view_angle_deg(v, ref) > kViewCluster) continue;
-      const double w = 1.0 / (s.knn[static_cast<size_t>(i)].distance + 1.0);
-      sx += w * std::cos(v.azimuth * kDeg);
-      sy += w * std::sin(v.azimuth * kDeg);
-      se += w * v.elevation;
-      sw += w;
-    }
-    if (sw > 0) {
-      view.azimuth = std::atan2(sy, sx) / kDeg;
-      if (view.azimuth < 0) view.azimuth += 360.0;
-      view.elevation = se / sw;
-    }
-    if (o.static_camera) view = s.pool_view(view);
+  if (o.known_view) return *o.known_view;
+  const View ref = view;
+  double sx = 0, sy = 0, se = 0, sw = 0;
+  for (int i = 0; i < k; ++i) {
+    const View v = mv.grid().view(mv.view_of(s.knn[static_cast<size_t>(i)].row));
+    if (view_angle_deg(v, ref) > kViewCluster) continue;
+    const double w = 1.0 / (s.knn[static_cast<size_t>(i)].distance + 1.0);
+    sx += w * std::cos(v.azimuth * kDeg);
+    sy += w * std::sin(v.azimuth * kDeg);
+    se += w * v.elevation;
+    sw += w;
   }
+  if (sw > 0) {
+    view.azimuth = std::atan2(sy, sx) / kDeg;
+    if (view.azimuth < 0) view.azimuth += 360.0;
+    view.elevation = se / sw;
+  }
+  if (o.static_camera) view = s.pool_view(view);
+  return view;
+}
 
-  // 6. Refinement of the view (and scale) with the coefficients eliminated.
-  if (o.refine_view) {
-    double vp[2] = {view.azimuth, view.elevation};
-    double sp[1] = {scale};
-    ceres::Problem::Options po;
-    ceres::Problem problem(po);
-    auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
-        new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
-    problem.AddResidualBlock(cost, nullptr, vp, sp);
-    problem.SetParameterLowerBound(vp, 0, view.azimuth - o.refine_range);
-    problem.SetParameterUpperBound(vp, 0, view.azimuth + o.refine_range);
-    problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view.elevation - o.refine_range));
-    problem.SetParameterUpperBound(vp, 1, std::min(90.0, view.elevation + o.refine_range));
-    if (estimate_scale) {
-      problem.SetParameterLowerBound(sp, 0, scale * 0.5);
-      problem.SetParameterUpperBound(sp, 0, scale * 2.0);
-    } else {
-      problem.SetParameterBlockConstant(sp);
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = 10;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    so.num_threads = 1;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    if (std::isfinite(vp[0]) && std::isfinite(vp[1]) && std::isfinite(sp[0])) {
-      view = View{vp[0], vp[1]};
-      scale = sp[0];
-    }
-  }
+void Reconstructor::refine(bool estimate_scale, View* view, double* scale) {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  double vp[2] = {view->azimuth, view->elevation};
+  double sp[1] = {*scale};
+  ceres::Problem::Options po;
+  ceres::Problem problem(po);
+  auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
+      new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
+  problem.AddResidualBlock(cost, nullptr, vp, sp);
+  problem.SetParameterLowerBound(vp, 0, view->azimuth - o.refine_range);
+  problem.SetParameterUpperBound(vp, 0, view->azimuth + o.refine_range);
+  problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view->elevation - o.refine_range));
+  problem.SetParameterUpperBound(vp, 1, std::min(90.0, view->elevation + o.refine_range));
   if (estimate_scale) {
-    s.scale_sum += scale;
-    s.scale_count += 1;
+    problem.SetParameterLowerBound(sp, 0, *scale * 0.5);
+    problem.SetParameterUpperBound(sp, 0, *scale * 2.0);
+  } else {
+    problem.SetParameterBlockConstant(sp);
   }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 10;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (std::isfinite(vp[0]) && std::isfinite(vp[1]) && std::isfinite(sp[0])) {
+    *view = View{vp[0], vp[1]};
+    *scale = sp[0];
+  }
+}
+
+const FrameReconstruction& Reconstructor::accept(View view, double scale) {
+  State& s = *state_;
+  const ReconstructionOptions& o = options_;
+  FrameReconstruction& out = s.out;
+  const int D = s.D;
   double ep = 0, ec = 0, es = 0;
   s.solve(view, scale, o, &ep, &ec, &es);
   Eigen::VectorXd P = s.M + s.U * s.c;
-  if (!P.allFinite()) {
-    return invalid("the solve gave a non-finite pose (singular prior)");
-  }
+  if (!P.allFinite()) return invalid("the solve gave a non-finite pose (singular prior)");
   if (s.n_offset > 0) {
     for (int a = 0; a < 3; ++a) {
       const double prev = s.offset_count > 0 ? s.offset_sum[static_cast<size_t>(a)] / s.offset_count : 0.0;
@@ -718,6 +730,37 @@ const FrameReconstruction& Reconstructor::push(const float* points2d, const floa
   s.prev_view = view;
   s.history = std::min(s.history + 1, 2);
   return out;
+}
+
+// One frame, in steps: 1. read_input (the five points centred over those present, and the
+// control points), the start scale; 2. make_query (F_2D10 in mm, missing points filled);
+// 3. find_neighbours, neighbour_poses; 4. build_prior (the local PCA); 5. neighbour_view;
+// 6. refine (Ceres over the view and scale); 7. accept (the closed-form pose, the history).
+const FrameReconstruction& Reconstructor::push(const float* points2d, const float* trunk2d) {
+  assert(points2d != nullptr);
+  State& s = *state_;
+  s.out.frame = s.next_frame++;
+  s.out.warning.clear();
+  double rms = 0;
+  if (!read_input(points2d, trunk2d, &rms))
+    return invalid(std::to_string(s.np5) + " of 5 points, not reconstructed (at least " +
+                   std::to_string(kMinPoints) + " needed)");
+  const bool estimate_scale = options_.scale <= 0;
+  double scale = start_scale(rms);
+  float query[kDim2D];
+  make_query(scale, query);
+  find_neighbours(query);
+  s.out.neighbours = static_cast<int>(s.knn.size());
+  if (s.knn.empty()) return invalid("no neighbours (every entry excluded)");
+  neighbour_poses();
+  build_prior();
+  View view = neighbour_view();
+  if (options_.refine_view) refine(estimate_scale, &view, &scale);
+  if (estimate_scale) {
+    s.scale_sum += scale;
+    s.scale_count += 1;
+  }
+  return accept(view, scale);
 }
 
 }  // namespace quadmotion::reconstruction

@@ -117,6 +117,18 @@ class Reconstructor {
 
  private:
   struct State;
+  // The steps of push(), in order (reconstructor.cpp).
+  bool read_input(const float* points2d, const float* trunk2d, double* rms);
+  double start_scale(double rms) const;
+  void make_query(double scale, float* query) const;
+  void find_neighbours(const float* query);
+  void neighbour_poses();
+  void build_prior();
+  View neighbour_view();
+  void refine(bool estimate_scale, View* view, double* scale);
+  const FrameReconstruction& accept(View view, double scale);
+  const FrameReconstruction& invalid(const std::string& why);
+
   const MultiViewIndex* mv_;
   ReconstructionOptions options_;
   index::RowRanges excluded_;
