@@ -1,2 +1,4 @@
 quadmotion_test(recognition2d)
 quadmotion_test(reconstruction)
+quadmotion_test(retrieval)
+quadmotion_test(logical_session)
