@@ -1,3 +1,5 @@
+quadmotion_test(recognition2d)
+quadmotion_test(reconstruction)
 quadmotion_test(retrieval)
 quadmotion_test(logical_session)
 quadmotion_test(recognition_headline)

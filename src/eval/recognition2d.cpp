@@ -1,6 +1,8 @@
 // Recognition from 2D: every labelled query trial, projected at every input view, through
 // recognition::recognize over the multi-view index's entries (the Recognizer runs on them
 // unchanged: LNG paths stay inside one (trial, view) pseudo-trial).
+#include "quadmotion/eval/recognition2d.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -15,10 +17,11 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/parallel.hpp"
 #include "quadmotion/progress.hpp"
-#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/report.hpp"
 
-namespace quadmotion::reconstruction {
+namespace quadmotion::eval {
+
+using namespace quadmotion::reconstruction;
 
 namespace {
 
@@ -181,6 +184,7 @@ bool Recognition2DEvalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// Over 80 lines: the job list, the parallel (query, view) loop and the merge of the scores in one place.
 Recognition2DEvalResult evaluate_recognition_2d(const Database& db, const Database* test,
                                                 const Recognition2DEvalOptions& options, Progress* progress) {
   std::string error;
@@ -457,4 +461,4 @@ std::vector<report::Table> Recognition2DEvalResult::tables() const {
   return out;
 }
 
-}  // namespace quadmotion::reconstruction
+}  // namespace quadmotion::eval
