@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 project(quadmotion VERSION 0.1.0 LANGUAGES C CXX)
+include(GNUInstallDirs)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -20,6 +21,15 @@ option(QUADMOTION_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(QUADMOTION_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(QUADMOTION_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(QUADMOTION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(QUADMOTION_WERROR "Make every warning an error (CI turns it on)" OFF)
+
+# The warnings of the library, CLI, server, tests, benchmarks, examples and fuzz targets (each
+# adds them with target_compile_options(... PRIVATE ${QUADMOTION_WARNINGS})). Third-party
+# headers come in as system headers, so they do not count.
+set(QUADMOTION_WARNINGS -Wall -Wextra -Wshadow)
+if(QUADMOTION_WERROR)
+  list(APPEND QUADMOTION_WARNINGS -Werror)
+endif()
 
 if(QUADMOTION_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -50,11 +60,13 @@ add_library(quadmotion)
 add_library(quadmotion::quadmotion ALIAS quadmotion)
 target_include_directories(quadmotion PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Eigen is PRIVATE: no public header includes it (the public headers are free of third-party
+# types); src/reconstruction and src/camera use it inside.
 target_link_libraries(quadmotion
-  PUBLIC Eigen3::Eigen
-  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt nanoflann::nanoflann Threads::Threads)
-target_compile_options(quadmotion PRIVATE -Wall -Wextra)
+  PRIVATE Eigen3::Eigen SQLite::SQLite3 nlohmann_json::nlohmann_json fmt::fmt nanoflann::nanoflann Threads::Threads)
+target_compile_options(quadmotion PRIVATE ${QUADMOTION_WARNINGS})
 # Position-independent, so that the Python extension module (a shared object) can link it.
 set_target_properties(quadmotion PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -63,17 +75,21 @@ foreach(module core util io prepare db features index retrieval recognition came
   include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/sources.cmake)
 endforeach()
 
+# ---- the installed package: library, headers, quadmotionConfig.cmake (cmake/install.cmake) ----
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/install.cmake)
+
 # ---- the CLI ----
 add_subdirectory(apps/quadmotion)
 
-option(QUADMOTION_BUILD_EXAMPLES "Build the example programs" ON)
-if(QUADMOTION_BUILD_EXAMPLES)
-  add_subdirectory(examples)
-endif()
 
 if(QUADMOTION_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# After enable_testing(): the examples run as CTest tests.
+option(QUADMOTION_BUILD_EXAMPLES "Build the example programs" ON)
+if(QUADMOTION_BUILD_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 # ---- the Python module (pybind11) and quadmotion.dask; its pytest suite runs under CTest ----
 option(QUADMOTION_BUILD_PYTHON "Build the Python module (needs python3-dev, python3-pybind11, python3-numpy)" ON)

@@ -2,6 +2,8 @@
 BUILD     ?= build
 JOBS      ?= $(shell nproc)
 CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
+# Extra configure options, e.g. CMAKE_ARGS=-DQUADMOTION_WERROR=ON (.ci/run does that).
+CMAKE_ARGS ?=
 
 .PHONY: all deps build demo test test-asan bench fuzz format clean install
 
@@ -12,7 +14,7 @@ deps:
 
 $(BUILD)/CMakeCache.txt:
 	@bash scripts/install-deps.sh
-	cmake -S . -B $(BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release $(CMAKE_ARGS)
 
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
@@ -23,13 +25,15 @@ demo: build
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
-# The Python package into the platlib of the Python it was built for (python/CMakeLists.txt).
+# The library, headers, CMake package (find_package(quadmotion)) and CLI into $(PREFIX), and the
+# Python package into that prefix's platlib of the Python it was built for (python/CMakeLists.txt).
+PREFIX ?= /usr/local
 install: build
-	cmake --install $(BUILD)
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 # The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
 test-asan: deps
-	cmake -S . -B build-asan $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADMOTION_SANITIZE=ON -DQUADMOTION_BUILD_BENCH=OFF
+	cmake -S . -B build-asan $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADMOTION_SANITIZE=ON -DQUADMOTION_BUILD_BENCH=OFF $(CMAKE_ARGS)
 	cmake --build build-asan -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest --test-dir build-asan --output-on-failure -j $(JOBS)
@@ -37,11 +41,12 @@ test-asan: deps
 bench: build
 	@for b in $(BUILD)/bench/bench_*; do [ -x "$$b" ] && "$$b" --benchmark_counters_tabular=true; done
 
-# libFuzzer targets for the binary readers (clang).
+# libFuzzer targets for the readers and the JSON API (clang; fuzz/CMakeLists.txt lists them).
 fuzz: deps
 	cmake -S . -B build-fuzz $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-	  -DQUADMOTION_BUILD_FUZZ=ON -DQUADMOTION_BUILD_TESTS=OFF -DQUADMOTION_BUILD_BENCH=OFF
-	cmake --build build-fuzz -j $(JOBS)
+	  -DQUADMOTION_BUILD_FUZZ=ON -DQUADMOTION_BUILD_TESTS=OFF -DQUADMOTION_BUILD_BENCH=OFF -DQUADMOTION_BUILD_PYTHON=OFF \
+	  -DQUADMOTION_BUILD_EXAMPLES=OFF -DQUADMOTION_BUILD_VIEWER=OFF $(CMAKE_ARGS)
+	cmake --build build-fuzz -j $(JOBS) --target fuzz_all
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

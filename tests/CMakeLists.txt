@@ -12,6 +12,7 @@ function(quadmotion_test name)
   target_link_libraries(${target} PRIVATE quadmotion::quadmotion GTest::gtest GTest::gtest_main
                                           nlohmann_json::nlohmann_json fmt::fmt)
   target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR}/tests ${CMAKE_SOURCE_DIR}/src)
+  target_compile_options(${target} PRIVATE ${QUADMOTION_WARNINGS})
   target_compile_definitions(${target} PRIVATE
     QUADMOTION_SHARED_DATA="${QUADMOTION_SHARED_DATA}"
     QUADMOTION_CLI="$<TARGET_FILE:quadmotion_cli>"
@@ -23,3 +24,5 @@ endfunction()
 foreach(module core io prepare db features index retrieval recognition camera reconstruction video synth report cli server web)
   add_subdirectory(${module})
 endforeach()
+# The installed package, used from an outside project (tests/install/).
+add_subdirectory(install)

@@ -25,3 +25,6 @@ set_target_properties(quadmotion_cli PROPERTIES OUTPUT_NAME quadmotion RUNTIME_O
 include(server/server.cmake)
 target_link_libraries(quadmotion_cli PRIVATE quadmotion_server quadmotion::quadmotion CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_include_directories(quadmotion_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(quadmotion_cli PRIVATE ${QUADMOTION_WARNINGS})
+# `make install` / `cmake --install`: the CLI into <prefix>/bin (cmake/install.cmake has the library).
+install(TARGETS quadmotion_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT cli)

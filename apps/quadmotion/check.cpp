@@ -39,7 +39,7 @@ bool is_sqlite_file(const std::string& path) {
 }
 
 MarkerSet set_for(const std::string& option, const std::string& stored, const Motion& m,
-                  const std::string& where) {
+                  const std::string& /*where: unused, the callers' place for messages*/) {
   if (!option.empty()) return resolve_markerset(option);
   if (!stored.empty()) {
     for (const auto& n : builtin_markerset_names())

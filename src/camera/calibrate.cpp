@@ -87,7 +87,8 @@ PinholeCamera decompose(Mat34 P) {
 // Reprojection residual of one correspondence; parameters split into blocks so that the
 // options can hold some constant (skew) or shared (square pixels: one focal length).
 struct ReprojectionError {
-  ReprojectionError(const Vector3d& X, const Eigen::Vector2d& x, bool square) : X(X), x(x), square(square) {}
+  ReprojectionError(const Vector3d& point, const Eigen::Vector2d& pixel, bool square_pixels)
+      : X(point), x(pixel), square(square_pixels) {}
   template <typename T>
   bool operator()(const T* focal, const T* principal, const T* skew, const T* rotation, const T* translation,
                   T* residual) const {

@@ -395,8 +395,8 @@ uint32_t select_upper(uint32_t* v, size_t n, size_t j) {
     j -= below;
     prefix |= d << shift;
     size_t m = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const uint32_t x = v[i];
+    for (size_t r = 0; r < n; ++r) {
+      const uint32_t x = v[r];
       v[m] = x;
       m += ((x >> shift) & 255u) == d;
     }

@@ -169,8 +169,8 @@ Role parse_role(const std::string& text) {
 
 std::vector<std::string> MarkerSet::with_role(Role r) const {
   std::vector<std::string> out;
-  for (const auto& [name, role] : markers)
-    if (role == r) out.push_back(name);
+  for (const auto& [marker, role] : markers)
+    if (role == r) out.push_back(marker);
   return out;
 }
 

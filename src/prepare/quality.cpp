@@ -61,8 +61,11 @@ std::vector<std::string> right_names(const std::string& a) {
   if (a.size() > 1 && a.back() == 'L') out.push_back(a.substr(0, a.size() - 1) + "R");
   if (a.size() > 1 && a.back() == 'l' && !std::isalpha(static_cast<unsigned char>(a[a.size() - 2])))
     out.push_back(a.substr(0, a.size() - 1) + "r");
-  if (a.size() > 1 && a[0] == 'L' && (std::isupper(static_cast<unsigned char>(a[1])) || a[1] == '_'))
-    out.push_back("R" + a.substr(1));
+  if (a.size() > 1 && a[0] == 'L' && (std::isupper(static_cast<unsigned char>(a[1])) || a[1] == '_')) {
+    std::string r = a;  // not "R" + a.substr(1): GCC 12 -O3 reports a false -Wrestrict on that
+    r[0] = 'R';
+    out.push_back(r);
+  }
   return out;
 }
 

@@ -133,7 +133,7 @@ struct Reconstructor::State {
     }
     const ViewCluster& top =
         *std::max_element(clusters.begin(), clusters.end(),
-                          [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; });
+                          [](const ViewCluster& l, const ViewCluster& r) { return l.count < r.count; });
     *count = top.count;
     return direction_view(top.sum);
   }
@@ -144,9 +144,9 @@ struct Reconstructor::State {
     int best = -1;
     double best_cos = -2;
     for (size_t i = 0; i < clusters.size(); ++i) {
-      const auto& c = clusters[i].sum;
-      const double n = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-      const double cs = n > 0 ? (c[0] * d[0] + c[1] * d[1] + c[2] * d[2]) / n : -2;
+      const auto& sum = clusters[i].sum;
+      const double n = std::sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+      const double cs = n > 0 ? (sum[0] * d[0] + sum[1] * d[1] + sum[2] * d[2]) / n : -2;
       if (cs > best_cos) {
         best_cos = cs;
         best = static_cast<int>(i);
@@ -156,7 +156,7 @@ struct Reconstructor::State {
       if (clusters.size() >= kMaxClusters) {  // replace the smallest cluster
         best = static_cast<int>(
             std::min_element(clusters.begin(), clusters.end(),
-                             [](const ViewCluster& a, const ViewCluster& b) { return a.count < b.count; }) -
+                             [](const ViewCluster& l, const ViewCluster& r) { return l.count < r.count; }) -
             clusters.begin());
         clusters[static_cast<size_t>(best)] = ViewCluster{};
       } else {
@@ -164,9 +164,9 @@ struct Reconstructor::State {
         best = static_cast<int>(clusters.size()) - 1;
       }
     }
-    ViewCluster& c = clusters[static_cast<size_t>(best)];
-    for (int j = 0; j < 3; ++j) c.sum[static_cast<size_t>(j)] += d[static_cast<size_t>(j)];
-    c.count += 1;
+    ViewCluster& cluster = clusters[static_cast<size_t>(best)];
+    for (int j = 0; j < 3; ++j) cluster.sum[static_cast<size_t>(j)] += d[static_cast<size_t>(j)];
+    cluster.count += 1;
     double count = 0;
     return top_view(&count);
   }
@@ -263,17 +263,17 @@ struct Reconstructor::State {
 
   // The weighted residual vector of the variable-projection problem.
   int num_residuals() const { return nc + 2 * np + (smooth ? D : 0); }
-  void residuals(const View& v, double scale, const ReconstructionOptions& o, double* out) {
+  void residuals(const View& v, double scale, const ReconstructionOptions& o, double* res) {
     solve(v, scale, o, nullptr, nullptr, nullptr);
     const double wp = std::sqrt(o.alpha / nc), wc = std::sqrt(o.beta / (2.0 * np));
     int i = 0;
-    for (int j = 0; j < nc; ++j) out[i++] = wp * c(j) / std::sqrt(s2(j));
+    for (int j = 0; j < nc; ++j) res[i++] = wp * c(j) / std::sqrt(s2(j));
     const Eigen::VectorXd rc = A * c - b;
-    for (int j = 0; j < 2 * np; ++j) out[i++] = wc * rc(j);
+    for (int j = 0; j < 2 * np; ++j) res[i++] = wc * rc(j);
     if (smooth) {
       const double ws = std::sqrt(o.gamma / D);
       const Eigen::VectorXd r = U * c - rs;
-      for (int j = 0; j < D; ++j) out[i++] = ws * r(j);
+      for (int j = 0; j < D; ++j) res[i++] = ws * r(j);
     }
   }
 

@@ -470,10 +470,10 @@ void generate_trial(const SynthOptions& options, int horse, Gait gait, int take,
     // Sagittal (forward d, up z) coordinates relative to the withers.
     const double bx = base_dx, bz = base_dz;
     const double px = bx + subj.neck_length * ct, pz = bz + subj.neck_length * st;  // poll
-    auto place = [&](double d, double lat, double z, float* dst) {
-      dst[0] = static_cast<float>(wx + d * chy - lat * shy);
-      dst[1] = static_cast<float>(wy + d * shy + lat * chy);
-      dst[2] = static_cast<float>(wz + z);
+    auto place = [&](double d, double lat, double z, float* p) {
+      p[0] = static_cast<float>(wx + d * chy - lat * shy);
+      p[1] = static_cast<float>(wy + d * shy + lat * chy);
+      p[2] = static_cast<float>(wz + z);
     };
 
     // Treadmill: the ground (belt) frame moves back under a horse that stays near the origin.

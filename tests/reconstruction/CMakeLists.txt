@@ -6,3 +6,5 @@ quadmotion_test(recognition2d)
 quadmotion_test(recognize2d)
 quadmotion_test(reconstructor)
 quadmotion_test(views)
+# The reference solver in this test uses Eigen directly (the library links it privately).
+target_link_libraries(reconstruction_reconstructor_test PRIVATE Eigen3::Eigen)

@@ -418,9 +418,9 @@ TEST(Reconstruction, IdenticalNeighboursGiveAFinitePose) {
     // with every marker but the root moved by the same offset, up to rounding.
     const int root = 8;  // horse14: Withers
     for (size_t d = 0; d < fr.pose.size(); ++d) {
-      const int m = static_cast<int>(d / 3), a = static_cast<int>(d % 3);
-      const double shift = m == root ? 0.0 : fr.offset[static_cast<size_t>(a)];
-      ASSERT_NEAR(fr.pose[d], fr.mean_pose[d] + shift, 1e-2) << "marker " << m << " axis " << a;
+      const int marker = static_cast<int>(d / 3), a = static_cast<int>(d % 3);
+      const double shift = marker == root ? 0.0 : fr.offset[static_cast<size_t>(a)];
+      ASSERT_NEAR(fr.pose[d], fr.mean_pose[d] + shift, 1e-2) << "marker " << marker << " axis " << a;
     }
     EXPECT_TRUE(std::isfinite(fr.e_prior) && std::isfinite(fr.e_control) && std::isfinite(fr.e_smooth));
   }

@@ -11,7 +11,7 @@ target_include_directories(quadmotion_server PUBLIC ${CMAKE_CURRENT_LIST_DIR}/..
 target_link_libraries(quadmotion_server
   PUBLIC quadmotion::quadmotion
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::CPPHTTPLIB Threads::Threads)
-target_compile_options(quadmotion_server PRIVATE -Wall -Wextra)
+target_compile_options(quadmotion_server PRIVATE ${QUADMOTION_WARNINGS})
 
 # The viewer: `npm ci` from web/package-lock.json (only when the lock changed), then esbuild
 # bundles web/src into <build>/viewer/viewer.js; index.html and the CSS are copied beside it.

@@ -1,0 +1,11 @@
+# An outside project that uses the installed package, as a user's would:
+#   cmake -S . -B build -DCMAKE_PREFIX_PATH=<quadmotion's install prefix>
+cmake_minimum_required(VERSION 3.25)
+project(quadmotion_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(quadmotion 0.1 REQUIRED)
+
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE quadmotion::quadmotion)
