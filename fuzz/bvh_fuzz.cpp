@@ -1,5 +1,5 @@
 // libFuzzer target for the BVH reader: any input must read or throw quadmotion::Error.
-//   make fuzz && ./build-fuzz/fuzz/fuzz_bvh ../shared/data/dog-mann/bvh ../shared/data/human-cmu-bvh \
+//   make fuzz && ./build-fuzz/fuzz/fuzz_bvh ../shared/data/dog-mann/bvh ../shared/data/human-cmu-bvh
 //       -max_total_time=120 -rss_limit_mb=4096
 #include <cstddef>
 #include <cstdint>
