@@ -28,7 +28,8 @@ std::vector<std::byte> load(const fs::path& p) {
 
 std::vector<std::byte> written_seed() {
   std::vector<std::string> names;
-  for (int k = 0; k < 6; ++k) names.push_back("M" + std::to_string(k));
+  for (int k = 0; k < 6; ++k)
+    names.push_back(std::string("M") += std::to_string(k));  // GCC 12: "M" + ... -Wrestrict
   Motion m(30, names, 100.0);
   for (size_t i = 0; i < m.xyz.size(); ++i) m.xyz[i] = static_cast<float>(i % 97) * 3.5f;
   for (int a = 0; a < 3; ++a) m.at(4, 2)[a] = kMissing;

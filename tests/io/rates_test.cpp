@@ -98,7 +98,9 @@ TEST_F(Rates, GivenRateWinsWithAWarning) {
   EXPECT_DOUBLE_EQ(read_track2d(c2, o, &w).fps, 25.0);
   EXPECT_TRUE(contains(w, "Time column gives 60 fps", "given rate is 25 fps")) << (w.empty() ? "" : w[0]);
   // Time column and sidecar disagree: the Time column wins, said so.
-  write_track_sidecar({.fps = 50}, c2);
+  TrackSidecar sidecar50;  // not {.fps = 50}: GCC 12 -Wextra warns of the fields left out
+  sidecar50.fps = 50;
+  write_track_sidecar(sidecar50, c2);
   w.clear();
   EXPECT_DOUBLE_EQ(read_track2d(c2, {}, &w).fps, 60.0);
   EXPECT_TRUE(contains(w, "the Time column wins", "50 fps")) << (w.empty() ? "" : w[0]);
