@@ -2,6 +2,8 @@
 // key-frame parsing, rendering ground truth, tracking rendered walk and trot videos from one key
 // frame per role (95% of visible markers within 2 px is the goal; ID switches counted), the
 // role repairs, key-frame correction and bad input.
+#include "quadmotion/video.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +16,6 @@
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
-#include "quadmotion/video.hpp"
 #include "test_support.hpp"
 
 namespace qv = quadmotion::video;
