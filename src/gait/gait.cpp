@@ -451,13 +451,13 @@ std::string GaitAnalysis::to_json() const {
                   {"hooves", hs}});
   }
   j["strides"] = st;
-  json contacts = json::object();
+  json contact_json = json::object();
   for (int h = 0; h < 4; ++h) {
     json c = json::array();
-    for (const auto& span : this->contacts[h]) c.push_back({span.first, span.last});
-    contacts[retrieval::kHoofNames[h]] = c;
+    for (const auto& span : contacts[h]) c.push_back({span.first, span.last});
+    contact_json[retrieval::kHoofNames[h]] = c;
   }
-  j["contacts"] = contacts;
+  j["contacts"] = contact_json;
   return j.dump(2);
 }
 
