@@ -25,7 +25,7 @@ int main() try {
   fo.set = qm::features::FeatureSet::kPos;  // F_M15: 5 points x 3, mm
   fo.fps = 30.0;                            // every trial resampled to 30 Hz, as the paper searches
   const qm::features::FeatureDatabase db = qm::features::build_feature_database(data.database, markerset, fo);
-  const qm::index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const qm::index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   std::printf("database: %zu trials, %lld frames at 30 Hz, dim %d\n", db.trials.size(),
               static_cast<long long>(db.rows()), db.dim());
 

@@ -25,7 +25,7 @@ int main() try {
   qm::features::FeatureOptions fo;
   fo.fps = 30.0;  // F_M15 at 30 Hz
   const qm::features::FeatureDatabase db = qm::features::build_feature_database(data.database, markerset, fo);
-  const qm::index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const qm::index::KnnIndex index(db.values().data(), db.rows(), db.dim());
 
   // The query: one second (30 frames) of the last query trial, from 2 s in.
   const qm::Motion& query = data.queries.back();

@@ -30,7 +30,7 @@ int main() try {
   fo.set = qm::features::FeatureSet::kVel;  // F_M15vel, mm/s: the recognition default of the CLI
   fo.fps = 30.0;
   const qm::features::FeatureDatabase db = qm::features::build_feature_database(data.database, markerset, fo);
-  const qm::index::KnnIndex index(db.values.data(), db.rows(), db.dim());
+  const qm::index::KnnIndex index(db.values().data(), db.rows(), db.dim());
   const qr::ClassMap classes = qr::class_map(db);  // the trials' labels: walk, trot
 
   // Default options (k = 256, w = 10, LNG voting); no distance gate in this example, so
