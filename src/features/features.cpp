@@ -69,7 +69,10 @@ std::vector<FeatureSet> parse_feature_sets(const std::string& list) {
 
 std::string join_feature_sets(std::span<const FeatureSet> sets) {
   std::string out;
-  for (FeatureSet s : sets) out += (out.empty() ? "" : ",") + feature_set_name(s);
+  for (FeatureSet s : sets) {  // not ("," or "") + name: GCC 12 -O3 reports a false -Wrestrict on that
+    if (!out.empty()) out += ',';
+    out += feature_set_name(s);
+  }
   return out;
 }
 
