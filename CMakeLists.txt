@@ -26,7 +26,14 @@ option(QUADMOTION_WERROR "Make every warning an error (CI turns it on)" OFF)
 # The warnings of the library, CLI, server, tests, benchmarks, examples and fuzz targets (each
 # adds them with target_compile_options(... PRIVATE ${QUADMOTION_WARNINGS})). Third-party
 # headers come in as system headers, so they do not count.
-set(QUADMOTION_WARNINGS -Wall -Wextra -Wshadow)
+# Two of -Wextra's and -Wall's are off: -Wmissing-field-initializers, because a designated
+# initializer that leaves members at their defaults is how options and test records are
+# written here; and GCC 12's -Wrestrict, whose false positives on std::string concatenation
+# at -O3 (GCC bug 105651) come from libstdc++'s char_traits, not from this code.
+set(QUADMOTION_WARNINGS -Wall -Wextra -Wshadow -Wno-missing-field-initializers)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND QUADMOTION_WARNINGS -Wno-restrict)
+endif()
 if(QUADMOTION_WERROR)
   list(APPEND QUADMOTION_WARNINGS -Werror)
 endif()

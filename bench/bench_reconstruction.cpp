@@ -272,13 +272,13 @@ int main(int argc, char** argv) {
   }
   reg("query256/3.24M/mv_index", bm_query_mv);
   for (int leaf : {10, 32}) {
-    static std::string names[2][2];
+    static std::string flann_names[2][2];
     const int i = leaf == 10 ? 0 : 1;
-    names[i][0] = "build/3.24M/flann_kdtree_single_leaf" + std::to_string(leaf);
-    names[i][1] = "query256/3.24M/flann_kdtree_single_leaf" + std::to_string(leaf);
+    flann_names[i][0] = "build/3.24M/flann_kdtree_single_leaf" + std::to_string(leaf);
+    flann_names[i][1] = "query256/3.24M/flann_kdtree_single_leaf" + std::to_string(leaf);
     reg(
-        names[i][0].c_str(), [leaf](benchmark::State& s) { bm_build_flann(s, leaf); }, true);
-    reg(names[i][1].c_str(), [leaf](benchmark::State& s) { bm_query_flann(s, leaf); });
+        flann_names[i][0].c_str(), [leaf](benchmark::State& s) { bm_build_flann(s, leaf); }, true);
+    reg(flann_names[i][1].c_str(), [leaf](benchmark::State& s) { bm_query_flann(s, leaf); });
   }
   reg("build/3.24M/faiss_flat_l2", bm_build_faiss, true);
   reg("query256/3.24M/faiss_flat_l2", bm_query_faiss);

@@ -50,8 +50,10 @@ int main() try {
         for (int a = 0; a < 3; ++a) frame[3 * i + a] = query.at(f, column_marker[i])[a];
       stream.add(frame, [&](const float* feature) {
         const qr::FrameResult& r = recognizer.push(feature);
-        ++lng_counts[r.lng.label < 0 ? "unknown" : classes.names[r.lng.label]];
-        ++knn_counts[r.knn.label < 0 ? "unknown" : classes.names[r.knn.label]];
+        const qr::Votes& lng = r.votes(qr::Method::kLng);
+        const qr::Votes& knn = r.votes(qr::Method::kKnn);
+        ++lng_counts[lng.label < 0 ? "unknown" : classes.names[lng.label]];
+        ++knn_counts[knn.label < 0 ? "unknown" : classes.names[knn.label]];
         ++frames;
       });
     }

@@ -28,7 +28,8 @@ struct EvalRecognition2DArgs {
   // library's options (their defaults are the struct's; zero steps off as for all 2D input).
   eval::Recognition2DEvalOptions o = [] {
     eval::Recognition2DEvalOptions d;
-    d.recognition.recognizer.graph.allow_zero_step = reconstruction::recognizer_2d_defaults().graph.allow_zero_step;
+    d.recognition.recognizer.graph.allow_zero_step =
+        reconstruction::recognizer_2d_defaults().graph.allow_zero_step;
     return d;
   }();
   int frames = 0, threads = 0;
@@ -129,7 +130,8 @@ void add_eval_recognition2d_command(CLI::App& eval) {
   recognition::RecognizerOptions& r = args->o.recognition.recognizer;
   cmd->add_option("--k", r.k, "neighbours per frame")->capture_default_str();
   cmd->add_option("--window", r.graph.window, "LNG window w in frames")->capture_default_str();
-  cmd->add_option("--s-max", r.graph.s_max, "LNG: largest database step per query frame")->capture_default_str();
+  cmd->add_option("--s-max", r.graph.s_max, "LNG: largest database step per query frame")
+      ->capture_default_str();
   cmd->add_option("--min-votes", r.min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--zero-step", r.graph.allow_zero_step,
                   "LNG: a path may stay on a database frame (2D default: false)")

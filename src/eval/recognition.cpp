@@ -177,7 +177,8 @@ struct QueryScope {
     const auto& t = queries.trials[static_cast<size_t>(ti)];
     // Trial ids of `db` survive subset(), so a query from `db` is excluded by id too.
     quadmotion::retrieval::QueryIdentity who =
-        test ? quadmotion::retrieval::QueryIdentity{-1, t.session, t.subject} : quadmotion::retrieval::identity_of(db, ti);
+        test ? quadmotion::retrieval::QueryIdentity{-1, t.session, t.subject}
+             : quadmotion::retrieval::identity_of(db, ti);
     return quadmotion::retrieval::excluded_rows(search, exclude, who);
   }
   std::string group(int ti, const index::RowRanges& excluded_rows) const {
@@ -203,7 +204,8 @@ GateMap calibrate_gates(const QueryScope& scope, const index::KnnIndex& sindex, 
                         const RecognizerOptions& ropt, const std::vector<int>& queries, int gate_stride,
                         int threads, RecognitionEvaluation& result) {
   GateMap radius_of;
-  const quadmotion::retrieval::Exclude by = scope.test ? quadmotion::retrieval::Exclude::kSameSession : scope.exclude;
+  const quadmotion::retrieval::Exclude by =
+      scope.test ? quadmotion::retrieval::Exclude::kSameSession : scope.exclude;
   for (int ti : queries) {
     const index::RowRanges ex = scope.excluded(ti);
     if (radius_of.count(ex.ranges)) continue;

@@ -1,7 +1,6 @@
 // The figure-6 evaluation: a small synthetic database leave-one-horse-out, its JSON, tables,
 // heat maps and the CLI; the VHDC session split on a few side views when the data is there.
 #include "quadmotion/eval/reconstruction.hpp"
-#include "quadmotion/reconstruction/input2d.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +12,7 @@
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/import.hpp"
+#include "quadmotion/reconstruction/input2d.hpp"
 #include "quadmotion/report.hpp"
 #include "quadmotion/synth.hpp"
 #include "test_support.hpp"

@@ -96,7 +96,9 @@ TEST(FeatureSets, TableIsConsistent) {
   for (const auto& info : qf::feature_sets()) {
     SCOPED_TRACE(info.name);
     EXPECT_EQ(qf::parse_feature_set(info.name), info.set);
-    if (info.alias[0] != '\0') EXPECT_EQ(qf::parse_feature_set(info.alias), info.set);
+    if (info.alias[0] != '\0') {
+      EXPECT_EQ(qf::parse_feature_set(info.alias), info.set);
+    }
     EXPECT_EQ(&qf::feature_set_info(info.set), &info);
     EXPECT_EQ(qf::feature_set_name(info.set), info.name);
     const auto layout = qf::feature_layout(info.set);

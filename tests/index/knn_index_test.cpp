@@ -117,7 +117,9 @@ TEST(KnnIndex, DuplicatesAndTiesAreDeterministic) {
   qi::KnnIndex tree(data.data(), rows, dim, {qi::IndexMethod::kKdTree, 8, 0});
   const auto r = tree.knn(queries.data(), 5);
   for (size_t i = 0; i + 1 < r.size(); ++i)
-    if (r[i].distance == r[i + 1].distance) EXPECT_LT(r[i].row, r[i + 1].row);
+    if (r[i].distance == r[i + 1].distance) {
+      EXPECT_LT(r[i].row, r[i + 1].row);
+    }
   // And all rows identical: the k smallest rows.
   const std::vector<float> same(300, 7.0f);
   qi::KnnIndex flat(same.data(), 100, 3, {qi::IndexMethod::kKdTree, 4, 0});
@@ -170,7 +172,9 @@ TEST(KnnIndex, AutoDefaultChoosesByRowsAndKAndIsExact) {
   for (int64_t rows : {1000, 9000, 36000, 131072})
     for (int dim : {10, 15, 30})
       for (int k = 2; k <= 4096; k *= 2)  // monotone: a larger k never turns a scan into a tree search
-        if (qi::scan_is_faster(rows, dim, k / 2)) EXPECT_TRUE(qi::scan_is_faster(rows, dim, k));
+        if (qi::scan_is_faster(rows, dim, k / 2)) {
+          EXPECT_TRUE(qi::scan_is_faster(rows, dim, k));
+        }
   const auto queries = make_random(6, 15, 10);
   qi::RowRanges ex;
   ex.add(100, 2100);

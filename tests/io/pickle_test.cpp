@@ -19,7 +19,7 @@ const std::string kP2(
     "\x80\x02]q\x00((X\x01\x00\x00\x00"
     "aq\x01X\x02\x00\x00\x00\xc3\xa9q\x02K\x01G@\x04\x00\x00\x00\x00\x00\x00N\x88tq\x03}"
     "q\x04X\x01\x00\x00\x00kq\x05J\xd4\xfe\xff\xffse.",
-    59);  // the pickle's length (61 read past the literal's end)
+    59);
 const std::string kP4(
     "\x80\x04\x95*\x00\x00\x00\x00\x00\x00\x00]\x94((\x8c\x01"
     "a\x94\x8c\x02\xc3\xa9\x94K\x01G@\x04\x00\x00\x00\x00\x00\x00N\x88t\x94}"
@@ -49,7 +49,7 @@ void expect_value(const PyValue& v) {
 }
 
 TEST(Pickle, ProtocolsZeroTwoAndFourGiveTheSameValue) {
-  ASSERT_EQ(kP2.size(), 61u);
+  ASSERT_EQ(kP2.size(), 59u);  // len(pickle.dumps(..., 2)) in CPython 3.11
   ASSERT_EQ(kP4.size(), 53u);
   expect_value(*unpickle(kP0, "p0"));
   expect_value(*unpickle(kP2, "p2"));

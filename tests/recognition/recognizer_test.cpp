@@ -358,7 +358,7 @@ TEST(Gate, CalibrateGateMatchesItsDefinition) {
   RecognizerOptions o;
   o.k = 32;
   o.graph.window = 6;
-  o.gate_novel_quantile = 0;  // the one-sided gate; the two-sided one is checked below
+  o.gate_novel_quantile = 0;        // the one-sided gate; the two-sided one is checked below
   o.graph.allow_zero_step = false;  // the paper's steps, for the path-cost bound below
   auto quantile = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());

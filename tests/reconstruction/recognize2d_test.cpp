@@ -233,8 +233,9 @@ TEST(SubsetKnn, MatchesAnObviousScan) {
         EXPECT_NEAR(got[i].distance, all[i].distance, 1e-3 * (1 + all[i].distance)) << missing << swap << i;
         // Rows agree unless two distances tie within float rounding.
         if (std::abs(all[i].distance - (i + 1 < all.size() ? all[i + 1].distance : 1e30f)) > 1e-2 &&
-            (i == 0 || std::abs(all[i].distance - all[i - 1].distance) > 1e-2))
+            (i == 0 || std::abs(all[i].distance - all[i - 1].distance) > 1e-2)) {
           EXPECT_EQ(got[i].row, all[i].row) << missing << swap << i;
+        }
         EXPECT_FALSE(excluded.contains(got[i].row));
       }
     }

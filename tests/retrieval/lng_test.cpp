@@ -412,7 +412,9 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
     EXPECT_EQ(a.length, 15);
     EXPECT_GE(a.end - a.start, 14);      // at least one frame per query frame
     EXPECT_LE(a.end - a.start, 14 * 3);  // at most s_max
-    if (i > 0) EXPECT_LE(all.matches[i - 1].cost, a.cost);
+    if (i > 0) {
+      EXPECT_LE(all.matches[i - 1].cost, a.cost);
+    }
     for (size_t j = 0; j < i; ++j) {
       const auto& b = all.matches[j];
       EXPECT_FALSE(a.trial == b.trial && a.start <= b.end && b.start <= a.end) << i << " overlaps " << j;
@@ -482,7 +484,9 @@ TEST(Lng, WindowedGraphEqualsAFreshGraphOverTheLastSets) {
       ASSERT_LE(a[i].length, 10);
     }
     // The first frame votes like plain kNN: every node is a path of length 1.
-    if (t == 0) EXPECT_EQ(windowed.count_paths(1), static_cast<int64_t>(sets[0].size()));
+    if (t == 0) {
+      EXPECT_EQ(windowed.count_paths(1), static_cast<int64_t>(sets[0].size()));
+    }
   }
   // The query is trial 1 played at double speed: full-window paths exist at the end.
   EXPECT_GT(windowed.count_paths(10), 0);

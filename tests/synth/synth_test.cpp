@@ -172,8 +172,9 @@ TEST(SynthTruth, ContactAnnotationsAgreeWithHoofHeights) {
       int64_t low_outside = 0;
       for (int64_t f = 0; f < mo.num_frames; ++f) {
         const double z = mo.at(f, mk)[2];
-        if (in_contact[f])
+        if (in_contact[f]) {
           EXPECT_NEAR(z, floor, 0.01) << qs::gait_name(gait) << " " << names[h] << " frame " << f;
+        }
         // Outside contacts the hoof is off the floor, except in the frame just before
         // touch-down or just after lift-off (the event falls between two frames).
         const bool next_to_contact =
@@ -193,7 +194,9 @@ TEST(SynthTruth, ContactAnnotationsAgreeWithHoofHeights) {
         EXPECT_EQ(a.first, 0);
         EXPECT_EQ(a.last, mo.num_frames - 1);
       }
-      if (a.kind == "strike") EXPECT_EQ(a.first, a.last);
+      if (a.kind == "strike") {
+        EXPECT_EQ(a.first, a.last);
+      }
       EXPECT_EQ(a.source, "synth");
     }
     EXPECT_EQ(classes, 1);

@@ -13,13 +13,13 @@
 #include "quadmotion/cycles.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
+#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/lng.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/prepare.hpp"
-#include "quadmotion/eval/recognition.hpp"
 #include "quadmotion/recognition.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "server/params.hpp"
@@ -533,11 +533,11 @@ ApiResponse Api::State::search_motion(const Params& p) const {
   const int64_t own = ft.source_frames;
   const int64_t first = p.integer("first", 0, own - 1, std::nullopt);
   const int64_t last = p.integer("last", first, own - 1, std::nullopt);
-  qr::LngOptions o;
-  o.k = static_cast<int>(p.integer("k", 1, kMaxK, 256));
+  qr::LngOptions o;  // the library's defaults where the request gives no value
+  o.k = static_cast<int>(p.integer("k", 1, kMaxK, o.k));
   o.top = static_cast<int>(p.integer("top", 0, 1000, 10));
-  o.graph.s_max = static_cast<int>(p.integer("s_max", 1, 100, 3));
-  o.graph.allow_zero_step = p.flag("zero_step", false);
+  o.graph.s_max = static_cast<int>(p.integer("s_max", 1, 100, o.graph.s_max));
+  o.graph.allow_zero_step = p.flag("zero_step", o.graph.allow_zero_step);
   o.exclude = parse_exclude_param(p, "none");
   const int64_t f0 = ft.feature_frame(first), f1 = ft.feature_frame(last);
   if (f1 - f0 + 1 > kMaxMotionQueryFrames)
