@@ -211,7 +211,9 @@ void run_pose(const SearchArgs& a) {
   const Loaded l = load(a);
   const QuerySpec spec = parse_query(a.query, l.fdb, true);
   const Query q = make_query(spec, l.fdb, a);
-  const auto matches = qr::search_pose(l.fdb, *l.index, q.features.row(0), a.lng.k);
+  const qr::Exclude exclude = qr::parse_exclude(a.exclude);
+  const index::RowRanges excluded = qr::excluded_rows(l.fdb, exclude, q.who);
+  const auto matches = qr::search_pose(l.fdb, *l.index, q.features.row(0), a.lng.k, &excluded);
   if (a.json) {
     nlohmann::json j;
     j["query"] = {{"source", q.name}, {"frame", q.start}};
@@ -220,6 +222,7 @@ void run_pose(const SearchArgs& a) {
     j["fps"] = l.fps;
     j["fps_source"] = l.fps_source;
     j["k"] = a.lng.k;
+    j["exclude"] = qr::exclude_name(exclude);
     j["neighbours"] = nlohmann::json::array();
     for (const auto& m : matches)
       j["neighbours"].push_back({{"trial", l.fdb.trials[static_cast<size_t>(m.trial_index)].name},
@@ -307,6 +310,9 @@ void add_search_command(CLI::App& app) {
   auto* pose = search->add_subcommand("pose", "the k nearest database frames of one pose");
   add_common(pose, *pose_args);
   pose->add_option("--query", pose_args->query, "TRIAL:FRAME or FILE:FRAME (own frame numbers)")->required();
+  pose->add_option("--exclude", pose_args->exclude,
+                   "what the query must not find: none, same-trial, same-session or same-subject")
+      ->capture_default_str();
   pose->callback([pose_args] { run_pose(*pose_args); });
 
   auto motion_args = std::make_shared<SearchArgs>();

@@ -92,6 +92,20 @@ TEST_F(SearchCli, PoseNeighboursJson) {
   EXPECT_NE(r.out.find("distance"), std::string::npos);
 }
 
+TEST_F(SearchCli, PoseExclusionLeavesOutTheQuerysTrialOrSession) {
+  auto j = json_of("search pose " + db_ + " --query walkA:30 --k 5 --exclude same-trial --json");
+  EXPECT_EQ(j["exclude"], "same-trial");
+  ASSERT_EQ(j["neighbours"].size(), 5u);
+  for (const auto& n : j["neighbours"]) EXPECT_NE(n["trial"], "walkA") << n.dump();
+  // The same phase of the trot (twice the stride frequency) is still found, at distance ~0.
+  EXPECT_EQ(j["neighbours"][0]["trial"], "trotA");
+  EXPECT_NEAR(j["neighbours"][0]["distance"].get<double>(), 0.0, 0.05);
+  // Every trial is in session S1: nothing is left to find.
+  j = json_of("search pose " + db_ + " --query walkA:30 --k 5 --exclude same-session --json");
+  EXPECT_TRUE(j["neighbours"].empty()) << j.dump();
+  expect_one_line_error("search pose " + db_ + " --query walkA:30 --exclude sometimes", "sometimes");
+}
+
 TEST_F(SearchCli, MotionMatchesJsonAndExclusion) {
   auto j = json_of("search motion " + db_ + " --query walkA:20-49 --k 64 --top 5 --json");
   ASSERT_FALSE(j["matches"].empty());
