@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "input_kind.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/import.hpp"
@@ -29,14 +30,6 @@ struct CheckArgs {
   std::string unit;
   double max_speed = prepare::QualityOptions{}.max_speed_mm_s;
 };
-
-// SQLite files start with this 16-byte magic string.
-bool is_sqlite_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char head[16] = {};
-  in.read(head, sizeof head);
-  return in.gcount() == 16 && std::string(head, 16) == std::string("SQLite format 3\0", 16);
-}
 
 MarkerSet set_for(const std::string& option, const std::string& stored, const Motion& m,
                   const std::string& /*where: unused, the callers' place for messages*/) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "input_kind.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -58,13 +59,6 @@ void write_text(const std::string& path, const std::string& text) {
     }
   }
   std::filesystem::rename(tmp, target);
-}
-
-bool is_sqlite_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char head[16] = {};
-  in.read(head, sizeof head);
-  return in.gcount() == 16 && std::string(head, 16) == std::string("SQLite format 3\0", 16);
 }
 
 MarkerSet set_for(const GaitArgs& a, const std::string& stored, const Motion& m, const std::string& where) {
