@@ -9,7 +9,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libtbb-dev
   libnanoflann-dev libflann-dev liblz4-dev libfaiss-dev libhnswlib-dev
   libceres-dev libopencv-dev libopencv-contrib-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format
   gnuplot-nox ccache
   python3-dev python3-pybind11 python3-numpy python3-pytest python3-pandas python3-tables python3-h5py
   python3-matplotlib python3-dask python3-distributed python3-psutil python3-setuptools python3-wheel
