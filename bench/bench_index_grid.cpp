@@ -12,8 +12,9 @@
 // Queries: database rows plus 5 mm noise.
 //
 // batch/ROWS/kK/threadsT: 1,000 queries through knn_batch on T threads (T = 0: one per
-// core) and through a loop of knn(), alternately in every iteration; counters us_loop,
-// us_batch (per 1,000 queries) and speedup = us_loop / us_batch.
+// core) and through a loop of knn(), alternately in every iteration, both into result vectors
+// that persist across iterations (the loop's knn(q, k, out), the batch's knn_batch(..., out));
+// counters us_loop, us_batch (per 1,000 queries) and speedup = us_loop / us_batch.
 //
 // build/ROWS/...: the kd-tree build against nanoflann's on the same pos features, one after
 // the other in every iteration (ms_kdtree, ms_nanoflann, ratio = kdtree / nanoflann).
@@ -169,7 +170,7 @@ void bm_batch(benchmark::State& state, int64_t rows, int k, int threads) {
   for (int i = 0; i < kBatch; ++i)
     queries.insert(queries.end(), d.queries.begin() + (i % kQueries) * d.dim,
                    d.queries.begin() + (i % kQueries + 1) * d.dim);
-  std::vector<std::vector<qi::Neighbour>> loop(kBatch);
+  std::vector<std::vector<qi::Neighbour>> loop(kBatch), batch;  // both reuse their results' storage
   double w_loop = 0, w_batch = 0, c_loop = 0, c_batch = 0;
   for (auto _ : state) {
     double w0 = wall(), c0 = process_cpu();
@@ -178,7 +179,7 @@ void bm_batch(benchmark::State& state, int64_t rows, int k, int threads) {
     c_loop += process_cpu() - c0;
     w0 = wall();
     c0 = process_cpu();
-    auto batch = index.knn_batch(queries.data(), kBatch, k, nullptr, threads);
+    index.knn_batch(queries.data(), kBatch, k, batch, nullptr, threads);
     w_batch += wall() - w0;
     c_batch += process_cpu() - c0;
     benchmark::DoNotOptimize(batch.data());

@@ -121,6 +121,10 @@ class KnnIndex {
   // docs/retrieval.md).
   std::vector<std::vector<Neighbour>> knn_batch(const float* queries, int64_t n, int k,
                                                 const RowRanges* excluded = nullptr, int threads = 0) const;
+  // Same, into `out` (resized to n; each result's storage is reused, as knn() into a vector
+  // does): a caller that runs batch after batch allocates nothing once `out` has grown.
+  void knn_batch(const float* queries, int64_t n, int k, std::vector<std::vector<Neighbour>>& out,
+                 const RowRanges* excluded = nullptr, int threads = 0) const;
 
  private:
   struct Tree;

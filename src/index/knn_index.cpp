@@ -312,9 +312,16 @@ std::vector<Neighbour> KnnIndex::knn(const float* query, int k, const RowRanges*
 // starting a thread costs about as much as a few 256-NN searches.
 std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, int64_t n, int k,
                                                         const RowRanges* excluded, int threads) const {
+  std::vector<std::vector<Neighbour>> out;
+  knn_batch(queries, n, k, out, excluded, threads);
+  return out;
+}
+
+void KnnIndex::knn_batch(const float* queries, int64_t n, int k, std::vector<std::vector<Neighbour>>& out,
+                         const RowRanges* excluded, int threads) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
-  std::vector<std::vector<Neighbour>> out(static_cast<size_t>(std::max<int64_t>(n, 0)));
-  if (n <= 0) return out;
+  out.resize(static_cast<size_t>(std::max<int64_t>(n, 0)));
+  if (n <= 0) return;
   constexpr int64_t kBatchChunk = 8;
   const auto chunks = static_cast<size_t>((n + kBatchChunk - 1) / kBatchChunk);
   const int workers = n < 2 * kBatchChunk ? 1 : worker_count(threads, chunks);
@@ -325,7 +332,6 @@ std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, in
         knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
     };
   });
-  return out;
 }
 
 }  // namespace quadmotion::index

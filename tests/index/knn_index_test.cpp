@@ -329,6 +329,13 @@ TEST(KnnIndex, ThreadedBatchEqualsSingleQueriesForEveryMethod) {
           expect_same(got[i], want[i], "threads " + std::to_string(threads) + " query " + std::to_string(i));
       }
     }
+    // Into reused results: a previous, larger batch's vectors are resized and overwritten.
+    std::vector<std::vector<qi::Neighbour>> reused;
+    index.knn_batch(queries.data(), nq, 16, reused, nullptr, 2);
+    index.knn_batch(queries.data(), 40, 64, reused, &ex, 2);
+    ASSERT_EQ(reused.size(), 40u);
+    for (int i = 0; i < 40; ++i)
+      expect_same(reused[i], index.knn(queries.data() + i * 15, 64, &ex), "reused " + std::to_string(i));
     EXPECT_EQ(index.knn_batch(queries.data(), 5, 64, nullptr, 2)[4].size(), 64u);
     EXPECT_TRUE(index.knn_batch(queries.data(), 0, 64).empty());
     EXPECT_THROW(index.knn_batch(queries.data(), 100, 0, nullptr, 2), quadmotion::InvalidArgument);
