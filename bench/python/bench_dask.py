@@ -9,6 +9,9 @@ Measures, for a synthetic database of --frames frames at the index rate (30 Hz):
   * reconstruction frames/s against that database's full multi-view index replicated on each
     worker (a batch of --recon-tracks 2D tracks; timed after every worker has built its
     replica, the build time reported apart);
+  * reconstruction frames/s over the sharded multi-view index (the same tracks; the client
+    holds the prior part, the shards the entries): one track alone and all of them
+    --recon-threads at a time, memory per worker and on the client;
 and, against the VHDC session M1 (360 views), a batch of --tracks synthetic DeepLabCut tracks
 (--track-frames frames each) recognised and reconstructed on 1 and 2 workers.
 
@@ -134,6 +137,48 @@ def bench_index(db_path, workers, views, queries, seed=3):
         c.close()
 
 
+def bench_sharded_recon(db_path, files, workers, views, threads):
+    """Reconstruction over the sharded index: the client holds the prior, the shards the entries.
+
+    Times the shards' build, the prior's build on the client, one track alone (every frame a
+    fan-out search) and all tracks `threads` at a time; memory per worker and on the client."""
+    az, el = views_of(views)
+    c, client = cluster(workers)
+    try:
+        rss0 = qd._rss_bytes()
+        t0 = time.perf_counter()
+        idx = qd.ShardedMultiViewIndex.from_database(client, db_path, az, el, n_shards=workers)
+        build = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        prior = idx.prior()
+        prior_s = time.perf_counter() - t0
+        inputs = [qm.input_from_file(f, map="roles", pixels_per_mm=1.0) for f in files]
+        idx.reconstruct(inputs[0])  # connections, first calls
+        t0 = time.perf_counter()
+        one = idx.reconstruct(inputs[0])
+        one_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        results = idx.reconstruct_many(inputs, threads=threads)
+        many_s = time.perf_counter() - t0
+        frames = sum(int(r.frames) for r in results)
+        mem = idx.memory()
+        out = {"workers": workers, "entries": idx.rows, "views": len(qm.ViewGrid(az, el)), "build_s": build,
+               "shards": [{"rss_bytes": m["rss_bytes"], "index_bytes": m["index_bytes"], "rows": m["rows"]}
+                          for m in mem],
+               "client": {"prior_build_s": prior_s, "prior_bytes": int(prior.memory_bytes()),
+                          "prior_frames": int(prior.frames), "rss_bytes": qd._rss_bytes(),
+                          "rss_bytes_before_index": rss0},
+               "one_track": {"frames": int(one.frames), "wall_s": one_s, "frames_per_s": one.frames / one_s},
+               "tracks": {"files": len(inputs), "threads": threads, "frames": frames, "wall_s": many_s,
+                          "frames_per_s": frames / many_s},
+               "valid_frames": sum(int(r.valid.sum()) for r in results)}
+        idx.close()
+        return out
+    finally:
+        client.close()
+        c.close()
+
+
 def bench_batch(db_path, files, workers, kind, **options):
     c, client = cluster(workers)
     try:
@@ -164,7 +209,9 @@ def main():
                                                    "horse-vhdc"))
     ap.add_argument("--work", default=None, help="folder for the databases and tracks (default: a temp folder)")
     ap.add_argument("--workers", default="1,2")
-    ap.add_argument("--skip", default="", help="comma list of parts to skip: index, recon, batch")
+    ap.add_argument("--recon-threads", type=int, default=4,
+                    help="client threads reconstructing at once over the sharded index")
+    ap.add_argument("--skip", default="", help="comma list of parts to skip: index, recon, sharded, batch")
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     work = a.work or tempfile.mkdtemp(prefix="qm-bench-")
@@ -188,6 +235,13 @@ def main():
         res["reconstruction_big"] = [bench_batch(big, rfiles, w, "reconstruct", azimuths=az, elevations=el,
                                                  map="roles", pixels_per_mm=1.0) for w in workers]
         print(json.dumps(res["reconstruction_big"]), file=sys.stderr)
+    if "sharded" not in skip:
+        tdir = os.path.join(work, "recon_tracks")
+        os.makedirs(tdir, exist_ok=True)
+        rfiles = tracks(big, tdir, a.recon_tracks, a.track_frames)
+        res["reconstruction_sharded"] = [bench_sharded_recon(big, rfiles, w, a.views, a.recon_threads)
+                                         for w in workers]
+        print(json.dumps(res["reconstruction_sharded"]), file=sys.stderr)
     if "batch" not in skip:
         vfiles = sorted(glob.glob(os.path.join(a.vhdc, "*_M1_*_kinematics.csv")))
         if vfiles:

@@ -474,10 +474,73 @@ class MultiViewIndex:
     def pose_row(self: MultiViewIndex, entry: int) -> int:
         ...
     @property
+    def prior(self) -> MultiViewPrior:
+        """the poses, grid and rate without the entries (a MultiViewPrior, no copy)"""
+        ...
+    @property
     def size(self) -> int:
         """number of entries (frames x views)"""
         ...
     def view_of(self: MultiViewIndex, entry: int) -> int:
+        ...
+
+class MultiViewPrior:
+    """What reconstruction needs of a multi-view index besides its kNN: the frames' normalised 3D poses, their five points, the view grid and the rate, without the entries (entry rows map to pose rows and views by the index's layout). The client's part of a sharded index."""
+    def __init__(*args, **kwargs) -> Any:
+        """Initialize self.  See help(type(self)) for accurate signature."""
+        ...
+    @staticmethod
+    def build(db: Database, azimuths: str = ..., elevations: str = ..., fps: float = ..., markerset: str = ...) -> MultiViewPrior:
+        """The prior of MultiViewIndex.build(db, ...) with the same arguments (same rows), without the entries."""
+        ...
+    @staticmethod
+    def build_from_motions(motions: List[Motion], markerset: str, azimuths: str = ..., elevations: str = ..., fps: float = ...) -> MultiViewPrior:
+        """The prior of MultiViewIndex.build_from_motions with the same arguments."""
+        ...
+    def entry(self: MultiViewPrior, row: int) -> numpy.ndarray:
+        """the F_2D10 of an entry row (computed: the index's value, bit for bit)"""
+        ...
+    def entry_map(self: MultiViewPrior) -> RowMap:
+        """the entries' RowMap as MultiViewIndex.entries has it (8 B per entry; for recognize_2d_from)"""
+        ...
+    @property
+    def fps(self) -> float:
+        ...
+    @property
+    def frames(self) -> int:
+        """database frames (pose rows)"""
+        ...
+    @property
+    def grid(self) -> ViewGrid:
+        ...
+    @property
+    def markers(self) -> List[str]:
+        ...
+    @property
+    def markerset(self) -> MarkerSet:
+        ...
+    def memory_bytes(self: MultiViewPrior) -> int:
+        """bytes of the poses, five points and row maps"""
+        ...
+    @property
+    def points(self) -> FeatureDatabase:
+        """the database frames' five normalised points (pos features)"""
+        ...
+    def pose_row(self: MultiViewPrior, entry: int) -> int:
+        ...
+    @property
+    def size(self) -> int:
+        """number of entries (frames x views)"""
+        ...
+    def view_of(self: MultiViewPrior, entry: int) -> int:
+        ...
+
+class NeighbourSource:
+    """Base class for a source of multi-view neighbours outside this process (reconstruct_from): a subclass defines knn_batch(queries (n, 10) float32, k, excluded [(first, last), ...] or None) returning (rows (n, k') int64 global entry rows, -1 = padding, distances (n, k') float32), each row sorted by (distance, row) as KnnIndex.knn_batch gives them."""
+    def __init__(self: NeighbourSource) -> None:
+        ...
+    def knn_batch(self: NeighbourSource, queries: object, k: int, excluded: object) -> tuple:
+        """Defined by a subclass: (rows (n, k') int64, distances (n, k') float32) of the queries (n, 10)."""
         ...
 
 class PoseMatch:
@@ -934,8 +997,16 @@ def recognize_2d(mv: MultiViewIndex, input: object, k: int = ..., window: int = 
     """Recognition from 2D (kNN and LNG voting over the multi-view entries), as `quadmotion recognize --input2d`."""
     ...
 
+def recognize_2d_from(prior: MultiViewPrior, entries: RowMap, source: NeighbourSource, input: object, k: int = ..., window: int = ..., s_max: int = ..., min_votes: int = ..., margin: float = ..., scale: float = ..., min_likelihood: float = ..., smooth_seconds: float = ..., excluded: object = ...) -> RecognitionResult:
+    """Robust recognition from 2D as `quadmotion recognize --input2d/--from-trial` (missing points, leg swaps, size trend, smoothing; docs/recognition2d.md) with the kNN searches sent to `source` (a NeighbourSource, e.g. a sharded index), the poses and subset scans from `prior` and `entries` its entry_map() (or MultiViewIndex.entries)."""
+    ...
+
 def reconstruct(mv: MultiViewIndex, input: object, k: int = ..., alpha: float = ..., beta: float = ..., gamma: float = ..., scale: float = ..., refine_view: bool = ..., distinct_frames: bool = ..., static_camera: bool = ..., trunk_points: bool = ..., placement_sigma: float = ..., excluded: object = ...) -> ReconstructionResult:
     """Reconstructs every frame of a 2D input as `quadmotion reconstruct` (negative weights = the library's defaults; scale 0 = the input's own or estimated)."""
+    ...
+
+def reconstruct_from(prior: MultiViewPrior, source: NeighbourSource, input: object, k: int = ..., alpha: float = ..., beta: float = ..., gamma: float = ..., scale: float = ..., refine_view: bool = ..., distinct_frames: bool = ..., static_camera: bool = ..., trunk_points: bool = ..., placement_sigma: float = ..., excluded: object = ...) -> ReconstructionResult:
+    """reconstruct() with the neighbours from `source` (a NeighbourSource, e.g. a sharded index) and the poses from `prior` (the same entries' MultiViewPrior): the same answer when the source answers as the index does."""
     ...
 
 def render_synthetic_video(path: str, gait: str = ..., horse: int = ..., take: int = ..., seed: int = ..., seconds: float = ..., width: int = ..., height: int = ..., fps: float = ..., markerset: str = ..., keyframe_every: int = ..., noise_sigma: float = ...) -> dict:

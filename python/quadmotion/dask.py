@@ -12,7 +12,9 @@ classified or reconstructed. This module puts both on a ``distributed.Client``:
   one-process index gives (``build_feature_database(db)`` / ``MultiViewIndex.build(db)``), and
   inside a shard the local row order is the global one, so each shard's top k is the top k of
   its rows under the same tie rule and the merged answer is the one-process answer exactly,
-  ties included.
+  ties included. ``ShardedMultiViewIndex.reconstruct`` / ``recognize_2d`` run the library's
+  reconstructor and 2D recogniser on the client with their neighbours from the shards: the
+  client holds only the prior part (``MultiViewPrior``: poses and five points, no entries).
 * ``recognize_files`` and ``reconstruct_files``: one Dask task per file (``retries`` against
   workers that die; a task's result is keyed by its file, so a rerun replaces and never
   doubles it), each worker building the database's index once and reusing it for every file
@@ -371,11 +373,30 @@ class ShardedPoseIndex(_ShardedIndex):
         return cls(client, actors, where[: len(parts)], parts, dim)
 
 
+class _ShardedNeighbours(qm.NeighbourSource):
+    """The sharded index as the reconstructor's NeighbourSource (searches fan out, top k merged)."""
+
+    def __init__(self, sharded: "ShardedMultiViewIndex"):
+        super().__init__()
+        self.sharded = sharded
+
+    def knn_batch(self, queries, k, excluded):
+        return self.sharded.knn_batch(queries, k, excluded)
+
+
 class ShardedMultiViewIndex(_ShardedIndex):
     """The multi-view 2D index sharded by trials over Dask workers.
 
-    Entry rows are those of ``MultiViewIndex.build(db, azimuths, elevations, fps)``.
+    Entry rows are those of ``MultiViewIndex.build(db, azimuths, elevations, fps)``. The
+    shards hold the entries; the client holds the prior part (``prior()``: the frames' 3D
+    poses and five points, no entries) and reconstructs with the shards' neighbours
+    (``reconstruct``, ``reconstruct_many``): the answer equals ``quadmotion.reconstruct`` over
+    the one-process index.
     """
+
+    _build_args: tuple = ()
+    _prior = None
+    _entry_map = None
 
     @classmethod
     def from_database(cls, client, db_path: str, azimuths: str = "0:10:350", elevations: str = "0:10:90",
@@ -393,7 +414,70 @@ class ShardedMultiViewIndex(_ShardedIndex):
                                       workers=[where[s]], allow_other_workers=False, pure=False))
             ids.append(tid)
         actors = [f.result() for f in futs]
-        return cls(client, actors, where[: len(parts)], ids, 10)
+        out = cls(client, actors, where[: len(parts)], ids, 10)
+        out._build_args = (db_path, azimuths, elevations, fps, markerset)
+        return out
+
+    def prior(self) -> qm.MultiViewPrior:
+        """The client's part: ``MultiViewPrior.build`` of the same database file and grid (built
+        once, on the client; per database frame its pose, five points and row maps, no entries)."""
+        if self._prior is None:
+            if not self._build_args:
+                raise qm.InvalidArgument("quadmotion.dask: prior() needs an index made by from_database")
+            db_path, azimuths, elevations, fps, markerset = self._build_args
+            prior = qm.MultiViewPrior.build(qm.Database.open(db_path, read_only=True), azimuths, elevations, fps,
+                                            markerset)
+            if prior.size != self.rows:
+                raise qm.Error(f"quadmotion.dask: {db_path}: the prior has {prior.size} entries, the shards "
+                               f"{self.rows} (the database changed after the shards were built)")
+            self._prior = prior
+        return self._prior
+
+    def neighbour_source(self) -> qm.NeighbourSource:
+        """The shards as a ``quadmotion.NeighbourSource`` (for ``quadmotion.reconstruct_from``)."""
+        return _ShardedNeighbours(self)
+
+    def reconstruct(self, input, map: str = "", camera: str = "ortho", pixels_per_mm: float = 0.0,
+                    likelihood: float = 0.0, **options) -> qm.ReconstructionResult:
+        """Reconstructs a 2D input (an ``Input2D`` or a track file) with the shards' neighbours.
+
+        The same as ``quadmotion.reconstruct(mv, input, **options)`` over the one-process index
+        (options: k, alpha, beta, gamma, scale, refine_view, ..., excluded in global entry rows);
+        a file is read as ``quadmotion.input_from_file(path, map, camera, pixels_per_mm=...,
+        likelihood=...)``. Each frame is one fan-out search (frames depend on the frames
+        before them); ``reconstruct_many`` overlaps several inputs.
+        """
+        if isinstance(input, (str, os.PathLike)):
+            input = qm.input_from_file(str(input), map=map, camera=camera, pixels_per_mm=pixels_per_mm,
+                                       likelihood=likelihood)
+        return qm.reconstruct_from(self.prior(), self.neighbour_source(), input, **options)
+
+    def entry_map(self):
+        """The entries' RowMap on the client (``prior().entry_map()``, built once; 8 B per entry):
+        what the LNG of recognition from 2D needs."""
+        if getattr(self, "_entry_map", None) is None:
+            self._entry_map = self.prior().entry_map()
+        return self._entry_map
+
+    def recognize_2d(self, input, map: str = "", camera: str = "ortho", pixels_per_mm: float = 0.0,
+                     likelihood: float = 0.0, **options):
+        """Recognition from 2D as ``quadmotion recognize --input2d`` (``recognize_2d_from``) with the
+        shards' neighbours: the kNN searches fan out, the client holds the prior and the entry map
+        and scans the prior's poses for frames with a missing point. Options: k, window, s_max,
+        min_votes, margin, scale, min_likelihood, smooth_seconds, excluded (global entry rows)."""
+        if isinstance(input, (str, os.PathLike)):
+            input = qm.input_from_file(str(input), map=map, camera=camera, pixels_per_mm=pixels_per_mm,
+                                       likelihood=likelihood)
+        return qm.recognize_2d_from(self.prior(), self.entry_map(), self.neighbour_source(), input, **options)
+
+    def reconstruct_many(self, inputs: Sequence, threads: int = 4, **options) -> list:
+        """``reconstruct`` of every input, `threads` at a time on the client (their searches
+        overlap on the shards), results in the inputs' order."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.prior()
+        with ThreadPoolExecutor(max_workers=max(1, int(threads))) as pool:
+            return list(pool.map(lambda x: self.reconstruct(x, **options), inputs))
 
 
 # ---------------------------------------------------------------------------------------

@@ -61,6 +61,103 @@ py::array pose_stack(const rs::ReconstructionResult& r, std::vector<float> rs::F
              {static_cast<py::ssize_t>(r.frames.size()), static_cast<py::ssize_t>(r.markers.size()), 3});
 }
 
+// What MultiViewIndex and MultiViewPrior share: the two builds (the same arguments) and the
+// pose data's properties.
+template <class T>
+void bind_pose_data(py::class_<T>& c, const char* build_doc, const char* motions_doc) {
+  c.def_static(
+       "build",
+       [](const Database& db, const std::string& azimuths, const std::string& elevations, double fps,
+          const std::string& markerset) {
+         auto o = multiview_options(azimuths, elevations, fps, markerset);
+         py::gil_scoped_release release;
+         return T::build(db, o);
+       },
+       py::arg("db"), py::arg("azimuths") = "0:10:350", py::arg("elevations") = "0:10:90",
+       py::arg("fps") = 30.0, py::arg("markerset") = "", build_doc)
+      .def_static(
+          "build_from_motions",
+          [](const std::vector<Motion>& motions, const std::string& markerset, const std::string& azimuths,
+             const std::string& elevations, double fps) {
+            auto o = multiview_options(azimuths, elevations, fps, "");
+            const MarkerSet ms = resolve_markerset(markerset);
+            py::gil_scoped_release release;
+            return T::build(std::span<const Motion>(motions), ms, o);
+          },
+          py::arg("motions"), py::arg("markerset"), py::arg("azimuths") = "0:10:350",
+          py::arg("elevations") = "0:10:90", py::arg("fps") = 30.0, motions_doc)
+      .def_property_readonly("grid", &T::grid)
+      .def_property_readonly("fps", [](const T& p) { return p.options().fps; })
+      .def_property_readonly("size", &T::size, "number of entries (frames x views)")
+      .def_property_readonly(
+          "frames", [](const T& p) { return p.poses().points.rows(); }, "database frames (pose rows)")
+      .def_property_readonly("markers", [](const T& p) { return p.poses().markers; })
+      .def_property_readonly("markerset", [](const T& p) { return p.poses().markerset; })
+      .def_property_readonly(
+          "points", [](const T& p) -> const qf::FeatureDatabase& { return p.poses().points; },
+          py::return_value_policy::reference_internal,
+          "the database frames' five normalised points (pos features)");
+}
+
+// The keyword options of reconstruct() / reconstruct_from() (negative weights = the
+// library's defaults), checked.
+rs::ReconstructionOptions reconstruction_options(const py::object& input, int k, double alpha, double beta,
+                                                 double gamma, double scale, bool refine_view,
+                                                 bool distinct_frames, bool static_camera, bool trunk_points,
+                                                 double placement_sigma) {
+  rs::ReconstructionOptions ro;
+  ro.k = k;
+  if (alpha >= 0) ro.alpha = alpha;
+  if (beta >= 0) ro.beta = beta;
+  if (gamma >= 0) ro.gamma = gamma;
+  if (placement_sigma >= 0) ro.placement_sigma = placement_sigma;
+  ro.refine_view = refine_view;
+  ro.distinct_frames = distinct_frames;
+  ro.static_camera = static_camera;
+  ro.trunk_points = trunk_points;
+  ro.scale = input_scale(input, scale);
+  std::string error;
+  if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+  return ro;
+}
+
+// A NeighbourSource written in Python: its knn_batch(queries (n, 10) float32, k, excluded
+// [(first, last), ...] or None) returns (rows (n, k') int64, distances (n, k') float32), rows
+// -1 for padding (as the sharded indexes give them). Called with the GIL taken back, from
+// the thread that runs the reconstruction.
+class PyNeighbourSource : public rs::NeighbourSource {
+ public:
+  std::vector<std::vector<index::Neighbour>> knn_batch(const float* queries, int64_t n, int k,
+                                                       const index::RowRanges* excluded) const override {
+    py::gil_scoped_acquire gil;
+    py::function f = py::get_override(static_cast<const rs::NeighbourSource*>(this), "knn_batch");
+    if (!f)
+      throw InvalidArgument("NeighbourSource: the subclass does not define knn_batch(queries, k, excluded)");
+    py::array_t<float> q({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(rs::kDim2D)});
+    std::copy(queries, queries + n * rs::kDim2D, q.mutable_data());
+    py::object ex = py::none();
+    if (excluded && !excluded->empty()) {
+      py::list l;
+      for (const auto& [a, b] : excluded->ranges) l.append(py::make_tuple(a, b));
+      ex = l;
+    }
+    const py::tuple res = f(q, k, ex).cast<py::tuple>();
+    if (res.size() != 2) throw InvalidArgument("NeighbourSource.knn_batch: expected (rows, distances)");
+    const auto rows = res[0].cast<py::array_t<int64_t, py::array::c_style | py::array::forcecast>>();
+    const auto dist = res[1].cast<py::array_t<float, py::array::c_style | py::array::forcecast>>();
+    if (rows.ndim() != 2 || dist.ndim() != 2 || rows.shape(0) != n || dist.shape(0) != n ||
+        rows.shape(1) != dist.shape(1) || rows.shape(1) > k)
+      throw InvalidArgument("NeighbourSource.knn_batch: expected two (" + std::to_string(n) +
+                            ", <= " + std::to_string(k) + ") arrays");
+    std::vector<std::vector<index::Neighbour>> out(static_cast<size_t>(n));
+    const py::ssize_t kk = rows.shape(1);
+    for (py::ssize_t i = 0; i < n; ++i)
+      for (py::ssize_t j = 0; j < kk; ++j)
+        if (rows.at(i, j) >= 0) out[static_cast<size_t>(i)].push_back({rows.at(i, j), dist.at(i, j)});
+    return out;
+  }
+};
+
 }  // namespace
 
 void bind_reconstruction(py::module_& m) {
@@ -98,51 +195,78 @@ void bind_reconstruction(py::module_& m) {
       py::arg("points"), py::arg("view"),
       "F_2D10 (frames, 10) of normalised five points (frames, 5, 3) at a view");
 
-  py::class_<rs::MultiViewIndex>(
+  py::class_<rs::MultiViewPrior> prior_class(
+      m, "MultiViewPrior",
+      "What reconstruction needs of a multi-view index besides its kNN: the frames' normalised 3D poses, "
+      "their five points, the view grid and the rate, without the entries (entry rows map to pose rows "
+      "and views by the index's layout). The client's part of a sharded index.");
+  bind_pose_data(
+      prior_class,
+      "The prior of MultiViewIndex.build(db, ...) with the same arguments (same rows), without the "
+      "entries.",
+      "The prior of MultiViewIndex.build_from_motions with the same arguments.");
+  prior_class
+      .def("memory_bytes", &rs::MultiViewPrior::memory_bytes, "bytes of the poses, five points and row maps")
+      .def(
+          "entry_map",
+          [](const rs::MultiViewPrior& p) {
+            py::gil_scoped_release release;
+            return p.entry_map();
+          },
+          "the entries' RowMap as MultiViewIndex.entries has it (8 B per entry; for recognize_2d_from)")
+      .def(
+          "entry",
+          [](const rs::MultiViewPrior& p, int64_t row) {
+            if (row < 0 || row >= p.size()) throw InvalidArgument("entry: row out of range");
+            auto e = p.entry(row);
+            return own(std::vector<float>(e.begin(), e.end()), {rs::kDim2D});
+          },
+          py::arg("row"), "the F_2D10 of an entry row (computed: the index's value, bit for bit)")
+      .def(
+          "pose_row",
+          [](const rs::MultiViewPrior& p, int64_t entry) {
+            if (entry < 0 || entry >= p.size()) throw InvalidArgument("pose_row: entry out of range");
+            return p.pose_row(entry);
+          },
+          py::arg("entry"))
+      .def(
+          "view_of",
+          [](const rs::MultiViewPrior& p, int64_t entry) {
+            if (entry < 0 || entry >= p.size()) throw InvalidArgument("view_of: entry out of range");
+            return p.view_of(entry);
+          },
+          py::arg("entry"));
+
+  py::class_<rs::NeighbourSource, PyNeighbourSource, std::shared_ptr<rs::NeighbourSource>>(
+      m, "NeighbourSource",
+      "Base class for a source of multi-view neighbours outside this process (reconstruct_from): a "
+      "subclass defines knn_batch(queries (n, 10) float32, k, excluded [(first, last), ...] or None) "
+      "returning (rows (n, k') int64 global entry rows, -1 = padding, distances (n, k') float32), each "
+      "row sorted by (distance, row) as KnnIndex.knn_batch gives them.")
+      .def(py::init<>())
+      .def(
+          "knn_batch",
+          [](const rs::NeighbourSource&, const py::object&, int, const py::object&) -> py::tuple {
+            throw InvalidArgument(
+                "NeighbourSource: the subclass does not define knn_batch(queries, k, excluded)");
+          },
+          py::arg("queries"), py::arg("k"), py::arg("excluded"),
+          "Defined by a subclass: (rows (n, k') int64, distances (n, k') float32) of the queries (n, 10).");
+
+  py::class_<rs::MultiViewIndex> index_class(
       m, "MultiViewIndex",
       "Every database frame at every view of a grid as one 10-D entry (F_2D10) in one "
-      "kNN index, with the frames' full normalised 3D poses; entries are trial-major.")
-      .def_static(
-          "build",
-          [](const Database& db, const std::string& azimuths, const std::string& elevations, double fps,
-             const std::string& markerset) {
-            auto o = multiview_options(azimuths, elevations, fps, markerset);
-            py::gil_scoped_release release;
-            return rs::MultiViewIndex::build(db, o);
-          },
-          py::arg("db"), py::arg("azimuths") = "0:10:350", py::arg("elevations") = "0:10:90",
-          py::arg("fps") = 30.0, py::arg("markerset") = "",
-          "Builds over every trial of a Database (as `quadmotion reconstruct`).")
-      .def_static(
-          "build_from_motions",
-          [](const std::vector<Motion>& motions, const std::string& markerset, const std::string& azimuths,
-             const std::string& elevations, double fps) {
-            auto o = multiview_options(azimuths, elevations, fps, "");
-            const MarkerSet ms = resolve_markerset(markerset);
-            py::gil_scoped_release release;
-            return rs::MultiViewIndex::build(std::span<const Motion>(motions), ms, o);
-          },
-          py::arg("motions"), py::arg("markerset"), py::arg("azimuths") = "0:10:350",
-          py::arg("elevations") = "0:10:90", py::arg("fps") = 30.0,
-          "Builds over in-memory motions (trial ids 1..n).")
-      .def_property_readonly("grid", &rs::MultiViewIndex::grid)
-      .def_property_readonly("fps", [](const rs::MultiViewIndex& mv) { return mv.options().fps; })
-      .def_property_readonly("size", &rs::MultiViewIndex::size, "number of entries (frames x views)")
-      .def_property_readonly(
-          "frames", [](const rs::MultiViewIndex& mv) { return mv.poses().points.rows(); },
-          "database frames (pose rows)")
-      .def_property_readonly("markers", [](const rs::MultiViewIndex& mv) { return mv.poses().markers; })
-      .def_property_readonly("markerset", [](const rs::MultiViewIndex& mv) { return mv.poses().markerset; })
+      "kNN index, with the frames' full normalised 3D poses; entries are trial-major.");
+  bind_pose_data(index_class, "Builds over every trial of a Database (as `quadmotion reconstruct`).",
+                 "Builds over in-memory motions (trial ids 1..n).");
+  index_class
       .def_property_readonly(
           "entries", &rs::MultiViewIndex::entries, py::return_value_policy::reference_internal,
           "the entries' RowMap (one pseudo-trial per (trial, view)); the values are in the index")
-      .def_property_readonly(
-          "points",
-          [](const rs::MultiViewIndex& mv) -> const qf::FeatureDatabase& { return mv.poses().points; },
-          py::return_value_policy::reference_internal,
-          "the database frames' five normalised points (pos features)")
       .def("memory_bytes", &rs::MultiViewIndex::memory_bytes)
       .def_property_readonly("build_seconds", &rs::MultiViewIndex::build_seconds)
+      .def_property_readonly("prior", &rs::MultiViewIndex::prior, py::return_value_policy::reference_internal,
+                             "the poses, grid and rate without the entries (a MultiViewPrior, no copy)")
       .def(
           "entry",
           [](const rs::MultiViewIndex& mv, int64_t row) {
@@ -418,19 +542,9 @@ void bind_reconstruction(py::module_& m) {
       [](const rs::MultiViewIndex& mv, const py::object& input, int k, double alpha, double beta,
          double gamma, double scale, bool refine_view, bool distinct_frames, bool static_camera,
          bool trunk_points, double placement_sigma, const py::object& excluded) {
-        rs::ReconstructionOptions ro;
-        ro.k = k;
-        if (alpha >= 0) ro.alpha = alpha;
-        if (beta >= 0) ro.beta = beta;
-        if (gamma >= 0) ro.gamma = gamma;
-        if (placement_sigma >= 0) ro.placement_sigma = placement_sigma;
-        ro.refine_view = refine_view;
-        ro.distinct_frames = distinct_frames;
-        ro.static_camera = static_camera;
-        ro.trunk_points = trunk_points;
-        ro.scale = input_scale(input, scale);
-        std::string error;
-        if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+        const rs::ReconstructionOptions ro =
+            reconstruction_options(input, k, alpha, beta, gamma, scale, refine_view, distinct_frames,
+                                   static_camera, trunk_points, placement_sigma);
         const index::RowRanges ex = input_excluded(input, excluded);
         const rs::Input2D& in = input.cast<const rs::Input2D&>();
         py::gil_scoped_release release;
@@ -442,6 +556,26 @@ void bind_reconstruction(py::module_& m) {
       py::arg("placement_sigma") = -1.0, py::arg("excluded") = py::none(),
       "Reconstructs every frame of a 2D input as `quadmotion reconstruct` (negative weights = the library's "
       "defaults; scale 0 = the input's own or estimated).");
+  m.def(
+      "reconstruct_from",
+      [](const rs::MultiViewPrior& prior, const rs::NeighbourSource& source, const py::object& input, int k,
+         double alpha, double beta, double gamma, double scale, bool refine_view, bool distinct_frames,
+         bool static_camera, bool trunk_points, double placement_sigma, const py::object& excluded) {
+        const rs::ReconstructionOptions ro =
+            reconstruction_options(input, k, alpha, beta, gamma, scale, refine_view, distinct_frames,
+                                   static_camera, trunk_points, placement_sigma);
+        const index::RowRanges ex = input_excluded(input, excluded);
+        const rs::Input2D& in = input.cast<const rs::Input2D&>();
+        py::gil_scoped_release release;
+        return rs::reconstruct(prior, source, in, ro, ex);
+      },
+      py::arg("prior"), py::arg("source"), py::arg("input"), py::arg("k") = 64, py::arg("alpha") = -1.0,
+      py::arg("beta") = -1.0, py::arg("gamma") = -1.0, py::arg("scale") = 0.0, py::arg("refine_view") = true,
+      py::arg("distinct_frames") = true, py::arg("static_camera") = true, py::arg("trunk_points") = true,
+      py::arg("placement_sigma") = -1.0, py::arg("excluded") = py::none(),
+      "reconstruct() with the neighbours from `source` (a NeighbourSource, e.g. a sharded index) and the "
+      "poses from `prior` (the same entries' MultiViewPrior): the same answer when the source answers as "
+      "the index does.");
 
   m.def(
       "recognize_2d",
@@ -467,6 +601,36 @@ void bind_reconstruction(py::module_& m) {
       py::arg("excluded") = py::none(),
       "Recognition from 2D (kNN and LNG voting over the multi-view entries), as `quadmotion recognize "
       "--input2d`.");
+
+  m.def(
+      "recognize_2d_from",
+      [](const rs::MultiViewPrior& prior, const qf::RowMap& entries, const rs::NeighbourSource& source,
+         const py::object& input, int k, int window, int s_max, int min_votes, double margin, double scale,
+         double min_likelihood, double smooth_seconds, const py::object& excluded) {
+        rs::Recognition2DOptions o;
+        o.recognizer = rs::recognizer_2d_defaults();
+        o.recognizer.k = k, o.recognizer.graph.window = window, o.recognizer.graph.s_max = s_max;
+        o.recognizer.min_votes = min_votes, o.recognizer.margin = margin;
+        o.min_likelihood = min_likelihood;
+        o.smooth_seconds = smooth_seconds;
+        o.scale = input_scale(input, scale);
+        std::string error;
+        if (!o.IsValid(&error)) throw InvalidArgument("recognize_2d_from: " + error);
+        const index::RowRanges ex = input_excluded(input, excluded);
+        const rs::Input2D& in = input.cast<const rs::Input2D&>();
+        PyRecognitionResult out;
+        py::gil_scoped_release release;
+        out.result = rs::recognize_2d(prior, entries, source, in, o, ex).result;
+        return out;
+      },
+      py::arg("prior"), py::arg("entries"), py::arg("source"), py::arg("input"), py::arg("k") = 256,
+      py::arg("window") = 10, py::arg("s_max") = 3, py::arg("min_votes") = 1, py::arg("margin") = 0.0,
+      py::arg("scale") = 0.0, py::arg("min_likelihood") = 0.0, py::arg("smooth_seconds") = 1.0,
+      py::arg("excluded") = py::none(),
+      "Robust recognition from 2D as `quadmotion recognize --input2d/--from-trial` (missing points, leg "
+      "swaps, size trend, smoothing; docs/recognition2d.md) with the kNN searches sent to `source` (a "
+      "NeighbourSource, e.g. a sharded index), the poses and subset scans from `prior` and `entries` its "
+      "entry_map() (or MultiViewIndex.entries).");
 
   m.def(
       "evaluate_reconstruction",

@@ -12,7 +12,6 @@
 
 #include "index_internal.hpp"
 #include "quadmotion/error.hpp"
-#include "quadmotion/parallel.hpp"
 #include "quadmotion/prepare.hpp"
 #include "quadmotion/reconstruction/multiview_index.hpp"
 
@@ -574,9 +573,15 @@ double f2d_size(const float* row) {
 }
 }  // namespace
 
-// Over 80 lines: the size ratio, its median refinement and the residual search share one frame sample.
 double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations,
                       const index::RowRanges* excluded) {
+  const IndexNeighbours source(mv.index());
+  return estimate_scale(mv.prior(), source, input, iterations, excluded);
+}
+
+// Over 80 lines: the size ratio, its median refinement and the residual search share one frame sample.
+double estimate_scale(const MultiViewPrior& mv, const NeighbourSource& source, const Input2D& input,
+                      int iterations, const index::RowRanges* excluded) {
   const features::FeatureMatrix fm = features_2d(input, 1.0);
   std::vector<int64_t> frames;
   for (int64_t f = 0; f < fm.frames; ++f)
@@ -598,15 +603,21 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
   std::vector<int64_t> sample;
   const size_t every = std::max<size_t>(1, frames.size() / 100);
   for (size_t i = 0; i < frames.size(); i += every) sample.push_back(frames[i]);
-  std::vector<float> q(kDim2D);
-  std::vector<index::Neighbour> nn;
+  // The sample's queries at each of `scales`, one batch for the source (scale-major).
+  auto search = [&](const std::vector<double>& scales) {
+    std::vector<float> q(scales.size() * sample.size() * kDim2D);
+    size_t at = 0;
+    for (double s : scales)
+      for (int64_t f : sample)
+        for (int d = 0; d < kDim2D; ++d) q[at++] = static_cast<float>(fm.row(f)[d] * s);
+    return source.knn_batch(q.data(), static_cast<int64_t>(scales.size() * sample.size()), 1, excluded);
+  };
   for (int it = 0; it < iterations; ++it) {
     std::vector<double> ratios;
-    for (int64_t f : sample) {
-      for (int d = 0; d < kDim2D; ++d) q[static_cast<size_t>(d)] = static_cast<float>(fm.row(f)[d] * scale);
-      mv.index().knn(q.data(), 1, nn, excluded);
-      if (nn.empty()) continue;
-      ratios.push_back(f2d_size(mv.entry(nn[0].row).data()) / f2d_size(fm.row(f)));
+    const std::vector<std::vector<index::Neighbour>> nn = search({scale});
+    for (size_t i = 0; i < sample.size(); ++i) {
+      if (nn[i].empty()) continue;
+      ratios.push_back(f2d_size(mv.entry(nn[i][0].row).data()) / f2d_size(fm.row(sample[i])));
     }
     if (ratios.empty()) break;
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2),
@@ -620,29 +631,25 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
   // |nearest entry - s q| / (s |q|) over s in [0.7, 1.5] x the start, a coarse grid (3%
   // steps) and then a fine one (0.5%) around its best (VHDC M2 against M1: within 2.5%).
   if (iterations > 0 && !sample.empty()) {
-    // The criterion at every scale of `scales`, the scales shared among the cores (each
-    // thread its own buffers; the answer does not depend on the thread count).
+    // The criterion at every scale of `scales`: all their searches in one batch (the source
+    // spreads it over the cores or its shards; the answer does not depend on how).
     auto criteria = [&](const std::vector<double>& scales) {
-      std::vector<double> out(scales.size());
-      parallel_for(scales.size(), 0, [&] {
-        return [&, q = std::vector<float>(kDim2D), nn = std::vector<index::Neighbour>(),
-                rel = std::vector<double>()](size_t i) mutable {
-          const double s = scales[i];
-          rel.clear();
-          for (int64_t f : sample) {
-            const double size = f2d_size(fm.row(f)) * s;
-            for (int d = 0; d < kDim2D; ++d) q[static_cast<size_t>(d)] = static_cast<float>(fm.row(f)[d] * s);
-            mv.index().knn(q.data(), 1, nn, excluded);
-            if (!nn.empty() && size > 0) rel.push_back(nn[0].distance / size);
-          }
-          if (rel.empty()) {
-            out[i] = std::numeric_limits<double>::infinity();
-            return;
-          }
-          std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
-          out[i] = rel[rel.size() / 2];
-        };
-      });
+      const std::vector<std::vector<index::Neighbour>> nn = search(scales);
+      std::vector<double> out(scales.size()), rel;
+      for (size_t i = 0; i < scales.size(); ++i) {
+        rel.clear();
+        for (size_t j = 0; j < sample.size(); ++j) {
+          const double size = f2d_size(fm.row(sample[j])) * scales[i];
+          const std::vector<index::Neighbour>& a = nn[i * sample.size() + j];
+          if (!a.empty() && size > 0) rel.push_back(a[0].distance / size);
+        }
+        if (rel.empty()) {
+          out[i] = std::numeric_limits<double>::infinity();
+          continue;
+        }
+        std::nth_element(rel.begin(), rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2), rel.end());
+        out[i] = rel[rel.size() / 2];
+      }
       return out;
     };
     auto best_of = [&](const std::vector<double>& scales, double* best, double* best_c) {

@@ -141,6 +141,25 @@ MultiViewIndex::~MultiViewIndex() = default;
 
 namespace {
 
+// The pseudo-trials (trial, view), trial-major, with their view and pose trial.
+void pseudo_trials(const PoseDatabase& poses, int nv, features::RowMap& entries,
+                   std::vector<int32_t>& entry_view, std::vector<int32_t>& entry_pose_trial) {
+  entry_view.clear();
+  entry_pose_trial.clear();
+  int64_t next = 0;
+  for (size_t ti = 0; ti < poses.points.trials.size(); ++ti) {
+    const features::FeatureTrial& t = poses.points.trials[ti];
+    for (int v = 0; v < nv; ++v) {
+      features::FeatureTrial pt = t;
+      pt.first_row = next;
+      next += t.num_rows;
+      entries.trials.push_back(std::move(pt));
+      entry_view.push_back(v);
+      entry_pose_trial.push_back(static_cast<int32_t>(ti));
+    }
+  }
+}
+
 // Entries of every (trial, view) and the kd-tree over them.
 // The values go to `values` (the index takes them over), the row map to `entries`.
 void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::RowMap& entries,
@@ -158,24 +177,11 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Ro
   entries.row_trial.resize(static_cast<size_t>(total));
   entries.row_frame.resize(static_cast<size_t>(total));
   entries.trials.reserve(poses.points.trials.size() * static_cast<size_t>(nv));
-  entry_view.clear();
-  entry_pose_trial.clear();
   std::vector<View> views;
   for (int v = 0; v < nv; ++v) views.push_back(grid.view(v));
   // Pseudo-trials first (cheap, in order), then the projections, which are independent per
   // (trial, view) and fill disjoint row ranges: split over the machine's cores.
-  int64_t next = 0;
-  for (size_t ti = 0; ti < poses.points.trials.size(); ++ti) {
-    const features::FeatureTrial& t = poses.points.trials[ti];
-    for (int v = 0; v < nv; ++v) {
-      features::FeatureTrial pt = t;
-      pt.first_row = next;
-      next += t.num_rows;
-      entries.trials.push_back(std::move(pt));
-      entry_view.push_back(v);
-      entry_pose_trial.push_back(static_cast<int32_t>(ti));
-    }
-  }
+  pseudo_trials(poses, nv, entries, entry_view, entry_pose_trial);
   parallel_for(entries.trials.size(), 0, [&] {
     return [&](size_t j) {
       const features::FeatureTrial& pt = entries.trials[j];
@@ -193,12 +199,10 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Ro
 
 }  // namespace
 
-MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions& options,
-                                     Progress* progress) {
-  check(options);
-  const auto t0 = Clock::now();
-  MultiViewIndex mv;
-  mv.options_ = options;
+namespace {
+
+// The pose database of every trial of `db` (progress: one step per trial, not finished).
+PoseDatabase build_poses(const Database& db, const MultiViewOptions& options, Progress* progress) {
   PoseBuilder builder{options, {}, false};
   std::optional<MarkerSet> fixed;
   if (!options.markerset.empty()) fixed = resolve_markerset(options.markerset);
@@ -224,22 +228,11 @@ MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions&
   if (builder.db.points.rows() == 0)
     throw InvalidArgument(
         "quadmotion: multi-view index: the database has no frames with the feature markers");
-  mv.poses_ = std::move(builder.db);
-  std::vector<float> values;
-  build_entries(mv.poses_, options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
-  assert(mv.index_.rows() == mv.entries_.rows());
-  mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
-  if (progress) progress->finish();
-  return mv;
+  return std::move(builder.db);
 }
 
-MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const MarkerSet& markerset,
-                                     const MultiViewOptions& options, Progress* progress) {
-  check(options);
-  const auto t0 = Clock::now();
-  MultiViewIndex mv;
-  mv.options_ = options;
+PoseDatabase build_poses(std::span<const Motion> motions, const MarkerSet& markerset,
+                         const MultiViewOptions& options, Progress* progress) {
   const MarkerSet set = options.markerset.empty() ? markerset : resolve_markerset(options.markerset);
   PoseBuilder builder{options, {}, false};
   for (size_t i = 0; i < motions.size(); ++i) {
@@ -256,9 +249,130 @@ MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const Mark
   }
   if (builder.db.points.rows() == 0)
     throw InvalidArgument("quadmotion: multi-view index: no frames with the feature markers");
-  mv.poses_ = std::move(builder.db);
+  return std::move(builder.db);
+}
+
+}  // namespace
+
+MultiViewPrior::MultiViewPrior(PoseDatabase poses, MultiViewOptions options)
+    : options_(std::move(options)), poses_(std::move(poses)) {
+  check(options_);
+  // The entry layout (and so pose_row / view_of) needs the trials' rows one run after another.
+  int64_t next = 0;
+  for (const features::FeatureTrial& t : poses_.points.trials) {
+    assert(t.first_row == next);
+    next += t.num_rows;
+  }
+  assert(next == poses_.points.rows());
+  (void)next;
+}
+
+MultiViewPrior MultiViewPrior::build(const Database& db, const MultiViewOptions& options,
+                                     Progress* progress) {
+  check(options);
+  MultiViewPrior prior(build_poses(db, options, progress), options);
+  if (progress) progress->finish();
+  return prior;
+}
+
+MultiViewPrior MultiViewPrior::build(std::span<const Motion> motions, const MarkerSet& markerset,
+                                     const MultiViewOptions& options, Progress* progress) {
+  check(options);
+  MultiViewPrior prior(build_poses(motions, markerset, options, progress), options);
+  if (progress) progress->finish();
+  return prior;
+}
+
+size_t MultiViewPrior::trial_of(int64_t entry) const {
+  assert(entry >= 0 && entry < size());
+  const auto& trials = poses_.points.trials;
+  const int64_t nv = options_.grid.size();
+  // The last trial whose first entry (nv x its first pose row) is <= entry: a trial without
+  // rows starts where the next one does, so it is never the last such.
+  const auto it =
+      std::upper_bound(trials.begin(), trials.end(), entry,
+                       [nv](int64_t e, const features::FeatureTrial& t) { return e < nv * t.first_row; });
+  assert(it != trials.begin());
+  return static_cast<size_t>(it - trials.begin()) - 1;
+}
+
+int64_t MultiViewPrior::pose_row(int64_t entry) const {
+  const features::FeatureTrial& t = poses_.points.trials[trial_of(entry)];
+  return t.first_row + (entry - options_.grid.size() * t.first_row) % t.num_rows;
+}
+
+int MultiViewPrior::view_of(int64_t entry) const {
+  const features::FeatureTrial& t = poses_.points.trials[trial_of(entry)];
+  return static_cast<int>((entry - options_.grid.size() * t.first_row) / t.num_rows);
+}
+
+std::array<float, kDim2D> MultiViewPrior::entry(int64_t row) const {
+  std::array<float, kDim2D> out;
+  project_f2d10(poses_.points.row(pose_row(row)), options_.grid.view(view_of(row)), out.data());
+  return out;
+}
+
+size_t MultiViewPrior::memory_bytes() const {
+  const features::FeatureDatabase& p = poses_.points;
+  return poses_.poses.capacity() * sizeof(float) + p.values().size() * sizeof(float) +
+         p.row_trial.capacity() * sizeof(int32_t) + p.row_frame.capacity() * sizeof(int32_t) +
+         p.trials.capacity() * sizeof(features::FeatureTrial);
+}
+
+features::RowMap MultiViewPrior::entry_map() const {
+  features::RowMap entries;
+  const int nv = options_.grid.size();
+  const int64_t total = size();
+  entries.trials.reserve(poses_.points.trials.size() * static_cast<size_t>(nv));
+  std::vector<int32_t> entry_view, entry_pose_trial;
+  pseudo_trials(poses_, nv, entries, entry_view, entry_pose_trial);
+  entries.row_trial.resize(static_cast<size_t>(total));
+  entries.row_frame.resize(static_cast<size_t>(total));
+  for (size_t j = 0; j < entries.trials.size(); ++j) {
+    const features::FeatureTrial& pt = entries.trials[j];
+    const features::FeatureTrial& t = poses_.points.trials[static_cast<size_t>(entry_pose_trial[j])];
+    for (int64_t r = 0; r < t.num_rows; ++r) {
+      entries.row_trial[static_cast<size_t>(pt.first_row + r)] = static_cast<int32_t>(j);
+      entries.row_frame[static_cast<size_t>(pt.first_row + r)] =
+          poses_.points.row_frame[static_cast<size_t>(t.first_row + r)];
+    }
+  }
+  return entries;
+}
+
+std::vector<std::vector<index::Neighbour>> IndexNeighbours::knn_batch(
+    const float* queries, int64_t n, int k, const index::RowRanges* excluded) const {
+  if (n == 1) {
+    std::vector<std::vector<index::Neighbour>> out(1);
+    index_->knn(queries, k, out[0], excluded);
+    return out;
+  }
+  return index_->knn_batch(queries, n, k, excluded);
+}
+
+MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions& options,
+                                     Progress* progress) {
+  check(options);
+  const auto t0 = Clock::now();
+  MultiViewIndex mv;
+  mv.prior_ = MultiViewPrior(build_poses(db, options, progress), options);
   std::vector<float> values;
-  build_entries(mv.poses_, options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
+  build_entries(mv.prior_.poses(), options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
+  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
+  assert(mv.index_.rows() == mv.entries_.rows());
+  mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (progress) progress->finish();
+  return mv;
+}
+
+MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const MarkerSet& markerset,
+                                     const MultiViewOptions& options, Progress* progress) {
+  check(options);
+  const auto t0 = Clock::now();
+  MultiViewIndex mv;
+  mv.prior_ = MultiViewPrior(build_poses(motions, markerset, options, progress), options);
+  std::vector<float> values;
+  build_entries(mv.prior_.poses(), options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
   mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
   assert(mv.index_.rows() == mv.entries_.rows());
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -279,7 +393,7 @@ int64_t MultiViewIndex::pose_row(int64_t entry) const {
   const int32_t pt = entries_.row_trial[static_cast<size_t>(entry)];
   const features::FeatureTrial& t = entries_.trials[static_cast<size_t>(pt)];
   const features::FeatureTrial& src =
-      poses_.points.trials[static_cast<size_t>(entry_pose_trial_[static_cast<size_t>(pt)])];
+      poses().points.trials[static_cast<size_t>(entry_pose_trial_[static_cast<size_t>(pt)])];
   return src.first_row + (entry - t.first_row);
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -126,6 +127,12 @@ bool Recognition2DOptions::IsValid(std::string* error) const {
 // are exactly these projections (project_f2d10), so this is their distance, in double.
 std::vector<Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, int k, bool swap_invariant,
                                   const index::RowRanges* excluded) {
+  return subset_knn(mv.prior(), query, k, swap_invariant, excluded);
+}
+
+// Over 80 lines: the per-pose coefficients and the scan over (trial, view) runs share them.
+std::vector<Neighbour> subset_knn(const MultiViewPrior& mv, const float* query, int k, bool swap_invariant,
+                                  const index::RowRanges* excluded) {
   if (k < 1) throw InvalidArgument("quadmotion: subset kNN: k must be >= 1, found " + std::to_string(k));
   const features::FeatureDatabase& pts = mv.poses().points;
   const int64_t poses = pts.rows();
@@ -162,18 +169,22 @@ std::vector<Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, 
     }
   }
   if (present < 2) throw InvalidArgument("quadmotion: subset kNN: the query needs at least two points");
-  const features::RowMap& e = mv.entries();
   TopK top(k);
-  for (const features::FeatureTrial& t : e.trials) {
+  // The (trial, view) runs of the entries in row order (the index's layout, MultiViewPrior).
+  const int nv = mv.grid().size();
+  for (size_t j = 0; j < pts.trials.size() * static_cast<size_t>(nv); ++j) {
+    const features::FeatureTrial& t = pts.trials[j / static_cast<size_t>(nv)];
     if (t.num_rows <= 0) continue;
-    const int64_t first = t.first_row, count = t.num_rows;
-    const ViewBasis b = view_basis(mv.grid().view(mv.view_of(first)));
+    const int view = static_cast<int>(j % static_cast<size_t>(nv));
+    const int64_t first = nv * t.first_row + view * t.num_rows, count = t.num_rows;
+    assert(mv.view_of(first) == view && mv.pose_row(first) == t.first_row);
+    const ViewBasis b = view_basis(mv.grid().view(view));
     const double* R = b.right.data();
     const double* U = b.up.data();
     const double H[6] = {R[0] * R[0] + U[0] * U[0],       R[1] * R[1] + U[1] * U[1],
                          R[2] * R[2] + U[2] * U[2],       2 * (R[0] * R[1] + U[0] * U[1]),
                          2 * (R[0] * R[2] + U[0] * U[2]), 2 * (R[1] * R[2] + U[1] * U[2])};
-    const int64_t pose0 = mv.pose_row(first);
+    const int64_t pose0 = t.first_row;
     // Rows of this pseudo-trial that are excluded: none, all, or some (checked per row).
     bool partial = false;
     if (excluded && !excluded->empty()) {
@@ -322,7 +333,7 @@ double median_of(std::vector<double> v) {
 
 // The database's withers height over its lowest hoof (mm): the median over its frames of
 // -min z of the four hooves in the normalised frame (root = withers at the origin).
-double withers_height(const MultiViewIndex& mv) {
+double withers_height(const MultiViewPrior& mv) {
   const features::FeatureDatabase& pts = mv.poses().points;
   std::vector<double> h;
   const int64_t step = std::max<int64_t>(1, pts.rows() / 5000);
@@ -381,10 +392,21 @@ void smooth(std::vector<recognition::FrameResult>& frames, recognition::Method m
 
 }  // namespace
 
-// Over 80 lines: one pass per track whose stages (unswap, scale, merged kNN, LNG, smoothing) share per-frame
-// buffers.
 Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
                                  const Recognition2DOptions& options, const index::RowRanges& excluded) {
+  const IndexNeighbours source(mv.index());
+  return recognize_2d(mv.prior(), mv.entries(), source, input, options, excluded);
+}
+
+// Over 80 lines: one pass per track whose stages (unswap, scale, merged kNN, LNG, smoothing) share per-frame
+// buffers.
+Recognition2DResult recognize_2d(const MultiViewPrior& mv, const features::RowMap& entries,
+                                 const NeighbourSource& source, const Input2D& input,
+                                 const Recognition2DOptions& options, const index::RowRanges& excluded) {
+  if (entries.rows() != mv.size())
+    throw InvalidArgument("quadmotion: recognition from 2D: the entry map has " +
+                          std::to_string(entries.rows()) + " rows, the prior " + std::to_string(mv.size()) +
+                          " entries");
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("quadmotion: recognition from 2D: " + error);
   if (input.points.size() != static_cast<size_t>(input.frames) * kDim2D)
@@ -490,7 +512,7 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
         for (int d = 0; d < kDim2D; ++d)
           flat.points[static_cast<size_t>(f * kDim2D + d)] *= static_cast<float>(g);
       }
-      out.scale = estimate_scale(mv, flat, 3, excluded.empty() ? nullptr : &excluded);
+      out.scale = estimate_scale(mv, source, flat, 3, excluded.empty() ? nullptr : &excluded);
     }
     out.size_trend_per_s = b;
     for (int64_t f = 0; f < n; ++f)
@@ -505,8 +527,8 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
   go.s_max = ro.graph.s_max;
   go.allow_zero_step = ro.graph.allow_zero_step;
   go.window = ro.graph.window;
-  retrieval::LngGraph graph(mv.entries(), go);
-  const recognition::ClassMap classes = recognition::class_map(mv.entries());
+  retrieval::LngGraph graph(entries, go);
+  const recognition::ClassMap classes = recognition::class_map(entries);
   const int nc = classes.size();
   const index::RowRanges* ex = excluded.empty() ? nullptr : &excluded;
   const int nvar = options.swap_invariant ? 4 : 1;
@@ -531,11 +553,14 @@ Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
           static_cast<float>(pts[static_cast<size_t>(f * kDim2D + d)] * frame_scale[static_cast<size_t>(f)]);
     if (complete(q.data())) {
       merged.clear();
-      std::array<float, kDim2D> qv{};
+      // The swap variants' searches in one batch (one round trip to a sharded source).
+      std::array<float, 4 * kDim2D> qv{};
+      for (int v = 0; v < nvar; ++v)
+        permuted_centred(q.data(), kSwaps[static_cast<size_t>(v)], qv.data() + v * kDim2D);
+      std::vector<std::vector<Neighbour>> found = source.knn_batch(qv.data(), nvar, ro.k, ex);
       float best_id = std::numeric_limits<float>::infinity(), best_swap = best_id;
       for (int v = 0; v < nvar; ++v) {
-        permuted_centred(q.data(), kSwaps[static_cast<size_t>(v)], qv.data());
-        mv.index().knn(qv.data(), ro.k, knn, ex);
+        knn = std::move(found[static_cast<size_t>(v)]);
         if (!knn.empty())
           (v == 0 ? best_id : best_swap) = std::min(v == 0 ? best_id : best_swap, knn.front().distance);
         merged.insert(merged.end(), knn.begin(), knn.end());

@@ -304,7 +304,21 @@ struct Reconstructor::State {
 
 Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
                              index::RowRanges excluded)
-    : mv_(&mv), options_(options), excluded_(std::move(excluded)), state_(std::make_shared<State>()) {
+    : Reconstructor(mv.prior(), IndexNeighbours(mv.index()), options, std::move(excluded)) {}
+
+// The temporary IndexNeighbours of the delegating constructor is copied into own_source_
+// there; a caller's source is kept by pointer.
+Reconstructor::Reconstructor(const MultiViewPrior& mv, const NeighbourSource& source,
+                             const ReconstructionOptions& options, index::RowRanges excluded)
+    : prior_(&mv),
+      source_(&source),
+      options_(options),
+      excluded_(std::move(excluded)),
+      state_(std::make_shared<State>()) {
+  if (const auto* local = dynamic_cast<const IndexNeighbours*>(&source)) {
+    own_source_ = std::make_shared<IndexNeighbours>(*local);
+    source_ = own_source_.get();
+  }
   std::string error;
   if (!options_.IsValid(&error)) throw InvalidArgument("quadmotion: reconstruction: " + error);
   const PoseDatabase& pdb = mv.poses();
@@ -505,14 +519,14 @@ void Reconstructor::make_query(double scale, float* query) const {
 void Reconstructor::find_neighbours(const float* query) {
   State& s = *state_;
   const ReconstructionOptions& o = options_;
-  const MultiViewIndex& mv = *mv_;
+  const MultiViewPrior& mv = *prior_;
   const index::RowRanges* excluded = excluded_.empty() ? nullptr : &excluded_;
   if (!o.distinct_frames) {
-    mv.index().knn(query, o.k, s.knn, excluded);
+    s.knn = std::move(source_->knn_batch(query, 1, o.k, excluded).at(0));
     return;
   }
   const int64_t want = std::min<int64_t>(mv.size(), static_cast<int64_t>(o.k) * o.candidates);
-  mv.index().knn(query, static_cast<int>(want), s.candidates, excluded);
+  s.candidates = std::move(source_->knn_batch(query, 1, static_cast<int>(want), excluded).at(0));
   s.next_stamp();
   s.knn.clear();
   // The view gate: entries seen from a view far from the static camera's are not used.
@@ -547,7 +561,7 @@ void Reconstructor::find_neighbours(const float* query) {
 
 void Reconstructor::neighbour_poses() {
   State& s = *state_;
-  const MultiViewIndex& mv = *mv_;
+  const MultiViewPrior& mv = *prior_;
   FrameReconstruction& out = s.out;
   const int k = static_cast<int>(s.knn.size());
   assert(k >= 1 && k <= s.X.rows());  // X holds options.k rows
@@ -639,7 +653,7 @@ void Reconstructor::build_prior() {
 View Reconstructor::neighbour_view() {
   State& s = *state_;
   const ReconstructionOptions& o = options_;
-  const MultiViewIndex& mv = *mv_;
+  const MultiViewPrior& mv = *prior_;
   const int k = static_cast<int>(s.knn.size());
   View view = mv.grid().view(mv.view_of(s.knn[0].row));
   if (o.known_view) return *o.known_view;

@@ -50,6 +50,15 @@ std::string fmt_num(double v) {
 
 ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
                                  const ReconstructionOptions& options, const index::RowRanges& excluded) {
+  const IndexNeighbours source(mv.index());
+  return reconstruct(mv.prior(), source, input, options, excluded);
+}
+
+// Over 80 lines: the input checks, the scale, the frames and the errors against the truth
+// are one pass over the input.
+ReconstructionResult reconstruct(const MultiViewPrior& mv, const NeighbourSource& source,
+                                 const Input2D& input, const ReconstructionOptions& options,
+                                 const index::RowRanges& excluded) {
   const auto t0 = std::chrono::steady_clock::now();
   if (input.points.size() != static_cast<size_t>(input.frames) * kDim2D)
     throw InvalidArgument("quadmotion: reconstruct: input " + input.source + " has " +
@@ -65,12 +74,12 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
   // frame's size ratio alone is 10-20% low for side views; docs/reconstruction.md).
   if (o.scale <= 0 && o.scale_start <= 0) {
     try {
-      o.scale_start = estimate_scale(mv, input, 3, excluded.empty() ? nullptr : &excluded);
+      o.scale_start = estimate_scale(mv, source, input, 3, excluded.empty() ? nullptr : &excluded);
     } catch (const InvalidArgument&) {
       // No complete frame: the reconstructor falls back to the first frame's size ratio.
     }
   }
-  Reconstructor rec(mv, o, excluded);
+  Reconstructor rec(mv, source, o, excluded);
   ReconstructionResult result;
   result.markers = mv.poses().markers;
   result.fps = input.fps;

@@ -174,3 +174,55 @@ def test_batch_reconstruction(client, vhdc_m1_db, vhdc_files, tmp_path):
         np.testing.assert_array_equal(row.poses, local.poses)
         assert row.valid_frames == int(local.valid.sum()) > 0
         assert os.path.exists(row.output)
+
+
+def test_sharded_reconstruction_equals_one_process(client, vhdc_m1_db):
+    """The client holds the prior (poses, no entries), the shards the entries: the
+    reconstruction equals the one-process one exactly (known and estimated scale)."""
+    sharded = qd.ShardedMultiViewIndex.from_database(client, vhdc_m1_db, AZ, EL)
+    db = qm.Database.open(vhdc_m1_db, read_only=True)
+    mv = qm.MultiViewIndex.build(db, AZ, EL)
+    prior = sharded.prior()
+    assert prior.size == mv.size == sharded.rows and prior.frames == mv.frames
+    assert prior.memory_bytes() < mv.memory_bytes() / 10
+    rng = np.random.default_rng(4)
+    for r in rng.choice(mv.size, 300, replace=False).tolist():
+        assert prior.entry(r).tobytes() == mv.entry(r).tobytes()
+        assert prior.pose_row(r) == mv.pose_row(r) and prior.view_of(r) == mv.view_of(r)
+    # A database trial from a side view, its own trial excluded (mm input: known scale).
+    inp = qm.input_from_trial(mv, db, "Horse1_M1_walk2_kinematics", 80, 10)
+    arr = qm.Input2D(np.array(inp.points)[:60], inp.fps, trunk=np.array(inp.trunk)[:60])
+    a = qm.reconstruct(mv, arr, excluded=inp.excluded)
+    b = sharded.reconstruct(arr, excluded=inp.excluded)
+    assert int(a.valid.sum()) == 60
+    np.testing.assert_array_equal(a.poses, b.poses)
+    np.testing.assert_array_equal(a.views, b.views)
+    # Unknown scale (pixels): the scale estimate's batches go to the shards too.
+    px = qm.Input2D((np.array(inp.points)[60:100] * 0.37).astype(np.float32), inp.fps,
+                    trunk=(np.array(inp.trunk)[60:100] * 0.37).astype(np.float32), units="normalised")
+    c = qm.reconstruct(mv, px, excluded=inp.excluded)
+    d, e = sharded.reconstruct_many([px, arr], threads=2, excluded=inp.excluded)
+    np.testing.assert_array_equal(c.poses, d.poses)
+    np.testing.assert_array_equal(c.scales, d.scales)
+    np.testing.assert_array_equal(a.poses, e.poses)
+    assert 0.3 < 1.0 / float(np.mean(d.scales)) < 0.45  # mm per pixel found near 1 / 0.37
+
+
+def test_sharded_recognition_2d_equals_cli(client, vhdc_m1_db):
+    from conftest import run_cli
+
+    args = ("--from-trial", "Horse1_M1_walk2_kinematics", "--az", 80, "--el", 10, "--drop", 0.1)
+    cli = run_cli("recognize", vhdc_m1_db, *args, "--views-az", AZ, "--views-el", EL, "--json")
+    sharded = qd.ShardedMultiViewIndex.from_database(client, vhdc_m1_db, AZ, EL)
+    db = qm.Database.open(vhdc_m1_db, read_only=True)
+    mv = qm.MultiViewIndex.build(db, AZ, EL)
+    inp = qm.input_from_trial(mv, db, "Horse1_M1_walk2_kinematics", 80, 10, drop_rate=0.1)
+    res = sharded.recognize_2d(inp)
+    assert res.labels("lng") == [f["label"] for f in cli["frames"]]
+
+    class Local(qm.NeighbourSource):
+        def knn_batch(self, queries, k, excluded):
+            return mv.knn_batch(queries, k, excluded)
+
+    local = qm.recognize_2d_from(mv.prior, mv.entries, Local(), inp)
+    assert res.labels("knn") == local.labels("knn") and res.labels("lng") == local.labels("lng")

@@ -97,3 +97,68 @@ def test_multiview_knn_and_entries(vhdc_m1_db):
         e = rows[i][0]
         assert dist[i][0] <= 1e-3
         np.testing.assert_allclose(mv.entry(int(e)), q[i], atol=1e-3)
+
+
+class _LocalSource(qm.NeighbourSource):
+    """The one-process index behind the NeighbourSource interface, counting its calls."""
+
+    def __init__(self, mv):
+        super().__init__()
+        self.mv, self.calls = mv, 0
+
+    def knn_batch(self, queries, k, excluded):
+        self.calls += 1
+        return self.mv.knn_batch(queries, k, excluded)
+
+
+def test_reconstruct_from_a_python_source_equals_reconstruct(vhdc_m1_db):
+    db = qm.Database.open(vhdc_m1_db, read_only=True)
+    mv = qm.MultiViewIndex.build(db, AZ, EL)
+    prior = qm.MultiViewPrior.build(db, AZ, EL)
+    assert prior.size == mv.size and prior.markers == mv.markers and mv.prior.size == mv.size
+    inp = qm.input_from_trial(mv, db, "Horse1_M1_trot1_kinematics", 100, 20)
+    src = _LocalSource(mv)
+    a = qm.reconstruct(mv, inp)
+    b = qm.reconstruct_from(prior, src, inp)
+    np.testing.assert_array_equal(a.poses, b.poses)
+    np.testing.assert_array_equal(a.nn_poses, b.nn_poses)
+    # One search per reconstructed frame (mm input: no scale estimate).
+    assert int(a.valid.sum()) <= src.calls <= inp.frames and src.calls > 0
+    c = qm.reconstruct_from(mv.prior, src, inp, k=16, distinct_frames=False)
+    np.testing.assert_array_equal(c.poses, qm.reconstruct(mv, inp, k=16, distinct_frames=False).poses)
+
+
+def test_reconstruct_from_refuses_a_malformed_source(vhdc_m1_db):
+    db = qm.Database.open(vhdc_m1_db, read_only=True)
+    prior = qm.MultiViewPrior.build(db, AZ, EL)
+    inp = qm.Input2D(np.zeros((3, 5, 2), np.float32) + np.arange(10, dtype=np.float32).reshape(5, 2), 30.0)
+
+    class Bad(qm.NeighbourSource):
+        def knn_batch(self, queries, k, excluded):
+            return np.zeros((len(queries) + 1, 1), np.int64), np.zeros((len(queries) + 1, 1), np.float32)
+
+    with pytest.raises(qm.InvalidArgument, match="NeighbourSource.knn_batch: expected two"):
+        qm.reconstruct_from(prior, Bad(), inp)
+    with pytest.raises(qm.InvalidArgument, match="does not define knn_batch"):
+        qm.reconstruct_from(prior, qm.NeighbourSource(), inp)
+
+
+def test_recognize_2d_from_a_source_equals_cli(vhdc_m1_db):
+    """Robust recognition from 2D (`recognize --from-trial`, points dropped so that the subset
+    scan runs too) through the NeighbourSource interface, the prior and an entry map built
+    from it: the CLI's labels."""
+    args = ("--from-trial", "Horse1_M1_walk2_kinematics", "--az", 80, "--el", 10, "--drop", 0.1)
+    cli = run_cli("recognize", vhdc_m1_db, *args, "--views-az", AZ, "--views-el", EL, "--json")
+    db = qm.Database.open(vhdc_m1_db, read_only=True)
+    mv = qm.MultiViewIndex.build(db, AZ, EL)
+    inp = qm.input_from_trial(mv, db, "Horse1_M1_walk2_kinematics", 80, 10, drop_rate=0.1)
+    assert np.isnan(np.array(inp.points)).any()
+    prior = qm.MultiViewPrior.build(db, AZ, EL)
+    entries = prior.entry_map()
+    assert entries.rows == mv.entries.rows
+    assert np.array_equal(entries.row_trial, mv.entries.row_trial)
+    assert np.array_equal(entries.row_frame, mv.entries.row_frame)
+    src = _LocalSource(mv)
+    res = qm.recognize_2d_from(prior, entries, src, inp)
+    assert res.labels("lng") == [f["label"] for f in cli["frames"]]
+    assert src.calls > 0

@@ -6,3 +6,4 @@ quadmotion_test(reconstructor)
 quadmotion_test(views)
 # The reference solver in this test uses Eigen directly (the library links it privately).
 target_link_libraries(reconstruction_reconstructor_test PRIVATE Eigen3::Eigen)
+quadmotion_test(neighbour_source)

@@ -27,6 +27,8 @@ struct Track2D;
 
 namespace quadmotion::reconstruction {
 class MultiViewIndex;
+class MultiViewPrior;
+class NeighbourSource;
 
 struct Input2D {
   std::string source;  // file or "trial T @ az A el E"
@@ -152,5 +154,8 @@ features::FeatureMatrix features_2d(const Input2D& input, double scale = 1.0);
 // Throws InvalidArgument when the input has no complete frame.
 double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterations = 3,
                       const index::RowRanges* excluded = nullptr);
+// The same with the searches sent to `source` (in batches) and the entries read from `prior`.
+double estimate_scale(const MultiViewPrior& prior, const NeighbourSource& source, const Input2D& input,
+                      int iterations = 3, const index::RowRanges* excluded = nullptr);
 
 }  // namespace quadmotion::reconstruction

@@ -57,6 +57,72 @@ struct PoseDatabase {
 // feature markers are missing), markers in `set` order.
 std::vector<float> normalised_pose(const Motion& motion, const MarkerSet& set);
 
+// What reconstruction needs of a multi-view index besides its kNN searches: the database
+// frames' poses (PoseDatabase: full 3D poses, five points, row -> trial and frame), the view
+// grid and the index rate, without the entries. It holds no per-entry data: entry rows follow
+// the index's layout (trial-major; per trial every view of the grid in order; per view the
+// trial's pose rows in order), so entry -> (pose row, view) is a binary search over the
+// trials and entry(row) is project_f2d10 of the pose row's five points at the row's view (the
+// value the index holds, bit for bit). Per database frame: pose_dim x 4 B (84 for horse-vhdc,
+// 168 for horse14), 60 B of five points and 8 B of row maps (docs/python.md). This is the
+// part a client keeps when the entries are sharded over other processes (quadmotion.dask).
+class MultiViewPrior {
+ public:
+  MultiViewPrior() = default;
+  // Throws InvalidArgument on invalid options; asserts that the trials' rows are contiguous.
+  MultiViewPrior(PoseDatabase poses, MultiViewOptions options);
+  // The prior of MultiViewIndex::build(db or motions, ...) with the same arguments (same pose
+  // rows and entry rows), at a fraction of its memory and time: no entries, no kd-tree.
+  static MultiViewPrior build(const Database& db, const MultiViewOptions& options,
+                              Progress* progress = nullptr);
+  static MultiViewPrior build(std::span<const Motion> motions, const MarkerSet& markerset,
+                              const MultiViewOptions& options, Progress* progress = nullptr);
+
+  const MultiViewOptions& options() const { return options_; }
+  const ViewGrid& grid() const { return options_.grid; }
+  const PoseDatabase& poses() const { return poses_; }
+  int64_t size() const { return poses_.points.rows() * options_.grid.size(); }  // entries
+  int64_t pose_row(int64_t entry) const;
+  int view_of(int64_t entry) const;
+  std::array<float, kDim2D> entry(int64_t row) const;
+  // Bytes of the poses, the five points and their row maps.
+  size_t memory_bytes() const;
+  // The entries' row map as MultiViewIndex::entries() has it (pseudo-trials and a trial and
+  // frame per entry: 8 B per entry), for the LNG of recognition from 2D.
+  features::RowMap entry_map() const;
+
+ private:
+  size_t trial_of(int64_t entry) const;  // index into poses().points.trials
+  MultiViewOptions options_;
+  PoseDatabase poses_;
+};
+
+// Where the reconstructor takes its neighbours from: the in-process index (IndexNeighbours)
+// or anything answering the same kNN over the same entries, e.g. an index sharded over other
+// processes (quadmotion.dask). Rows are global entry rows (those of MultiViewIndex::build over
+// the whole database and grid); the reconstructor maps them through its MultiViewPrior.
+class NeighbourSource {
+ public:
+  virtual ~NeighbourSource() = default;
+  // For each of `n` queries (n x kDim2D floats, row-major) its k nearest entries (fewer when
+  // fewer remain), sorted by (distance, row) as index::KnnIndex gives them; rows in `excluded`
+  // are never returned. Answer i belongs to query i.
+  virtual std::vector<std::vector<index::Neighbour>> knn_batch(const float* queries, int64_t n, int k,
+                                                               const index::RowRanges* excluded) const = 0;
+};
+
+// A KnnIndex (MultiViewIndex::index()) as a NeighbourSource: one query is KnnIndex::knn,
+// several are KnnIndex::knn_batch (the same answers, on the machine's cores).
+class IndexNeighbours final : public NeighbourSource {
+ public:
+  explicit IndexNeighbours(const index::KnnIndex& index) : index_(&index) {}
+  std::vector<std::vector<index::Neighbour>> knn_batch(const float* queries, int64_t n, int k,
+                                                       const index::RowRanges* excluded) const override;
+
+ private:
+  const index::KnnIndex* index_;
+};
+
 class MultiViewIndex {
  public:
   MultiViewIndex();
@@ -71,9 +137,12 @@ class MultiViewIndex {
   static MultiViewIndex build(std::span<const Motion> motions, const MarkerSet& markerset,
                               const MultiViewOptions& options, Progress* progress = nullptr);
 
-  const MultiViewOptions& options() const { return options_; }
-  const ViewGrid& grid() const { return options_.grid; }
-  const PoseDatabase& poses() const { return poses_; }
+  const MultiViewOptions& options() const { return prior_.options(); }
+  const ViewGrid& grid() const { return prior_.grid(); }
+  const PoseDatabase& poses() const { return prior_.poses(); }
+  // The poses, grid and rate without the entries (what a Reconstructor over another
+  // NeighbourSource needs).
+  const MultiViewPrior& prior() const { return prior_; }
   // The entries (dim 10, one pseudo-trial per (trial, view)) and the kd-tree over them.
   // entries() is the row map (trials and per-row maps; no values): the index keeps the only
   // copy of the values, read one entry back with entry(row). This keeps the index within 2x
@@ -90,8 +159,7 @@ class MultiViewIndex {
   double build_seconds() const { return build_seconds_; }
 
  private:
-  MultiViewOptions options_;
-  PoseDatabase poses_;
+  MultiViewPrior prior_;
   features::RowMap entries_;
   std::vector<int32_t> entry_view_;        // per pseudo-trial: view index
   std::vector<int32_t> entry_pose_trial_;  // per pseudo-trial: index into poses_.points.trials

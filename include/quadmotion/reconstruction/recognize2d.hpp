@@ -11,6 +11,8 @@
 
 namespace quadmotion::reconstruction {
 class MultiViewIndex;
+class MultiViewPrior;
+class NeighbourSource;
 struct Input2D;
 
 // Robust recognition from real 2D keypoints (DeepLabCut tracks; docs/recognition2d.md):
@@ -82,12 +84,23 @@ int64_t unswap_track(std::vector<float>& points, std::vector<float>& likelihood,
 // Throws InvalidArgument naming input.source when no frame is usable.
 Recognition2DResult recognize_2d(const MultiViewIndex& mv, const Input2D& input,
                                  const Recognition2DOptions& options, const index::RowRanges& excluded = {});
+// The same with the kNN searches sent to `source` (e.g. the entries sharded over other
+// processes), the poses and the subset scans (frames with a missing point) from `prior`, and
+// `entries` the entries' row map (prior.entry_map() or MultiViewIndex::entries(): the LNG
+// and the classes need a trial and frame per entry). The same answer as above when the
+// source answers as the index does.
+Recognition2DResult recognize_2d(const MultiViewPrior& prior, const features::RowMap& entries,
+                                 const NeighbourSource& source, const Input2D& input,
+                                 const Recognition2DOptions& options, const index::RowRanges& excluded = {});
 
 // The exact k nearest entries of `query` (10 floats, NaN = missing point; at least two
 // points present, not necessarily centred) under the distance over the points present,
 // both sides centred on them. With swap_invariant the least distance over the four swap
 // variants. A scan of every entry; sorted by (distance, row).
 std::vector<index::Neighbour> subset_knn(const MultiViewIndex& mv, const float* query, int k,
+                                         bool swap_invariant, const index::RowRanges* excluded = nullptr);
+// The same scan over the prior's poses and views (it needs no entries).
+std::vector<index::Neighbour> subset_knn(const MultiViewPrior& prior, const float* query, int k,
                                          bool swap_invariant, const index::RowRanges* excluded = nullptr);
 
 }  // namespace quadmotion::reconstruction

@@ -30,6 +30,8 @@
 
 namespace quadmotion::reconstruction {
 class MultiViewIndex;
+class MultiViewPrior;
+class NeighbourSource;
 struct Input2D;
 
 struct ReconstructionOptions {
@@ -108,6 +110,12 @@ class Reconstructor {
   // trial, session or subject: retrieval::excluded_rows(mv.entries(), ...)).
   Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
                 index::RowRanges excluded = {});
+  // The neighbours from `source` (e.g. the entries sharded over other processes) instead of
+  // an index in this process; poses, views and entry rows from `prior`, which must describe
+  // the same entries (MultiViewPrior::build with the index's arguments). Both must outlive
+  // the reconstructor. With mv.prior() and IndexNeighbours(mv.index()) it is the one above.
+  Reconstructor(const MultiViewPrior& prior, const NeighbourSource& source,
+                const ReconstructionOptions& options, index::RowRanges excluded = {});
   // Reconstructs the next frame from its 10 input values (x, y per point; NaN = missing)
   // and, optionally, the 4 trunk values (root x, y; heading x, y; NaN = missing) in the
   // same image units.
@@ -129,7 +137,9 @@ class Reconstructor {
   const FrameReconstruction& accept(View view, double scale);
   const FrameReconstruction& invalid(const std::string& why);
 
-  const MultiViewIndex* mv_;
+  const MultiViewPrior* prior_;
+  const NeighbourSource* source_;
+  std::shared_ptr<const NeighbourSource> own_source_;  // the in-process index's adaptor
   ReconstructionOptions options_;
   index::RowRanges excluded_;
   std::shared_ptr<State> state_;
@@ -160,5 +170,10 @@ struct ReconstructionResult {
 // Every frame of `input` through one Reconstructor; errors filled when input has truth.
 ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
                                  const ReconstructionOptions& options, const index::RowRanges& excluded = {});
+// The same with the neighbours from `source` and the poses from `prior` (as the
+// Reconstructor's second constructor); the scale estimate's searches go to `source` too.
+ReconstructionResult reconstruct(const MultiViewPrior& prior, const NeighbourSource& source,
+                                 const Input2D& input, const ReconstructionOptions& options,
+                                 const index::RowRanges& excluded = {});
 
 }  // namespace quadmotion::reconstruction
