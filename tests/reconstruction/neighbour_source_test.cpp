@@ -12,21 +12,12 @@
 #include "quadmotion/lng.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/synth.hpp"
+#include "reconstruction/small_motions.hpp"
 
 namespace quadmotion::reconstruction {
 namespace {
 
-std::vector<Motion> small_motions() {
-  synth::SynthOptions o;
-  o.horses = 2;
-  o.trials = 1;
-  o.seconds = 2.0;
-  o.markerset = "horse14";
-  std::vector<Motion> out;
-  for (int h = 0; h < o.horses; ++h)
-    for (synth::Gait g : o.gaits) out.push_back(synth::generate_trial(o, h, g, 1).motion);
-  return out;
-}
+using test::small_motions;
 
 MultiViewOptions grid_options() {
   MultiViewOptions o;
