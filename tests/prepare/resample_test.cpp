@@ -124,7 +124,7 @@ TEST(Resample, AboveTheNewNyquistIsAttenuated) {
   for (auto [fps, target, hz] : {std::tuple{120.0, 30.0, 20.0}, std::tuple{120.0, 30.0, 16.0},
                                  std::tuple{60.0, 25.0, 13.0}, std::tuple{120.0, 25.0, 30.0}}) {
     Motion in = one_marker(static_cast<int64_t>(10 * fps), fps,
-                           [&](double t) { return 100.0 * std::sin(2 * kPi * hz * t); });
+                           [f = hz](double t) { return 100.0 * std::sin(2 * kPi * f * t); });
     Motion out = resample_to(in, target);
     const auto x = axis(out, 0, 0);
     double peak = 0, peak_interior = 0;
