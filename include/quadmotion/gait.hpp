@@ -142,16 +142,33 @@ GaitAnalysis analyse_gait(const Motion& motion, const RoleIndices& roles, const 
 // Gait from 2D hoof tracks, `points` frames x 10 (head, LF, RF, LH, RH; x right, y up, any
 // image unit) and optional `root` frames x 2, at `fps`. The view (camera azimuth and
 // elevation relative to the animal, as in reconstruction::View; nullopt = a side view) is
-// taken into account: the image height of a hoof is corrected for the image motion a stance
-// hoof makes along the ground at that view (the ground's image direction), and in a view
-// along the animal's axis (front or back) the image x carries no ground motion. Only the
-// relative thresholds apply (no absolute mm tolerance). Stride lengths are in image units.
+// taken into account: the image height of a hoof is corrected for the image motion along the
+// ground at that view (in a view along the animal's axis, front or back, the image x carries
+// no ground motion and is not used). Stances are found by the hoof's image velocity against
+// the ground's (estimated: the densest cluster of the low hooves' image velocities; zero with
+// `overground`), and each hoof's image height is measured above the level of its own current
+// stance, so that the lateral offsets between stances, which an elevated camera sees in the
+// image height, do not shift the contact threshold. Then the height cue of analyse_gait with
+// only the relative threshold (no absolute mm tolerance). Stride lengths are in image units.
 struct Gait2DView {
   double azimuth = 90, elevation = 0;  // degrees
 };
+struct Gait2DOptions {
+  // A stance core is a run of frames where the hoof's image speed relative to the ground is at
+  // most speed_fraction x its 95th percentile and its image height above a running floor (2 s
+  // window) at most low_fraction x the 95th percentile of that; breaks of at most
+  // core_merge_seconds where the hoof stays low are bridged, then cores shorter than
+  // min_core_seconds dropped.
+  double speed_fraction = 0.2;
+  double low_fraction = 0.75;
+  double core_merge_seconds = 0.1;
+  double min_core_seconds = 0.1;
+
+  bool IsValid(std::string* error) const;
+};
 GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector<float>& root, double fps,
                              std::optional<Gait2DView> view, const GaitOptions& options = {},
-                             const std::string& name = "2d");
+                             const std::string& name = "2d", const Gait2DOptions& options_2d = {});
 
 // Summary statistics and outlier flags of a list of strides (used by both analyses).
 void summarise(GaitAnalysis& analysis, double outlier_ratio);

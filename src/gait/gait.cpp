@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 
 #include "quadmotion/error.hpp"
+#include "strides.hpp"
 
 namespace quadmotion::gait {
 namespace {
@@ -100,22 +102,6 @@ std::array<double, 2> displacement(const Motion& motion, int m, int64_t a, int64
   const float* p = motion.at(a, m);
   const float* q = motion.at(b, m);
   return {static_cast<double>(q[0]) - p[0], static_cast<double>(q[1]) - p[1]};
-}
-
-// x minus its running low quantile (5%) over [f - half, f + half]; NaN stays NaN.
-std::vector<double> minus_running_floor(const std::vector<double>& x, int64_t half) {
-  const int64_t n = static_cast<int64_t>(x.size());
-  std::vector<double> out(x.size(), kNaN), window;
-  for (int64_t f = 0; f < n; ++f) {
-    if (!std::isfinite(x[f])) continue;
-    window.clear();
-    for (int64_t i = std::max<int64_t>(0, f - half); i <= std::min(n - 1, f + half); ++i)
-      if (std::isfinite(x[i])) window.push_back(x[i]);
-    const size_t q = static_cast<size_t>(0.05 * static_cast<double>(window.size() - 1) + 0.5);
-    std::nth_element(window.begin(), window.begin() + static_cast<std::ptrdiff_t>(q), window.end());
-    out[f] = x[f] - window[q];
-  }
-  return out;
 }
 
 }  // namespace
@@ -244,12 +230,8 @@ void summarise(GaitAnalysis& a, double outlier_ratio) {
   g.rh_after_lh = phase_stat(rh_lh).mean;
 }
 
-namespace {
-
-// Strides of the reference hoof with every hoof's measures; `length` gives the stride length
-// of [first, last] (NaN when unknown).
-template <class Length>
-void build_strides(GaitAnalysis& a, const retrieval::TrialCycles& tc, Length length) {
+void build_strides(GaitAnalysis& a, const retrieval::TrialCycles& tc,
+                   const std::function<double(int64_t, int64_t)>& length) {
   const auto& ref = tc.hooves[a.reference_hoof];
   // Each hoof's typical phase: the circular mean of its strikes' phases inside the strides.
   std::array<double, 4> phase0{};
@@ -283,8 +265,6 @@ void build_strides(GaitAnalysis& a, const retrieval::TrialCycles& tc, Length len
   for (int h = 0; h < 4; ++h) a.contacts[h] = tc.hooves[h].contacts;
 }
 
-}  // namespace
-
 GaitAnalysis analyse_gait(const Motion& motion, const RoleIndices& roles, const GaitOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("gait: " + error);
@@ -316,79 +296,6 @@ GaitAnalysis analyse_gait(const Motion& motion, const RoleIndices& roles, const 
     return std::hypot(d[0] - ground[0] * t, d[1] - ground[1] * t);
   });
   summarise(a, options.outlier_ratio);
-  return a;
-}
-
-GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector<float>& root, double fps,
-                             std::optional<Gait2DView> view, const GaitOptions& options,
-                             const std::string& name) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InvalidArgument("gait: " + error);
-  if (!(fps > 0)) throw InvalidArgument("gait: 2D input '" + name + "' has no frame rate (pass --input-fps)");
-  if (points.size() % 10 != 0)
-    throw InvalidArgument("gait: 2D input '" + name + "': points must be frames x 10");
-  const int64_t n = static_cast<int64_t>(points.size() / 10);
-  if (!root.empty() && root.size() != static_cast<size_t>(n) * 2)
-    throw InvalidArgument("gait: 2D input '" + name + "': root must be frames x 2");
-  const Gait2DView v = view.value_or(Gait2DView{});
-
-  // The view's image axes in the animal frame (x forward, y left, z up), as
-  // reconstruction::view_basis: right = (-sin az, cos az, 0), up = (-cos az sin el,
-  // -sin az sin el, cos el). A hoof on the ground moving along x shows in the image at
-  // (right_x, up_x) per mm; its image height above the ground line is v - (up_x / right_x) u,
-  // when the view sees motion along x (|right_x| not small). Along the animal's axis the
-  // image x carries no ground motion: only the image height is used.
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
-  const double az = v.azimuth * kDeg, el = v.elevation * kDeg;
-  const double right_x = -std::sin(az), up_x = -std::cos(az) * std::sin(el);
-  const bool along_axis = std::abs(right_x) < 0.25;
-  const double k = along_axis ? 0.0 : up_x / right_x;
-
-  // The image height of each hoof above a moving ground line: the animal drifts across a
-  // treadmill or walks towards the camera, and at an elevated view the ground line moves
-  // with it, so the floor is the running 5% quantile over a 2 s window (at least one stride
-  // of any walk), not one level for the whole track.
-  const int64_t half_window = std::max<int64_t>(2, std::llround(1.0 * fps));
-  std::array<std::vector<double>, 4> height;
-  for (int h = 0; h < 4; ++h) {
-    std::vector<double> raw(static_cast<size_t>(n));
-    for (int64_t f = 0; f < n; ++f) {
-      const float u = points[f * 10 + 2 + 2 * h], w = points[f * 10 + 3 + 2 * h];
-      raw[f] = static_cast<double>(w) - k * static_cast<double>(u);
-    }
-    height[h] = minus_running_floor(raw, half_window);
-  }
-
-  Motion m(n, {"LF", "RF", "LH", "RH", "root"}, fps);
-  m.meta.name = name;
-  for (int64_t f = 0; f < n; ++f) {
-    for (int h = 0; h < 4; ++h) {
-      const float u = points[f * 10 + 2 + 2 * h], w = points[f * 10 + 3 + 2 * h];
-      float* p = m.at(f, h);
-      p[0] = along_axis ? 0.0f : u;  // image x carries the ground motion only across the view
-      p[1] = 0.0f;
-      p[2] = static_cast<float>(height[h][f]);
-      if (std::isnan(u) || std::isnan(w)) p[0] = p[1] = p[2] = std::numeric_limits<float>::quiet_NaN();
-    }
-    float* r = m.at(f, 4);
-    const bool has_root = !root.empty() && !std::isnan(root[f * 2]) && !std::isnan(root[f * 2 + 1]);
-    r[0] = has_root ? root[f * 2] : std::numeric_limits<float>::quiet_NaN();
-    r[1] = 0.0f;
-    r[2] = has_root ? root[f * 2 + 1] : std::numeric_limits<float>::quiet_NaN();
-  }
-  RoleIndices roles;
-  roles.hooves = {0, 1, 2, 3};
-  roles.root = 4;
-  roles.all = {0, 1, 2, 3, 4};
-
-  // Image units: only the thresholds relative to each hoof's own swing apply.
-  GaitOptions o = options;
-  o.height_tolerance_mm = 0.0;
-  if (o.height_fraction == 0) o.height_fraction = GaitOptions{}.height_fraction;
-  GaitAnalysis a = analyse_gait(m, roles, o);
-  a.input = "2d";
-  a.length_unit = "px";
-  a.source = name;
   return a;
 }
 

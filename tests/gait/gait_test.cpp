@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -204,6 +205,111 @@ TEST(Gait, TwoDimensionalTracksGiveTheStanceDurationsOf3D) {
         EXPECT_NEAR(g2.summary.duty[h].mean, g3.summary.duty[h].mean, 0.04);
       }
       EXPECT_NEAR(g2.summary.duration_s.mean, g3.summary.duration_s.mean, 0.5 * frame);
+    }
+  }
+}
+
+// One view's agreement of 2D stance durations with 3D over a set of trials: the mean and the
+// worst absolute difference of a hoof's mean stance duration (frames at 30 fps) over trials x
+// hooves, and the trials the 2D analysis fails on (fewer than 3 used strides, or a hoof
+// without a stance).
+struct Trial2D {
+  std::string name;
+  gait::GaitAnalysis g3;
+  Motion m30;
+  bool overground = false;
+};
+struct ViewScore {
+  double mean = 0, worst = 0;
+  int failed = 0;
+  std::string failures;
+};
+ViewScore score_view(const std::vector<Trial2D>& trials, const gait::Gait2DView& view) {
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  ViewScore s;
+  int n = 0;
+  for (const auto& t : trials) {
+    const Track track = project(t.m30, resolve_roles(set, t.m30), view);
+    gait::GaitOptions o;
+    o.overground = t.overground;
+    const auto g2 = gait::analyse_gait_2d(track.points, track.root, t.m30.fps, view, o, t.name);
+    bool failed = g2.summary.used < 3;
+    for (int h = 0; h < 4 && !failed; ++h) {
+      const double d = std::abs(g2.summary.stance_s[h].mean - t.g3.summary.stance_s[h].mean) * 30.0;
+      if (!std::isfinite(d)) {
+        failed = true;
+        break;
+      }
+      s.mean += d;
+      s.worst = std::max(s.worst, d);
+      ++n;
+    }
+    if (failed) {
+      ++s.failed;
+      s.failures += " " + t.name;
+    }
+  }
+  if (n > 0) s.mean /= n;
+  return s;
+}
+
+std::vector<Trial2D> vhdc_trials_30fps(const std::filesystem::path& dir) {
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  std::vector<Trial2D> trials;
+  for (const char* session : {"M1", "M2"})
+    for (const char* gait_name : {"walk", "trot"})
+      for (int take = 1; take <= 3; ++take) {
+        Trial2D t;
+        t.name = std::string(session) + "_" + gait_name + std::to_string(take);
+        const Motion m = vhdc(dir / fmt_path(session, gait_name, take));
+        t.g3 = gait::analyse_gait(m, resolve_roles(set, m));
+        prepare::ResampleOptions ro;
+        ro.target_fps = 30;
+        t.m30 = prepare::resample(m, ro);
+        trials.push_back(std::move(t));
+      }
+  return trials;
+}
+
+// The measured table of docs/gait.md ("2D keypoint tracks"): mean and worst stance difference
+// (frames at 30 fps) per view over the 12 VHDC trials x 4 hooves, and the trials that fail.
+struct ViewRow {
+  gait::Gait2DView view;
+  double mean, worst;
+  int failed;
+};
+const std::vector<ViewRow>& vhdc_table() {
+  static const std::vector<ViewRow> rows = {
+      {{90, 0}, 0.17, 0.56, 0},   {{270, 0}, 0.17, 0.56, 0},  {{60, 0}, 0.18, 0.62, 0},
+      {{120, 0}, 0.18, 0.75, 0},  {{30, 0}, 0.16, 0.75, 0},   {{0, 0}, 0.15, 0.56, 0},
+      {{180, 0}, 0.15, 0.56, 0},  {{90, 10}, 0.22, 1.00, 0},  {{270, 10}, 0.23, 2.19, 0},
+      {{60, 10}, 0.23, 0.88, 0},  {{120, 10}, 0.22, 1.00, 0}, {{90, 20}, 0.31, 2.00, 0},
+      {{270, 20}, 0.34, 4.06, 0}, {{60, 20}, 0.35, 2.13, 0},  {{120, 20}, 0.35, 1.88, 0},
+      {{90, 30}, 0.42, 1.43, 0},  {{270, 30}, 0.75, 4.31, 0}, {{60, 30}, 0.56, 1.88, 0},
+      {{120, 30}, 0.87, 8.81, 0}, {{30, 20}, 0.96, 15.44, 0}, {{0, 20}, 4.47, 6.01, 0},
+      {{180, 20}, 3.28, 4.18, 0}};
+  return rows;
+}
+
+// Every view of the table, against the 3D measures: the side and elevated views (azimuth 60-120
+// and 240-300, elevation up to 30) within one frame at 30 fps on average with no failing trial;
+// every row as measured (mean within 0.05 frames, worst within 0.25 frames).
+TEST(Gait, TwoDimensionalTracksFromEveryViewAgreeWith3D) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait table check skipped";
+  const auto trials = vhdc_trials_30fps(dir);
+  for (const ViewRow& row : vhdc_table()) {
+    SCOPED_TRACE(fmt_view("VHDC", row.view));
+    const ViewScore s = score_view(trials, row.view);
+    std::printf("| %g, %g | %.2f | %.2f | %d%s |\n", row.view.azimuth, row.view.elevation, s.mean, s.worst,
+                s.failed, s.failures.c_str());
+    EXPECT_LE(s.mean, row.mean + 0.05);
+    EXPECT_LE(s.worst, row.worst + 0.25);
+    EXPECT_EQ(s.failed, row.failed) << s.failures;
+    const double az = std::fmod(row.view.azimuth, 180.0);
+    if (az >= 60 && az <= 120 && row.view.elevation <= 30) {
+      EXPECT_LT(s.mean, 1.0);
+      EXPECT_EQ(s.failed, 0);
     }
   }
 }
