@@ -308,6 +308,9 @@ GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector
   std::string error;
   if (!options.IsValid(&error)) throw InvalidArgument("gait: " + error);
   if (!options_2d.IsValid(&error)) throw InvalidArgument("gait: " + error);
+  if (options.cue != ContactCue::kHeight)
+    throw InvalidArgument("gait: 2D input '" + name + "': the contact cue " + cue_name(options.cue) +
+                          " applies to 3D input; 2D tracks use the image velocity and the stance levels");
   if (!(fps > 0)) throw InvalidArgument("gait: 2D input '" + name + "' has no frame rate (pass --input-fps)");
   if (points.size() % 10 != 0)
     throw InvalidArgument("gait: 2D input '" + name + "': points must be frames x 10");
