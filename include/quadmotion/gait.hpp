@@ -163,6 +163,9 @@ struct Gait2DOptions {
   double low_fraction = 0.75;
   double core_merge_seconds = 0.1;
   double min_core_seconds = 0.1;
+  // A contact frame moves against the ground at most contact_speed_fraction x the hoof's 95th
+  // percentile speed relative to it (the height alone decides below that).
+  double contact_speed_fraction = 0.5;
 
   bool IsValid(std::string* error) const;
 };

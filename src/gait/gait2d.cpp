@@ -63,11 +63,19 @@ Series derivative(const Series& x, double fps) {
 }
 
 struct HoofImage {
-  Series u, w;    // image position
-  Series vu, vw;  // image velocity (units per second)
-  Series s;       // image height signal: w, minus the image x motion along the ground when visible
-  Series low;     // s above its running floor (2 s window)
+  Series u, w;      // image position
+  Series vu, vw;    // image velocity (units per second)
+  Series s;         // image height signal: w, minus the image x motion along the ground when visible
+  Series low;       // s above its running floor (2 s window)
+  Series residual;  // image speed relative to the ground's
 };
+
+void set_residual(HoofImage& im, const std::array<double, 2>& g) {
+  im.residual.assign(im.s.size(), kNaN);
+  for (size_t f = 0; f < im.s.size(); ++f)
+    if (std::isfinite(im.vu[f]) && std::isfinite(im.vw[f]))
+      im.residual[f] = std::hypot(im.vu[f] - g[0], im.vw[f] - g[1]);
+}
 
 // The image velocity of the ground under a stance hoof: the densest cluster of the hoof
 // velocities over the frames where the hooves are low (a stance hoof moves with the ground,
@@ -111,13 +119,10 @@ struct Core {
   double mid = 0, level = 0;
 };
 
-std::vector<Core> stance_cores(const HoofImage& im, const std::array<double, 2>& g, double slope,
-                               double low_limit, const Gait2DOptions& o, double fps) {
+std::vector<Core> stance_cores(const HoofImage& im, double slope, double low_limit, const Gait2DOptions& o,
+                               double fps) {
   const int64_t n = static_cast<int64_t>(im.s.size());
-  Series residual(im.s.size(), kNaN);
-  for (int64_t f = 0; f < n; ++f)
-    if (std::isfinite(im.vu[f]) && std::isfinite(im.vw[f]))
-      residual[f] = std::hypot(im.vu[f] - g[0], im.vw[f] - g[1]);
+  const Series& residual = im.residual;
   const double speed_limit = o.speed_fraction * quantile(residual, 0.95);
   std::vector<char> core(im.s.size(), 0);
   for (int64_t f = 0; f < n; ++f) core[f] = residual[f] <= speed_limit && im.low[f] <= low_limit;
@@ -219,37 +224,74 @@ std::vector<char> known_frames(const HoofImage& im, int64_t max_gap) {
 // contact around them; contacts shorter than min_contact_seconds dropped. A strike is the
 // first frame of a contact that follows a swing; a cycle runs from a strike to the frame
 // before the next one, with no unknown frame inside.
-void hoof_events(const Series& height, const std::vector<Core>& cores, const std::vector<char>& known,
-                 const GaitOptions& o, double fps, retrieval::HoofCycles& hc) {
-  enum : char { kUnknown, kSwing, kContact };
+enum : char { kUnknown, kSwing, kContact };
+
+// Contact states: a contact is a run of frames at most `limit` high that holds a frame of a
+// stance core, joined over the core; unknown frames stay unknown (bridged ones, NaN inside a short gap,
+// continue whatever state surrounds them).
+std::vector<char> contact_states(const Series& height, const std::vector<Core>& cores,
+                                 const std::vector<char>& known, const std::vector<char>& slow,
+                                 double limit) {
   const int64_t n = static_cast<int64_t>(height.size());
-  // The floor is the low end of the heights over the stance cores (they are measured from the
-  // cores' median level): swing frames far from a core, measured against a level carried along
-  // with the ground, may lie lower and must not set it.
-  Series in_cores;
-  for (const Core& c : cores)
-    in_cores.insert(in_cores.end(), height.begin() + c.first, height.begin() + c.last + 1);
-  const double floor = quantile(in_cores, 0.05);
-  const double threshold = o.height_fraction * (quantile(height, 0.95) - floor);
-  hc.floor_mm = floor;
-  hc.height_threshold_mm = threshold;
-  hc.speed_threshold_mm_s = kNaN;
   std::vector<char> s(height.size(), kSwing);
   for (int64_t f = 0; f < n; ++f)
     if (!known[f]) s[f] = kUnknown;
-  // Bridged frames (NaN height inside a short gap) continue whatever state surrounds them.
   auto low = [&](int64_t f) {
-    return known[f] && (!std::isfinite(height[f]) || height[f] <= floor + threshold);
+    return known[f] && slow[f] && (!std::isfinite(height[f]) || height[f] <= limit);
   };
-  // A contact is a run of low frames that holds a frame of a stance core.
+  for (const Core& c : cores) {
+    // From the core's first to its last low frame (a stance is one contact even where the hoof
+    // rocks above the limit inside it), then outwards while the hoof stays low.
+    int64_t a = c.first, b = c.last;
+    while (a <= b && !low(a)) ++a;
+    while (b >= a && !low(b)) --b;
+    if (a > b) continue;
+    while (a > 0 && s[a - 1] == kSwing && low(a - 1)) --a;
+    while (b + 1 < n && s[b + 1] == kSwing && low(b + 1)) ++b;
+    for (int64_t f = a; f <= b; ++f)
+      if (s[f] == kSwing) s[f] = kContact;
+  }
+  return s;
+}
+
+void hoof_events(const HoofImage& im, const Series& height, const std::vector<Core>& cores,
+                 const std::vector<char>& known, bool along_axis, const GaitOptions& o,
+                 const Gait2DOptions& o2, double fps, retrieval::HoofCycles& hc) {
+  const int64_t n = static_cast<int64_t>(height.size());
+  // A hoof that moves fast against the ground is in its swing even where the image shows it low
+  // (a far hoof seen from above can pass below its stance level in the image). Only where the
+  // image shows the forward motion of a swing: along the animal's axis the image speed is the
+  // hoof's vertical and lateral speed, which the height test already judges.
+  const double fast = along_axis ? std::numeric_limits<double>::infinity()
+                                 : o2.contact_speed_fraction * quantile(im.residual, 0.95);
+  std::vector<char> slow(height.size(), 1);
+  for (int64_t f = 0; f < n; ++f) slow[f] = !(im.residual[f] > fast);
+  // The floor, as in 3D, is the 5% quantile of the height over all frames. The 3D swing frames
+  // all lie above it, so it is the (5% x frames / stance frames) quantile of the stance frames;
+  // in the image a swing may pass below the stance levels (the lateral leak, the level carried
+  // along with the ground far from its core), so the floor is taken over the stance frames with
+  // that rank: first over the cores, then over the contacts that this floor gives.
+  Series in_cores;
   for (const Core& c : cores)
-    for (int64_t seed = c.first; seed <= c.last; ++seed) {
-      if (s[seed] != kSwing || !low(seed)) continue;
-      int64_t a = seed, b = seed;
-      while (a > 0 && s[a - 1] == kSwing && low(a - 1)) --a;
-      while (b + 1 < n && s[b + 1] == kSwing && low(b + 1)) ++b;
-      std::fill(s.begin() + a, s.begin() + b + 1, kContact);
-    }
+    in_cores.insert(in_cores.end(), height.begin() + c.first, height.begin() + c.last + 1);
+  double floor = quantile(in_cores, 0.05);
+  const double q95 = quantile(height, 0.95);
+  std::vector<char> s = contact_states(height, cores, known, slow, floor + o.height_fraction * (q95 - floor));
+  Series in_contacts;
+  int64_t frames = 0;
+  for (int64_t f = 0; f < n; ++f) {
+    frames += known[f] && std::isfinite(height[f]);
+    if (s[f] == kContact && std::isfinite(height[f])) in_contacts.push_back(height[f]);
+  }
+  if (!in_contacts.empty()) {
+    const double rank =
+        std::min(1.0, 0.05 * static_cast<double>(frames) / static_cast<double>(in_contacts.size()));
+    floor = quantile(std::move(in_contacts), rank);
+    s = contact_states(height, cores, known, slow, floor + o.height_fraction * (q95 - floor));
+  }
+  hc.floor_mm = floor;
+  hc.height_threshold_mm = o.height_fraction * (q95 - floor);
+  hc.speed_threshold_mm_s = kNaN;
   // Clean-up as the 3D detector: short swings between contacts, then short contacts.
   const int64_t min_swing = std::llround(o.min_swing_seconds * fps);
   const int64_t min_contact = std::llround(o.min_contact_seconds * fps);
@@ -294,6 +336,8 @@ bool Gait2DOptions::IsValid(std::string* error) const {
   };
   if (!(speed_fraction > 0 && speed_fraction < 1)) return fail("2D speed fraction must be in (0, 1)");
   if (!(low_fraction > 0 && low_fraction < 1)) return fail("2D low fraction must be in (0, 1)");
+  if (!(contact_speed_fraction >= speed_fraction && contact_speed_fraction <= 1))
+    return fail("2D contact speed fraction must be in [speed fraction, 1]");
   if (!(core_merge_seconds >= 0 && std::isfinite(core_merge_seconds)))
     return fail("2D core merge time must be >= 0 s");
   if (!(min_core_seconds >= 0 && std::isfinite(min_core_seconds)))
@@ -365,12 +409,13 @@ GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector
   tc.reference_hoof = options.reference_hoof;
   tc.belt_velocity_mm_s = ground;
   for (int h = 0; h < 4; ++h) {
-    const std::vector<Core> cores = stance_cores(im[h], ground, slope, low_limit[h], options_2d, fps);
+    set_residual(im[h], ground);
+    const std::vector<Core> cores = stance_cores(im[h], slope, low_limit[h], options_2d, fps);
     retrieval::HoofCycles& hc = tc.hooves[h];
     hc.hoof = retrieval::kHoofNames[h];
     hc.marker = retrieval::kHoofNames[h];
     const Series hh = height_above_stance(im[h], cores, slope);
-    hoof_events(hh, cores, known_frames(im[h], max_gap), options, fps, hc);
+    hoof_events(im[h], hh, cores, known_frames(im[h], max_gap), along_axis, options, options_2d, fps, hc);
   }
   tc.stride = tc.hooves[tc.reference_hoof].stats;
 
