@@ -255,15 +255,15 @@ std::vector<char> contact_states(const Series& height, const std::vector<Core>& 
 }
 
 void hoof_events(const HoofImage& im, const Series& height, const std::vector<Core>& cores,
-                 const std::vector<char>& known, bool along_axis, const GaitOptions& o,
+                 const std::vector<char>& known, bool forward_hidden, const GaitOptions& o,
                  const Gait2DOptions& o2, double fps, retrieval::HoofCycles& hc) {
   const int64_t n = static_cast<int64_t>(height.size());
   // A hoof that moves fast against the ground is in its swing even where the image shows it low
   // (a far hoof seen from above can pass below its stance level in the image). Only where the
-  // image shows the forward motion of a swing: along the animal's axis the image speed is the
-  // hoof's vertical and lateral speed, which the height test already judges.
-  const double fast = along_axis ? std::numeric_limits<double>::infinity()
-                                 : o2.contact_speed_fraction * quantile(im.residual, 0.95);
+  // image shows the forward motion of a swing: along the animal's axis at the hooves' level the
+  // image speed is the hoof's vertical and lateral speed, which the height test already judges.
+  const double fast = forward_hidden ? std::numeric_limits<double>::infinity()
+                                     : o2.contact_speed_fraction * quantile(im.residual, 0.95);
   std::vector<char> slow(height.size(), 1);
   for (int64_t f = 0; f < n; ++f) slow[f] = !(im.residual[f] > fast);
   // The floor, as in 3D, is the 5% quantile of the height over all frames. The 3D swing frames
@@ -375,6 +375,7 @@ GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector
   const double right_x = -std::sin(az), up_x = -std::cos(az) * std::sin(el);
   const bool along_axis = std::abs(right_x) < 0.25;
   const double k = along_axis ? 0.0 : up_x / right_x;
+  const bool forward_hidden = std::hypot(right_x, up_x) < 0.25;  // motion along x barely shows
 
   // The running floor spans a 2 s window (at least one stride of any walk): the animal drifts
   // across a treadmill or walks towards the camera. It only tells low frames from high ones.
@@ -415,7 +416,7 @@ GaitAnalysis analyse_gait_2d(const std::vector<float>& points, const std::vector
     hc.hoof = retrieval::kHoofNames[h];
     hc.marker = retrieval::kHoofNames[h];
     const Series hh = height_above_stance(im[h], cores, slope);
-    hoof_events(im[h], hh, cores, known_frames(im[h], max_gap), along_axis, options, options_2d, fps, hc);
+    hoof_events(im[h], hh, cores, known_frames(im[h], max_gap), forward_hidden, options, options_2d, fps, hc);
   }
   tc.stride = tc.hooves[tc.reference_hoof].stats;
 

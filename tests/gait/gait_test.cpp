@@ -2,6 +2,7 @@
 // height-threshold analysis of the VHDC horse, 2D (projected) against 3D, outlier strides.
 #include "quadmotion/gait.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -286,8 +287,8 @@ const std::vector<ViewRow>& vhdc_table() {
       {{60, 10}, 0.23, 0.88, 0},  {{120, 10}, 0.21, 1.13, 0}, {{90, 20}, 0.30, 2.00, 0},
       {{270, 20}, 0.27, 1.31, 0}, {{60, 20}, 0.34, 2.13, 0},  {{120, 20}, 0.35, 1.38, 0},
       {{90, 30}, 0.42, 1.50, 0},  {{270, 30}, 0.45, 1.81, 0}, {{60, 30}, 0.50, 1.88, 0},
-      {{120, 30}, 0.58, 3.81, 0}, {{30, 20}, 0.55, 2.19, 0},  {{0, 20}, 4.44, 6.01, 0},
-      {{180, 20}, 3.21, 4.18, 0}};
+      {{120, 30}, 0.58, 3.81, 0}, {{30, 20}, 0.55, 2.19, 0},  {{0, 20}, 3.13, 4.14, 0},
+      {{180, 20}, 2.82, 4.14, 0}};
   return rows;
 }
 
@@ -351,14 +352,15 @@ TEST(Gait, TwoDimensionalSyntheticTracksTreadmillAndOverground) {
       EXPECT_LT(s.worst, 1.53);  // measured 1.28
     } else {
       // Along the animal's axis from above, the forward motion and the height share the image
-      // y: not solved (measured 3.76 and 4.94 frames, one trial failing at 180, 20).
+      // y: not solved (measured 3.67 and 4.62 frames).
       EXPECT_LT(s.mean, 5.0);
       EXPECT_LE(s.failed, 1) << s.failures;
     }
   }
 }
 
-// The same through the CLI: a 2D CSV (image y down, a Time column) of the side view.
+// The same through the CLI: a 2D CSV (image y down, a Time column) from the side and from a
+// camera 20 degrees above the hooves.
 TEST(GaitCli, TwoDimensionalFileGivesTheStanceDurationsOf3D) {
   const auto dir = shared_path("horse-vhdc");
   if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait CLI check skipped";
@@ -369,29 +371,33 @@ TEST(GaitCli, TwoDimensionalFileGivesTheStanceDurationsOf3D) {
   prepare::ResampleOptions ro;
   ro.target_fps = 30;
   const Motion m30 = prepare::resample(m, ro);
-  const Track t = project(m30, resolve_roles(set, m30), {90, 0});
-  Track2D track(m30.num_frames, {"head", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh", "root"}, 30.0);
-  for (int64_t f = 0; f < track.num_frames; ++f) {
-    for (int p = 0; p < 5; ++p) {
-      track.at(f, p)[0] = t.points[f * 10 + 2 * p];
-      track.at(f, p)[1] = 2000.0f - t.points[f * 10 + 2 * p + 1];  // image y points down
+  for (const gait::Gait2DView view : {gait::Gait2DView{90, 0}, gait::Gait2DView{90, 20}}) {
+    SCOPED_TRACE(fmt_view("trot", view));
+    const Track t = project(m30, resolve_roles(set, m30), view);
+    Track2D track(m30.num_frames, {"head", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh", "root"}, 30.0);
+    for (int64_t f = 0; f < track.num_frames; ++f) {
+      for (int p = 0; p < 5; ++p) {
+        track.at(f, p)[0] = t.points[f * 10 + 2 * p];
+        track.at(f, p)[1] = 2000.0f - t.points[f * 10 + 2 * p + 1];  // image y points down
+      }
+      track.at(f, 5)[0] = t.root[f * 2];
+      track.at(f, 5)[1] = 2000.0f - t.root[f * 2 + 1];
     }
-    track.at(f, 5)[0] = t.root[f * 2];
-    track.at(f, 5)[1] = 2000.0f - t.root[f * 2 + 1];
+    const auto file = out / "trot.csv";
+    io::write_csv2d(track, file);
+    auto r = run_cli(fmt::format("gait {} --2d --map roles --az {} --el {} --json", file.string(),
+                                 view.azimuth, view.elevation));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.size(), 1u);
+    EXPECT_EQ(j[0]["input"], "2d");
+    EXPECT_EQ(j[0]["length_unit"], "px");
+    EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
+    for (int h = 0; h < 4; ++h)
+      EXPECT_NEAR(j[0]["summary"]["hooves"][retrieval::kHoofNames[h]]["stance_s"]["mean"].get<double>(),
+                  g3.summary.stance_s[h].mean, 1.0 / 30.0)
+          << retrieval::kHoofNames[h];
   }
-  const auto file = out / "trot_side.csv";
-  io::write_csv2d(track, file);
-  auto r = run_cli("gait " + file.string() + " --2d --map roles --az 90 --el 0 --json");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
-  ASSERT_EQ(j.size(), 1u);
-  EXPECT_EQ(j[0]["input"], "2d");
-  EXPECT_EQ(j[0]["length_unit"], "px");
-  EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
-  for (int h = 0; h < 4; ++h)
-    EXPECT_NEAR(j[0]["summary"]["hooves"][retrieval::kHoofNames[h]]["stance_s"]["mean"].get<double>(),
-                g3.summary.stance_s[h].mean, 1.0 / 30.0)
-        << retrieval::kHoofNames[h];
   std::filesystem::remove_all(out);
 }
 
