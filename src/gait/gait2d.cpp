@@ -171,7 +171,9 @@ Series height_above_stance(const HoofImage& im, const std::vector<Core>& cores, 
   const int64_t n = static_cast<int64_t>(im.s.size());
   auto level = [&](const Core& c, int64_t f) { return c.level + slope * (static_cast<double>(f) - c.mid); };
   Series out(im.s.size(), kNaN);
-  size_t next = 0;  // first core ending at or after f
+  size_t next = 0;     // first core ending at or after f
+  size_t peak_of = 0;  // the swing before cores[peak_of] has its highest point at `peak`
+  int64_t peak = -1;
   for (int64_t f = 0; f < n; ++f) {
     while (next < cores.size() && cores[next].last < f) ++next;
     const Core* c = nullptr;
@@ -181,15 +183,18 @@ Series height_above_stance(const HoofImage& im, const std::vector<Core>& cores, 
       c = &cores[next];
     } else {
       // In the swing between cores[next - 1] and cores[next]: split at the highest point above
-      // the line between their levels.
+      // the line between their levels (found once per swing).
       const Core& a = cores[next - 1];
       const Core& b = cores[next];
-      int64_t peak = a.last + 1;
-      double best = -std::numeric_limits<double>::infinity();
-      for (int64_t i = a.last + 1; i < b.first; ++i) {
-        const double t = static_cast<double>(i - a.last) / static_cast<double>(b.first - a.last);
-        const double above = im.s[i] - ((1 - t) * level(a, i) + t * level(b, i));
-        if (above > best) best = above, peak = i;
+      if (peak_of != next || peak < 0) {
+        peak_of = next;
+        peak = a.last + 1;
+        double best = -std::numeric_limits<double>::infinity();
+        for (int64_t i = a.last + 1; i < b.first; ++i) {
+          const double t = static_cast<double>(i - a.last) / static_cast<double>(b.first - a.last);
+          const double above = im.s[i] - ((1 - t) * level(a, i) + t * level(b, i));
+          if (above > best) best = above, peak = i;
+        }
       }
       c = f <= peak ? &a : &b;
     }
@@ -216,19 +221,12 @@ std::vector<char> known_frames(const HoofImage& im, int64_t max_gap) {
   return known;
 }
 
-// One hoof's contacts, strikes and cycles. A contact is a run of frames where the hoof's height
-// above its stance level is within height_fraction of its swing height (the 95% minus the 5%
-// quantile of the height above the stance levels, as the 3D height cue) and that holds a frame
-// of a stance core; low frames not joined to a core are swing, so a hoof that slows down low in its
-// swing is not taken for a stance. Swings shorter than min_swing_seconds are merged into the
-// contact around them; contacts shorter than min_contact_seconds dropped. A strike is the
-// first frame of a contact that follows a swing; a cycle runs from a strike to the frame
-// before the next one, with no unknown frame inside.
 enum : char { kUnknown, kSwing, kContact };
 
-// Contact states: a contact is a run of frames at most `limit` high that holds a frame of a
-// stance core, joined over the core; unknown frames stay unknown (bridged ones, NaN inside a short gap,
-// continue whatever state surrounds them).
+// Contact states: a contact is a run of slow frames at most `limit` high that holds a frame of a
+// stance core, one contact over the core; low frames not joined to a core are swing (a hoof that
+// slows down low in its swing is not a stance). Unknown frames stay unknown; bridged ones (NaN
+// inside a short gap) continue whatever state surrounds them.
 std::vector<char> contact_states(const Series& height, const std::vector<Core>& cores,
                                  const std::vector<char>& known, const std::vector<char>& slow,
                                  double limit) {
@@ -254,6 +252,12 @@ std::vector<char> contact_states(const Series& height, const std::vector<Core>& 
   return s;
 }
 
+// One hoof's contacts, strikes and cycles: contact_states with the height limit of the 3D height
+// cue (height_fraction of the swing height above the floor) and the speed limit below, then the
+// 3D detector's clean-up (swings shorter than min_swing_seconds merged into the contact around
+// them, contacts shorter than min_contact_seconds dropped). A strike is the first frame of a
+// contact that follows a swing; a cycle runs from a strike to the frame before the next one,
+// with no unknown frame inside.
 void hoof_events(const HoofImage& im, const Series& height, const std::vector<Core>& cores,
                  const std::vector<char>& known, bool forward_hidden, const GaitOptions& o,
                  const Gait2DOptions& o2, double fps, retrieval::HoofCycles& hc) {
