@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <random>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -225,12 +226,18 @@ struct ViewScore {
   int failed = 0;
   std::string failures;
 };
-ViewScore score_view(const std::vector<Trial2D>& trials, const gait::Gait2DView& view) {
+// `jitter`: the sd of Gaussian noise added to every image coordinate (image units = mm here).
+ViewScore score_view(const std::vector<Trial2D>& trials, const gait::Gait2DView& view, double jitter = 0) {
   const MarkerSet& set = builtin_markerset("horse-vhdc");
   ViewScore s;
   int n = 0;
   for (const auto& t : trials) {
-    const Track track = project(t.m30, resolve_roles(set, t.m30), view);
+    Track track = project(t.m30, resolve_roles(set, t.m30), view);
+    if (jitter > 0) {
+      std::mt19937 rng(7);
+      std::normal_distribution<float> noise(0.0f, static_cast<float>(jitter));
+      for (float& x : track.points) x += noise(rng);
+    }
     gait::GaitOptions o;
     o.overground = t.overground;
     const auto g2 = gait::analyse_gait_2d(track.points, track.root, t.m30.fps, view, o, t.name);
@@ -356,6 +363,28 @@ TEST(Gait, TwoDimensionalSyntheticTracksTreadmillAndOverground) {
       EXPECT_LT(s.mean, 5.0);
       EXPECT_LE(s.failed, 1) << s.failures;
     }
+  }
+}
+
+// Keypoint jitter: Gaussian noise of 1 and 3 mm sd on every projected coordinate of the VHDC
+// tracks (docs/gait.md quotes the printed numbers).
+TEST(Gait, TwoDimensionalTracksWithJitter) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D jitter check skipped";
+  const auto trials = vhdc_trials_30fps(dir);
+  struct Row {
+    double jitter;
+    gait::Gait2DView view;
+    double mean;
+  };
+  for (const Row& row : {Row{1, {90, 0}, 0.22}, Row{1, {90, 20}, 0.34}, Row{1, {60, 30}, 0.52},
+                         Row{3, {90, 0}, 0.86}, Row{3, {90, 20}, 0.71}, Row{3, {60, 30}, 0.85}}) {
+    SCOPED_TRACE(fmt_view("jitter " + std::to_string(row.jitter), row.view));
+    const ViewScore s = score_view(trials, row.view, row.jitter);
+    std::printf("| %g mm | %g, %g | %.2f | %.2f | %d |\n", row.jitter, row.view.azimuth, row.view.elevation,
+                s.mean, s.worst, s.failed);
+    EXPECT_LE(s.mean, row.mean + 0.05);
+    EXPECT_EQ(s.failed, 0) << s.failures;
   }
 }
 
