@@ -261,27 +261,34 @@ void run_motion(const SearchArgs& a) {
     j["s_max"] = o.graph.s_max;
     j["exclude"] = qr::exclude_name(o.exclude);
     j["full_paths"] = res.full_paths;
+    j["merge_gap"] = o.merge_gap;
+    j["merged"] = res.merged;
     j["matches"] = nlohmann::json::array();
     for (const auto& m : res.matches)
       j["matches"].push_back({{"trial", l.fdb.trials[static_cast<size_t>(m.trial_index)].name},
                               {"trial_id", m.trial},
                               {"start", m.start},
                               {"end", m.end},
-                              {"cost", m.cost}});
+                              {"cost", m.cost},
+                              {"merged", m.merged},
+                              {"merged_adjacent", m.merged_adjacent}});
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
   std::printf(
-      "%zu matches for %s frames %lld-%lld (%lld feature frames at %g Hz, %s, k = %d, %lld full paths)\n",
+      "%zu matches for %s frames %lld-%lld (%lld feature frames at %g Hz, %s, k = %d, %lld full paths, %lld "
+      "merged into the matches: overlapping or within %d frames)\n",
       res.matches.size(), q.name.c_str(), static_cast<long long>(q.start), static_cast<long long>(q.end),
       static_cast<long long>(q.features.frames), l.fps, qf::feature_set_name(l.fdb.layout().set).c_str(), o.k,
-      static_cast<long long>(res.full_paths));
-  std::printf("%5s  %-40s %-8s %7s %7s %12s\n", "rank", "trial", "label", "start", "end", "cost");
+      static_cast<long long>(res.full_paths), static_cast<long long>(res.merged), o.merge_gap);
+  std::printf("%5s  %-40s %-8s %7s %7s %12s %7s\n", "rank", "trial", "label", "start", "end", "cost",
+              "merged");
   for (size_t i = 0; i < res.matches.size(); ++i) {
     const auto& m = res.matches[i];
     const auto& t = l.fdb.trials[static_cast<size_t>(m.trial_index)];
-    std::printf("%5zu  %-40s %-8s %7lld %7lld %12.3f\n", i + 1, t.name.c_str(), t.label.c_str(),
-                static_cast<long long>(m.start), static_cast<long long>(m.end), m.cost);
+    std::printf("%5zu  %-40s %-8s %7lld %7lld %12.3f %7lld\n", i + 1, t.name.c_str(), t.label.c_str(),
+                static_cast<long long>(m.start), static_cast<long long>(m.end), m.cost,
+                static_cast<long long>(m.merged));
   }
 }
 
@@ -325,6 +332,11 @@ void add_search_command(CLI::App& app) {
       ->capture_default_str();
   motion->add_flag("--zero-step", motion_args->lng.graph.allow_zero_step,
                    "allow the database to stay on a frame (slower playback)");
+  motion
+      ->add_option("--merge-gap", motion_args->lng.merge_gap,
+                   "matches of one trial at most this many frames apart (at the search rate) merge into "
+                   "the cheapest; -1 = overlapping ones only")
+      ->capture_default_str();
   motion->add_option("--exclude", motion_args->exclude, "none, same-trial, same-session or same-subject")
       ->capture_default_str();
   motion->callback([motion_args] { run_motion(*motion_args); });

@@ -22,8 +22,10 @@
 //
 // A motion match is a path that ends in the last query frame and covers min_length query
 // frames (default: all M); its database segment is [start frame, end frame] of one trial.
-// Matches are returned by cost; of two matches whose segments overlap in the same trial
-// only the cheaper is kept. Cost per query: M kNN searches plus O(M k log k).
+// Matches are returned by cost, one per database stretch: a path whose segment overlaps a
+// cheaper match of the same trial, or lies at most merge_gap database frames before or after
+// it, is a near-duplicate of that match and is merged into it (counted in its `merged`).
+// Cost per query: M kNN searches plus O(M k log k).
 #pragma once
 
 #include <cstdint>
@@ -131,6 +133,11 @@ struct LngOptions {
   int top = 20;  // matches returned; 0 = every non-overlapping match
   Exclude exclude = Exclude::kNone;
   int min_length = 0;  // query frames a match must cover; 0 = the whole query
+  // Near-adjacent matches of one trial merge into the cheaper: segments at most merge_gap
+  // database frames apart (at the search rate) are one stretch; -1 = overlapping ones only
+  // (the paper's suppression). The default is the default s_max: two segments less than one
+  // LNG step apart are closer than the graph can tell apart.
+  int merge_gap = 3;
   bool IsValid(std::string* error) const;
 };
 
@@ -141,12 +148,17 @@ struct MotionMatch {
   int64_t first_row = 0, last_row = 0;  // FeatureDatabase rows of the path's ends
   int length = 0;                       // query frames covered
   double cost = 0;                      // total distance / length, feature units
+  // Full paths merged into this match: their segments overlap it or lie at most
+  // LngOptions::merge_gap frames from it in the same trial (near-duplicates).
+  int64_t merged = 0;
+  int64_t merged_adjacent = 0;  // of those, the ones that do not overlap it (near-adjacent)
 };
 
 struct MotionSearchResult {
   std::vector<MotionMatch> matches;  // by cost, then trial, then start
   int64_t query_frames = 0;
-  int64_t full_paths = 0;  // paths of the required length before overlap suppression
+  int64_t full_paths = 0;  // paths of the required length before merging
+  int64_t merged = 0;      // sum of the returned matches' `merged`
   double knn_seconds = 0, graph_seconds = 0;
 };
 

@@ -362,6 +362,12 @@ class MotionMatch:
     def length(self) -> int:
         ...
     @property
+    def merged(self) -> int:
+        ...
+    @property
+    def merged_adjacent(self) -> int:
+        ...
+    @property
     def start(self) -> int:
         ...
     @property
@@ -411,6 +417,9 @@ class MotionSearchResult:
         ...
     @property
     def matches(self) -> List[MotionMatch]:
+        ...
+    @property
+    def merged(self) -> int:
         ...
     @property
     def query_frames(self) -> int:
@@ -950,8 +959,8 @@ def score_tracks(roles: Track2D, truth_roles: Track2D, tolerance_px: float = ...
     """Per role: the fraction of visible truth samples tracked within tolerance_px."""
     ...
 
-def search_motion(db: FeatureDatabase, index: KnnIndex, query: object, k: int = ..., top: int = ..., s_max: int = ..., allow_zero_step: bool = ..., exclude: str = ..., min_length: int = ..., query_trial_index: int = ..., session: str = ..., subject: str = ...) -> MotionSearchResult:
-    """LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; every frame valid), as `quadmotion search motion`."""
+def search_motion(db: FeatureDatabase, index: KnnIndex, query: object, k: int = ..., top: int = ..., s_max: int = ..., allow_zero_step: bool = ..., exclude: str = ..., min_length: int = ..., query_trial_index: int = ..., session: str = ..., subject: str = ..., merge_gap: int = ...) -> MotionSearchResult:
+    """LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; every frame valid), as `quadmotion search motion`; matches of one trial at most merge_gap frames apart merge into the cheapest (-1: overlapping ones only)."""
     ...
 
 def search_pose(db: FeatureDatabase, index: KnnIndex, feature: object, k: int, excluded: object = ...) -> List[PoseMatch]:

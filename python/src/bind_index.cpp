@@ -371,6 +371,8 @@ void bind_index(py::module_& m) {
       .def_readonly("last_row", &qr::MotionMatch::last_row)
       .def_readonly("length", &qr::MotionMatch::length)
       .def_readonly("cost", &qr::MotionMatch::cost)
+      .def_readonly("merged", &qr::MotionMatch::merged)
+      .def_readonly("merged_adjacent", &qr::MotionMatch::merged_adjacent)
       .def("__repr__", [](const qr::MotionMatch& x) {
         return "MotionMatch(trial=" + std::to_string(x.trial) + ", " + std::to_string(x.start) + "-" +
                std::to_string(x.end) + ", cost=" + std::to_string(x.cost) + ")";
@@ -379,6 +381,7 @@ void bind_index(py::module_& m) {
       .def_readonly("matches", &qr::MotionSearchResult::matches)
       .def_readonly("query_frames", &qr::MotionSearchResult::query_frames)
       .def_readonly("full_paths", &qr::MotionSearchResult::full_paths)
+      .def_readonly("merged", &qr::MotionSearchResult::merged)
       .def_readonly("knn_seconds", &qr::MotionSearchResult::knn_seconds)
       .def_readonly("graph_seconds", &qr::MotionSearchResult::graph_seconds);
 
@@ -414,11 +417,12 @@ void bind_index(py::module_& m) {
       "search_motion",
       [](const qf::FeatureDatabase& db, const PyIndex& idx, const py::object& query, int k, int top,
          int s_max, bool allow_zero_step, const std::string& exclude, int min_length, int query_trial_index,
-         const std::string& session, const std::string& subject) {
+         const std::string& session, const std::string& subject, int merge_gap) {
         qr::LngOptions o;
         o.k = k, o.top = top, o.graph.s_max = s_max, o.graph.allow_zero_step = allow_zero_step;
         o.exclude = qr::parse_exclude(exclude);
         o.min_length = min_length;
+        o.merge_gap = merge_gap;
         std::string error;
         if (!o.IsValid(&error)) throw InvalidArgument("search_motion: " + error);
         qr::QueryIdentity who;
@@ -434,9 +438,11 @@ void bind_index(py::module_& m) {
       py::arg("top") = qr::LngOptions{}.top, py::arg("s_max") = qr::LngGraphOptions{}.s_max,
       py::arg("allow_zero_step") = false, py::arg("exclude") = "none", py::arg("min_length") = 0,
       py::arg("query_trial_index") = -1, py::arg("session") = "", py::arg("subject") = "",
+      py::arg("merge_gap") = qr::LngOptions{}.merge_gap,
       "LNG motion search: the best database segments for a query (a FeatureMatrix or (frames, dim) float32; "
       "every "
-      "frame valid), as `quadmotion search motion`.");
+      "frame valid), as `quadmotion search motion`; matches of one trial at most merge_gap frames apart "
+      "merge into the cheapest (-1: overlapping ones only).");
 
   m.def(
       "evaluate_retrieval",

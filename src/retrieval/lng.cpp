@@ -202,6 +202,9 @@ bool LngOptions::IsValid(std::string* error) const {
   if (top < 0) return fail("top must be >= 0 (0 = all), found " + std::to_string(top));
   if (min_length < 0)
     return fail("min_length must be >= 0 (0 = the whole query), found " + std::to_string(min_length));
+  if (merge_gap < -1)
+    return fail("merge_gap must be >= -1 (-1 = merge overlapping matches only), found " +
+                std::to_string(merge_gap));
   return true;
 }
 
@@ -213,6 +216,52 @@ void check(const LngOptions& options) {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+}  // namespace
+
+namespace {
+
+// One match per database stretch, greedily by cost: a candidate whose segment overlaps an
+// accepted match of its trial, or lies at most merge_gap frames (at the search rate) before or
+// after it, merges into the cheapest such match; otherwise it is accepted while fewer than
+// `top` are. Candidates after the top are still merged, so `merged` counts every
+// near-duplicate of a returned match. Accepted segments of a trial are disjoint and kept by
+// start, so the ones within reach of a candidate are found by one map lookup.
+void merge_near_duplicates(const features::RowMap& db, const std::vector<MotionMatch>& candidates,
+                           const LngOptions& options, MotionSearchResult& result) {
+  struct Accepted {
+    int64_t last = 0;  // search-rate frame of the segment's end
+    size_t match = 0;  // index into result.matches
+  };
+  const int64_t gap = options.merge_gap;
+  std::map<int, std::map<int64_t, Accepted>> accepted;  // trial index -> first frame -> segment
+  auto frame_of = [&](int64_t row) { return static_cast<int64_t>(db.row_frame[static_cast<size_t>(row)]); };
+  for (const MotionMatch& c : candidates) {
+    const int64_t first = frame_of(c.first_row), last = frame_of(c.last_row);
+    auto& segs = accepted[c.trial_index];
+    // Segments in reach start at most last + gap + 1 and end at least first - gap - 1.
+    MotionMatch* into = nullptr;
+    bool overlaps = false;
+    for (auto it = segs.upper_bound(last + gap + 1); it != segs.begin();) {
+      --it;
+      if (it->second.last < first - gap - 1) break;  // disjoint accepted segments: earlier ones end earlier
+      MotionMatch& m = result.matches[it->second.match];
+      if (!into || m.cost < into->cost) {
+        into = &m;
+        overlaps = it->first <= last && first <= it->second.last;
+      }
+    }
+    if (into) {
+      ++into->merged;
+      into->merged_adjacent += !overlaps;
+      ++result.merged;
+      continue;
+    }
+    if (options.top > 0 && static_cast<int>(result.matches.size()) >= options.top) continue;
+    segs.emplace(first, Accepted{last, result.matches.size()});
+    result.matches.push_back(c);
+  }
+}
+
 }  // namespace
 
 MotionSearchResult search_motion(const features::RowMap& db, std::span<const std::vector<Neighbour>> knn_sets,
@@ -251,16 +300,7 @@ MotionSearchResult search_motion(const features::RowMap& db, std::span<const std
     if (a.start != b.start) return a.start < b.start;
     return a.end < b.end;
   });
-  // Greedy overlap suppression: accepted segments of a trial are disjoint, kept by start.
-  std::map<int, std::map<int64_t, int64_t>> accepted;
-  for (const MotionMatch& c : candidates) {
-    if (options.top > 0 && static_cast<int>(result.matches.size()) >= options.top) break;
-    auto& segs = accepted[c.trial_index];
-    auto it = segs.upper_bound(c.end);  // first segment starting after c ends
-    if (it != segs.begin() && std::prev(it)->second >= c.start) continue;
-    segs.emplace(c.start, c.end);
-    result.matches.push_back(c);
-  }
+  merge_near_duplicates(db, candidates, options, result);
   result.graph_seconds = seconds_since(t0);
   return result;
 }

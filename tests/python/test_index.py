@@ -88,6 +88,12 @@ def test_motion_search_equals_cli(vhdc_db):
     assert got == [(m["trial"], m["start"], m["end"]) for m in cli["matches"]]
     np.testing.assert_allclose([m.cost for m in res.matches], [m["cost"] for m in cli["matches"]], rtol=1e-12)
     assert all(fdb.trials[m.trial_index].name != t.name for m in res.matches)
+    # Near-duplicate merging: the same counts as the CLI's, and -1 merges overlapping paths only.
+    assert [m.merged for m in res.matches] == [m["merged"] for m in cli["matches"]]
+    assert res.merged == cli["merged"] == sum(m.merged for m in res.matches)
+    tight = qm.search_motion(fdb, index, q, k=64, top=0, exclude="same-trial", query_trial_index=ti, merge_gap=-1)
+    assert sum(m.merged_adjacent for m in tight.matches) == 0
+    assert tight.full_paths == len(tight.matches) + tight.merged
 
 
 def test_features_of_a_motion(vhdc_files):

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 
@@ -140,10 +142,11 @@ std::vector<std::vector<qi::Neighbour>> knn_sets(const qf::FeatureDatabase& db, 
   return sets;
 }
 
-// Matches from the reference: full-length paths at the last layer, by cost, overlaps removed.
+// Matches from the reference: full-length paths at the last layer, by cost; a path within
+// `gap` frames of (or overlapping) a kept match of its trial merges into the cheapest such.
 std::vector<qr::MotionMatch> reference_matches(const qf::FeatureDatabase& db,
-                                               const std::vector<std::map<int64_t, RefPath>>& layers,
-                                               int top) {
+                                               const std::vector<std::map<int64_t, RefPath>>& layers, int top,
+                                               int gap = qr::LngOptions{}.merge_gap) {
   std::vector<qr::MotionMatch> cands;
   const int m = static_cast<int>(layers.size());
   for (const auto& [row, p] : layers.back()) {
@@ -162,11 +165,16 @@ std::vector<qr::MotionMatch> reference_matches(const qf::FeatureDatabase& db,
   });
   std::vector<qr::MotionMatch> out;
   for (const auto& c : cands) {
-    if (top > 0 && static_cast<int>(out.size()) >= top) break;
-    bool overlap = false;
-    for (const auto& o : out)
-      overlap = overlap || (o.trial_index == c.trial_index && o.start <= c.end && c.start <= o.end);
-    if (!overlap) out.push_back(c);
+    qr::MotionMatch* into = nullptr;  // `out` is by cost: the first one in reach is the cheapest
+    for (auto& o : out)
+      if (!into && o.trial_index == c.trial_index && o.start <= c.end + gap + 1 && c.start <= o.end + gap + 1)
+        into = &o;
+    if (into) {
+      ++into->merged;
+      into->merged_adjacent += !(into->start <= c.end && c.start <= into->end);
+    } else if (top == 0 || static_cast<int>(out.size()) < top) {
+      out.push_back(c);
+    }
   }
   return out;
 }
@@ -179,6 +187,8 @@ void expect_same_matches(const std::vector<qr::MotionMatch>& got, const std::vec
     EXPECT_EQ(got[i].end, want[i].end) << i;
     EXPECT_EQ(got[i].length, want[i].length) << i;
     EXPECT_DOUBLE_EQ(got[i].cost, want[i].cost) << i;
+    EXPECT_EQ(got[i].merged, want[i].merged) << i;
+    EXPECT_EQ(got[i].merged_adjacent, want[i].merged_adjacent) << i;
   }
 }
 
@@ -225,10 +235,18 @@ TEST(Lng, KnnGraphEqualsExhaustiveOnTheSameNodes) {
       o.top = 20;
       o.graph.allow_zero_step = zero;
       const auto res = qr::search_motion(db, sets, o);
-      expect_same_matches(res.matches, reference_matches(db, exhaustive(db, sets, 3, zero), 20));
+      const auto ref = exhaustive(db, sets, 3, zero);
+      expect_same_matches(res.matches, reference_matches(db, ref, 20));
       // search_motion with the index computes the same kNN sets itself.
       qi::KnnIndex index(db.values().data(), db.rows(), kDim);
       expect_same_matches(qr::search_motion(db, index, q, o).matches, res.matches);
+      // Other merge distances, with and without a top.
+      for (int gap : {-1, 0, 12})
+        for (int top : {0, 5}) {
+          o.merge_gap = gap;
+          o.top = top;
+          expect_same_matches(qr::search_motion(db, sets, o).matches, reference_matches(db, ref, top, gap));
+        }
     }
   }
 }
@@ -406,7 +424,12 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
   o.top = 0;
   const auto all = qr::search_motion(db, index, q, o);
   ASSERT_GT(all.matches.size(), 1u);
-  EXPECT_GT(all.full_paths, static_cast<int64_t>(all.matches.size()));  // overlapping paths were dropped
+  EXPECT_GT(all.full_paths, static_cast<int64_t>(all.matches.size()));  // overlapping paths were merged
+  // Without a top every full path is returned or merged into one that is.
+  EXPECT_EQ(all.full_paths, static_cast<int64_t>(all.matches.size()) + all.merged);
+  int64_t merged = 0;
+  for (const auto& m : all.matches) merged += m.merged;
+  EXPECT_EQ(merged, all.merged);
   for (size_t i = 0; i < all.matches.size(); ++i) {
     const auto& a = all.matches[i];
     EXPECT_EQ(a.length, 15);
@@ -417,7 +440,10 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
     }
     for (size_t j = 0; j < i; ++j) {
       const auto& b = all.matches[j];
-      EXPECT_FALSE(a.trial == b.trial && a.start <= b.end && b.start <= a.end) << i << " overlaps " << j;
+      // Kept matches of one trial are more than merge_gap frames apart.
+      const int gap = o.merge_gap;
+      EXPECT_FALSE(a.trial == b.trial && a.start <= b.end + gap + 1 && b.start <= a.end + gap + 1)
+          << i << " is within " << gap << " frames of " << j;
     }
   }
   o.top = 2;
@@ -429,6 +455,50 @@ TEST(Lng, OverlapSuppressionTopAndOrder) {
   o.top = 0;
   o.min_length = 5;
   EXPECT_GT(qr::search_motion(db, index, q, o).full_paths, all.full_paths);
+}
+
+TEST(Lng, NearAdjacentMatchesMergeIntoOneStretch) {
+  // One trial holds the query's 10 rows three times: at rows 0-9, again at 12-21 (two
+  // filler rows between: near-adjacent) and at 60-69 (far). Every other row is far away.
+  const qf::FeatureMatrix pattern = walk(10, 61);
+  const qf::FeatureMatrix filler = walk(100, 62, 40.0);
+  qf::FeatureMatrix fm = filler;
+  for (int64_t f = 0; f < fm.frames; ++f)
+    for (int d = 0; d < kDim; ++d) fm.values[static_cast<size_t>(f * kDim + d)] += 1e5f;
+  for (int64_t at : {0, 12, 60})
+    std::copy(pattern.values.begin(), pattern.values.end(), fm.values.begin() + at * kDim);
+  qf::FeatureDatabase db;
+  db.add(fm, {.id = 7, .name = "repeats"}, fm.frames, 30);
+  qi::KnnIndex index(db.values().data(), db.rows(), kDim);
+  qr::LngOptions o;
+  o.k = 3;  // exactly the three copies of each query row
+  o.top = 0;
+  o.merge_gap = -1;  // overlapping only: three matches
+  auto res = qr::search_motion(db, index, pattern, o);
+  ASSERT_EQ(res.full_paths, 3);
+  ASSERT_EQ(res.matches.size(), 3u);
+  EXPECT_EQ(res.merged, 0);
+  o.merge_gap = 1;  // the gap is 2 frames: still apart
+  EXPECT_EQ(qr::search_motion(db, index, pattern, o).matches.size(), 3u);
+  o.merge_gap = 2;
+  res = qr::search_motion(db, index, pattern, o);
+  ASSERT_EQ(res.matches.size(), 2u);
+  EXPECT_EQ(res.merged, 1);
+  // All three are exact (cost 0); ties go by start, so the first copy absorbs the second.
+  std::map<int64_t, qr::MotionMatch> by_start;
+  for (const auto& m : res.matches) by_start[m.start] = m;
+  ASSERT_EQ(by_start.count(0), 1u);
+  ASSERT_EQ(by_start.count(60), 1u);
+  EXPECT_EQ(by_start[0].end, 9);
+  EXPECT_EQ(by_start[0].merged, 1);
+  EXPECT_EQ(by_start[0].merged_adjacent, 1);
+  EXPECT_EQ(by_start[60].merged, 0);
+  EXPECT_DOUBLE_EQ(by_start[0].cost, 0.0);
+  // The default (3 frames) merges them too; a negative gap below -1 is refused.
+  o.merge_gap = qr::LngOptions{}.merge_gap;
+  EXPECT_EQ(qr::search_motion(db, index, pattern, o).matches.size(), 2u);
+  o.merge_gap = -2;
+  EXPECT_THROW(qr::search_motion(db, index, pattern, o), quadmotion::InvalidArgument);
 }
 
 TEST(Lng, ExclusionsKeepTheQueryFromFindingItself) {
@@ -516,20 +586,32 @@ TEST(Lng, BadInput) {
   EXPECT_THROW(qr::LngGraph(db, {3, false, -1}), quadmotion::InvalidArgument);
 }
 
+namespace {
+// The VHDC trials of session M1 (sorted by name) as the database and the M2 walk1 trial as
+// the query.
+void load_vhdc(const std::filesystem::path& dir, std::vector<quadmotion::Motion>& motions,
+               quadmotion::Motion& query_motion) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    if (e.path().extension() == ".csv") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& path : files) {
+    const std::string name = path.filename().string();
+    auto m = quadmotion::io::read_marker_csv(path);
+    m.meta.name = path.stem().string();
+    m.meta.label = name.find("walk") != std::string::npos ? "walk" : "trot";
+    if (name.find("_M1_") != std::string::npos) motions.push_back(m);
+    if (name.find("_M2_walk1") != std::string::npos) query_motion = m;
+  }
+}
+}  // namespace
+
 TEST(Lng, RealVhdcWalkQueryFindsWalks) {
   QM_SHARED_OR_SKIP(dir, "horse-vhdc");
   // Database: session M1 at 30 Hz; query: one stride-long second of an M2 walk.
   std::vector<quadmotion::Motion> motions;
   quadmotion::Motion query_motion;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (e.path().extension() != ".csv") continue;
-    auto m = quadmotion::io::read_marker_csv(e.path());
-    m.meta.name = e.path().stem().string();
-    m.meta.label = name.find("walk") != std::string::npos ? "walk" : "trot";
-    if (name.find("_M1_") != std::string::npos) motions.push_back(m);
-    if (name.find("_M2_walk1") != std::string::npos) query_motion = m;
-  }
+  load_vhdc(dir, motions, query_motion);
   ASSERT_EQ(motions.size(), 6u);
   ASSERT_GT(query_motion.num_frames, 0);
   const auto& set = quadmotion::builtin_markerset("horse-vhdc");
@@ -561,4 +643,63 @@ TEST(Lng, RealVhdcWalkQueryFindsWalks) {
       EXPECT_LT(m.end, 600);
     }
   }
+}
+
+TEST(Lng, RealVhdcNearAdjacentMatchesMerge) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  // Database: session M1 at 30 Hz; query: the first 2 s (about two strides) of the M2 walk1.
+  // On the treadmill walks the query matches every stride, so the matches of a trial tile it:
+  // without merging, consecutive matches are 0-1 frames apart.
+  std::vector<quadmotion::Motion> motions;
+  quadmotion::Motion query_motion;
+  load_vhdc(dir, motions, query_motion);
+  ASSERT_EQ(motions.size(), 6u);
+  qf::FeatureOptions fo;
+  fo.fps = 30;
+  const auto& set = quadmotion::builtin_markerset("horse-vhdc");
+  const auto db = qf::build_feature_database(motions, set, fo);
+  qi::KnnIndex index(db.values().data(), db.rows(), db.dim());
+  auto q = qf::query_features(query_motion, set, fo);
+  q.frames = 61;
+  q.values.resize(static_cast<size_t>(61 * db.dim()));
+  q.valid.assign(61, 1);
+  qr::LngOptions o;
+  o.top = 0;
+  o.merge_gap = -1;
+  const auto tight = qr::search_motion(db, index, q, o);
+  o.merge_gap = qr::LngOptions{}.merge_gap;
+  const auto merged = qr::search_motion(db, index, q, o);
+  ASSERT_GT(tight.full_paths, 0);
+  EXPECT_EQ(tight.full_paths, merged.full_paths);
+  int64_t adjacent_tight = 0, adjacent = 0, walks_hit = 0;
+  for (const auto& m : tight.matches) adjacent_tight += m.merged_adjacent;
+  for (const auto& m : merged.matches) adjacent += m.merged_adjacent;
+  for (const auto* r : {&tight, &merged}) {
+    EXPECT_EQ(r->full_paths, static_cast<int64_t>(r->matches.size()) + r->merged);
+    for (const auto& m : r->matches)
+      EXPECT_EQ(db.trials[m.trial_index].label, "walk") << db.trials[m.trial_index].name;
+  }
+  EXPECT_EQ(adjacent_tight, 0);
+  EXPECT_GT(adjacent, 0);
+  EXPECT_LT(merged.matches.size(), tight.matches.size());
+  // Measured: 108 full paths, 9 matches without merging, 6 with the default gap.
+  EXPECT_EQ(tight.full_paths, 108);
+  EXPECT_EQ(tight.matches.size(), 9u);
+  EXPECT_EQ(merged.matches.size(), 6u);
+  // Kept matches of one trial are more than merge_gap rows (frames at 30 Hz) apart.
+  const int64_t gap = o.merge_gap;
+  for (const auto& a : merged.matches)
+    for (const auto& b : merged.matches)
+      if (&a != &b && a.trial == b.trial) {
+        EXPECT_TRUE(a.first_row > b.last_row + gap + 1 || b.first_row > a.last_row + gap + 1);
+      }
+  // Merging never hides a walk trial: each of the three keeps a match.
+  for (const auto& t : db.trials)
+    if (t.label == "walk")
+      walks_hit += std::any_of(merged.matches.begin(), merged.matches.end(),
+                               [&](const qr::MotionMatch& m) { return m.trial == t.id; });
+  EXPECT_EQ(walks_hit, 3);
+  std::printf("VHDC M2 walk1 2 s vs M1 at 30 Hz: %lld full paths, %zu matches at merge_gap -1, %zu at %d\n",
+              static_cast<long long>(tight.full_paths), tight.matches.size(), merged.matches.size(),
+              o.merge_gap);
 }

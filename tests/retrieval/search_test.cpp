@@ -125,6 +125,45 @@ TEST_F(SearchCli, MotionMatchesJsonAndExclusion) {
   EXPECT_TRUE(j["matches"].empty());  // every trial is in session S1 of H1
 }
 
+TEST_F(SearchCli, MotionMergesNearDuplicatesAndSaysHowMany) {
+  // Without a top every full path is a match or merged into one; the JSON counts both.
+  auto count = [](const nlohmann::json& j) {
+    int64_t sum = 0, adjacent = 0;
+    for (const auto& m : j["matches"]) {
+      sum += m["merged"].get<int64_t>();
+      adjacent += m["merged_adjacent"].get<int64_t>();
+      EXPECT_LE(m["merged_adjacent"].get<int64_t>(), m["merged"].get<int64_t>());
+    }
+    EXPECT_EQ(sum, j["merged"].get<int64_t>());
+    EXPECT_EQ(j["full_paths"].get<int64_t>(), static_cast<int64_t>(j["matches"].size()) + sum);
+    return adjacent;
+  };
+  const auto wide =
+      json_of("search motion " + db_ + " --query walkA:20-49 --k 64 --top 0 --merge-gap 10 --json");
+  const auto tight =
+      json_of("search motion " + db_ + " --query walkA:20-49 --k 64 --top 0 --merge-gap -1 --json");
+  EXPECT_EQ(wide["merge_gap"], 10);
+  EXPECT_EQ(tight["merge_gap"], -1);
+  EXPECT_EQ(count(tight), 0);  // -1 merges overlapping paths only
+  count(wide);
+  EXPECT_EQ(wide["full_paths"], tight["full_paths"]);
+  EXPECT_LE(wide["matches"].size(), tight["matches"].size());
+  // Kept matches of one trial are more than the gap apart (frames at the 60 Hz search rate).
+  for (const auto& a : wide["matches"])
+    for (const auto& b : wide["matches"])
+      if (&a != &b && a["trial"] == b["trial"]) {
+        EXPECT_TRUE(a["start"].get<int64_t>() > b["end"].get<int64_t>() + 11 ||
+                    b["start"].get<int64_t>() > a["end"].get<int64_t>() + 11)
+            << a.dump() << " " << b.dump();
+      }
+  const auto r = run_cli("search motion " + db_ + " --query walkA:20-49 --k 64");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("merged into the matches: overlapping or within 3 frames"), std::string::npos)
+      << r.out;
+  expect_one_line_error("search motion " + db_ + " --query walkA:20-49 --merge-gap -2",
+                        "merge_gap must be >= -1");
+}
+
 TEST_F(SearchCli, FrameNumbersStayInTheDatabaseRateWithFps) {
   // At 30 Hz the 60 Hz frames 20..50 are feature frames 10..25; the match maps back.
   const auto j = json_of("search motion " + db_ + " --query walkA:20-50 --fps 30 --k 64 --json");
