@@ -182,6 +182,7 @@ void demo_step_gaits(DemoContext& ctx) {
     panels.push_back({fmt::format("{} ({}, {:.1f} m/s, {:.2f} Hz): one stride", m.meta.label, m.meta.subject,
                                   shown[i].speed_mm_s / 1000.0, shown_g[i].stride_frequency_hz),
                       &m, stride_frames(shown_g[i], m.fps, 6), 0});
+    panels.back().from_left = true;  // the near side, as a horse is shown
     falls.push_back(footfall(m.meta.label, shown_g[i]));
   }
   const auto edges = synth::stick_edges("horse14");
@@ -202,8 +203,8 @@ void demo_step_gaits(DemoContext& ctx) {
   ctx.html->add_table(table);
   ctx.html->add_figure(
       ctx.figure_ref("gaits_stick"),
-      "Side view, one stride per gait (horse H2, horse14 markers); dark red: right limbs (near "
-      "side), light blue: left limbs (far side).");
+      "Side view from the horse's left (near) side, one stride per gait (horse H2, horse14 markers): red: "
+      "left limbs (near side, in front), blue: right limbs (off side), black: trunk, neck and head.");
   ctx.html->add_figure(ctx.figure_ref("gaits_footfall"),
                        "Hildebrand gait graphs: stance of each hoof (black) over two strides.");
 }

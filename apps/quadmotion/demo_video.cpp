@@ -36,9 +36,9 @@ void demo_step_video(DemoContext& ctx) {
   auto& html = *ctx.html;
   html.add_heading("Video: marker tracking");
   html.add_paragraph(fmt::format(
-      "A {:g} s synthetic trot rendered by a side-view pinhole camera (fx = {:.0f} px, {}x{}, "
-      "{:g} fps, motion blur from "
-      "{} sub-frames, sensor noise, far legs occluded by the near ones), then tracked: "
+      "A {:g} s synthetic trot rendered by a side-view pinhole camera on the horse's {} (fx = {:.0f} px, "
+      "{}x{}, {:g} fps, motion blur from "
+      "{} sub-frames, sensor noise, {} legs occluded by the {} ones nearer the camera), then tracked: "
       "bright-blob detection, "
       "pyramidal Lucas-Kanade prediction, gated Hungarian assignment, coasting through "
       "occlusions; after labelling, a role whose track ends continues on the track that picks "
@@ -49,7 +49,8 @@ void demo_step_video(DemoContext& ctx) {
       "occlusions. Files: "
       "video_trot.mp4 (input), video_trot_overlay.mp4 (tracks drawn), video_trot_tracks.csv "
       "(DeepLabCut layout).",
-      seconds, truth.camera.intrinsics.fx, ro.width, ro.height, ro.fps, ro.subframes,
+      seconds, ro.camera_left ? "left (near side)" : "right (off side)", truth.camera.intrinsics.fx, ro.width,
+      ro.height, ro.fps, ro.subframes, ro.camera_left ? "right" : "left", ro.camera_left ? "left" : "right",
       100 * score.within_fraction, score.visible, score.mean_error_px, score.id_switches,
       res.summary.ambiguous, res.summary.reacquired));
   report::Table t;

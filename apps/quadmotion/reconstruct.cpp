@@ -13,6 +13,7 @@
 #include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,28 +41,13 @@ struct ReconstructArgs {
 };
 
 // The 2D input as a flat Motion (x -> X, y -> Z) with five markers and the trunk points
-// (root, heading; missing when the input has none), for the stick figure. A last marker
-// named `root` sits at the five points' centroid (the figure centres each frame on it).
-Motion input_motion(const reconstruction::Input2D& in, double scale, const std::string& root) {
+// (root, heading; missing when the input has none), for the stick figure (which centres each
+// frame on the centroid of its points, as the motion has no marker named like the root).
+Motion input_motion(const reconstruction::Input2D& in, double scale) {
   // Own names ("2D ..."), so the marker set's edges (Head, HFL, ...) do not draw into this
   // panel and the input's edges do not draw into the reconstruction.
-  Motion m(in.frames, {"2D Head", "2D HFL", "2D HFR", "2D HHL", "2D HHR", "2D root", "2D heading", root},
-           in.fps);
+  Motion m(in.frames, {"2D Head", "2D HFL", "2D HFR", "2D HHL", "2D HHR", "2D root", "2D heading"}, in.fps);
   for (int64_t f = 0; f < in.frames; ++f) {
-    double cx = 0, cz = 0;
-    int n = 0;
-    for (int p = 0; p < 5; ++p)
-      if (!std::isnan(in.frame(f)[p * 2]) && !std::isnan(in.frame(f)[p * 2 + 1])) {
-        cx += in.frame(f)[p * 2] * scale;
-        cz += in.frame(f)[p * 2 + 1] * scale;
-        ++n;
-      }
-    if (n > 0) {
-      float* c = m.at(f, 7);
-      c[0] = static_cast<float>(cx / n);
-      c[1] = 0;
-      c[2] = static_cast<float>(cz / n);
-    }
     for (int p = 0; p < 5; ++p) {
       float* x = m.at(f, p);
       x[0] = static_cast<float>(in.frame(f)[p * 2] * scale);
@@ -81,17 +67,48 @@ Motion input_motion(const reconstruction::Input2D& in, double scale, const std::
   return m;
 }
 
+// The ground truth of a synthetic input (normalised like the reconstruction) as a Motion.
+Motion truth_motion(const reconstruction::Input2D& in) {
+  Motion m(in.frames, in.truth_markers, in.fps);
+  const size_t n = in.truth_markers.size() * 3;
+  for (int64_t f = 0; f < in.frames; ++f)
+    for (size_t i = 0; i < n; ++i) m.at(f, 0)[i] = in.truth[static_cast<size_t>(f) * n + i];
+  return m;
+}
+
 // The stick figure draws the ground at Z = 0 and clips below it, while reconstructed poses
 // are normalised (root at the origin, hooves about a withers height below it) and the 2D
-// input is centred: lift every frame so that its lowest marker touches the ground.
-void lift_to_ground(Motion& m) {
+// input is centred: lift every frame so that its lowest marker touches the ground. Returns
+// the lift per frame (0 for a frame without markers), so a truth can follow the same lift.
+std::vector<float> lift_to_ground(Motion& m) {
+  std::vector<float> lift(static_cast<size_t>(m.num_frames), 0.0f);
   for (int64_t f = 0; f < m.num_frames; ++f) {
     float low = std::numeric_limits<float>::infinity();
     for (int p = 0; p < m.num_markers(); ++p)
       if (!std::isnan(m.at(f, p)[2])) low = std::min(low, m.at(f, p)[2]);
     if (!std::isfinite(low)) continue;
+    lift[static_cast<size_t>(f)] = -low;
     for (int p = 0; p < m.num_markers(); ++p) m.at(f, p)[2] -= low;
   }
+  return lift;
+}
+
+// Whether the horse of the 2D input faces left in the image over `frames`: its head left of
+// its hind hooves on average.
+bool input_faces_left(const Motion& flat, const std::vector<int64_t>& frames) {
+  double sum = 0;
+  for (int64_t f : frames) {
+    const float* head = flat.at(f, 0);
+    double hind = 0;
+    int n = 0;
+    for (int p : {3, 4})
+      if (flat.present(f, p)) {
+        hind += flat.at(f, p)[0];
+        ++n;
+      }
+    if (flat.present(f, 0) && n > 0) sum += head[0] - hind / n;
+  }
+  return sum < 0;
 }
 
 void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex& mv, const Input2DQuery& q,
@@ -109,16 +126,30 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   for (int i = 0; i < 5 && i < static_cast<int>(valid.size()); ++i)
     frames.push_back(valid[static_cast<size_t>(i) * valid.size() / std::min<size_t>(5, valid.size())]);
   Motion rec = r.to_motion();
-  lift_to_ground(rec);
+  const std::vector<float> lift = lift_to_ground(rec);
   const double scale = r.frames[static_cast<size_t>(frames[0])].scale;
   std::string root = "Withers";
   for (const auto& [name, role] : mv.poses().markerset.markers)
     if (role == Role::kRoot) root = name;
-  Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0, root);
+  Motion flat = input_motion(q.input, scale > 0 ? scale : 1.0);
   lift_to_ground(flat);
+  // The reconstruction is drawn from the side the input shows, so both rows face one way.
+  const bool from_left = input_faces_left(flat, frames);
+  std::optional<Motion> truth;
+  if (!q.input.truth.empty()) {
+    truth = truth_motion(q.input);
+    for (int64_t f = 0; f < truth->num_frames; ++f)
+      for (int p = 0; p < truth->num_markers(); ++p) truth->at(f, p)[2] += lift[static_cast<size_t>(f)];
+  }
   std::vector<report::StickPanel> panels;
   panels.push_back({"2D input (image x right, y up)", &flat, frames, 0});
-  panels.push_back({"reconstruction, side view (X right, Z up)", &rec, frames, 0});
+  report::StickPanel rec_panel{std::string("reconstruction seen from the horse's ") +
+                                   (from_left ? "left (near) side" : "right (off) side") +
+                                   (truth ? ", ground truth dashed" : ""),
+                               &rec, frames, 0};
+  rec_panel.from_left = from_left;
+  rec_panel.truth = truth ? &*truth : nullptr;
+  panels.push_back(rec_panel);
   auto edges = mv.poses().markerset.edges;
   if (edges.empty()) edges = synth::stick_edges(mv.poses().markerset.name);
   // The 2D input's edges: with trunk points a body (head - root - heading) and legs (root to
@@ -139,7 +170,7 @@ void write_figure(const ReconstructArgs& a, const reconstruction::MultiViewIndex
   all.insert(all.end(), flat_edges.begin(), flat_edges.end());
   std::filesystem::path stem(a.figure);
   stem.replace_extension();
-  report::gnuplot(report::stick_figure_script(panels, all, root), stem, 1200, 700);
+  report::gnuplot(report::stick_figure_script(panels, all, root), stem, 1200, 600);
 }
 
 // Mean scale (mm per input unit) over the reconstructed frames.

@@ -45,19 +45,30 @@ class HtmlReport {
 // ---- Figures of motion (added by the synth/report module) ----
 
 // One row of a stick-figure figure: the given frames of a motion drawn side by side in a
-// side view (X to the right, Z up, millimetres), each frame shifted right by `spacing_mm`
-// (0 = automatic) and relative to its own root marker position.
+// side view (Z up, millimetres), each frame shifted right by `spacing_mm` (0 = automatic)
+// and relative to its own root marker position (the centroid of its markers when the
+// motion has no root marker). Each frame is labelled "frame N" (N = frames[i] +
+// frame_offset).
 struct StickPanel {
   std::string title;
   const Motion* motion = nullptr;
   std::vector<int64_t> frames;
   double spacing_mm = 0;
+  // Seen from the horse's left (near) side: +X (the horse's forward) points to the left of
+  // the page and the left limbs are drawn in front. false: from the right (off) side, +X to
+  // the right, right limbs in front. A 2D input is drawn as its image (x right): false.
+  bool from_left = false;
+  // Optional ground truth with the same frame numbering, drawn dashed grey behind the
+  // motion and shifted like it (same root, so both should be in one normalised frame).
+  const Motion* truth = nullptr;
+  int64_t frame_offset = 0;
 };
 
-// gnuplot script (for gnuplot() above) drawing the panels as a multiplot, one row each.
-// `edges` are marker-name pairs; an edge touching a left marker (name ending in "L" or
-// containing "FL"/"HL") is drawn dark, a right one light, the rest black. `root` names the
-// marker each frame is centred on horizontally ("" = first marker).
+// gnuplot script (for gnuplot() above) drawing the panels as a multiplot, one row each,
+// with a colour legend above the first row. `edges` are marker-name pairs; an edge touching
+// a left marker (name containing "FL", "HL", "Left" or ending in "L") is drawn red, a right
+// one blue, the rest (trunk, head) black; a name a motion lacks is skipped. `root` names the
+// marker each frame is centred on horizontally.
 std::string stick_figure_script(const std::vector<StickPanel>& panels,
                                 const std::vector<std::pair<std::string, std::string>>& edges,
                                 const std::string& root = "Withers");

@@ -29,6 +29,15 @@ std::string heat_map_script(const ReconstructionEvalResult& r, const std::vector
                 r.views.elevations.front() - de / 2, r.views.elevations.back() + de / 2, lo,
                 hi > lo ? hi : lo + 1);
   s += buf;
+  // Tics on the cell centres (the grid's own angles), every n-th so that at most 12 show.
+  auto tics = [&](const char* axis, const std::vector<double>& v, double step) {
+    const size_t every = (v.size() + 11) / 12;
+    std::snprintf(buf, sizeof buf, "set %s %g,%g,%g\n", axis, v.front(), step * static_cast<double>(every),
+                  v.back());
+    s += buf;
+  };
+  tics("xtics", r.views.azimuths, da);
+  tics("ytics", r.views.elevations, de);
   s += "unset key\nplot '-' using 1:2:3 with image\n";
   const size_t ne = r.views.elevations.size();
   for (size_t a = 0; a < r.views.azimuths.size(); ++a) {

@@ -838,7 +838,8 @@ void logical_figure(const RetrievalEvaluation& ev, const std::filesystem::path& 
       fmt::format("set multiplot layout 1,{} title 'Logical search: new cycles per iteration (k = {}, {})'\n",
                   panels, ev.logical.front().k, where);
   script +=
-      "set xlabel 'iteration'\nset ylabel 'new cycles'\nset key top right\nset grid\nset xtics 1\n"
+      // The legend below each panel: inside, it would cover the first iterations' points.
+      "set xlabel 'iteration'\nset ylabel 'new cycles'\nset key below vertical\nset grid\nset xtics 1\n"
       "set yrange [0:*]\n";
   for (const auto& label : ev.classes) {
     std::string plot;
@@ -862,7 +863,7 @@ void logical_figure(const RetrievalEvaluation& ev, const std::filesystem::path& 
     script += plot.empty() ? "plot 0 notitle\n" : "plot " + plot + "\n";
   }
   script += "unset multiplot\n";
-  report::gnuplot(data + script, dir / "logical", 450 * panels, 400);
+  report::gnuplot(data + script, dir / "logical", 450 * panels, 440);
 }
 
 }  // namespace

@@ -10,10 +10,13 @@ namespace quadmotion::recognition {
 // In Method order (method_info asserts it). Figure numbers are the paper's.
 const std::array<MethodInfo, kMethodCount> kMethods = {{
     {Method::kKnn, "knn", "kNN", "fig4",
-     "kNN voting per frame (white = no vote, black = k votes), like the paper's figure 4", false, vote_knn},
+     "kNN voting per frame (white = no vote, black = the most votes of any frame, see the colour bar), like "
+     "the paper's figure 4; the red line is the number of voters",
+     false, vote_knn},
     {Method::kLng, "lng", "LNG", "fig5",
-     "LNG voting per frame, like the paper's figure 5; the line is the number of voting paths", true,
-     vote_lng},
+     "LNG voting per frame (white = no vote, black = the most votes of a frame once paths span the window, "
+     "see the colour bar), like the paper's figure 5; the red line is the number of voting paths",
+     true, vote_lng},
 }};
 
 const MethodInfo& method_info(Method m) {

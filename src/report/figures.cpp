@@ -44,68 +44,140 @@ Side side_of(const std::string& name) {
   return Side::kMid;
 }
 
+// Where one frame goes on the page: x_page = sign * (x - centre) + offset.
+struct Placement {
+  double centre = 0, sign = 1, offset = 0;
+  double x(const float* p) const { return sign * (p[0] - centre) + offset; }
+};
+
+// The frame's root marker X, or the centroid of its present markers without one (a 2D input).
+double frame_centre(const Motion& m, int64_t f, int root) {
+  if (root >= 0 && m.present(f, root)) return m.at(f, root)[0];
+  double sum = 0;
+  int n = 0;
+  for (int k = 0; k < m.num_markers(); ++k)
+    if (m.present(f, k)) {
+      sum += m.at(f, k)[0];
+      ++n;
+    }
+  return n ? sum / n : 0.0;
+}
+
+// The edges of one frame as gnuplot line segments into blocks[side] (side_of the edge).
+void frame_edges(const Motion& m, int64_t f, const Placement& at,
+                 const std::vector<std::pair<std::string, std::string>>& edges, std::string blocks[3]) {
+  for (const auto& [a, b] : edges) {
+    const int ia = m.marker_index(a), ib = m.marker_index(b);
+    if (ia < 0 || ib < 0 || !m.present(f, ia) || !m.present(f, ib)) continue;
+    Side sd = side_of(a);
+    if (sd == Side::kMid) sd = side_of(b);
+    blocks[static_cast<int>(sd)] += fmt::format("{:.1f} {:.1f}\n{:.1f} {:.1f}\n\n", at.x(m.at(f, ia)),
+                                                m.at(f, ia)[2], at.x(m.at(f, ib)), m.at(f, ib)[2]);
+  }
+}
+
+// A datablock; an empty one gets a segment far outside every range, so that its line still
+// has a legend entry but draws nothing (a point at the origin would be a stray mark).
+std::string datablock(const std::string& name, const std::string& data) {
+  return "$" + name + " << EOD\n" + (data.empty() ? std::string("1e9 1e9\n1e9 1e9\n") : data) + "EOD\n";
+}
+
 }  // namespace
 
+// One multiplot row per panel: the frames' horizontal extent sets the spacing, then the
+// datablocks (edges by side, the truth, the markers), frame labels, and one plot command
+// whose colours the legend above the first row names. Long because the extent must be known
+// before any frame is placed and the plot line depends on the panel's side and truth.
 std::string stick_figure_script(const std::vector<StickPanel>& panels,
                                 const std::vector<std::pair<std::string, std::string>>& edges,
                                 const std::string& root) {
   if (panels.empty()) throw InvalidArgument("stick_figure_script: no panels");
+  // The legend sits above the first row, so it lists the truth when any row has one.
+  bool any_truth = false;
+  for (const auto& panel : panels) any_truth = any_truth || panel.truth;
   std::string s;
   s += "set multiplot layout " + std::to_string(panels.size()) + ",1\n";
   s += "unset key\nset border 0\nunset xtics\nunset ytics\nset size ratio -1\n";
-  s += "set lmargin 1\nset rmargin 1\nset tmargin 1.6\nset bmargin 0.4\n";
+  s += "set lmargin 1\nset rmargin 1\nset tmargin 2.6\nset bmargin 0.4\n";
   for (size_t p = 0; p < panels.size(); ++p) {
     const auto& panel = panels[p];
     const Motion* m = panel.motion;
     if (!m) throw InvalidArgument("stick_figure_script: panel without a motion");
-    int r = root.empty() ? 0 : m->marker_index(root);
-    if (r < 0) r = 0;
-    // Horizontal extent of the figure relative to its root marker, for spacing.
+    const Motion* truth = panel.truth;
+    if (truth && truth->num_frames < m->num_frames)
+      throw InvalidArgument("stick_figure_script: the ground truth has fewer frames than the motion");
+    const int r = m->marker_index(root);
+    const double sign = panel.from_left ? -1.0 : 1.0;
+    // Horizontal extent of the figure relative to its centre, for spacing.
     double lo = 1e300, hi = -1e300, ztop = 0;
     for (int64_t f : panel.frames) {
       if (f < 0 || f >= m->num_frames) throw InvalidArgument("stick_figure_script: frame out of range");
-      for (int k = 0; k < m->num_markers(); ++k)
-        if (m->present(f, k) && m->present(f, r)) {
-          const double x = m->at(f, k)[0] - m->at(f, r)[0];
-          lo = std::min(lo, x);
-          hi = std::max(hi, x);
-          ztop = std::max(ztop, static_cast<double>(m->at(f, k)[2]));
-        }
+      const Placement at{frame_centre(*m, f, r), sign, 0};
+      for (const Motion* mm : {m, truth}) {
+        if (!mm) continue;
+        for (int k = 0; k < mm->num_markers(); ++k)
+          if (mm->present(f, k)) {
+            lo = std::min(lo, at.x(mm->at(f, k)));
+            hi = std::max(hi, at.x(mm->at(f, k)));
+            ztop = std::max(ztop, static_cast<double>(mm->at(f, k)[2]));
+          }
+      }
     }
     if (lo > hi) lo = -1000, hi = 1000;
     const double spacing = panel.spacing_mm > 0 ? panel.spacing_mm : (hi - lo) + 350.0;
-    std::string blocks[3];
-    std::string points;
+    // Room above the tallest marker for the frame labels, clear of the drawing.
+    const double headroom = std::max(150.0, 0.25 * ztop);
+    std::string blocks[3], truth_block, points, labels;
     for (size_t i = 0; i < panel.frames.size(); ++i) {
       const int64_t f = panel.frames[i];
-      const double shift = static_cast<double>(i) * spacing - (m->present(f, r) ? m->at(f, r)[0] : 0.0);
-      for (const auto& [a, b] : edges) {
-        const int ia = m->marker_index(a), ib = m->marker_index(b);
-        if (ia < 0 || ib < 0 || !m->present(f, ia) || !m->present(f, ib)) continue;
-        Side sd = side_of(a);
-        if (sd == Side::kMid) sd = side_of(b);
-        auto& blk = blocks[static_cast<int>(sd)];
-        blk += fmt::format("{:.1f} {:.1f}\n{:.1f} {:.1f}\n\n", m->at(f, ia)[0] + shift, m->at(f, ia)[2],
-                           m->at(f, ib)[0] + shift, m->at(f, ib)[2]);
+      const Placement at{frame_centre(*m, f, r), sign, static_cast<double>(i) * spacing};
+      frame_edges(*m, f, at, edges, blocks);
+      if (truth) {
+        std::string tb[3];
+        frame_edges(*truth, f, at, edges, tb);
+        truth_block += tb[0] + tb[1] + tb[2];
       }
       for (int k = 0; k < m->num_markers(); ++k)
-        if (m->present(f, k))
-          points += fmt::format("{:.1f} {:.1f}\n", m->at(f, k)[0] + shift, m->at(f, k)[2]);
+        if (m->present(f, k)) points += fmt::format("{:.1f} {:.1f}\n", at.x(m->at(f, k)), m->at(f, k)[2]);
+      labels += fmt::format("set label {} 'frame {}' at {:.0f},{:.0f} center\n", i + 1,
+                            f + panel.frame_offset, at.offset + 0.5 * (lo + hi), ztop + headroom / 2);
     }
     const double x0 = lo - 150,
                  x1 = (panel.frames.empty() ? 0 : (panel.frames.size() - 1) * spacing) + hi + 150;
     const std::string tag = std::to_string(p);
     const char* names[3] = {"M", "L", "R"};
-    for (int k = 0; k < 3; ++k) s += "$e" + tag + names[k] + " << EOD\n" + blocks[k] + "0 0\n0 0\nEOD\n";
-    s += "$p" + tag + " << EOD\n" + points + "EOD\n";
+    for (int k = 0; k < 3; ++k) s += datablock("e" + tag + names[k], blocks[k]);
+    s += datablock("p" + tag, points);
+    if (any_truth) s += datablock("t" + tag, truth_block);
     s += "set title '" + gp_text(panel.title) + "'\n";
-    s += fmt::format("set xrange [{:.0f}:{:.0f}]\nset yrange [-60:{:.0f}]\n", x0, x1, ztop + 120);
+    s += fmt::format("set xrange [{:.0f}:{:.0f}]\nset yrange [-60:{:.0f}]\n", x0, x1, ztop + headroom);
+    s += "unset label\n" + labels;
     s += fmt::format("unset arrow\nset arrow 1 from {:.0f},0 to {:.0f},0 nohead lc rgb '#999999' lw 1\n", x0,
                      x1);
-    // Far (left) side light and behind, near (right) side dark and in front.
-    s += "plot $e" + tag + "L with lines lc rgb '#7fa7d4' lw 2.5, $e" + tag +
-         "M with lines lc rgb '#222222' lw 3, $e" + tag + "R with lines lc rgb '#a3241e' lw 2.5, $p" + tag +
-         " with points pt 7 ps 0.45 lc rgb '#000000'\n";
+    // The legend once, above the first row, from key entries (independent of the row's data:
+    // gnuplot leaves out the entry of a series without a point in range); later rows use the
+    // same colours.
+    s += p == 0 ? "set key outside top center horizontal samplen 3 spacing 1.1\nset tmargin 4\n"
+                : "unset key\nset tmargin 2.6\n";
+    const char *kLeft = "lc rgb '#c0392b' lw 2.5", *kRight = "lc rgb '#2e6fba' lw 2.5",
+               *kMid = "lc rgb '#222222' lw 3", *kTruth = "lc rgb '#8c8c8c' lw 2 dt 2";
+    // The side facing the viewer is drawn last (in front).
+    const std::string left = "$e" + tag + "L with lines " + kLeft + " notitle";
+    const std::string right = "$e" + tag + "R with lines " + kRight + " notitle";
+    const std::string mid = "$e" + tag + "M with lines " + kMid + " notitle";
+    std::string plot = "plot ";
+    if (any_truth) plot += "$t" + tag + " with lines " + kTruth + " notitle, ";
+    plot += (panel.from_left ? right : left) + ", " + mid + ", " + (panel.from_left ? left : right);
+    plot += ", $p" + tag + " with points pt 7 ps 0.45 lc rgb '#000000' notitle";
+    if (p == 0) {
+      plot += fmt::format(
+          ", keyentry with lines {} title 'left limbs (near side)', keyentry with lines {} title 'trunk, "
+          "neck, head', keyentry with lines {} title 'right limbs (off side)'",
+          kLeft, kMid, kRight);
+      if (any_truth) plot += fmt::format(", keyentry with lines {} title 'ground truth'", kTruth);
+    }
+    plot += "\n";
+    s += plot;
   }
   s += "unset multiplot\n";
   return s;

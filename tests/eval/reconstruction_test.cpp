@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "quadmotion/database.hpp"
@@ -104,6 +105,15 @@ TEST(ReconstructionEval, LeaveOneHorseOutOnSyntheticData) {
   for (const std::string& f : r.figures) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
     EXPECT_TRUE(std::filesystem::exists(dir / (f.substr(0, f.size() - 4) + ".png"))) << f;
+    // Tics on the cell centres: the grid's azimuths 0, 90 and elevations 0, 20, none on the
+    // cells' edges (gnuplot's own tics over [-45, 135] x [-10, 30] would be -40, -20, ... and
+    // -10, -5, ...; the colour bar's tics are positive errors).
+    std::ifstream svg(dir / f);
+    const std::string text((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+    for (const char* tic : {"> 0</tspan>", "> 90</tspan>", "> 20</tspan>"})
+      EXPECT_NE(text.find(tic), std::string::npos) << f << " " << tic;
+    for (const char* tic : {"> -40</tspan>", "> -20</tspan>", "> -10</tspan>", "> -5</tspan>"})
+      EXPECT_EQ(text.find(tic), std::string::npos) << f << " " << tic;
   }
   const auto j = nlohmann::json::parse(r.to_json());
   EXPECT_EQ(j["split"], "subject");

@@ -187,6 +187,10 @@ TEST(EvalRecognitionCli, JsonFiguresAndSplit) {
     auto png = dir / fig.get<std::string>();
     png.replace_extension(".png");
     EXPECT_TRUE(std::filesystem::exists(png)) << png;
+    // The right axis says what the red line is.
+    std::ifstream svg(dir / fig.get<std::string>());
+    const std::string text((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("voters (red line)"), std::string::npos) << fig;
   }
   const auto bad = run_cli("eval recognition " + small_db().string() + " --split horse");
   EXPECT_EQ(bad.exit_code, 1);

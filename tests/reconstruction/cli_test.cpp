@@ -127,6 +127,19 @@ TEST(ReconstructCli, FromTrialTableCsvAndFigure) {
   const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("2D input"), std::string::npos);
   EXPECT_GT(text.size(), 2000u);
+  // A person reads it: the colour legend, the frame numbers, the synthetic input's ground
+  // truth, and the reconstruction seen from the side the input shows (azimuth 90: the left).
+  for (const char* want :
+       {"left limbs (near side)", "right limbs (off side)", "ground truth", "frame 0", "left (near) side"})
+    EXPECT_NE(text.find(want), std::string::npos) << want;
+  const auto svg270 = dir() / "fig270.svg";
+  const auto r270 = run_cli("reconstruct " + db() + " --from-trial 1 --az 270 --el 10 --views-az 0:30:330 " +
+                            "--views-el 0:30:60 -o " + csv.string() + " --figure " + svg270.string());
+  ASSERT_EQ(r270.exit_code, 0) << r270.err;
+  std::ifstream f270(svg270);
+  const std::string text270((std::istreambuf_iterator<char>(f270)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text270.find("right (off) side"), std::string::npos);
+  EXPECT_EQ(text270.find("left (near) side"), std::string::npos);
   // The five points only: no offset, and the CLI says why.
   const auto five = run_cli("reconstruct " + db() + " --from-trial 1 --az 90 --el 10 --views-az 0:30:330 " +
                             "--views-el 0:30:60 --no-trunk -o " + csv.string());

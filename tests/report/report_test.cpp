@@ -111,8 +111,62 @@ TEST(Figures, StickFigureAndFootfallScriptsRender) {
   EXPECT_NE(fs_script.find("0.9000 1.0000 4"), std::string::npos) << fs_script;
   rp::gnuplot(fs_script, dir / "footfall", 600, 300);
   EXPECT_TRUE(fs::exists(dir / "footfall.svg"));
+  // The legend names the colours; every frame carries its number.
+  EXPECT_NE(script.find("title 'left limbs (near side)'"), std::string::npos);
+  EXPECT_NE(script.find("title 'right limbs (off side)'"), std::string::npos);
+  for (const char* f : {"'frame 0'", "'frame 20'", "'frame 40'"})
+    EXPECT_NE(script.find(f), std::string::npos) << f;
+  EXPECT_EQ(script.find("ground truth"), std::string::npos);  // no truth given
   EXPECT_THROW(rp::stick_figure_script({}, {}), quadmotion::InvalidArgument);
   rp::StickPanel bad{"x", &trial.motion, {999999}, 0};
   EXPECT_THROW(rp::stick_figure_script({bad}, {}), quadmotion::InvalidArgument);
+  fs::remove_all(dir);
+}
+
+// A three-marker horse: the side a panel is seen from mirrors X, the legend names the sides,
+// the ground truth is a dashed series of its own, and nothing is drawn at the origin.
+TEST(Figures, StickFigureSideTruthAndNoStrayPoint) {
+  quadmotion::Motion m(1, {"Withers", "Head", "HFL"}, 30.0);
+  const float pts[3][3] = {{0, 0, 1500}, {600, 0, 1600}, {300, 100, 0}};
+  for (int k = 0; k < 3; ++k)
+    for (int a = 0; a < 3; ++a) m.at(0, k)[a] = pts[k][a];
+  quadmotion::Motion truth = m;
+  truth.at(0, 1)[0] = 650;
+  const std::vector<std::pair<std::string, std::string>> edges = {{"Head", "Withers"}, {"Withers", "HFL"}};
+  rp::StickPanel right{"from the right", &m, {0}, 0};
+  const std::string from_right = rp::stick_figure_script({right}, edges);
+  EXPECT_NE(from_right.find("600.0 1600.0\n0.0 1500.0"), std::string::npos) << from_right;
+  rp::StickPanel left = right;
+  left.from_left = true;
+  left.truth = &truth;
+  left.frame_offset = 100;
+  const std::string from_left = rp::stick_figure_script({left}, edges);
+  // Seen from the horse's left its forward (+X) points left: the head at -600.
+  EXPECT_NE(from_left.find("-600.0 1600.0\n0.0 1500.0"), std::string::npos) << from_left;
+  EXPECT_NE(from_left.find("$t0 << EOD\n-650.0 1600.0"), std::string::npos) << from_left;
+  EXPECT_NE(from_left.find("title 'ground truth'"), std::string::npos);
+  EXPECT_NE(from_left.find("'frame 100'"), std::string::npos);
+  // The near (left) side is drawn last, in front; from the right the right side is.
+  EXPECT_GT(from_left.find("$e0L with"), from_left.find("$e0R with"));
+  EXPECT_LT(from_right.find("$e0L with"), from_right.find("$e0R with"));
+  // The empty right-limb block holds a segment far outside the ranges, not a point at 0, 0.
+  EXPECT_EQ(from_left.find("\n0 0\n"), std::string::npos);
+  EXPECT_NE(from_left.find("$e0R << EOD\n1e9 1e9\n1e9 1e9\nEOD"), std::string::npos) << from_left;
+  // A motion without the root marker is centred on its markers' centroid (x 300 here).
+  quadmotion::Motion flat(1, {"2D Head", "2D HFL"}, 30.0);
+  flat.at(0, 0)[0] = 100;
+  flat.at(0, 1)[0] = 500;
+  flat.at(0, 0)[1] = flat.at(0, 1)[1] = 0;
+  flat.at(0, 0)[2] = 900;
+  flat.at(0, 1)[2] = 0;
+  rp::StickPanel image{"2D", &flat, {0}, 0};
+  const std::string centred = rp::stick_figure_script({image}, {{"2D Head", "2D HFL"}});
+  EXPECT_NE(centred.find("-200.0 900.0\n200.0 0.0"), std::string::npos) << centred;
+  const auto dir = quadmotion::testing::temp_dir("report-fig-side");
+  rp::gnuplot(from_left, dir / "left", 600, 400);
+  const std::string svg = slurp(dir / "left.svg");
+  EXPECT_NE(svg.find("ground truth"), std::string::npos);
+  EXPECT_NE(svg.find("left limbs (near side)"), std::string::npos);
+  EXPECT_NE(svg.find("frame 100"), std::string::npos);
   fs::remove_all(dir);
 }

@@ -603,6 +603,8 @@ void load_vhdc(const std::filesystem::path& dir, std::vector<quadmotion::Motion>
     if (name.find("_M1_") != std::string::npos) motions.push_back(m);
     if (name.find("_M2_walk1") != std::string::npos) query_motion = m;
   }
+  ASSERT_EQ(motions.size(), 6u);
+  ASSERT_GT(query_motion.num_frames, 0);
 }
 }  // namespace
 
@@ -611,9 +613,7 @@ TEST(Lng, RealVhdcWalkQueryFindsWalks) {
   // Database: session M1 at 30 Hz; query: one stride-long second of an M2 walk.
   std::vector<quadmotion::Motion> motions;
   quadmotion::Motion query_motion;
-  load_vhdc(dir, motions, query_motion);
-  ASSERT_EQ(motions.size(), 6u);
-  ASSERT_GT(query_motion.num_frames, 0);
+  ASSERT_NO_FATAL_FAILURE(load_vhdc(dir, motions, query_motion));
   const auto& set = quadmotion::builtin_markerset("horse-vhdc");
   for (auto fs : {qf::FeatureSet::kPos, qf::FeatureSet::kVel}) {
     qf::FeatureOptions fo;
@@ -652,8 +652,7 @@ TEST(Lng, RealVhdcNearAdjacentMatchesMerge) {
   // without merging, consecutive matches are 0-1 frames apart.
   std::vector<quadmotion::Motion> motions;
   quadmotion::Motion query_motion;
-  load_vhdc(dir, motions, query_motion);
-  ASSERT_EQ(motions.size(), 6u);
+  ASSERT_NO_FATAL_FAILURE(load_vhdc(dir, motions, query_motion));
   qf::FeatureOptions fo;
   fo.fps = 30;
   const auto& set = quadmotion::builtin_markerset("horse-vhdc");
