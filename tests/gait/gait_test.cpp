@@ -2,12 +2,15 @@
 // height-threshold analysis of the VHDC horse, 2D (projected) against 3D, outlier strides.
 #include "quadmotion/gait.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <random>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -208,7 +211,185 @@ TEST(Gait, TwoDimensionalTracksGiveTheStanceDurationsOf3D) {
   }
 }
 
-// The same through the CLI: a 2D CSV (image y down, a Time column) of the side view.
+// One view's agreement of 2D stance durations with 3D over a set of trials: the mean and the
+// worst absolute difference of a hoof's mean stance duration (frames at 30 fps) over trials x
+// hooves, and the trials the 2D analysis fails on (fewer than 3 used strides, or a hoof
+// without a stance).
+struct Trial2D {
+  std::string name;
+  gait::GaitAnalysis g3;
+  Motion m30;
+  bool overground = false;
+};
+struct ViewScore {
+  double mean = 0, worst = 0;
+  int failed = 0;
+  std::string failures;
+};
+// `jitter`: the sd of Gaussian noise added to every image coordinate (image units = mm here).
+ViewScore score_view(const std::vector<Trial2D>& trials, const gait::Gait2DView& view, double jitter = 0) {
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  ViewScore s;
+  int n = 0;
+  for (const auto& t : trials) {
+    Track track = project(t.m30, resolve_roles(set, t.m30), view);
+    if (jitter > 0) {
+      std::mt19937 rng(7);
+      std::normal_distribution<float> noise(0.0f, static_cast<float>(jitter));
+      for (float& x : track.points) x += noise(rng);
+    }
+    gait::GaitOptions o;
+    o.overground = t.overground;
+    const auto g2 = gait::analyse_gait_2d(track.points, track.root, t.m30.fps, view, o, t.name);
+    bool failed = g2.summary.used < 3;
+    for (int h = 0; h < 4 && !failed; ++h) {
+      const double d = std::abs(g2.summary.stance_s[h].mean - t.g3.summary.stance_s[h].mean) * 30.0;
+      if (!std::isfinite(d)) {
+        failed = true;
+        break;
+      }
+      s.mean += d;
+      s.worst = std::max(s.worst, d);
+      ++n;
+    }
+    if (failed) {
+      ++s.failed;
+      s.failures += " " + t.name;
+    }
+  }
+  if (n > 0) s.mean /= n;
+  return s;
+}
+
+std::vector<Trial2D> vhdc_trials_30fps(const std::filesystem::path& dir) {
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  std::vector<Trial2D> trials;
+  for (const char* session : {"M1", "M2"})
+    for (const char* gait_name : {"walk", "trot"})
+      for (int take = 1; take <= 3; ++take) {
+        Trial2D t;
+        t.name = std::string(session) + "_" + gait_name + std::to_string(take);
+        const Motion m = vhdc(dir / fmt_path(session, gait_name, take));
+        t.g3 = gait::analyse_gait(m, resolve_roles(set, m));
+        prepare::ResampleOptions ro;
+        ro.target_fps = 30;
+        t.m30 = prepare::resample(m, ro);
+        trials.push_back(std::move(t));
+      }
+  return trials;
+}
+
+// The measured table of docs/gait.md ("2D keypoint tracks"): mean and worst stance difference
+// (frames at 30 fps) per view over the 12 VHDC trials x 4 hooves, and the trials that fail.
+struct ViewRow {
+  gait::Gait2DView view;
+  double mean, worst;
+  int failed;
+};
+const std::vector<ViewRow>& vhdc_table() {
+  static const std::vector<ViewRow> rows = {
+      {{90, 0}, 0.15, 0.63, 0},   {{270, 0}, 0.15, 0.63, 0},  {{60, 0}, 0.15, 0.63, 0},
+      {{120, 0}, 0.15, 0.88, 0},  {{30, 0}, 0.14, 0.75, 0},   {{0, 0}, 0.13, 0.56, 0},
+      {{180, 0}, 0.13, 0.56, 0},  {{90, 10}, 0.21, 1.00, 0},  {{270, 10}, 0.20, 2.06, 0},
+      {{60, 10}, 0.23, 0.88, 0},  {{120, 10}, 0.21, 1.13, 0}, {{90, 20}, 0.30, 2.00, 0},
+      {{270, 20}, 0.27, 1.31, 0}, {{60, 20}, 0.34, 2.13, 0},  {{120, 20}, 0.35, 1.38, 0},
+      {{90, 30}, 0.42, 1.50, 0},  {{270, 30}, 0.45, 1.81, 0}, {{60, 30}, 0.50, 1.88, 0},
+      {{120, 30}, 0.58, 3.81, 0}, {{30, 20}, 0.55, 2.19, 0},  {{0, 20}, 3.13, 4.14, 0},
+      {{180, 20}, 2.82, 4.14, 0}};
+  return rows;
+}
+
+// Every view of the table, against the 3D measures: the side and elevated views (azimuth 60-120
+// and 240-300, elevation up to 30) within one frame at 30 fps on average with no failing trial;
+// every row as measured (mean within 0.05 frames, worst within 0.25 frames).
+TEST(Gait, TwoDimensionalTracksFromEveryViewAgreeWith3D) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait table check skipped";
+  const auto trials = vhdc_trials_30fps(dir);
+  for (const ViewRow& row : vhdc_table()) {
+    SCOPED_TRACE(fmt_view("VHDC", row.view));
+    const ViewScore s = score_view(trials, row.view);
+    std::printf("| %g, %g | %.2f | %.2f | %d%s |\n", row.view.azimuth, row.view.elevation, s.mean, s.worst,
+                s.failed, s.failures.c_str());
+    EXPECT_LE(s.mean, row.mean + 0.05);
+    EXPECT_LE(s.worst, row.worst + 0.25);
+    EXPECT_EQ(s.failed, row.failed) << s.failures;
+    const double az = std::fmod(row.view.azimuth, 180.0);
+    if (az >= 60 && az <= 120 && row.view.elevation <= 30) {
+      EXPECT_LT(s.mean, 1.0);
+      EXPECT_EQ(s.failed, 0);
+    }
+  }
+}
+
+// Synthetic walks and trots on a treadmill and overground (a fixed camera: the animal crosses
+// the image, the stance hooves stand still in it), projected at 30 fps at the views of the
+// table: printed as a table, each view within one frame at 30 fps on average, no failing trial.
+TEST(Gait, TwoDimensionalSyntheticTracksTreadmillAndOverground) {
+  const MarkerSet& set = builtin_markerset("horse-vhdc");
+  std::vector<Trial2D> trials;
+  for (bool overground : {false, true})
+    for (synth::Gait g : {synth::Gait::kWalk, synth::Gait::kTrot}) {
+      Trial2D t;
+      t.name = synth::gait_name(g) + (overground ? "_overground" : "_treadmill");
+      t.overground = overground;
+      const synth::SynthTrial st = synthetic(g, overground);
+      gait::GaitOptions o;
+      o.overground = overground;
+      t.g3 = gait::analyse_gait(st.motion, resolve_roles(set, st.motion), o);
+      prepare::ResampleOptions ro;
+      ro.target_fps = 30;
+      t.m30 = prepare::resample(st.motion, ro);
+      trials.push_back(std::move(t));
+    }
+  for (const ViewRow& row : vhdc_table()) {
+    SCOPED_TRACE(fmt_view("synthetic", row.view));
+    const ViewScore s = score_view(trials, row.view);
+    std::printf("| %g, %g | %.2f | %.2f | %d%s |\n", row.view.azimuth, row.view.elevation, s.mean, s.worst,
+                s.failed, s.failures.c_str());
+    const bool along_axis = std::abs(std::sin(row.view.azimuth * M_PI / 180)) < 0.25;
+    if (!along_axis || row.view.elevation == 0) {
+      EXPECT_EQ(s.failed, 0) << s.failures;
+    }
+    if (!along_axis) {
+      EXPECT_LT(s.mean, 0.23);   // measured 0.16-0.18
+      EXPECT_LT(s.worst, 0.85);  // measured 0.46-0.60
+    } else if (row.view.elevation == 0) {
+      EXPECT_LT(s.mean, 0.36);   // measured 0.31
+      EXPECT_LT(s.worst, 1.53);  // measured 1.28
+    } else {
+      // Along the animal's axis from above, the forward motion and the height share the image
+      // y: not solved (measured 3.67 and 4.62 frames).
+      EXPECT_LT(s.mean, 5.0);
+      EXPECT_LE(s.failed, 1) << s.failures;
+    }
+  }
+}
+
+// Keypoint jitter: Gaussian noise of 1 and 3 mm sd on every projected coordinate of the VHDC
+// tracks (docs/gait.md quotes the printed numbers).
+TEST(Gait, TwoDimensionalTracksWithJitter) {
+  const auto dir = shared_path("horse-vhdc");
+  if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D jitter check skipped";
+  const auto trials = vhdc_trials_30fps(dir);
+  struct Row {
+    double jitter;
+    gait::Gait2DView view;
+    double mean;
+  };
+  for (const Row& row : {Row{1, {90, 0}, 0.22}, Row{1, {90, 20}, 0.34}, Row{1, {60, 30}, 0.52},
+                         Row{3, {90, 0}, 0.86}, Row{3, {90, 20}, 0.71}, Row{3, {60, 30}, 0.85}}) {
+    SCOPED_TRACE(fmt_view("jitter " + std::to_string(row.jitter), row.view));
+    const ViewScore s = score_view(trials, row.view, row.jitter);
+    std::printf("| %g mm | %g, %g | %.2f | %.2f | %d |\n", row.jitter, row.view.azimuth, row.view.elevation,
+                s.mean, s.worst, s.failed);
+    EXPECT_LE(s.mean, row.mean + 0.05);
+    EXPECT_EQ(s.failed, 0) << s.failures;
+  }
+}
+
+// The same through the CLI: a 2D CSV (image y down, a Time column) from the side and from a
+// camera 20 degrees above the hooves.
 TEST(GaitCli, TwoDimensionalFileGivesTheStanceDurationsOf3D) {
   const auto dir = shared_path("horse-vhdc");
   if (dir.empty()) GTEST_SKIP() << "../shared/data/horse-vhdc not found: 2D gait CLI check skipped";
@@ -219,29 +400,33 @@ TEST(GaitCli, TwoDimensionalFileGivesTheStanceDurationsOf3D) {
   prepare::ResampleOptions ro;
   ro.target_fps = 30;
   const Motion m30 = prepare::resample(m, ro);
-  const Track t = project(m30, resolve_roles(set, m30), {90, 0});
-  Track2D track(m30.num_frames, {"head", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh", "root"}, 30.0);
-  for (int64_t f = 0; f < track.num_frames; ++f) {
-    for (int p = 0; p < 5; ++p) {
-      track.at(f, p)[0] = t.points[f * 10 + 2 * p];
-      track.at(f, p)[1] = 2000.0f - t.points[f * 10 + 2 * p + 1];  // image y points down
+  for (const gait::Gait2DView view : {gait::Gait2DView{90, 0}, gait::Gait2DView{90, 20}}) {
+    SCOPED_TRACE(fmt_view("trot", view));
+    const Track t = project(m30, resolve_roles(set, m30), view);
+    Track2D track(m30.num_frames, {"head", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh", "root"}, 30.0);
+    for (int64_t f = 0; f < track.num_frames; ++f) {
+      for (int p = 0; p < 5; ++p) {
+        track.at(f, p)[0] = t.points[f * 10 + 2 * p];
+        track.at(f, p)[1] = 2000.0f - t.points[f * 10 + 2 * p + 1];  // image y points down
+      }
+      track.at(f, 5)[0] = t.root[f * 2];
+      track.at(f, 5)[1] = 2000.0f - t.root[f * 2 + 1];
     }
-    track.at(f, 5)[0] = t.root[f * 2];
-    track.at(f, 5)[1] = 2000.0f - t.root[f * 2 + 1];
+    const auto file = out / "trot.csv";
+    io::write_csv2d(track, file);
+    auto r = run_cli(fmt::format("gait {} --2d --map roles --az {} --el {} --json", file.string(),
+                                 view.azimuth, view.elevation));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j.size(), 1u);
+    EXPECT_EQ(j[0]["input"], "2d");
+    EXPECT_EQ(j[0]["length_unit"], "px");
+    EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
+    for (int h = 0; h < 4; ++h)
+      EXPECT_NEAR(j[0]["summary"]["hooves"][retrieval::kHoofNames[h]]["stance_s"]["mean"].get<double>(),
+                  g3.summary.stance_s[h].mean, 1.0 / 30.0)
+          << retrieval::kHoofNames[h];
   }
-  const auto file = out / "trot_side.csv";
-  io::write_csv2d(track, file);
-  auto r = run_cli("gait " + file.string() + " --2d --map roles --az 90 --el 0 --json");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto j = nlohmann::json::parse(r.out);
-  ASSERT_EQ(j.size(), 1u);
-  EXPECT_EQ(j[0]["input"], "2d");
-  EXPECT_EQ(j[0]["length_unit"], "px");
-  EXPECT_GE(j[0]["summary"]["used"].get<int>(), 8);
-  for (int h = 0; h < 4; ++h)
-    EXPECT_NEAR(j[0]["summary"]["hooves"][retrieval::kHoofNames[h]]["stance_s"]["mean"].get<double>(),
-                g3.summary.stance_s[h].mean, 1.0 / 30.0)
-        << retrieval::kHoofNames[h];
   std::filesystem::remove_all(out);
 }
 
@@ -257,6 +442,17 @@ TEST(Gait, OptionsAreChecked) {
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_THROW(gait::parse_cue("force"), InvalidArgument);
   EXPECT_EQ(gait::parse_cue("height+speed"), gait::ContactCue::kHeightAndSpeed);
+  gait::Gait2DOptions o2;
+  EXPECT_TRUE(o2.IsValid(&error));
+  o2.speed_fraction = 1.5;
+  EXPECT_FALSE(o2.IsValid(&error));
+  EXPECT_NE(error.find("speed fraction"), std::string::npos) << error;
+  const std::vector<float> points(10 * 40, 0.0f);
+  EXPECT_THROW(gait::analyse_gait_2d(points, {}, 30.0, std::nullopt, {}, "t", o2), InvalidArgument);
+  o = {};
+  o.cue = gait::ContactCue::kHeightAndSpeed;
+  EXPECT_THROW(gait::analyse_gait_2d(points, {}, 30.0, std::nullopt, o), InvalidArgument);
+  EXPECT_THROW(gait::analyse_gait_2d(std::vector<float>(15), {}, 30.0, std::nullopt), InvalidArgument);
 }
 
 TEST(GaitCli, TableJsonCsvAndFootfallFigure) {
