@@ -8,8 +8,10 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <string>
 
+#include "quadmotion/camera.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -29,6 +31,7 @@ struct Input2DArgs {
   std::string markerset;
   std::string noise_model = "none";  // synthetic input: none or dlc (DeepLabCut-like errors)
   std::string individual;            // multi-animal DeepLabCut: the animal to use
+  std::string camera_file;           // a calibrated camera (quadmotion calibrate -o; docs/camera.md)
   double az = 90, el = 0, noise = 0, drop = 0, likelihood = 0, fx = 0, fy = 0, cx = 0, cy = 0,
          pixels_per_mm = 0, fps = 30, input_fps = 0;
   uint64_t seed = 1;
@@ -62,6 +65,9 @@ inline void add_input2d_options(CLI::App* cmd, Input2DArgs& a, bool common = tru
   cmd->add_option("--likelihood", a.likelihood, "DeepLabCut predictions below this likelihood are missing")
       ->capture_default_str();
   cmd->add_option("--camera", a.camera, "ortho or pinhole")->capture_default_str();
+  cmd->add_option("--camera-file", a.camera_file,
+                  "--input2d seen by this calibrated camera (JSON from `quadmotion calibrate -o`; "
+                  "docs/camera.md): its intrinsics, and its pose for the view and the root's world path");
   cmd->add_option("--fx", a.fx, "pinhole focal length x, pixels");
   cmd->add_option("--fy", a.fy, "pinhole focal length y, pixels");
   cmd->add_option("--cx", a.cx, "pinhole principal point x, pixels");
@@ -100,7 +106,25 @@ struct Input2DQuery {
   // mm per input unit: 1 for synthetic input or a known pixel scale; 0 = unknown (estimate).
   double scale = 1.0;
   double file_fps = 0;  // the input file's rate as read (or assumed); 0 for --from-trial
+  std::optional<camera::PinholeCamera> camera;  // from --camera-file
 };
+
+// The camera of --camera-file, checked against the other camera options and the input's
+// image size (its sidecar's) when both state one.
+inline camera::CameraFile load_camera_file(const Input2DArgs& a, const std::string& command) {
+  if (a.camera != "ortho" || a.fx != 0 || a.fy != 0 || a.cx != 0 || a.cy != 0 || a.pixels_per_mm != 0)
+    throw InvalidArgument(command +
+                          ": --camera-file gives the camera; leave out --camera, --fx, --fy, --cx, --cy and "
+                          "--pixels-per-mm");
+  const camera::CameraFile file = camera::CameraFile::load(a.camera_file);
+  const auto side = io::read_track_sidecar(a.input2d);
+  if (side && side->width > 0 && file.width > 0 && (side->width != file.width || side->height != file.height))
+    throw InvalidArgument(
+        fmt::format("{}: --camera-file {} is for {}x{} images, but {} states {}x{} (its sidecar {})", command,
+                    a.camera_file, file.width, file.height, a.input2d, side->width, side->height,
+                    io::sidecar_path(a.input2d).string()));
+  return file;
+}
 
 // The rate of a 2D track: the file's (read_track2d took --input-fps, the Time column or the
 // sidecar), else kAssumedInputFps with a warning that names the option.
@@ -123,6 +147,9 @@ inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
     throw InvalidArgument(command + ": give exactly one of --input2d FILE and --from-trial TRIAL");
   Input2DQuery q;
   if (!a.from_trial.empty()) {
+    if (!a.camera_file.empty())
+      throw InvalidArgument(command +
+                            ": --camera-file describes the camera of an --input2d file, not --from-trial");
     const auto& pts = mv.poses().points;
     const int ti = pts.find_trial(a.from_trial);
     if (ti < 0)
@@ -175,7 +202,13 @@ inline Input2DQuery load_input2d(const Input2DArgs& a, const Database& db,
       if (!any) map = reconstruction::resolve_keypoint_map("horse-dlc");
     }
     reconstruction::CameraModel cam;
-    if (a.camera == "pinhole") {
+    if (!a.camera_file.empty()) {
+      const camera::CameraFile file = load_camera_file(a, command);
+      cam.kind = reconstruction::CameraModel::Kind::kPinhole;
+      cam.intrinsics = file.camera.intrinsics;
+      q.camera = file.camera;
+      q.scale = 0;
+    } else if (a.camera == "pinhole") {
       cam.kind = reconstruction::CameraModel::Kind::kPinhole;
       cam.intrinsics.fx = a.fx;
       cam.intrinsics.fy = a.fy;

@@ -174,6 +174,8 @@ void run_reconstruct(const ReconstructArgs& a) {
   // A known scale is fixed; an unknown one (pixels, pinhole) is estimated and refined per
   // frame by the reconstructor (docs/reconstruction.md, step 7).
   ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
+  // A camera file fixes the view up to the heading and places the frames in the world.
+  if (q.camera) ro.camera = q.camera;
   reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
   // reconstruct() carries the input's warnings into r.warnings.
   r.write(a.out);
@@ -206,6 +208,30 @@ void run_reconstruct(const ReconstructArgs& a) {
     if (q.input.true_view)
       fmt::print("; true {:g}, {:g}", q.input.true_view->azimuth, q.input.true_view->elevation);
     fmt::print("\n");
+    const auto vc = r.view_confidence();
+    fmt::print(
+        "view confidence: the frames' own estimates lie {:.1f} deg (rms) from the view used, {:.0f}% within "
+        "30 "
+        "deg; their azimuths spread {:.1f} deg (circular sd): {}\n",
+        vc.spread_deg, 100 * vc.agreeing, vc.azimuth_sd_deg,
+        vc.stable ? "stable"
+                  : "UNSTABLE (the view rests on few agreeing frames; check it or give --camera-file)");
+    if (r.world) {
+      const reconstruction::FrameReconstruction* first = nullptr;
+      const reconstruction::FrameReconstruction* last = nullptr;
+      for (const auto& f : r.frames)
+        if (f.valid && std::isfinite(f.root_world[0])) {
+          if (!first) first = &f;
+          last = &f;
+        }
+      if (first)
+        fmt::print(
+            "world path (camera file): root from ({:.0f}, {:.0f}, {:.0f}) to ({:.0f}, {:.0f}, {:.0f}) mm, "
+            "heading "
+            "{:.1f} to {:.1f} deg\n",
+            first->root_world[0], first->root_world[1], first->root_world[2], last->root_world[0],
+            last->root_world[1], last->root_world[2], first->heading, last->heading);
+    }
     const auto off = r.mean_offset();  // zero unless the trunk points were used
     if (off[0] != 0 || off[1] != 0 || off[2] != 0)
       fmt::print("marker placement offset (all but the root, normalised frame): {:.0f}, {:.0f}, {:.0f} mm\n",

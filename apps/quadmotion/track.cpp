@@ -8,10 +8,12 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
+#include "quadmotion/camera.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/progress.hpp"
@@ -28,6 +30,7 @@ struct TrackArgs {
   video::TrackOptions options;
   // --render
   std::string render, gait = "walk", markerset = "horse-vhdc", size = "640x360";
+  std::string camera_file;  // the camera that filmed VIDEO (docs/camera.md): checked, recorded
   int horse = 0, take = 1, keyframe_every = 0;
   uint64_t seed = 1;
   double seconds = 4.0, input_fps = 0;
@@ -38,14 +41,6 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text << "\n";
   if (!out) throw Error(path.string() + ": cannot write");
-}
-
-std::string camera_json(const camera::PinholeCamera& c) {
-  nlohmann::json j;
-  j["fx"] = c.intrinsics.fx, j["fy"] = c.intrinsics.fy, j["cx"] = c.intrinsics.cx, j["cy"] = c.intrinsics.cy;
-  j["skew"] = c.intrinsics.skew;
-  j["R"] = c.R, j["t"] = c.t;
-  return j.dump(2);
 }
 
 // Renders a synthetic trial and writes the video plus its ground truth beside it:
@@ -81,9 +76,12 @@ void run_render(TrackArgs& a) {
   io::write_dlc_csv(gt.to_track(true), beside(".truth2d.csv"), side);
   io::write_marker_csv(gt.to_motion(), beside(".truth3d.csv"));
   write_text(beside(".keyframes.json"), video::keyframes_to_json(gt.first_keyframes(a.keyframe_every)));
-  // The weak-perspective scale a reconstruction needs (mm per normalised image unit): the
-  // withers' mean depth. `reconstruct --camera pinhole --scale` takes it for a calibrated camera.
-  auto cj = nlohmann::json::parse(camera_json(gt.camera));
+  // A camera file (docs/camera.md; `reconstruct --camera-file` reads it) plus the
+  // weak-perspective scale a reconstruction needs (mm per normalised image unit): the withers'
+  // mean depth, which `reconstruct --camera pinhole --scale` takes for a calibrated camera.
+  camera::CameraFile file;
+  file.camera = gt.camera, file.width = ro.width, file.height = ro.height;
+  auto cj = nlohmann::json::parse(file.to_json());
   cj["withers_depth_mm"] = gt.mean_depth("root");
   write_text(beside(".camera.json"), cj.dump(2));
   if (a.json) {
@@ -102,10 +100,11 @@ void run_render(TrackArgs& a) {
       out.string().c_str(), static_cast<long long>(gt.frames), gt.width, gt.height, gt.fps, a.gait.c_str(),
       a.markerset.c_str(), a.horse, a.take, static_cast<unsigned long long>(a.seed),
       100 * gt.visible_fraction());
-  std::printf("camera fx %.1f fy %.1f cx %.1f cy %.1f; truth: %s, %s, %s, %s\n", gt.camera.intrinsics.fx,
-              gt.camera.intrinsics.fy, gt.camera.intrinsics.cx, gt.camera.intrinsics.cy,
-              beside(".truth2d.csv").string().c_str(), beside(".truth3d.csv").string().c_str(),
-              beside(".keyframes.json").string().c_str(), beside(".camera.json").string().c_str());
+  std::printf("camera fx %.1f fy %.1f cx %.1f cy %.1f; truth: %s, %s, %s; camera file %s\n",
+              gt.camera.intrinsics.fx, gt.camera.intrinsics.fy, gt.camera.intrinsics.cx,
+              gt.camera.intrinsics.cy, beside(".truth2d.csv").string().c_str(),
+              beside(".truth3d.csv").string().c_str(), beside(".keyframes.json").string().c_str(),
+              beside(".camera.json").string().c_str());
 }
 
 void run_track(TrackArgs& a) {
@@ -121,6 +120,8 @@ void run_track(TrackArgs& a) {
   if (!a.options.IsValid(&error)) throw InvalidArgument(error);
   std::vector<video::KeyFrame> keys;
   if (!a.keyframes.empty()) keys = video::read_keyframes(a.keyframes);
+  std::optional<camera::CameraFile> cf;  // read before the work: a bad file fails at once
+  if (!a.camera_file.empty()) cf = camera::CameraFile::load(a.camera_file);
   video::TrackIO io;
   io.preview = a.preview, io.preview_png = a.preview_png, io.preview_png_frame = a.preview_png_frame;
   // The frame count from the container is an estimate; the bar only needs to be close.
@@ -128,6 +129,12 @@ void run_track(TrackArgs& a) {
   video::TrackResult res = video::track_video(a.video, a.options, keys, io, &progress);
   progress.finish();
   auto& s = res.summary;
+  if (cf) {
+    // The camera must be the one of this video: a file for another image size is refused.
+    if (cf->width > 0 && (cf->width != s.width || cf->height != s.height))
+      throw InvalidArgument(fmt::format("track: --camera-file {}: key 'image_size' is {}x{}, but {} is {}x{}",
+                                        a.camera_file, cf->width, cf->height, a.video, s.width, s.height));
+  }
   if (a.input_fps > 0) {
     // The video's rate given by hand: it wins over the container's (whose "none, 30 assumed"
     // warning no longer applies), with a warning when the container states another.
@@ -146,9 +153,14 @@ void run_track(TrackArgs& a) {
   side.width = s.width, side.height = s.height, side.video = s.source, side.generator = "quadmotion track";
   io::write_dlc_csv(res.roles, a.out, side);
   if (a.json) {
-    std::printf("%s\n", s.to_json().c_str());
+    auto j = nlohmann::json::parse(s.to_json());
+    if (!a.camera_file.empty()) j["camera_file"] = a.camera_file;
+    std::printf("%s\n", j.dump(2).c_str());
     return;
   }
+  if (!a.camera_file.empty())
+    std::printf("camera %s matches the video (%dx%d); give it to reconstruct/recognize as --camera-file\n",
+                a.camera_file.c_str(), s.width, s.height);
   std::printf(
       "%s: %lld frames %dx%d at %g fps, %lld tracks, %.1f detections per frame, %lld ambiguous associations, "
       "%lld re-acquisitions; roles: %lld stitched, %lld fore/hind order repairs\n",
@@ -190,6 +202,9 @@ void add_track_command(CLI::App& app) {
       "root, heading, hoof_lf, hoof_rf, hoof_lh, hoof_rh");
   cmd->add_option("-o,--output", a->out, "Tracks CSV to write (DeepLabCut layout, parts = roles)");
   cmd->add_option("--preview", a->preview, "Overlay video with the tracks drawn (.mp4 or .avi)");
+  cmd->add_option("--camera-file", a->camera_file,
+                  "the calibrated camera of VIDEO (JSON, docs/camera.md): its image size is checked against "
+                  "the video's and the file named in the summary");
   cmd->add_option("--preview-png", a->preview_png, "One overlay frame as PNG");
   cmd->add_option("--preview-frame", a->preview_png_frame, "Frame of --preview-png")->capture_default_str();
   cmd->add_option("--detector", a->detector, "blob (threshold + connected components) or mser")

@@ -46,6 +46,22 @@ struct PinholeCamera {
   std::array<double, 3> centre() const;
 };
 
+// A camera file (JSON, keys in docs/camera.md): a posed pinhole camera in the world frame
+// (mm, Z up) and the image size it was calibrated for. `quadmotion calibrate -o` writes it;
+// `reconstruct`, `recognize --input2d` and `track` read it with --camera-file.
+struct CameraFile {
+  PinholeCamera camera;
+  int width = 0, height = 0;  // image size, pixels; 0 = not stated
+  std::string to_json() const;
+  // Throws FormatError naming `source` and the key for a malformed file: a missing or
+  // non-numeric key, fx/fy not > 0, R not a rotation, a negative image size.
+  static CameraFile from_json(const std::string& text, const std::string& source = "<json>");
+  static CameraFile load(const std::filesystem::path& path);
+  // Writes to_json() to `path` (through a temporary file beside it, so a failed write leaves
+  // no partial file).
+  void save(const std::filesystem::path& path) const;
+};
+
 // One synchronous 2D-3D correspondence.
 struct Correspondence {
   std::array<double, 3> world;  // mm
@@ -58,7 +74,17 @@ struct CalibrationOptions {
   bool zero_skew = true;       // fix skew = 0 in the refinement
   bool square_pixels = false;  // fix fx = fy
   int max_iterations = 100;
+  // Refuse a calibration whose focal length is this uncertain: the standard deviation of fx
+  // (or fy) from the parameter covariance, relative to fx (0.05 = 5%). The covariance is
+  // sigma^2 (J^T J)^-1 at the solution, J the Jacobian of the pixel residuals in fx, fy, cx,
+  // cy, (skew,) rotation and t, sigma^2 = the sum of squared residuals / (2n - parameters).
+  double max_focal_uncertainty = 0.05;
   bool IsValid(std::string* error) const;
+};
+
+// One standard deviation of each intrinsic from the parameter covariance (pixels).
+struct IntrinsicsUncertainty {
+  double fx = 0, fy = 0, cx = 0, cy = 0, skew = 0;
 };
 
 struct CalibrationResult {
@@ -67,15 +93,28 @@ struct CalibrationResult {
   int correspondences = 0;
   double rms_px = 0, max_px = 0;  // reprojection error of `camera`
   double dlt_rms_px = 0;
-  std::vector<double> residuals_px;  // per correspondence
-  std::string to_json() const;       // keys documented in docs/reconstruction.md
+  std::vector<double> residuals_px;   // per correspondence
+  IntrinsicsUncertainty uncertainty;  // of `camera`, pixels
+  double sigma_px = 0;                // residual standard deviation per image coordinate
+  // Reciprocal condition number of the normalised DLT system (its 11th singular value over
+  // its first): near 0 means the points barely determine the projection matrix.
+  double dlt_condition = 0;
+  std::string to_json() const;  // keys documented in docs/camera.md
 };
 
 // Calibrates from at least 6 correspondences that are not all coplanar. Throws
 // InvalidArgument with a clear message for fewer than 6, degenerate (coplanar/collinear)
-// points, or non-finite values.
+// points, non-finite values, a camera that puts a point behind it (non-finite reprojection
+// error), a rank-deficient parameter covariance, or a focal length uncertainty above
+// options.max_focal_uncertainty.
 CalibrationResult calibrate(std::span<const Correspondence> correspondences,
                             const CalibrationOptions& options = {});
+
+// Which point names paired between a 2D and a 3D file (read_correspondences).
+struct NameMatch {
+  std::vector<std::string> matched;  // 2D name (3D name when it differs: "hooflf = Horse:HoofLF")
+  std::vector<std::string> only_2d, only_3d;
+};
 
 // Correspondences from a 2D file (DeepLabCut or 2D CSV, read with io::read_track2d) and a 3D
 // motion file (any io::read_motion format) recorded in sync: every frame and point name
@@ -83,6 +122,7 @@ CalibrationResult calibrate(std::span<const Correspondence> correspondences,
 // matched by index. `frames` optionally restricts the frames used (empty = all).
 std::vector<Correspondence> read_correspondences(const std::filesystem::path& points2d,
                                                  const std::filesystem::path& points3d,
-                                                 std::span<const int64_t> frames = {});
+                                                 std::span<const int64_t> frames = {},
+                                                 NameMatch* match = nullptr);
 
 }  // namespace quadmotion::camera

@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -123,6 +124,175 @@ void residuals(const PinholeCamera& cam, std::span<const Correspondence> c, std:
   rms = c.empty() ? 0 : std::sqrt(sum / static_cast<double>(c.size()));
 }
 
+// The refinement's parameter blocks, filled from and written back to a camera.
+struct Parameters {
+  double focal[2], principal[2], skew[1], rotation[3], translation[3];
+  explicit Parameters(const PinholeCamera& c)
+      : focal{c.intrinsics.fx, c.intrinsics.fy},
+        principal{c.intrinsics.cx, c.intrinsics.cy},
+        skew{c.intrinsics.skew},
+        translation{c.t[0], c.t[1], c.t[2]} {
+    // Ceres wants column-major for RotationMatrixToAngleAxis by default; R is row-major.
+    ceres::RotationMatrixToAngleAxis(ceres::RowMajorAdapter3x3(static_cast<const double*>(c.R.data())),
+                                     rotation);
+  }
+  PinholeCamera camera(bool square_pixels) const {
+    PinholeCamera c;
+    c.intrinsics.fx = focal[0];
+    c.intrinsics.fy = square_pixels ? focal[0] : focal[1];
+    c.intrinsics.cx = principal[0];
+    c.intrinsics.cy = principal[1];
+    c.intrinsics.skew = skew[0];
+    ceres::AngleAxisToRotationMatrix(rotation, ceres::RowMajorAdapter3x3(c.R.data()));
+    for (int i = 0; i < 3; ++i) c.t[static_cast<size_t>(i)] = translation[i];
+    return c;
+  }
+};
+
+// The reprojection problem over every correspondence at `p`.
+void build_problem(ceres::Problem& problem, Parameters& p, const std::vector<Vector3d>& X,
+                   const std::vector<Eigen::Vector2d>& x, const CalibrationOptions& options) {
+  for (size_t i = 0; i < X.size(); ++i) {
+    auto* cost = options.square_pixels
+                     ? static_cast<ceres::CostFunction*>(
+                           new ceres::AutoDiffCostFunction<ReprojectionError, 2, 1, 2, 1, 3, 3>(
+                               new ReprojectionError(X[i], x[i], true)))
+                     : new ceres::AutoDiffCostFunction<ReprojectionError, 2, 2, 2, 1, 3, 3>(
+                           new ReprojectionError(X[i], x[i], false));
+    problem.AddResidualBlock(cost, nullptr, p.focal, p.principal, p.skew, p.rotation, p.translation);
+  }
+  if (options.zero_skew) problem.SetParameterBlockConstant(p.skew);
+}
+
+// Levenberg-Marquardt from `start`; the start itself when the solve does not improve on it.
+PinholeCamera refine(const PinholeCamera& start, std::span<const Correspondence> cs,
+                     const std::vector<Vector3d>& X, const std::vector<Eigen::Vector2d>& x,
+                     const CalibrationOptions& options) {
+  Parameters p(start);
+  ceres::Problem problem;
+  build_problem(problem, p, X, x, options);
+  ceres::Solver::Options so;
+  so.max_num_iterations = options.max_iterations;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  const PinholeCamera refined = p.camera(options.square_pixels);
+  // Keep the refinement only when it produced a usable camera (it cannot do worse in
+  // theory, but a diverged solve must not replace a good linear estimate).
+  std::vector<double> res;
+  double rms = 0, mx = 0, base_rms = 0, base_max = 0;
+  residuals(refined, cs, res, rms, mx);
+  residuals(start, cs, res, base_rms, base_max);
+  if (refined.intrinsics.IsValid(nullptr) && std::isfinite(rms) && !(rms > base_rms)) return refined;
+  return start;
+}
+
+// One standard deviation of the intrinsics of `cam`: sigma^2 (J^T J)^-1 with sigma^2 the
+// residual variance per coordinate. J's columns are first scaled to unit length (focal
+// lengths in pixels, the rotation in radians and t in mm differ by orders of magnitude), so
+// the conditioning test sees the geometry, not the units. Fails (a clear message) when the
+// scaled J is rank deficient or so ill-conditioned that its inverse means nothing.
+IntrinsicsUncertainty uncertainty(const PinholeCamera& cam, const std::vector<Vector3d>& X,
+                                  const std::vector<Eigen::Vector2d>& x, const CalibrationOptions& options,
+                                  double sum_squares, double* sigma) {
+  Parameters p(cam);
+  ceres::Problem problem;
+  build_problem(problem, p, X, x, options);
+  const int nf = options.square_pixels ? 1 : 2;
+  // The free blocks in column order: focal, principal, [skew], rotation, translation.
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = {p.focal, p.principal};
+  if (!options.zero_skew) eo.parameter_blocks.push_back(p.skew);
+  eo.parameter_blocks.push_back(p.rotation);
+  eo.parameter_blocks.push_back(p.translation);
+  const int free = nf + 2 + (options.zero_skew ? 0 : 1) + 6;
+  const int dof = 2 * static_cast<int>(X.size()) - free;
+  if (dof < 1) fail(fmt::format("{} correspondences leave no redundancy for {} parameters", X.size(), free));
+  *sigma = std::sqrt(sum_squares / dof);
+  ceres::CRSMatrix crs;
+  double cost = 0;
+  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[static_cast<size_t>(r)]; k < crs.rows[static_cast<size_t>(r) + 1]; ++k)
+      J(r, crs.cols[static_cast<size_t>(k)]) = crs.values[static_cast<size_t>(k)];
+  assert(J.cols() == free);
+  Eigen::VectorXd scale = J.colwise().norm().transpose();
+  for (Eigen::Index c = 0; c < scale.size(); ++c) scale(c) = scale(c) > 0 ? 1.0 / scale(c) : 0.0;
+  const Eigen::MatrixXd Js = J * scale.asDiagonal();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (!(scale.minCoeff() > 0) || !(sv(sv.size() - 1) > 1e-8 * sv(0)))
+    fail(fmt::format(
+        "the solution is degenerate: the reprojection error does not determine every camera parameter "
+        "(column-scaled Jacobian: reciprocal condition number {:.2g}; use frames with different poses and "
+        "depths)",
+        sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0));
+  const Eigen::MatrixXd V = svd.matrixV();
+  const Eigen::MatrixXd cov = (*sigma) * (*sigma) * scale.asDiagonal() * V *
+                              sv.cwiseInverse().cwiseAbs2().asDiagonal() * V.transpose() * scale.asDiagonal();
+  IntrinsicsUncertainty u;
+  u.fx = std::sqrt(std::max(0.0, cov(0, 0)));
+  u.fy = options.square_pixels ? u.fx : std::sqrt(std::max(0.0, cov(1, 1)));
+  u.cx = std::sqrt(std::max(0.0, cov(nf, nf)));
+  u.cy = std::sqrt(std::max(0.0, cov(nf + 1, nf + 1)));
+  u.skew = options.zero_skew ? 0.0 : std::sqrt(std::max(0.0, cov(nf + 2, nf + 2)));
+  return u;
+}
+
+// The 3D points span 3D: coincident, collinear or coplanar points leave the DLT a family of
+// solutions.
+void check_spread(const std::vector<Vector3d>& X) {
+  const size_t n = X.size();
+  Vector3d mean = Vector3d::Zero();
+  for (const auto& p : X) mean += p;
+  mean /= static_cast<double>(n);
+  Matrix3d C = Matrix3d::Zero();
+  for (const auto& p : X) C += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Matrix3d> es(C);
+  const Vector3d ev = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending spreads
+  if (!(ev(2) > 0)) fail(fmt::format("the {} 3D points all coincide", n));
+  if (ev(0) < 1e-3 * ev(2))
+    fail(
+        fmt::format("the 3D points are coplanar or collinear (spread {:.3g} mm across their best plane, "
+                    "{:.3g} mm along "
+                    "it): the DLT needs points that span 3D (use frames with different poses)",
+                    ev(0) / std::sqrt(static_cast<double>(n)), ev(2) / std::sqrt(static_cast<double>(n))));
+}
+
+// The normalised DLT: P (3x4) and the reciprocal condition number of the system.
+Mat34 dlt(const std::vector<Vector3d>& X, const std::vector<Eigen::Vector2d>& x, double* condition) {
+  const size_t n = X.size();
+  const Eigen::Matrix4d T3 = normaliser<3>(X);
+  const Matrix3d T2 = normaliser<2>(x);
+  Eigen::MatrixXd A(2 * n, 12);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector4d Xn = T3 * X[i].homogeneous();
+    const Vector3d xn = T2 * x[i].homogeneous();
+    const Eigen::RowVector4d Xt = Xn.transpose();
+    const auto r = static_cast<Eigen::Index>(2 * i);
+    A.row(r) << Eigen::RowVector4d::Zero(), -xn(2) * Xt, xn(1) * Xt;
+    A.row(r + 1) << xn(2) * Xt, Eigen::RowVector4d::Zero(), -xn(0) * Xt;
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::VectorXd s = svd.singularValues();
+  *condition = s(0) > 0 ? s(10) / s(0) : 0;
+  // Rank 11 expected; a second (near) null vector means the configuration does not fix P.
+  if (!(s(10) > 1e-9 * s(0)))
+    fail(
+        "the correspondences do not determine the camera (degenerate configuration: points on a plane or a "
+        "twisted cubic through the camera centre)");
+  const Eigen::VectorXd p = svd.matrixV().col(11);
+  Mat34 Pn;
+  Pn << p.segment<4>(0).transpose(), p.segment<4>(4).transpose(), p.segment<4>(8).transpose();
+  return T2.inverse() * Pn * T3;
+}
+
 }  // namespace
 
 bool CalibrationOptions::IsValid(std::string* error) const {
@@ -130,10 +300,13 @@ bool CalibrationOptions::IsValid(std::string* error) const {
     if (error) *error = "max_iterations must be >= 1, found " + std::to_string(max_iterations);
     return false;
   }
+  if (!(max_focal_uncertainty > 0)) {
+    if (error) *error = fmt::format("max_focal_uncertainty must be > 0, found {}", max_focal_uncertainty);
+    return false;
+  }
   return true;
 }
 
-// Over 80 lines: the DLT start, the Ceres refinement and the residual statistics share one parameter block.
 CalibrationResult calibrate(std::span<const Correspondence> cs, const CalibrationOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) fail(error);
@@ -152,49 +325,10 @@ CalibrationResult calibrate(std::span<const Correspondence> cs, const Calibratio
     X[i] = Vector3d(c.world[0], c.world[1], c.world[2]);
     x[i] = Eigen::Vector2d(c.pixel[0], c.pixel[1]);
   }
-  // Coplanar (or collinear, or coincident) 3D points leave the DLT a family of solutions.
-  {
-    Vector3d mean = Vector3d::Zero();
-    for (const auto& p : X) mean += p;
-    mean /= static_cast<double>(n);
-    Matrix3d C = Matrix3d::Zero();
-    for (const auto& p : X) C += (p - mean) * (p - mean).transpose();
-    Eigen::SelfAdjointEigenSolver<Matrix3d> es(C);
-    const Vector3d ev = es.eigenvalues().cwiseMax(0.0).cwiseSqrt();  // ascending spreads
-    if (!(ev(2) > 0)) fail(fmt::format("the {} 3D points all coincide", n));
-    if (ev(0) < 1e-3 * ev(2))
-      fail(
-          fmt::format("the 3D points are coplanar or collinear (spread {:.3g} mm across their best plane, "
-                      "{:.3g} mm along "
-                      "it): the DLT needs points that span 3D (use frames with different poses)",
-                      ev(0) / std::sqrt(static_cast<double>(n)), ev(2) / std::sqrt(static_cast<double>(n))));
-  }
-  const Eigen::Matrix4d T3 = normaliser<3>(X);
-  const Matrix3d T2 = normaliser<2>(x);
-  Eigen::MatrixXd A(2 * n, 12);
-  for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector4d Xn = T3 * X[i].homogeneous();
-    const Vector3d xn = T2 * x[i].homogeneous();
-    const Eigen::RowVector4d Xt = Xn.transpose();
-    const auto r = static_cast<Eigen::Index>(2 * i);
-    A.row(r) << Eigen::RowVector4d::Zero(), -xn(2) * Xt, xn(1) * Xt;
-    A.row(r + 1) << xn(2) * Xt, Eigen::RowVector4d::Zero(), -xn(0) * Xt;
-  }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd s = svd.singularValues();
-  // Rank 11 expected; a second (near) null vector means the configuration does not fix P.
-  if (!(s(10) > 1e-9 * s(0)))
-    fail(
-        "the correspondences do not determine the camera (degenerate configuration: points on a plane or a "
-        "twisted cubic through the camera centre)");
-  const Eigen::VectorXd p = svd.matrixV().col(11);
-  Mat34 Pn;
-  Pn << p.segment<4>(0).transpose(), p.segment<4>(4).transpose(), p.segment<4>(8).transpose();
-  const Mat34 P = T2.inverse() * Pn * T3;
-
+  check_spread(X);
   CalibrationResult result;
   result.correspondences = static_cast<int>(n);
-  result.dlt = decompose(P);
+  result.dlt = decompose(dlt(X, x, &result.dlt_condition));
   double dmax = 0;
   residuals(result.dlt, cs, result.residuals_px, result.dlt_rms_px, dmax);
   result.camera = result.dlt;
@@ -202,55 +336,28 @@ CalibrationResult calibrate(std::span<const Correspondence> cs, const Calibratio
   if (options.square_pixels)
     result.camera.intrinsics.fx = result.camera.intrinsics.fy =
         0.5 * (result.camera.intrinsics.fx + result.camera.intrinsics.fy);
-
-  if (options.refine) {
-    Intrinsics& k = result.camera.intrinsics;
-    double focal[2] = {k.fx, k.fy}, principal[2] = {k.cx, k.cy}, skew[1] = {k.skew};
-    double rotation[3], translation[3] = {result.camera.t[0], result.camera.t[1], result.camera.t[2]};
-    // Ceres wants column-major for RotationMatrixToAngleAxis by default; R is row-major.
-    ceres::RotationMatrixToAngleAxis(
-        ceres::RowMajorAdapter3x3(static_cast<const double*>(result.camera.R.data())), rotation);
-    ceres::Problem problem;
-    for (size_t i = 0; i < n; ++i) {
-      auto* cost = options.square_pixels
-                       ? static_cast<ceres::CostFunction*>(
-                             new ceres::AutoDiffCostFunction<ReprojectionError, 2, 1, 2, 1, 3, 3>(
-                                 new ReprojectionError(X[i], x[i], true)))
-                       : new ceres::AutoDiffCostFunction<ReprojectionError, 2, 2, 2, 1, 3, 3>(
-                             new ReprojectionError(X[i], x[i], false));
-      problem.AddResidualBlock(cost, nullptr, focal, principal, skew, rotation, translation);
-    }
-    if (options.zero_skew) problem.SetParameterBlockConstant(skew);
-    ceres::Solver::Options so;
-    so.max_num_iterations = options.max_iterations;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    so.gradient_tolerance = 1e-12;
-    so.logging_type = ceres::SILENT;
-    so.minimizer_progress_to_stdout = false;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    PinholeCamera refined = result.camera;
-    refined.intrinsics.fx = focal[0];
-    refined.intrinsics.fy = options.square_pixels ? focal[0] : focal[1];
-    refined.intrinsics.cx = principal[0];
-    refined.intrinsics.cy = principal[1];
-    refined.intrinsics.skew = skew[0];
-    ceres::AngleAxisToRotationMatrix(rotation, ceres::RowMajorAdapter3x3(refined.R.data()));
-    for (int i = 0; i < 3; ++i) refined.t[static_cast<size_t>(i)] = translation[i];
-    // Keep the refinement only when it produced a usable camera (it cannot do worse in
-    // theory, but a diverged solve must not replace a good linear estimate).
-    std::vector<double> res;
-    double rms = 0, mx = 0;
-    residuals(refined, cs, res, rms, mx);
-    double base_rms = 0, base_max = 0;
-    std::vector<double> base;
-    residuals(result.camera, cs, base, base_rms, base_max);
-    if (refined.intrinsics.IsValid(nullptr) && std::isfinite(rms) && !(rms > base_rms))
-      result.camera = refined;
-  }
+  if (options.refine) result.camera = refine(result.camera, cs, X, x, options);
   residuals(result.camera, cs, result.residuals_px, result.rms_px, result.max_px);
+  if (!std::isfinite(result.rms_px)) {
+    const auto behind = std::count_if(result.residuals_px.begin(), result.residuals_px.end(),
+                                      [](double e) { return !std::isfinite(e); });
+    fail(fmt::format(
+        "the solution is degenerate: {} of {} points lie behind the estimated camera (reprojection error "
+        "not finite); the correspondences do not determine the camera (check the point names and frames)",
+        behind, n));
+  }
+  const Intrinsics& k = result.camera.intrinsics;
+  if (!k.IsValid(&error)) fail("the solution is degenerate: " + error);
+  double sum_squares = 0;
+  for (double e : result.residuals_px) sum_squares += e * e;
+  result.uncertainty = uncertainty(result.camera, X, x, options, sum_squares, &result.sigma_px);
+  const auto& u = result.uncertainty;
+  const double rel = std::max(u.fx / k.fx, u.fy / k.fy);
+  if (!(rel <= options.max_focal_uncertainty))
+    fail(fmt::format(
+        "the focal length is not determined: fx {:.1f} +- {:.1f} px, fy {:.1f} +- {:.1f} px ({:.1f}% > the "
+        "limit of {:g}%, --max-focal-uncertainty); use more frames, with points spread over more depth",
+        k.fx, u.fx, k.fy, u.fy, 100 * rel, 100 * options.max_focal_uncertainty));
   return result;
 }
 
@@ -274,6 +381,13 @@ std::string CalibrationResult::to_json() const {
   j["dlt"] = camera_json(dlt);
   j["dlt"]["rms_px"] = dlt_rms_px;
   j["residuals_px"] = residuals_px;
+  j["uncertainty"] = {{"fx", uncertainty.fx},
+                      {"fy", uncertainty.fy},
+                      {"cx", uncertainty.cx},
+                      {"cy", uncertainty.cy},
+                      {"skew", uncertainty.skew}};
+  j["sigma_px"] = sigma_px;
+  j["dlt_condition"] = dlt_condition;
   return j.dump(2);
 }
 

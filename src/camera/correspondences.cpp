@@ -35,7 +35,7 @@ std::string join(const std::vector<std::string>& v, size_t limit = 8) {
 
 std::vector<Correspondence> read_correspondences(const std::filesystem::path& points2d,
                                                  const std::filesystem::path& points3d,
-                                                 std::span<const int64_t> frames) {
+                                                 std::span<const int64_t> frames, NameMatch* match) {
   const Track2D track = io::read_track2d(points2d);
   const Motion motion = io::read_motion(points3d);
   // Point pairs: 2D point index -> 3D marker index, matched by key.
@@ -43,10 +43,23 @@ std::vector<Correspondence> read_correspondences(const std::filesystem::path& po
   for (int m = 0; m < motion.num_markers(); ++m)
     marker_of.emplace(key(motion.markers[static_cast<size_t>(m)]), m);
   std::vector<std::pair<int, int>> pairs;
+  std::vector<bool> used3d(static_cast<size_t>(motion.num_markers()), false);
+  NameMatch names;
   for (int p = 0; p < track.num_points(); ++p) {
-    auto it = marker_of.find(key(track.points[static_cast<size_t>(p)]));
-    if (it != marker_of.end()) pairs.emplace_back(p, it->second);
+    const std::string& n2 = track.points[static_cast<size_t>(p)];
+    auto it = marker_of.find(key(n2));
+    if (it == marker_of.end()) {
+      names.only_2d.push_back(n2);
+      continue;
+    }
+    pairs.emplace_back(p, it->second);
+    used3d[static_cast<size_t>(it->second)] = true;
+    const std::string& n3 = motion.markers[static_cast<size_t>(it->second)];
+    names.matched.push_back(n2 == n3 ? n2 : n2 + " = " + n3);
   }
+  for (int m = 0; m < motion.num_markers(); ++m)
+    if (!used3d[static_cast<size_t>(m)]) names.only_3d.push_back(motion.markers[static_cast<size_t>(m)]);
+  if (match) *match = names;
   if (pairs.empty())
     throw InvalidArgument(fmt::format(
         "quadmotion: calibrate: no point of {} ({}) names a marker of {} ({}); names are compared without a "

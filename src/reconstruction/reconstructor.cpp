@@ -76,6 +76,10 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
   if (known_view && (!std::isfinite(known_view->azimuth) || !std::isfinite(known_view->elevation) ||
                      known_view->elevation < -90 || known_view->elevation > 90))
     return fail("the known view needs a finite azimuth and an elevation within [-90, 90]");
+  if (camera) {
+    std::string why;
+    if (!camera->intrinsics.IsValid(&why)) return fail("the camera: " + why);
+  }
   return true;
 }
 
@@ -106,7 +110,10 @@ struct Reconstructor::State {
   double p5[10];  // the five points centred over the present ones (input units): query, scale
   bool present5[5];
   int np5 = 0;
-  double p[2 * kControl];  // control points centred over all present ones (input units)
+  double p[2 * kControl];       // control points centred over all present ones (input units)
+  double centroid[2] = {0, 0};  // their centroid (input units)
+  // Known camera: world azimuth and elevation of the direction from the root to the camera.
+  double cam_az = 0, cam_el = 0;
   bool present[kControl];
   int np = 0;
   Eigen::VectorXd rs;  // 2 P_{t-1} - P_{t-2} - M
@@ -300,6 +307,15 @@ struct Reconstructor::State {
       return true;
     }
   };
+  // The same with the elevation held (a known camera).
+  struct AzimuthCost {
+    ViewCost view;
+    double elevation;
+    bool operator()(const double* azimuth, const double* scale, double* residuals) const {
+      const double v[2] = {azimuth[0], elevation};
+      return view(v, scale, residuals);
+    }
+  };
 };
 
 Reconstructor::Reconstructor(const MultiViewIndex& mv, const ReconstructionOptions& options,
@@ -393,6 +409,7 @@ const FrameReconstruction& Reconstructor::invalid(const std::string& why) {
   std::fill(out.mean_pose.begin(), out.mean_pose.end(), nan);
   out.e_prior = out.e_control = out.e_smooth = std::numeric_limits<double>::quiet_NaN();
   out.offset = {0, 0, 0};
+  out.root_image = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   out.warning = "frame " + std::to_string(out.frame) + ": " + why;
   s.history = 0;  // the smoothness term needs two consecutive reconstructed frames
   return out;
@@ -446,6 +463,21 @@ bool Reconstructor::read_input(const float* points2d, const float* trunk2d, doub
   assert(s.np >= s.np5 && s.np <= State::kControl);
   cx /= s.np;
   cy /= s.np;
+  s.centroid[0] = cx;
+  s.centroid[1] = cy;
+  if (o.camera) {
+    // The camera's ray through the root's image (the trunk root point, else the centroid):
+    // normalised (x, y up) -> camera frame (x, -y, 1) -> world R^T; toward the camera = -ray.
+    const double ix = s.present[5] ? raw[10] : cx, iy = s.present[5] ? raw[11] : cy;
+    const double rc[3] = {ix, -iy, 1.0};
+    const auto& R = o.camera->R;
+    double w[3];
+    for (int a = 0; a < 3; ++a)
+      w[a] = -(R[static_cast<size_t>(a)] * rc[0] + R[static_cast<size_t>(3 + a)] * rc[1] +
+               R[static_cast<size_t>(6 + a)] * rc[2]);
+    s.cam_az = std::atan2(w[1], w[0]) / kDeg;
+    s.cam_el = std::atan2(w[2], std::hypot(w[0], w[1])) / kDeg;
+  }
   for (int j = 0; j < State::kControl; ++j) {
     s.p[j * 2] = s.present[j] ? raw[j * 2] - cx : 0.0;
     s.p[j * 2 + 1] = s.present[j] ? raw[j * 2 + 1] - cy : 0.0;
@@ -517,7 +549,8 @@ void Reconstructor::find_neighbours(const float* query) {
   s.knn.clear();
   // The view gate: entries seen from a view far from the static camera's are not used.
   double pooled = 0;
-  const View cam = s.top_view(&pooled);
+  View cam = s.top_view(&pooled);
+  if (o.camera) cam = View{cam.azimuth + s.cam_az, s.cam_el};  // pooled as heading (neighbour_view)
   const bool gate = o.static_camera && o.view_gate > 0 && !o.known_view && pooled >= 5;
   if (gate || o.known_view) {
     const std::array<double, 3> d = view_basis(o.known_view ? *o.known_view : cam).toward_camera;
@@ -642,7 +675,10 @@ View Reconstructor::neighbour_view() {
   const MultiViewIndex& mv = *mv_;
   const int k = static_cast<int>(s.knn.size());
   View view = mv.grid().view(mv.view_of(s.knn[0].row));
-  if (o.known_view) return *o.known_view;
+  if (o.known_view) {
+    s.out.frame_view = *o.known_view;
+    return *o.known_view;
+  }
   const View ref = view;
   double sx = 0, sy = 0, se = 0, sw = 0;
   for (int i = 0; i < k; ++i) {
@@ -659,6 +695,14 @@ View Reconstructor::neighbour_view() {
     if (view.azimuth < 0) view.azimuth += 360.0;
     view.elevation = se / sw;
   }
+  s.out.frame_view = view;
+  if (o.camera) {
+    // The camera fixes the view up to the heading: pool the view azimuth relative to the
+    // ray's world azimuth (a constant heading for a straight path), take the ray's elevation.
+    View rel{view.azimuth - s.cam_az, s.cam_el};
+    if (o.static_camera) rel = s.pool_view(rel);
+    return View{rel.azimuth + s.cam_az, s.cam_el};
+  }
   if (o.static_camera) view = s.pool_view(view);
   return view;
 }
@@ -670,13 +714,25 @@ void Reconstructor::refine(bool estimate_scale, View* view, double* scale) {
   double sp[1] = {*scale};
   ceres::Problem::Options po;
   ceres::Problem problem(po);
-  auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
-      new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
-  problem.AddResidualBlock(cost, nullptr, vp, sp);
-  problem.SetParameterLowerBound(vp, 0, view->azimuth - o.refine_range);
-  problem.SetParameterUpperBound(vp, 0, view->azimuth + o.refine_range);
-  problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view->elevation - o.refine_range));
-  problem.SetParameterUpperBound(vp, 1, std::min(90.0, view->elevation + o.refine_range));
+  if (o.camera) {
+    // The view is the camera's ray and the pooled heading: refine the scale only (a per-frame
+    // azimuth refinement pulls the view back to the frame's own estimate, which follows only
+    // part of the sweep of a walk past the camera).
+    auto* cost = new ceres::NumericDiffCostFunction<State::AzimuthCost, ceres::CENTRAL, ceres::DYNAMIC, 1, 1>(
+        new State::AzimuthCost{{&s, &o}, view->elevation}, ceres::TAKE_OWNERSHIP, s.num_residuals());
+    problem.AddResidualBlock(cost, nullptr, vp, sp);
+    problem.SetParameterBlockConstant(vp);
+  } else {
+    auto* cost = new ceres::NumericDiffCostFunction<State::ViewCost, ceres::CENTRAL, ceres::DYNAMIC, 2, 1>(
+        new State::ViewCost{&s, &o}, ceres::TAKE_OWNERSHIP, s.num_residuals());
+    problem.AddResidualBlock(cost, nullptr, vp, sp);
+    problem.SetParameterLowerBound(vp, 1, std::max(-90.0, view->elevation - o.refine_range));
+    problem.SetParameterUpperBound(vp, 1, std::min(90.0, view->elevation + o.refine_range));
+  }
+  if (!o.camera) {
+    problem.SetParameterLowerBound(vp, 0, view->azimuth - o.refine_range);
+    problem.SetParameterUpperBound(vp, 0, view->azimuth + o.refine_range);
+  }
   if (estimate_scale) {
     problem.SetParameterLowerBound(sp, 0, *scale * 0.5);
     problem.SetParameterUpperBound(sp, 0, *scale * 2.0);
@@ -725,6 +781,20 @@ const FrameReconstruction& Reconstructor::accept(View view, double scale) {
   out.e_prior = ep;
   out.e_control = ec;
   out.e_smooth = es;
+  {
+    // The root's image position implied by the fit: the present points' centroid minus the
+    // projected control points' centroid (mm at the view) / scale; the root projects to 0.
+    double f21[3 * State::kControl];
+    s.control_points(P, f21);
+    double mx = 0, my = 0;
+    for (int j = 0; j < State::kControl; ++j) {
+      if (!s.present[j]) continue;
+      const auto xy = project_point({f21[j * 3], f21[j * 3 + 1], f21[j * 3 + 2]}, view);
+      mx += xy[0];
+      my += xy[1];
+    }
+    out.root_image = {s.centroid[0] - mx / s.np / scale, s.centroid[1] - my / s.np / scale};
+  }
   s.prev2 = s.prev1;
   s.prev1 = P;
   s.prev_view = view;

@@ -118,19 +118,38 @@ ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
       for (int w = 0; w < 2; ++w)
         if (counts[m][w] > 0) result.errors[methods[m]][which[w]] = sums[m][w] / counts[m][w] / 10.0;  // cm
   }
+  if (o.camera) place_in_world(result, *o.camera);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }
+
+namespace {
+// A frame's markers: the pose, or (placed in the world) turned by the heading about Z and
+// moved to the root's world position; false when the frame has no such pose.
+bool frame_markers(const FrameReconstruction& fr, bool world, size_t stride, float* out) {
+  if (!fr.valid || fr.pose.size() != stride) return false;
+  if (!world) {
+    std::copy(fr.pose.begin(), fr.pose.end(), out);
+    return true;
+  }
+  if (!std::isfinite(fr.heading) || !std::isfinite(fr.root_world[0])) return false;
+  const double h = fr.heading * std::numbers::pi / 180, c = std::cos(h), s = std::sin(h);
+  for (size_t m = 0; m < stride / 3; ++m) {
+    const float* p = fr.pose.data() + m * 3;
+    out[m * 3] = static_cast<float>(fr.root_world[0] + c * p[0] - s * p[1]);
+    out[m * 3 + 1] = static_cast<float>(fr.root_world[1] + s * p[0] + c * p[1]);
+    out[m * 3 + 2] = static_cast<float>(fr.root_world[2] + p[2]);
+  }
+  return true;
+}
+}  // namespace
 
 Motion ReconstructionResult::to_motion() const {
   Motion m(static_cast<int64_t>(frames.size()), markers, fps > 0 ? fps : 30.0);
   m.meta.name = "reconstruction";
   const size_t stride = markers.size() * 3;
-  for (size_t f = 0; f < frames.size(); ++f) {
-    if (!frames[f].valid || frames[f].pose.size() != stride) continue;
-    std::copy(frames[f].pose.begin(), frames[f].pose.end(),
-              m.xyz.begin() + static_cast<std::ptrdiff_t>(f * stride));
-  }
+  for (size_t f = 0; f < frames.size(); ++f)
+    frame_markers(frames[f], world, stride, m.xyz.data() + f * stride);
   return m;
 }
 
@@ -157,20 +176,27 @@ void ReconstructionResult::write(const std::filesystem::path& path) const {
     out << "frame,time";
     for (const std::string& m : markers) out << ',' << m << "_x," << m << "_y," << m << "_z";
     out << ",azimuth,elevation,scale,e_prior,e_control,e_smooth,points,neighbours,offset_x,offset_y,offset_"
-           "z\n";
+           "z"
+        << (world ? ",root_x,root_y,root_z,heading" : "") << "\n";
+    const size_t stride = markers.size() * 3;
+    std::vector<float> xyz(stride);
     for (const FrameReconstruction& fr : frames) {
       out << fr.frame << ',' << fmt_num(static_cast<double>(fr.frame) / fps);
-      if (!fr.valid) {
+      if (!frame_markers(fr, world, stride, xyz.data())) {
         // Invalid frames: empty cells (never NaN); the warning names the frame.
         for (size_t i = 0; i < markers.size() * 3 + 6; ++i) out << ',';
-        out << ',' << fr.points << ',' << fr.neighbours << ",,,\n";
+        out << ',' << fr.points << ',' << fr.neighbours << ",,," << (world ? ",,,," : "") << "\n";
         continue;
       }
-      for (float v : fr.pose) out << ',' << (std::isfinite(v) ? fmt_num(v) : std::string());
+      for (float v : xyz) out << ',' << (std::isfinite(v) ? fmt_num(v) : std::string());
       out << ',' << fmt_num(fr.view.azimuth) << ',' << fmt_num(fr.view.elevation) << ',' << fmt_num(fr.scale)
           << ',' << fmt_num(fr.e_prior) << ',' << fmt_num(fr.e_control) << ',' << fmt_num(fr.e_smooth) << ','
           << fr.points << ',' << fr.neighbours << ',' << fmt_num(fr.offset[0]) << ',' << fmt_num(fr.offset[1])
-          << ',' << fmt_num(fr.offset[2]) << '\n';
+          << ',' << fmt_num(fr.offset[2]);
+      if (world)
+        out << ',' << fmt_num(fr.root_world[0]) << ',' << fmt_num(fr.root_world[1]) << ','
+            << fmt_num(fr.root_world[2]) << ',' << fmt_num(fr.heading);
+      out << '\n';
     }
     out.flush();
     if (!out) {
@@ -210,6 +236,29 @@ std::array<double, 3> ReconstructionResult::mean_offset() const {
   return offset;
 }
 
+ReconstructionResult::ViewConfidence ReconstructionResult::view_confidence() const {
+  ViewConfidence c;
+  double sq = 0, agree = 0, sx = 0, sy = 0;
+  for (const FrameReconstruction& fr : frames) {
+    if (!fr.valid) continue;
+    ++c.frames;
+    const double d = view_angle_deg(fr.frame_view, fr.view);
+    sq += d * d;
+    agree += d <= 30.0 ? 1 : 0;
+    sx += std::cos(fr.frame_view.azimuth * std::numbers::pi / 180);
+    sy += std::sin(fr.frame_view.azimuth * std::numbers::pi / 180);
+  }
+  if (c.frames == 0) return c;
+  const double n = static_cast<double>(c.frames);
+  c.spread_deg = std::sqrt(sq / n);
+  c.agreeing = agree / n;
+  // Circular standard deviation sqrt(-2 ln R), R the mean resultant length.
+  const double R = std::min(1.0, std::hypot(sx, sy) / n);
+  c.azimuth_sd_deg = R > 0 ? std::sqrt(std::max(0.0, -2.0 * std::log(R))) * 180 / std::numbers::pi : 180.0;
+  c.stable = c.agreeing >= 0.6 && c.spread_deg <= 30.0;
+  return c;
+}
+
 std::string ReconstructionResult::summary_json() const {
   nlohmann::json j;
   int64_t valid = 0;
@@ -233,6 +282,22 @@ std::string ReconstructionResult::summary_json() const {
     j["mean_scale"] = scale / valid;
     j["mean_energy"] = {{"prior", ep / valid}, {"control", ec / valid}, {"smooth", es / valid}};
     j["offset_mm"] = mean_offset();
+    const ViewConfidence vc = view_confidence();
+    j["view_confidence"] = {{"frames", vc.frames},
+                            {"spread_deg", vc.spread_deg},
+                            {"agreeing", vc.agreeing},
+                            {"azimuth_sd_deg", vc.azimuth_sd_deg},
+                            {"stable", vc.stable}};
+    if (world) {
+      double sx = 0, sy = 0;
+      for (const FrameReconstruction& fr : frames)
+        if (fr.valid && std::isfinite(fr.heading)) {
+          sx += std::cos(fr.heading * std::numbers::pi / 180);
+          sy += std::sin(fr.heading * std::numbers::pi / 180);
+        }
+      double h = std::atan2(sy, sx) * 180 / std::numbers::pi;
+      j["world"] = {{"mean_heading_deg", h < 0 ? h + 360 : h}};
+    }
   } else {
     j["mean_view"] = nullptr;
   }

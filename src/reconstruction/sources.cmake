@@ -8,4 +8,5 @@ target_sources(quadmotion PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/input2d.cpp
   ${CMAKE_CURRENT_LIST_DIR}/recognize2d.cpp
   ${CMAKE_CURRENT_LIST_DIR}/reconstructor.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/result.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/result.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/world.cpp)

@@ -1,2 +1,5 @@
 quadmotion_test(calibrate)
 quadmotion_test(pinhole)
+quadmotion_test(camera_file)
+quadmotion_test(world_path)
+quadmotion_test(camera_cli)

@@ -111,6 +111,13 @@ std::vector<int64_t> frames_in_view(const PinholeCamera& cam, const CameraSetup&
   return out;
 }
 
+// frames_in_view(cam, s, 10) as the CLI's --frames list, "174,228,...".
+std::string frame_list(const PinholeCamera& cam, const CameraSetup& s) {
+  std::string out;
+  for (int64_t fr : frames_in_view(cam, s, 10)) out += (out.empty() ? "" : ",") + std::to_string(fr);
+  return out;
+}
+
 TEST(Calibrate, SyntheticCamerasWithHalfPixelNoise) {
   for (const CameraSetup& s : setups()) {
     SCOPED_TRACE(s.name);
@@ -342,8 +349,7 @@ TEST(CalibrateCli, RecoversTheIntrinsicsFromFiles) {
   const CameraSetup& s = setups()[1];
   const PinholeCamera cam = camera_for(s);
   const Files f = write_files(cam, "cli");
-  std::string frames;
-  for (int64_t fr : frames_in_view(cam, s, 10)) frames += (frames.empty() ? "" : ",") + std::to_string(fr);
+  const std::string frames = frame_list(cam, s);
   for (const auto& p3 : {f.csv, f.trc, f.c3d}) {
     SCOPED_TRACE(p3.string());
     const auto r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + p3.string() +
@@ -409,11 +415,13 @@ TEST(Calibrate, SpreadOverNoiseDraws) {
     const PinholeCamera truth = camera_for(s);
     const auto frames = frames_in_view(truth, s, 10);
     ASSERT_EQ(frames.size(), 10u) << s.name;
-    double efx = 0, efy = 0, ecx = 0, ecy = 0, mfx = 0, bias = 0;
+    double efx = 0, efy = 0, ecx = 0, ecy = 0, mfx = 0, bias = 0, ufx = 0, ucx = 0;
     const int n = 40;
     for (int seed = 0; seed < n; ++seed) {
       const auto r = calibrate(observe(truth, frames, 0.5, 100 + static_cast<uint32_t>(seed)));
       const auto& k = r.camera.intrinsics;
+      ufx += std::pow(r.uncertainty.fx / s.k.fx, 2);
+      ucx += std::pow(r.uncertainty.cx, 2);
       efx += std::pow(k.fx / s.k.fx - 1, 2);
       efy += std::pow(k.fy / s.k.fy - 1, 2);
       ecx += std::pow(k.cx - s.k.cx, 2);
@@ -422,6 +430,13 @@ TEST(Calibrate, SpreadOverNoiseDraws) {
       bias += k.fx / s.k.fx - 1;
     }
     efx = std::sqrt(efx / n), efy = std::sqrt(efy / n), ecx = std::sqrt(ecx / n), ecy = std::sqrt(ecy / n);
+    ufx = std::sqrt(ufx / n), ucx = std::sqrt(ucx / n);
+    // The reported uncertainty (covariance from the Jacobian) is the spread over the draws:
+    // with 40 draws the empirical rms itself varies by ~11% (1/sqrt(2*40)).
+    std::printf("%-22s reported sd fx %.2f%% cx %.1f px; observed rms fx %.2f%% cx %.1f px\n", s.name,
+                100 * ufx, ucx, 100 * efx, ecx);
+    EXPECT_NEAR(ufx / efx, 1.0, 0.35) << s.name;
+    EXPECT_NEAR(ucx / ecx, 1.0, 0.35) << s.name;
     std::printf(
         "%-22s over %d draws: rms error fx %.2f%% fy %.2f%% cx %.1f px cy %.1f px; worst fx/fy %.2f%%; "
         "mean fx error %+.2f%%\n",
@@ -432,6 +447,194 @@ TEST(Calibrate, SpreadOverNoiseDraws) {
     EXPECT_LT(ecx, 8.0) << s.name;
     EXPECT_LT(ecy, 8.0) << s.name;
   }
+}
+}  // namespace
+}  // namespace quadmotion::camera
+
+namespace quadmotion::camera {
+namespace {
+
+// The message of calibrate() on `cs` ("no error" when it succeeds).
+std::string refusal(std::span<const Correspondence> cs, const CalibrationOptions& o = {}) {
+  try {
+    calibrate(cs, o);
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// 7 markers from 7 frames at 0.5 px noise: the DLT and the refinement give a camera, but the
+// focal length is not determined (fx 876 against 1000 in the example); the
+// covariance says so and the calibration is refused.
+TEST(CalibrateRefuses, AnUncertainFocalLength) {
+  const CameraSetup& s = setups()[1];
+  const PinholeCamera cam = camera_for(s);
+  const auto frames = frames_in_view(cam, s, 10);
+  const auto all = observe(cam, frames, 0.5);
+  const size_t markers = all.size() / frames.size();
+  std::vector<Correspondence> cs;
+  for (size_t k = 0; k < 7; ++k) cs.push_back(all[k * markers + (k * 2) % markers]);  // frame k, marker 2k
+  const std::string m = refusal(cs);
+  EXPECT_EQ(m.rfind("quadmotion: calibrate: the focal length is not determined: fx ", 0), 0u) << m;
+  EXPECT_NE(m.find("% > the limit of 5%, --max-focal-uncertainty); use more frames"), std::string::npos) << m;
+  // The same points pass with a loose enough limit, and then report the uncertainty.
+  CalibrationOptions loose;
+  loose.max_focal_uncertainty = 10;
+  const auto r = calibrate(cs, loose);
+  EXPECT_GT(r.uncertainty.fx / r.camera.intrinsics.fx, 0.05);
+  // Ten frames of the same camera: within the limit.
+  const auto good = calibrate(observe(cam, frames, 0.5));
+  EXPECT_LT(good.uncertainty.fx / good.camera.intrinsics.fx, 0.02);
+  EXPECT_GT(good.uncertainty.fx, 0.0);
+  EXPECT_GT(good.dlt_condition, 0.0);
+  EXPECT_NEAR(good.sigma_px, 0.5, 0.1);  // the noise per coordinate
+}
+
+// Points behind the camera: projective geometry fits them (u = fx x/z + cx holds for z < 0),
+// so the DLT succeeds, but a real camera cannot see them; the reprojection error is not
+// finite and the calibration is refused.
+TEST(CalibrateRefuses, PointsBehindTheCamera) {
+  const CameraSetup& s = setups()[0];
+  const PinholeCamera cam = camera_for(s);
+  auto cs = observe(cam, frames_in_view(cam, s, 3), 0.0);
+  const auto c = cam.centre();
+  for (int i = 0; i < 4; ++i) {
+    Correspondence b = cs[static_cast<size_t>(i * 5)];
+    // The point mirrored through the camera centre: same image ray, negative depth.
+    for (int a = 0; a < 3; ++a)
+      b.world[static_cast<size_t>(a)] = 2 * c[static_cast<size_t>(a)] - b.world[static_cast<size_t>(a)];
+    const auto& R = cam.R;
+    double xc[3];
+    for (int r = 0; r < 3; ++r)
+      xc[r] = R[static_cast<size_t>(3 * r)] * b.world[0] + R[static_cast<size_t>(3 * r + 1)] * b.world[1] +
+              R[static_cast<size_t>(3 * r + 2)] * b.world[2] + cam.t[static_cast<size_t>(r)];
+    ASSERT_LT(xc[2], 0);
+    b.pixel = {s.k.fx * xc[0] / xc[2] + s.k.cx, s.k.fy * xc[1] / xc[2] + s.k.cy};
+    cs.push_back(b);
+  }
+  const std::string m = refusal(cs);
+  EXPECT_EQ(
+      m, "quadmotion: calibrate: the solution is degenerate: 4 of " + std::to_string(cs.size()) +
+             " points lie behind the estimated camera (reprojection error not finite); the correspondences "
+             "do not determine the camera (check the point names and frames)")
+      << m;
+}
+
+TEST(CalibrateRefuses, AnInvalidUncertaintyLimit) {
+  CalibrationOptions o;
+  o.max_focal_uncertainty = 0;
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_EQ(error, "max_focal_uncertainty must be > 0, found 0");
+}
+
+// The CLI on files the test writes: the names that matched (and not) on stderr, the
+// uncertainty in the table and the JSON, a refusal with exit code 1 and one message line.
+TEST(CalibrateCli, ListsNamesAndRefusesWithExitOne) {
+  const CameraSetup& s = setups()[1];
+  const PinholeCamera cam = camera_for(s);
+  const auto dir = testing::temp_dir("calibrate-names-cli");
+  const Motion& m = horse();
+  const auto frames = frames_in_view(cam, s, 10);
+  // 2D: the first 7 markers plus "tail" (not in 3D); 3D: every marker.
+  std::vector<std::string> names(m.markers.begin(), m.markers.begin() + 7);
+  names.push_back("tail");
+  Track2D t(m.num_frames, names, m.fps);
+  t.likelihood.assign(static_cast<size_t>(m.num_frames) * names.size(), 0.99f);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  for (int64_t fr = 0; fr < m.num_frames; ++fr)
+    for (int k = 0; k < 8; ++k) {
+      const float* p = m.at(fr, k == 7 ? 0 : k);
+      const auto px = cam.project({p[0], p[1], p[2]});
+      t.at(fr, k)[0] = static_cast<float>(px[0] + noise(rng));
+      t.at(fr, k)[1] = static_cast<float>(px[1] + noise(rng));
+    }
+  const auto p2 = dir / "points2d.csv", p3 = dir / "points3d.csv";
+  io::write_dlc_csv(t, p2);
+  io::write_marker_csv(m, p3);
+  std::string all;
+  for (int64_t fr : frames) all += (all.empty() ? "" : ",") + std::to_string(fr);
+  auto r = testing::run_cli("calibrate --points2d " + p2.string() + " --points3d " + p3.string() +
+                            " --frames " + all + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string matched;
+  for (int k = 0; k < 7; ++k) matched += (k ? ", " : "") + m.markers[static_cast<size_t>(k)];
+  EXPECT_NE(r.err.find("names matched (7): " + matched + "\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("only in " + p2.string() + " (1): tail\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("only in " + p3.string() + " (" + std::to_string(m.num_markers() - 7) +
+                       "): " + m.markers[7]),
+            std::string::npos)
+      << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["names"]["matched"].size(), 7u);
+  EXPECT_EQ(j["names"]["only_2d"], nlohmann::json::array({"tail"}));
+  for (const char* k : {"fx", "fy", "cx", "cy"}) {
+    EXPECT_GT(j["uncertainty"][k].get<double>(), 0.0) << k;
+    EXPECT_LT(j["uncertainty"][k].get<double>(), 20.0) << k;
+  }
+  // The table has the uncertainty row.
+  r = testing::run_cli("calibrate --points2d " + p2.string() + " --points3d " + p3.string() + " --frames " +
+                       all);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("+- 1 sd"), std::string::npos) << r.out;
+  // One frame of 7 head and neck points (nearly a line): the DLT puts points behind the
+  // camera (the "RMS inf px, exit 0"); refused, exit 1, the names still listed, one
+  // error line.
+  r = testing::run_cli("calibrate --points2d " + p2.string() + " --points3d " + p3.string() + " --frames " +
+                       std::to_string(frames[4]));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("names matched (7)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("quadmotion: calibrate: the solution is degenerate: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" of 7 points lie behind the estimated camera (reprojection error not finite)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 4) << r.err;  // 3 name lines + the error
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+}  // namespace
+}  // namespace quadmotion::camera
+
+namespace quadmotion::camera {
+namespace {
+// `calibrate -o` writes the camera file the readers take; its camera is the calibration's.
+TEST(CalibrateCli, WritesACameraFile) {
+  const CameraSetup& s = setups()[0];
+  const PinholeCamera cam = camera_for(s);
+  const Files f = write_files(cam, "cli-out");
+  const std::string frames = frame_list(cam, s);
+  const auto out = f.dir / "camera.json";
+  auto r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.c3d.string() +
+                            " --frames " + frames + " -o " + out.string() + " --image-size 1280x720 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const CameraFile file = CameraFile::load(out);
+  EXPECT_EQ(file.width, 1280);
+  EXPECT_EQ(file.height, 720);
+  EXPECT_EQ(file.camera.intrinsics.fx, j["fx"].get<double>());
+  EXPECT_EQ(file.camera.intrinsics.cy, j["cy"].get<double>());
+  EXPECT_EQ(file.camera.t[2], j["t"][2].get<double>());
+  EXPECT_EQ(j["camera_file"], out.string());
+  EXPECT_NEAR(file.camera.intrinsics.fx / s.k.fx, 1.0, 0.01);
+  const auto c = file.camera.centre(), ct = cam.centre();
+  EXPECT_LT(std::hypot(c[0] - ct[0], c[1] - ct[1], c[2] - ct[2]), 60.0);
+  // Without --image-size the size is null, and the CLI says how to record it.
+  r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.c3d.string() +
+                       " --frames " + frames + " --camera-out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("wrote " + out.string() + " (image_size null: pass --image-size WxH to record it)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_EQ(CameraFile::load(out).width, 0);
+  r = testing::run_cli("calibrate --points2d " + f.dlc.string() + " --points3d " + f.c3d.string() +
+                       " --image-size 1280 -o " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(
+      r.err.find("calibrate: --image-size: expected WIDTHxHEIGHT in pixels, e.g. 1280x720, found '1280'"),
+      std::string::npos)
+      << r.err;
 }
 }  // namespace
 }  // namespace quadmotion::camera

@@ -405,7 +405,8 @@ TEST(TrackCli, RenderThenTrackWritesADlcCsvAndPreview) {
   // depth, the camera distance that fits a 2 s trot into 85% of the image (about 3.6-4.5 m).
   std::ifstream camera_file(dir / "trot.camera.json");
   const auto cam = nlohmann::json::parse(camera_file);
-  EXPECT_NEAR(cam["fx"].get<double>(), 640.0, 1e-9);
+  EXPECT_NEAR(cam["intrinsics"]["fx"].get<double>(), 640.0, 1e-9);  // a camera file (docs/camera.md)
+  EXPECT_EQ(cam["image_size"], nlohmann::json::array({640, 360}));
   EXPECT_GT(cam["withers_depth_mm"].get<double>(), 3000.0);
   EXPECT_TRUE(std::isnan(qv::GroundTruth{}.mean_depth("root")));  // no frames, no marker
   EXPECT_LT(cam["withers_depth_mm"].get<double>(), 6000.0);

@@ -18,12 +18,14 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "quadmotion/camera.hpp"
 #include "quadmotion/index.hpp"
 #include "quadmotion/motion.hpp"
 #include "quadmotion/reconstruction/views.hpp"
@@ -84,6 +86,16 @@ struct ReconstructionOptions {
   // sequence). Another session, subject or a DeepLabCut labeller puts the withers marker
   // elsewhere against the hooves than the database did; 0 = off.
   double placement_sigma = 30.0;
+  // A calibrated camera (a camera file) of pinhole input in normalised image coordinates
+  // (x right, y up): the direction from the animal to the camera is then known in every frame
+  // from the image position of the root (the trunk root point, else the centroid of the points
+  // present) as the camera's ray through it, so the view is fixed up to the animal's heading:
+  // the elevation is the ray's, and with static_camera the heading (the view azimuth minus
+  // the ray's world azimuth) is pooled over the frames instead of the view, so the view
+  // follows the animal as it walks past the camera; refine_view then refines the scale only. reconstruct()
+  // then places every valid frame in the world (place_in_world). Camera roll is not modelled: the image y
+  // axis is taken as the world vertical's image.
+  std::optional<camera::PinholeCamera> camera;
   bool IsValid(std::string* error) const;
 };
 
@@ -94,12 +106,23 @@ struct FrameReconstruction {
   std::vector<float> nn_pose;    // baseline: the nearest neighbour's pose
   std::vector<float> mean_pose;  // baseline: plain mean of the k neighbours
   View view;                     // estimated view
+  View frame_view;               // this frame's own estimate from its neighbours (before pooling, refinement)
   double scale = 1.0;            // mm per input unit used
   double e_prior = 0, e_control = 0, e_smooth = 0;  // the terms (each divided by its count)
   std::array<double, 3> offset{};                   // placement offset (mm; 0 when not solved)
   int points = 0;                                   // 2D points present
   int neighbours = 0;
   std::string warning;  // why the frame is invalid (empty when valid)
+  // Where the fit puts the root's projection, in input units (x right, y up): the centroid of
+  // the present 2D points minus that of the pose's projected control points / scale.
+  std::array<double, 2> root_image{std::numeric_limits<double>::quiet_NaN(),
+                                   std::numeric_limits<double>::quiet_NaN()};
+  // With a known camera (place_in_world): the root in world coordinates (mm, Z up) and the
+  // animal's heading (degrees about Z, 0 = facing world +X); NaN otherwise.
+  std::array<double, 3> root_world{std::numeric_limits<double>::quiet_NaN(),
+                                   std::numeric_limits<double>::quiet_NaN(),
+                                   std::numeric_limits<double>::quiet_NaN()};
+  double heading = std::numeric_limits<double>::quiet_NaN();
 };
 
 class Reconstructor {
@@ -141,15 +164,31 @@ struct ReconstructionResult {
   std::vector<FrameReconstruction> frames;
   std::vector<std::string> warnings;
   double seconds = 0;
+  bool world = false;  // frames placed in the world by a known camera (root_world, heading)
   // Mean error (cm) against input.truth over the valid frames: {"full", "nn", "mean"} x
   // {"head+hooves", "all"}; empty when there is no truth.
   std::map<std::string, std::map<std::string, double>> errors;
-  // The reconstruction as a Motion (markers in mm, normalised frame, Z up); invalid frames NaN.
+  // The reconstruction as a Motion (markers in mm, Z up; the normalised frame, or the world
+  // frame when `world`: each pose turned to its heading and moved to its root_world); invalid
+  // frames NaN.
   Motion to_motion() const;
   // Over the valid frames: the mean view (azimuth as a circular mean; none without valid
   // frames) and the mean placement offset (mm; the reconstructor's running estimate).
   std::optional<View> mean_view() const;
   std::array<double, 3> mean_offset() const;
+  // How far the views rest on agreeing evidence: over the valid frames, the angle between each
+  // frame's own estimate (frame_view, from its neighbours alone) and the view used. A static
+  // camera pools the estimates, so the views used agree by construction; when the frames' own
+  // estimates scatter (a short input, the front/back mirror, DeepLabCut noise), the pooled view
+  // rests on few of them. stable = agreeing >= 0.6 and spread_deg <= 30.
+  struct ViewConfidence {
+    int64_t frames = 0;         // valid frames
+    double spread_deg = 0;      // RMS angle between frame_view and view
+    double agreeing = 0;        // share of frames whose own estimate lies within 30 degrees of the view used
+    double azimuth_sd_deg = 0;  // circular standard deviation of the frames' own azimuths
+    bool stable = false;
+  };
+  ViewConfidence view_confidence() const;
   // CSV: frame, time (s), <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
   // e_smooth, points, neighbours, offset_x, _y, _z (keys documented in docs/reconstruction.md).
   // .c3d and .trc: markers only.
@@ -157,7 +196,18 @@ struct ReconstructionResult {
   std::string summary_json() const;
 };
 
+// Places the valid frames of a reconstruction of pinhole input in the world of `camera`: the
+// root's camera-frame position is depth x (x, -y, 1) for its image position root_image, with
+// the depth the frame's scale (mm per normalised unit: weak perspective, the reconstructed
+// body size against its image size) after a centred running median over `smooth_seconds`
+// (the per-frame scale varies by a few % where the animal's depth does not), then R^T (Xc - t);
+// the heading is the world azimuth of the direction to the camera minus the view azimuth.
+// Sets result.world. smooth_seconds 0 = no smoothing.
+void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera,
+                    double smooth_seconds = 1.0);
+
 // Every frame of `input` through one Reconstructor; errors filled when input has truth.
+// With options.camera the frames are placed in the world (place_in_world).
 ReconstructionResult reconstruct(const MultiViewIndex& mv, const Input2D& input,
                                  const ReconstructionOptions& options, const index::RowRanges& excluded = {});
 
