@@ -15,6 +15,7 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/reconstruction/input2d.hpp"
 #include "quadmotion/reconstruction/multiview_index.hpp"
+#include "recognition/voting.hpp"
 
 namespace quadmotion::reconstruction {
 
@@ -532,15 +533,21 @@ Recognition2DResult recognize_2d(const MultiViewPrior& mv, const features::RowMa
   const int nc = classes.size();
   const index::RowRanges* ex = excluded.empty() ? nullptr : &excluded;
   const int nvar = options.swap_invariant ? 4 : 1;
-  std::vector<Neighbour> knn, merged;
+  // The methods of recognition::kMethods vote as in the Recognizer, under the 2D rule: no
+  // gate (its radius is calibrated on 3D features), and only paths over the whole window vote,
+  // each one (no shorter-path fallback, no joining of overlapping paths).
+  recognition::RecognizerOptions vote_options = ro;
+  vote_options.path_fraction = 1.0;
+  vote_options.distinct_paths = false;
+  constexpr double kNoGate = std::numeric_limits<double>::infinity();
+  std::vector<std::pair<int64_t, int64_t>> segments;
+  std::vector<Neighbour> knn, merged, by_row;
   std::vector<recognition::FrameResult> frames(static_cast<size_t>(n));
   for (int64_t f = 0; f < n; ++f) {
     recognition::FrameResult& r = frames[static_cast<size_t>(f)];
-    recognition::Votes& knn_votes = r.votes(recognition::Method::kKnn);
-    recognition::Votes& lng_votes = r.votes(recognition::Method::kLng);
     r.frame = f;
-    knn_votes.counts.assign(static_cast<size_t>(nc), 0);
-    lng_votes.counts.assign(static_cast<size_t>(nc), 0);
+    for (const recognition::MethodInfo& m : recognition::kMethods)
+      r.votes(m.method).counts.assign(static_cast<size_t>(nc), 0);
     r.nearest = r.best_path = std::numeric_limits<double>::infinity();
     r.valid = usable[static_cast<size_t>(f)] != 0;
     if (!r.valid) {
@@ -584,22 +591,19 @@ Recognition2DResult recognize_2d(const MultiViewPrior& mv, const features::RowMa
       }
     }
     if (!knn.empty()) r.nearest = knn.front().distance;
-    for (const Neighbour& nb : knn) {
-      ++knn_votes.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(nb.row)])];
-      ++knn_votes.voters;
-    }
-    knn_votes.label = recognition::decide(knn_votes.counts, knn_votes.voters, ro);
     if (ro.lng) {
-      std::sort(knn.begin(), knn.end(), [](const Neighbour& a, const Neighbour& b) { return a.row < b.row; });
-      graph.push(knn);
-      const int layers = graph.layers();
-      for (const retrieval::LngPath& p : graph.paths()) {
-        if (p.length < layers) continue;
-        r.best_path = std::min(r.best_path, p.cost());
-        ++lng_votes.counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(p.row)])];
-        ++lng_votes.voters;
-      }
-      lng_votes.label = recognition::decide(lng_votes.counts, lng_votes.voters, ro);
+      by_row = knn;  // the graph takes a layer in row order; the kNN votes keep distance order
+      std::sort(by_row.begin(), by_row.end(),
+                [](const Neighbour& a, const Neighbour& b) { return a.row < b.row; });
+      graph.push(by_row);
+    }
+    const recognition::VoteContext context{
+        knn, graph, classes.row_class.data(), entries.row_trial, vote_options, kNoGate, kNoGate, segments};
+    for (const recognition::MethodInfo& m : recognition::kMethods) {
+      if (m.uses_graph && !ro.lng) continue;
+      recognition::Votes& v = r.votes(m.method);
+      m.vote(context, v, r);
+      v.label = recognition::decide(v.counts, v.voters, ro);
     }
   }
   out.raw.classes = classes.names;
@@ -607,8 +611,8 @@ Recognition2DResult recognize_2d(const MultiViewPrior& mv, const features::RowMa
   // 4. Temporal smoothing of the votes.
   const int half = static_cast<int>(std::lround(options.smooth_seconds * input.fps / 2));
   if (half > 0) {
-    smooth(frames, recognition::Method::kKnn, half, nc, ro);
-    if (ro.lng) smooth(frames, recognition::Method::kLng, half, nc, ro);
+    for (const recognition::MethodInfo& m : recognition::kMethods)
+      if (!m.uses_graph || ro.lng) smooth(frames, m.method, half, nc, ro);
   }
   out.result.classes = classes.names;
   out.result.frames = std::move(frames);
