@@ -219,8 +219,21 @@ TEST(ServerApi, MotionSearchEqualsLibrary) {
     EXPECT_EQ(j["matches"][i]["end"], expected.matches[i].end);
     EXPECT_DOUBLE_EQ(j["matches"][i]["cost"].get<double>(), expected.matches[i].cost);
     EXPECT_NE(j["matches"][i]["trial_id"], fdb.trials[ti].id);
+    EXPECT_EQ(j["matches"][i]["merged"], expected.matches[i].merged);
+    EXPECT_EQ(j["matches"][i]["merged_adjacent"], expected.matches[i].merged_adjacent);
   }
+  EXPECT_EQ(j["merge_gap"], o.merge_gap);
+  EXPECT_EQ(j["merged"], expected.merged);
+  // merge_gap=-1: only overlapping paths merge, as the library with the same option.
+  o.merge_gap = -1;
+  const auto overlap_only = retrieval::search_motion(fdb, idx, q, o, retrieval::identity_of(fdb, ti));
+  const json j1 =
+      body(get("/api/search/motion", "trial=" + std::to_string(fdb.trials[ti].id) +
+                                         "&first=30&last=70&k=64&top=5&exclude=same-trial&merge_gap=-1"));
+  EXPECT_EQ(j1["merged"], overlap_only.merged);
+  EXPECT_EQ(j1["matches"].size(), overlap_only.matches.size());
   expect_error(get("/api/search/motion", "trial=1&first=50&last=10"), 400, "'last'");
+  expect_error(get("/api/search/motion", "trial=1&first=0&last=10&merge_gap=-2"), 400, "'merge_gap'");
 }
 
 TEST(ServerApi, RecognitionOfTrialAndUpload) {

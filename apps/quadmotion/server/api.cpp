@@ -526,7 +526,7 @@ ApiResponse Api::State::search_pose_posted(const Params& p, const std::string& b
 }
 
 ApiResponse Api::State::search_motion(const Params& p) const {
-  p.only({"trial", "first", "last", "k", "top", "s_max", "exclude", "zero_step"});
+  p.only({"trial", "first", "last", "k", "top", "s_max", "exclude", "zero_step", "merge_gap"});
   const Trial& t = trial(p.text("trial"));
   if (t.feature_index < 0) bad_request("trial '" + t.info.name + "' has no feature vectors");
   const auto& ft = pose_fdb.trials[static_cast<size_t>(t.feature_index)];
@@ -538,6 +538,7 @@ ApiResponse Api::State::search_motion(const Params& p) const {
   o.top = static_cast<int>(p.integer("top", 0, 1000, 10));
   o.graph.s_max = static_cast<int>(p.integer("s_max", 1, 100, o.graph.s_max));
   o.graph.allow_zero_step = p.flag("zero_step", o.graph.allow_zero_step);
+  o.merge_gap = static_cast<int>(p.integer("merge_gap", -1, 1000, o.merge_gap));
   o.exclude = parse_exclude_param(p, "none");
   const int64_t f0 = ft.feature_frame(first), f1 = ft.feature_frame(last);
   if (f1 - f0 + 1 > kMaxMotionQueryFrames)
@@ -564,7 +565,9 @@ ApiResponse Api::State::search_motion(const Params& p) const {
                    {"label", mt.label},
                    {"start", m.start},
                    {"end", m.end},
-                   {"cost", m.cost}});
+                   {"cost", m.cost},
+                   {"merged", m.merged},
+                   {"merged_adjacent", m.merged_adjacent}});
   }
   return json_response({{"query",
                          {{"source", t.info.name},
@@ -578,6 +581,8 @@ ApiResponse Api::State::search_motion(const Params& p) const {
                         {"s_max", o.graph.s_max},
                         {"exclude", qr::exclude_name(o.exclude)},
                         {"full_paths", res.full_paths},
+                        {"merge_gap", o.merge_gap},
+                        {"merged", res.merged},
                         {"matches", arr}});
 }
 
