@@ -388,7 +388,11 @@ Motion read_trc_text(std::string_view text, const std::string& name, Warnings* w
     }
     if (keys[i] == "DataRate") data_rate = v;
     if (keys[i] == "CameraRate") camera_rate = v;
-    if (keys[i] == "NumFrames") num_frames = static_cast<int64_t>(v);
+    if (keys[i] == "NumFrames") {
+      if (v < 0 || v > 1e12 || v != std::floor(v))
+        throw FormatError(file, line_col_place(3, i), "expected a frame count, found " + shown(cells[i]));
+      num_frames = static_cast<int64_t>(v);
+    }
     if (keys[i] == "NumMarkers") {
       if (v < 0 || v > 1e6 || v != std::floor(v))
         throw FormatError(file, line_col_place(3, i), "expected a marker count, found " + shown(cells[i]));

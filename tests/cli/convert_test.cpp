@@ -127,7 +127,8 @@ TEST(ConvertCli, MessagesNameOptionsThatExist) {
   EXPECT_NE(r.out.find("pass --unit mm|cm|m"), std::string::npos) << r.out;
   r = run_cli("info " + q(bvh) + " --unit cm --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const auto& w : nlohmann::json::parse(r.out)["warnings"])
+  const nlohmann::json info = nlohmann::json::parse(r.out);  // a range-for over a temporary's member dangles
+  for (const auto& w : info["warnings"])
     EXPECT_EQ(w.get<std::string>().find("unit not given"), std::string::npos);
   QM_SHARED_OR_SKIP(dlc, "horse-dlc/CollectedData_lyphardcross.csv");
   const auto dir = temp_dir("cli-msg");

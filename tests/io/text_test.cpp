@@ -292,6 +292,17 @@ TEST_F(TextFiles, TrcReadsUnitsAndEmptyCells) {
                       {"line 3, column 5", "expected Units mm, cm or m"});
 }
 
+// NumFrames is checked as a count (the fuzzer's 2.6e71 was cast to int64_t: undefined).
+TEST_F(TextFiles, TrcNumFramesMustBeACount) {
+  for (const char* bad : {"2.55556e+71", "-3", "2.5"}) {
+    std::string t = kTrc;
+    const std::string values = "100.00\t100.00\t3\t";
+    t.replace(t.find(values), values.size(), std::string("100.00\t100.00\t") + bad + "\t");
+    expect_format_error([&] { read_trc(file("frames.trc", t)); },
+                        {"line 3, column 3", "expected a frame count, found"});
+  }
+}
+
 TEST_F(TextFiles, TrcShortRows) {
   std::string cut = std::string(kTrc) + "4\t0.03\t1.3\t2.3";
   Warnings w;
