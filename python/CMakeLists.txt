@@ -82,4 +82,11 @@ if(QUADMOTION_BUILD_TESTS)
     set_tests_properties(python.${t} PROPERTIES TIMEOUT 900
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;QUADMOTION_CLI=$<TARGET_FILE:quadmotion_cli>;QUADMOTION_SHARED_DATA=${QUADMOTION_SHARED_DATA};QUADMOTION_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endforeach()
+  # install.python: the python component of `cmake --install` into a fresh prefix, and the
+  # package imported from there (not from the build tree) by the Python it was built for.
+  add_test(NAME install.python
+    COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DWORK_DIR=${CMAKE_BINARY_DIR}/install-python-test
+            -DPYTHON=${Python3_EXECUTABLE} -DPY_DIR=${QUADMOTION_PYTHON_INSTALL_DIR}
+            -P ${CMAKE_SOURCE_DIR}/tests/install/python.cmake)
+  set_tests_properties(install.python PROPERTIES TIMEOUT 300)
 endif()
