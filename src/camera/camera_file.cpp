@@ -54,6 +54,8 @@ CameraFile CameraFile::from_json(const std::string& text, const std::string& sou
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw FormatError(source, fmt::format("byte {}", e.byte), "not JSON");
+  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
+    throw FormatError(source, "", "invalid JSON: a number out of range");
   }
   if (!j.is_object()) throw FormatError(source, "", "expected a JSON object (a camera file, docs/camera.md)");
   if (j.contains("format") && j["format"] != kFormat)

@@ -27,6 +27,8 @@ std::optional<TrackSidecar> read_track_sidecar(const std::filesystem::path& trac
     j = nlohmann::json::parse(detail::slurp(path));
   } catch (const nlohmann::json::parse_error& e) {
     throw FormatError(file, "byte " + std::to_string(e.byte), "expected the JSON of a track sidecar");
+  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
+    throw FormatError(file, "", "invalid JSON: a number out of range");
   }
   if (!j.is_object()) throw FormatError(file, "", "expected a JSON object {\"fps\": ...}");
   TrackSidecar s;

@@ -108,6 +108,8 @@ MarkerSet MarkerSet::from_json(const std::string& text, const std::string& sourc
   } catch (const Json::parse_error& e) {
     // nlohmann reports "... at line L, column C: ..."; keep its byte position.
     throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
+  } catch (const Json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
+    throw FormatError(source, "", "invalid JSON: a number out of range");
   }
   if (!j.is_object())
     throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());

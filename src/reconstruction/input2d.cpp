@@ -369,6 +369,8 @@ KeypointMap KeypointMap::from_json(const std::string& text, const std::string& s
     j = Json::parse(text);
   } catch (const Json::parse_error& e) {
     throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
+  } catch (const Json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
+    throw FormatError(source, "", "invalid JSON: a number out of range");
   }
   if (!j.is_object())
     throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());

@@ -178,6 +178,8 @@ std::vector<KeyFrame> parse_keyframes(const std::string& text, const std::string
   } catch (const nlohmann::json::parse_error& e) {
     throw FormatError(source, fmt::format("byte {}", e.byte),
                       "expected a JSON array of key frames, found invalid JSON");
+  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
+    throw FormatError(source, "", "invalid JSON: a number out of range");
   }
   if (!j.is_array())
     throw FormatError(source, "top level", "expected a JSON array of {frame, role, x, y} objects");

@@ -151,6 +151,9 @@ TEST(Json, ErrorsNameSourceAndPath) {
             "quadmotion: my.json: /markers: missing (expected an object name -> role)");
   EXPECT_EQ(err("[1, 2]"), "quadmotion: my.json: /: expected an object, found array");
   EXPECT_EQ(err("{\"markers\": {\"A\": \"root\"},"), "quadmotion: my.json: byte 27: invalid JSON");
+  // A number beyond double is nlohmann's out_of_range, not parse_error (found by fuzz_markerset_json).
+  EXPECT_EQ(err(R"({"name": 3E333333333, "markers": {"A": "root"}})"),
+            "quadmotion: my.json: invalid JSON: a number out of range");
   EXPECT_EQ(err(R"({"markers": {"A": "root"}, "edges": [["A"]]})"),
             "quadmotion: my.json: /edges/0: expected [\"markerA\", \"markerB\"], found [\"A\"]");
 }
