@@ -31,25 +31,34 @@ PREFIX ?= /usr/local
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)
 
-# The whole suite under AddressSanitizer and UndefinedBehaviorSanitizer.
-test-asan: deps
-	cmake -S . -B build-asan $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADMOTION_SANITIZE=ON -DQUADMOTION_BUILD_BENCH=OFF $(CMAKE_ARGS)
-	cmake --build build-asan -j $(JOBS)
+# The sanitizer build: clang, Debug with -O1 (asserts on, fast enough), AddressSanitizer and
+# UndefinedBehaviorSanitizer in every target, libFuzzer coverage in the library so that the
+# fuzz targets build in the same tree; no benchmarks, Python module or browser viewer (their
+# tests run in `make test`). `make test-asan` runs the whole CTest suite in it, `make fuzz`
+# builds the fuzz targets there (.ci/run runs each for 60 s).
+ASAN_BUILD ?= build-asan
+$(ASAN_BUILD)/CMakeCache.txt:
+	@bash scripts/install-deps.sh
+	cmake -S . -B $(ASAN_BUILD) $(CMAKE_GEN) -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" "-DCMAKE_C_FLAGS_DEBUG=-g -O1" \
+	  -DQUADMOTION_SANITIZE=ON -DQUADMOTION_BUILD_FUZZ=ON -DQUADMOTION_BUILD_BENCH=OFF \
+	  -DQUADMOTION_BUILD_PYTHON=OFF -DQUADMOTION_BUILD_VIEWER=OFF $(CMAKE_ARGS)
+
+test-asan: deps $(ASAN_BUILD)/CMakeCache.txt
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest --test-dir build-asan --output-on-failure -j $(JOBS)
+	  ctest --test-dir $(ASAN_BUILD) --output-on-failure -j $(JOBS)
 
 bench: build
 	@for b in $(BUILD)/bench/bench_*; do [ -x "$$b" ] && "$$b" --benchmark_counters_tabular=true; done
 
-# libFuzzer targets for the readers and the JSON API (clang; fuzz/CMakeLists.txt lists them).
-fuzz: deps
-	cmake -S . -B build-fuzz $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-	  -DQUADMOTION_BUILD_FUZZ=ON -DQUADMOTION_BUILD_TESTS=OFF -DQUADMOTION_BUILD_BENCH=OFF -DQUADMOTION_BUILD_PYTHON=OFF \
-	  -DQUADMOTION_BUILD_EXAMPLES=OFF -DQUADMOTION_BUILD_VIEWER=OFF $(CMAKE_ARGS)
-	cmake --build build-fuzz -j $(JOBS) --target fuzz_all
+# libFuzzer targets for the readers and the JSON API (fuzz/CMakeLists.txt lists them), in the
+# sanitizer build: ./$(ASAN_BUILD)/fuzz/fuzz_c3d ../shared/data/c3d -max_total_time=60
+fuzz: deps $(ASAN_BUILD)/CMakeCache.txt
+	cmake --build $(ASAN_BUILD) -j $(JOBS) --target fuzz_all
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
 
 clean:
-	rm -rf $(BUILD) build-asan build-fuzz
+	rm -rf $(BUILD) $(ASAN_BUILD)
