@@ -11,6 +11,7 @@
 
 #include "quadmotion/camera.hpp"
 #include "quadmotion/error.hpp"
+#include "util/json_parse.hpp"
 
 namespace quadmotion::camera {
 namespace {
@@ -49,14 +50,7 @@ std::string CameraFile::to_json() const {
 
 // Over 80 lines: one check per key, each with its own message.
 CameraFile CameraFile::from_json(const std::string& text, const std::string& source) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw FormatError(source, fmt::format("byte {}", e.byte), "not JSON");
-  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
-    throw FormatError(source, "", "invalid JSON: a number out of range");
-  }
+  nlohmann::json j = util::parse_json(text, source, "not JSON");
   if (!j.is_object()) throw FormatError(source, "", "expected a JSON object (a camera file, docs/camera.md)");
   if (j.contains("format") && j["format"] != kFormat)
     throw FormatError(source, "key 'format'",

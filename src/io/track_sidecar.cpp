@@ -8,6 +8,7 @@
 #include "io/text_util.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
+#include "util/json_parse.hpp"
 
 namespace quadmotion::io {
 
@@ -22,14 +23,7 @@ std::optional<TrackSidecar> read_track_sidecar(const std::filesystem::path& trac
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return std::nullopt;
   const std::string file = path.string();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(detail::slurp(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw FormatError(file, "byte " + std::to_string(e.byte), "expected the JSON of a track sidecar");
-  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
-    throw FormatError(file, "", "invalid JSON: a number out of range");
-  }
+  nlohmann::json j = util::parse_json(detail::slurp(path), file, "expected the JSON of a track sidecar");
   if (!j.is_object()) throw FormatError(file, "", "expected a JSON object {\"fps\": ...}");
   TrackSidecar s;
   auto number = [&](const char* key, double lo) -> double {

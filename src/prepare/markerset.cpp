@@ -11,6 +11,7 @@
 
 #include "prepare_internal.hpp"
 #include "quadmotion/error.hpp"
+#include "util/json_parse.hpp"
 
 namespace quadmotion {
 
@@ -102,15 +103,7 @@ std::string MarkerSet::to_json() const {
 }
 
 MarkerSet MarkerSet::from_json(const std::string& text, const std::string& source) {
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    // nlohmann reports "... at line L, column C: ..."; keep its byte position.
-    throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
-  } catch (const Json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
-    throw FormatError(source, "", "invalid JSON: a number out of range");
-  }
+  Json j = util::parse_json<Json>(text, source, "invalid JSON");
   if (!j.is_object())
     throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());
   MarkerSet s;

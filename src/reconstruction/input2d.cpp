@@ -14,6 +14,7 @@
 #include "quadmotion/error.hpp"
 #include "quadmotion/prepare.hpp"
 #include "quadmotion/reconstruction/multiview_index.hpp"
+#include "util/json_parse.hpp"
 
 namespace quadmotion::reconstruction {
 
@@ -364,14 +365,7 @@ Input2D synthetic_input(const Motion& motion, const MarkerSet& markerset,
 }
 
 KeypointMap KeypointMap::from_json(const std::string& text, const std::string& source) {
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    throw FormatError(source, "byte " + std::to_string(e.byte), "invalid JSON");
-  } catch (const Json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
-    throw FormatError(source, "", "invalid JSON: a number out of range");
-  }
+  Json j = util::parse_json<Json>(text, source, "invalid JSON");
   if (!j.is_object())
     throw FormatError(source, "/", std::string("expected an object, found ") + j.type_name());
   KeypointMap m;

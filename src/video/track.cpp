@@ -23,6 +23,7 @@
 #include "quadmotion/progress.hpp"
 #include "quadmotion/video.hpp"
 #include "tracker.hpp"
+#include "util/json_parse.hpp"
 
 namespace quadmotion::video {
 namespace {
@@ -172,15 +173,8 @@ int64_t video_frame_count(const std::filesystem::path& path) {
 // ---- key frames ----
 
 std::vector<KeyFrame> parse_keyframes(const std::string& text, const std::string& source) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw FormatError(source, fmt::format("byte {}", e.byte),
-                      "expected a JSON array of key frames, found invalid JSON");
-  } catch (const nlohmann::json::out_of_range&) {  // a number beyond double, e.g. 3E333333333
-    throw FormatError(source, "", "invalid JSON: a number out of range");
-  }
+  nlohmann::json j =
+      util::parse_json(text, source, "expected a JSON array of key frames, found invalid JSON");
   if (!j.is_array())
     throw FormatError(source, "top level", "expected a JSON array of {frame, role, x, y} objects");
   std::vector<KeyFrame> out;
