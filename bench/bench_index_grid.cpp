@@ -4,7 +4,8 @@
 // grid/ROWS/dDIM/kK: one benchmark per cell. Every iteration runs the same 256 queries
 // through each method in turn (kAuto, the scan, the kd-tree at the default leaf size,
 // nanoflann leaf 16), so on a shared machine all methods see the same load; the counters
-// are microseconds per query of each (us_auto, us_brute, us_kdtree, us_nanoflann), the
+// are microseconds per query of each in its median iteration (thread CPU time; us_auto,
+// us_brute, us_kdtree, us_nanoflann), the
 // method kAuto chose (auto_is_tree) and auto_over_best = us_auto / min(us_brute, us_kdtree).
 // Data: synthetic trials (5 horses x walk, trot, 30 Hz, trial length chosen to give the row
 // count): dim 15 = pos features (F_M15), dim 30 = pos + vel, dim 10 = F_2D10 of the pos
@@ -128,6 +129,12 @@ qi::IndexOptions with(qi::IndexMethod m, int leaf = qi::IndexOptions{}.leaf_size
   return o;
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
 // CPU seconds of this thread for all queries through one index.
 double run_queries(const qi::KnnIndex& index, const DataSet& d, int k, std::vector<qi::Neighbour>& out) {
   const double t0 = thread_cpu();
@@ -145,14 +152,19 @@ void bm_grid(benchmark::State& state, int64_t rows, int dim, int k) {
   const qi::KnnIndex tree(d.values.data(), d.rows, d.dim, with(qi::IndexMethod::kKdTree));
   const qi::KnnIndex nano(d.values.data(), d.rows, d.dim, with(qi::IndexMethod::kNanoflann, 16));
   std::vector<qi::Neighbour> out;
-  double t_auto = 0, t_brute = 0, t_tree = 0, t_nano = 0;
+  std::vector<double> s_auto, s_brute, s_tree, s_nano;
   for (auto _ : state) {
-    t_auto += run_queries(autom, d, k, out);
-    t_brute += run_queries(brute, d, k, out);
-    t_tree += run_queries(tree, d, k, out);
-    t_nano += run_queries(nano, d, k, out);
+    s_auto.push_back(run_queries(autom, d, k, out));
+    s_brute.push_back(run_queries(brute, d, k, out));
+    s_tree.push_back(run_queries(tree, d, k, out));
+    s_nano.push_back(run_queries(nano, d, k, out));
   }
-  const double n = static_cast<double>(state.iterations()) * kQueries / 1e6;
+  // The median iteration of each method: one iteration that another process's burst slowed
+  // (its caches evicted) moves a sum, not the median (a 1,000 x 30, k = 1024 cell read 2.08x
+  // once with sums and 1.03-1.05x in three repetitions).
+  const double t_auto = median(s_auto), t_brute = median(s_brute), t_tree = median(s_tree),
+               t_nano = median(s_nano);
+  const double n = kQueries / 1e6;
   state.counters["rows"] = static_cast<double>(d.rows);
   state.counters["us_auto"] = t_auto / n;
   state.counters["us_brute"] = t_brute / n;

@@ -3,7 +3,8 @@
 // SIMD brute-force scan, which is faster for small databases and large k (k = 256 of 9,000
 // rows in 15-D visits most of the tree anyway), and nanoflann's kd-tree as the library
 // reference; IndexMethod::kAuto builds the kd-tree and chooses per query between searching it
-// and scanning its blocks, by rows, k and dimension. The kd-tree and
+// and scanning its blocks, by rows, k and dimension (up to 4,096 rows it also keeps the rows
+// in row order for the scan). The kd-tree and
 // the scan keep their own copy of the rows in a 16-row SIMD block layout (read a row back
 // with point()); nanoflann keeps a pointer to the caller's data, which must then outlive the
 // index and must not change. Passing data that outlives the index is always safe.
@@ -139,6 +140,72 @@ class KnnIndex {
   std::vector<float> blocks_;           // brute force: the rows copied in 16-row dimension-major blocks
   std::vector<float> owned_;            // kNanoflann built from a moved-in vector: the rows
   void init(std::vector<float>* adopt);
+};
+
+}  // namespace quadmotion::index
+
+namespace quadmotion::index {
+
+// Rows produced on demand (for example the multi-view index's entries, projected from the
+// database poses when asked): what a QuantisedKnnIndex quantises when it is built and reads
+// again to rank its candidates exactly. read() must be const, thread-safe and deterministic:
+// the same row must always give the same floats, bit for bit.
+class RowSource {
+ public:
+  virtual ~RowSource() = default;
+  virtual int64_t rows() const = 0;
+  virtual int dim() const = 0;
+  // Rows [first, first + n) into out (n x dim floats, row-major).
+  virtual void read(int64_t first, int64_t n, float* out) const = 0;
+};
+
+struct QuantisedIndexOptions {
+  // Rows per kd-tree leaf (rounded up to a multiple of 16, the SIMD block); 64 as KnnIndex.
+  int leaf_size = 64;
+  // Threads for quantising the rows (0: one per core); the tree's top levels use two.
+  int threads = 0;
+  bool IsValid(std::string* error) const;
+};
+
+// Exact kNN over rows kept as 16-bit codes: a kd-tree like KnnIndex's over the rows quantised
+// to one global step (step = max |value| / 32767, so 2 B per value instead of 4), whose leaves
+// give an approximate distance d_q with |d - d_q| <= 0.5 sqrt(dim) step (the quantisation
+// error bound) plus float rounding. Every row whose d_q minus that bound can still beat the
+// current k-th exact distance is read again from the RowSource and ranked by
+// squared_distance() on its floats, so the answers are those of KnnIndex (and
+// brute_force_knn) over the source's rows, bit for bit, ties included (tests/index
+// quantised_index_test). Memory per row: 2 x dim B of codes, 4 B of position -> row map and
+// about 1 B of nodes (leaf 64); no row -> position map, point() reads the source. The source
+// must outlive the index. Searches are const and thread-safe.
+class QuantisedKnnIndex {
+ public:
+  QuantisedKnnIndex();
+  // Throws InvalidArgument for invalid options, dim < 1 or more than 2^32 - 1 rows.
+  explicit QuantisedKnnIndex(const RowSource& source, const QuantisedIndexOptions& options = {});
+  QuantisedKnnIndex(QuantisedKnnIndex&&) noexcept;
+  QuantisedKnnIndex& operator=(QuantisedKnnIndex&&) noexcept;
+  ~QuantisedKnnIndex();
+
+  int64_t rows() const;
+  int dim() const;
+  // The quantisation step, in the rows' units.
+  float step() const;
+  // Bytes held by the index (codes, row map, nodes), not the source's.
+  size_t memory_bytes() const;
+  // As KnnIndex::knn: the min(k, rows - excluded) nearest rows, sorted by (distance, row);
+  // k >= 1 (InvalidArgument otherwise).
+  void knn(const float* query, int k, std::vector<Neighbour>& out, const RowRanges* excluded = nullptr) const;
+  std::vector<Neighbour> knn(const float* query, int k, const RowRanges* excluded = nullptr) const;
+  // As KnnIndex::knn_batch: result i equals knn(query i), on `threads` threads (0: one per core).
+  void knn_batch(const float* queries, int64_t n, int k, std::vector<std::vector<Neighbour>>& out,
+                 const RowRanges* excluded = nullptr, int threads = 0) const;
+  // Rows read back from the source to rank candidates exactly, summed over all searches so far
+  // (a measure of the quantisation's cost; relaxed atomic).
+  int64_t exact_reads() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace quadmotion::index

@@ -29,7 +29,16 @@ KdTree::KdTree(std::vector<float> row_major, int64_t n, int d, int leaf) : dim(d
   leaf_rows = std::max(kBlock, (leaf + kBlock - 1) / kBlock * kBlock);
   const int64_t nb = (n + kBlock - 1) / kBlock;
   blocks = std::move(row_major);
-  blocks.resize(static_cast<size_t>(nb * kBlock * d), 0.0f);
+  // Room for the padding to whole blocks and the alignment (a caller that moves its rows in
+  // reserves it, so this does not reallocate), then the rows moved up to the aligned start.
+  const size_t values = static_cast<size_t>(n) * static_cast<size_t>(d);
+  blocks.resize(static_cast<size_t>(nb * kBlock * d) + kAlignPad / sizeof(float), 0.0f);
+  const float* unaligned = blocks.data();
+  if (base() != unaligned) {
+    std::memmove(base(), unaligned, values * sizeof(float));
+    std::fill(blocks.data(), base(), 0.0f);
+    std::fill(base() + values, blocks.data() + blocks.size(), 0.0f);
+  }
   row_of.resize(static_cast<size_t>(n));
   for (int64_t r = 0; r < n; ++r) row_of[static_cast<size_t>(r)] = static_cast<uint32_t>(r);
   lo.assign(static_cast<size_t>(d), 0.0f);
@@ -42,13 +51,16 @@ KdTree::KdTree(std::vector<float> row_major, int64_t n, int d, int leaf) : dim(d
   // Row-major -> dimension-major, block by block, in place.
   std::vector<float> tmp(static_cast<size_t>(kBlock * d));
   for (int64_t b = 0; b < nb; ++b) {
-    float* p = blocks.data() + b * kBlock * d;
+    float* p = base() + b * kBlock * d;
     std::copy_n(p, tmp.size(), tmp.data());
     for (int l = 0; l < kBlock; ++l)
       for (int j = 0; j < d; ++j) p[j * kBlock + l] = tmp[static_cast<size_t>(l * d + j)];
   }
   pos_of.resize(static_cast<size_t>(n));
   for (int64_t p = 0; p < n; ++p) pos_of[row_of[static_cast<size_t>(p)]] = static_cast<uint32_t>(p);
+  advise_huge_pages(blocks.data(), blocks.size() * sizeof(float));
+  advise_huge_pages(row_of.data(), row_of.size() * sizeof(uint32_t));
+  advise_huge_pages(nodes.data(), nodes.size() * sizeof(KdNode));
 }
 
 void KdTree::bounds(uint32_t begin, uint32_t end, float* mn, float* mx) const {
@@ -57,7 +69,7 @@ void KdTree::bounds(uint32_t begin, uint32_t end, float* mn, float* mx) const {
     mx[j] = -std::numeric_limits<float>::infinity();
   }
   for (uint32_t r = begin; r < end; ++r) {
-    const float* p = blocks.data() + static_cast<size_t>(r) * dim;
+    const float* p = base() + static_cast<size_t>(r) * dim;
     for (int j = 0; j < dim; ++j) {
       mn[j] = std::min(mn[j], p[j]);
       mx[j] = std::max(mx[j], p[j]);
@@ -226,7 +238,7 @@ size_t KdTree::memory_bytes() const {
 
 void KdTree::point(int64_t row, float* out) const {
   const uint32_t p = pos_of[static_cast<size_t>(row)];
-  const float* b = blocks.data() + static_cast<size_t>(p / kBlock) * kBlock * dim + p % kBlock;
+  const float* b = base() + static_cast<size_t>(p / kBlock) * kBlock * dim + p % kBlock;
   for (int j = 0; j < dim; ++j) out[j] = b[j * kBlock];
 }
 
@@ -244,52 +256,20 @@ struct KdSearch {
   float* d2;     // leaf distances, leaf_rows + kBlock floats
   float* dists;  // per-dimension squared distance of q to the current cell
 
-  void leaf(const KdNode& n) {
-    // In chunks of at most leaf_rows rows (a leaf of identical points can be longer).
-    const int64_t chunk = t.leaf_rows / kBlock;
-    const int64_t last = (static_cast<int64_t>(n.end) + kBlock - 1) / kBlock;
-    float w = widened(top.worst());
-    for (int64_t b0 = n.begin / kBlock; b0 < last; b0 += chunk) {
-      const int64_t b1 = std::min(last, b0 + chunk);
-      block_distances(t.blocks.data(), t.dim, b0, b1, q, d2);
-      const int64_t first = b0 * kBlock, cnt = std::min<int64_t>(b1 * kBlock, n.end) - first;
-      for (int64_t i = 0; i < cnt; ++i) {
-        if (!(d2[i] <= w)) continue;
-        const int64_t row = t.row_of[static_cast<size_t>(first + i)];
-        if (excluded && excluded->contains(row)) continue;
-        top.offer(d2[i], row);
-        w = widened(top.worst());
-      }
-    }
-  }
+  float limit() const { return widened(top.worst()); }
 
-  void visit(int32_t id, float mindist) {
-    const KdNode& n = t.nodes[static_cast<size_t>(id)];
-    if (n.left < 0) {
-      leaf(n);
-      return;
-    }
-    const float v = q[n.dim];
-    const float diff1 = v - n.low, diff2 = v - n.high;
-    int32_t best, other;
-    float cut;
-    if (diff1 + diff2 < 0) {
-      best = n.left;
-      other = n.right;
-      cut = diff2 * diff2;
-    } else {
-      best = n.right;
-      other = n.left;
-      cut = diff1 * diff1;
-    }
-    visit(best, mindist);
-    const float saved = dists[n.dim];
-    const float m = mindist + cut - saved;
-    if (m <= widened(top.worst())) {
-      dists[n.dim] = cut;
-      visit(other, m);
-      dists[n.dim] = saved;
-    }
+  void leaf(const KdNode& n) {
+    float w = limit();
+    for_leaf_rows(
+        n, t.leaf_rows, d2,
+        [&](int64_t b0, int64_t b1, float* out) { block_distances(t.base(), t.dim, b0, b1, q, out); },
+        [&](int64_t position, float d) {
+          if (!(d <= w)) return;
+          const int64_t row = t.row_of[static_cast<size_t>(position)];
+          if (excluded && excluded->contains(row)) return;
+          top.offer(d, row);
+          w = limit();
+        });
   }
 };
 
@@ -312,7 +292,7 @@ void kd_search(const KdTree& t, const float* q, TopK& top, const RowRanges* excl
     mindist += dd;
   }
   KdSearch s{t, q, top, excluded, tl_kd.data(), dists};
-  s.visit(0, mindist);
+  kd_descend(s, t.nodes, q, dists, 0, mindist);
 }
 
 }  // namespace quadmotion::index::detail

@@ -1,7 +1,9 @@
 // quadmotion's kd-tree (kdtree.cpp), internal to the exact kNN.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "scan.hpp"
@@ -30,11 +32,15 @@ struct KdTree {
   int dim = 0;
   int64_t rows = 0;
   int leaf_rows = kBlock;
-  std::vector<float> blocks;     // leaf order, kBlock-row dimension-major blocks
+  std::vector<float> blocks;     // leaf order, kBlock-row dimension-major blocks from base()
   std::vector<uint32_t> row_of;  // position -> row
   std::vector<uint32_t> pos_of;  // row -> position
   std::vector<KdNode> nodes;     // nodes[0] is the root
   std::vector<float> lo, hi;     // bounding box of all rows
+  // kAuto: queries for at least this many neighbours scan the blocks instead of searching the
+  // tree (KnnIndex sets it once at build from its rule, which is monotone in k, so a query
+  // pays a comparison instead of the rule's two pow() calls: 0.01-0.02 us of a 0.1 us 1-NN).
+  int64_t scan_from_k = std::numeric_limits<int64_t>::max();
 
   // `rows_major`: the n x d rows, which become the tree's own storage (row-major while
   // building, then blocked in place); a caller that has no further use for its rows moves them
@@ -71,10 +77,67 @@ struct KdTree {
 
   void point(int64_t row, float* out) const;
 
-  float* row_ptr(uint32_t r) { return blocks.data() + static_cast<size_t>(r) * dim; }
+  // The first block (the buffer's first 64-byte boundary; scan.hpp, aligned_start).
+  const float* base() const { return aligned_start(blocks.data()); }
+  float* base() { return aligned_start(blocks.data()); }
+  float* row_ptr(uint32_t r) { return base() + static_cast<size_t>(r) * dim; }
 };
 
 // The k nearest rows of q (into top), skipping `excluded`.
 void kd_search(const KdTree& t, const float* q, TopK& top, const RowRanges* excluded);
+
+// The two steps both kd-trees share (this one and QuantisedKnnIndex's over 16-bit codes,
+// quantised.cpp); Node has begin, end, left, right, dim, low, high like KdNode.
+//
+// A leaf's rows in chunks of at most leaf_rows rows (a leaf of identical points can be
+// longer): distances(b0, b1, d2) fills the squared distances of blocks [b0, b1), then
+// row(position, d2) sees each row of the leaf.
+template <class Node, class Distances, class Row>
+void for_leaf_rows(const Node& n, int leaf_rows, float* d2, Distances&& distances, Row&& row) {
+  const int64_t chunk = leaf_rows / kBlock;
+  const int64_t last = (static_cast<int64_t>(n.end) + kBlock - 1) / kBlock;
+  for (int64_t b0 = n.begin / kBlock; b0 < last; b0 += chunk) {
+    const int64_t b1 = std::min(last, b0 + chunk);
+    distances(b0, b1, d2);
+    const int64_t first = b0 * kBlock, cnt = std::min<int64_t>(b1 * kBlock, n.end) - first;
+    for (int64_t i = 0; i < cnt; ++i) row(first + i, d2[i]);
+  }
+}
+
+// The classic descent (nanoflann's): the closer child first, the farther one only when the
+// incremental lower bound of its cell (the parent's with this dimension's term replaced by
+// the squared distance to the split) is within s.limit(). `point` is the query in the nodes'
+// coordinates, `dists` its per-dimension squared distances to the current cell; s.leaf(node)
+// searches a leaf.
+template <class Node, class Search>
+void kd_descend(Search& s, const std::vector<Node>& nodes, const float* point, float* dists, int32_t id,
+                float mindist) {
+  const Node& n = nodes[static_cast<size_t>(id)];
+  if (n.left < 0) {
+    s.leaf(n);
+    return;
+  }
+  const float v = point[n.dim];
+  const float diff1 = v - n.low, diff2 = v - n.high;
+  int32_t best, other;
+  float cut;
+  if (diff1 + diff2 < 0) {
+    best = n.left;
+    other = n.right;
+    cut = diff2 * diff2;
+  } else {
+    best = n.right;
+    other = n.left;
+    cut = diff1 * diff1;
+  }
+  kd_descend(s, nodes, point, dists, best, mindist);
+  const float saved = dists[n.dim];
+  const float m = mindist + cut - saved;
+  if (m <= s.limit()) {
+    dists[n.dim] = cut;
+    kd_descend(s, nodes, point, dists, other, m);
+    dists[n.dim] = saved;
+  }
+}
 
 }  // namespace quadmotion::index::detail

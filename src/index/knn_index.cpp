@@ -231,9 +231,31 @@ void KnnIndex::init(std::vector<float>* adopt) {
       data_ = owned_.data();
     }
   }
+  // kAuto over a small database also keeps the rows in row order: there the scan ranks every
+  // row, and mapping 1,000 tree positions to rows first made kAuto's scan 1.10-1.15x the plain
+  // scan (bench_index_grid, 1,000 x 10 at k = 64); at most 4,096 x dim floats.
+  constexpr int64_t kRowOrderCopyRows = 4096;
+  if (auto_ && rows > 0 && rows <= kRowOrderCopyRows) blocks_ = to_blocks(data, rows, dim);
   if (method_ == IndexMethod::kKdTree && rows > 0)
     kd_ = std::make_unique<KdTree>(adopt ? std::move(*adopt) : std::vector<float>(data, data + rows * dim),
                                    rows, dim, options.leaf_size);
+  if (kd_ && auto_) {
+    // The smallest k the rule scans for (it is monotone in k: the scan's cost does not depend on
+    // k, the tree's grows with it), found once by bisection.
+    if (options.brute_force_max_rows >= 0) {
+      kd_->scan_from_k = rows <= options.brute_force_max_rows ? 1 : std::numeric_limits<int64_t>::max();
+    } else if (scan_is_faster(rows, dim, std::numeric_limits<int>::max())) {
+      int lo = 1, hi = std::numeric_limits<int>::max();  // scan_is_faster(hi) holds
+      while (lo < hi) {
+        const int mid = lo + (hi - lo) / 2;
+        if (scan_is_faster(rows, dim, mid))
+          hi = mid;
+        else
+          lo = mid + 1;
+      }
+      kd_->scan_from_k = lo;
+    }
+  }
   if (method_ == IndexMethod::kBruteForce) blocks_ = to_blocks(data, rows, dim);
   if (adopt && method_ != IndexMethod::kNanoflann) {
     adopt->clear();
@@ -251,7 +273,7 @@ void KnnIndex::point(int64_t row, float* out) const {
   } else if (tree_) {
     std::copy_n(data_ + row * dim_, dim_, out);
   } else {
-    const float* b = blocks_.data() + (row / kBlock) * kBlock * dim_ + row % kBlock;
+    const float* b = detail::aligned_start(blocks_.data()) + (row / kBlock) * kBlock * dim_ + row % kBlock;
     for (int j = 0; j < dim_; ++j) out[j] = b[j * kBlock];
   }
 }
@@ -272,6 +294,7 @@ size_t KnnIndex::memory_bytes() const {
 
 IndexMethod KnnIndex::method_for(int k) const {
   if (!auto_) return method_;
+  if (kd_) return k >= kd_->scan_from_k ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
   const bool scan = options_.brute_force_max_rows >= 0 ? rows_ <= options_.brute_force_max_rows
                                                        : scan_is_faster(rows_, dim_, k);
   return scan ? IndexMethod::kBruteForce : IndexMethod::kKdTree;
@@ -281,9 +304,12 @@ void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
   TopK top(k, tl_heap);
   if (rows_ > 0) {
+    if (kd_ && auto_ && method_for(k) == IndexMethod::kBruteForce && !blocks_.empty()) {
+      brute_select(detail::aligned_start(blocks_.data()), rows_, dim_, query, k, excluded, out);
+      return;
+    }
     if (kd_ && auto_ && method_for(k) == IndexMethod::kBruteForce) {
-      brute_select(kd_->blocks.data(), rows_, dim_, query, k, excluded, out, kd_->row_of.data(),
-                   kd_->pos_of.data());
+      brute_select(kd_->base(), rows_, dim_, query, k, excluded, out, kd_->row_of.data(), kd_->pos_of.data());
       return;
     }
     if (kd_) {
@@ -292,7 +318,7 @@ void KnnIndex::knn(const float* query, int k, std::vector<Neighbour>& out, const
       TreeResultSet result(top, excluded, tree_->row_of.data());
       tree_->tree.findNeighbors(result, query, nanoflann::SearchParams());
     } else {
-      brute_select(blocks_.data(), rows_, dim_, query, k, excluded, out);
+      brute_select(detail::aligned_start(blocks_.data()), rows_, dim_, query, k, excluded, out);
       return;
     }
   }
@@ -305,11 +331,8 @@ std::vector<Neighbour> KnnIndex::knn(const float* query, int k, const RowRanges*
   return out;
 }
 
-// Queries go out in chunks of kBatchChunk to the threads of parallel_for (an atomic cursor,
-// so a chunk of slow queries does not hold the others back); each result has its own slot
-// and each thread its own scratch (the thread_local buffers), so the answers are those of the
-// single-query loop whatever the thread count. Small batches stay on the calling thread:
-// starting a thread costs about as much as a few 256-NN searches.
+// Queries go out in chunks to the threads (detail::batch_in_chunks, scan.hpp), so the answers
+// are those of the single-query loop whatever the thread count.
 std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, int64_t n, int k,
                                                         const RowRanges* excluded, int threads) const {
   std::vector<std::vector<Neighbour>> out;
@@ -320,17 +343,8 @@ std::vector<std::vector<Neighbour>> KnnIndex::knn_batch(const float* queries, in
 void KnnIndex::knn_batch(const float* queries, int64_t n, int k, std::vector<std::vector<Neighbour>>& out,
                          const RowRanges* excluded, int threads) const {
   if (k < 1) throw InvalidArgument("quadmotion: kNN: k must be >= 1, found " + std::to_string(k));
-  out.resize(static_cast<size_t>(std::max<int64_t>(n, 0)));
-  if (n <= 0) return;
-  constexpr int64_t kBatchChunk = 8;
-  const auto chunks = static_cast<size_t>((n + kBatchChunk - 1) / kBatchChunk);
-  const int workers = n < 2 * kBatchChunk ? 1 : worker_count(threads, chunks);
-  parallel_for(chunks, workers, [&] {
-    return [&](size_t c) {
-      const int64_t first = static_cast<int64_t>(c) * kBatchChunk, last = std::min(n, first + kBatchChunk);
-      for (int64_t i = first; i < last; ++i)
-        knn(queries + i * dim_, k, out[static_cast<size_t>(i)], excluded);
-    };
+  detail::batch_in_chunks(n, threads, out, [&](int64_t i, std::vector<Neighbour>& result) {
+    knn(queries + i * dim_, k, result, excluded);
   });
 }
 

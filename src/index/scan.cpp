@@ -5,6 +5,7 @@
 #include "scan.hpp"
 
 #include <immintrin.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,10 +16,22 @@ namespace quadmotion::index::detail {
 // Copies rows into blocks of kBlock rows stored dimension-major (block b, dimension d,
 // lane l at ((b * dim) + d) * kBlock + l), so that one vector holds one dimension of 16 (8)
 // rows; the last block is padded with zeros (its extra lanes are never offered).
+void advise_huge_pages(const void* p, size_t bytes) {
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t first = (reinterpret_cast<uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t last = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (last <= first) return;
+#ifndef MADV_COLLAPSE
+#define MADV_COLLAPSE 25
+#endif
+  void* start = reinterpret_cast<void*>(first);
+  if (madvise(start, last - first, MADV_HUGEPAGE) == 0) (void)madvise(start, last - first, MADV_COLLAPSE);
+}
+
 std::vector<float> to_blocks(const float* data, int64_t rows, int dim) {
   const int64_t nb = (rows + kBlock - 1) / kBlock;
-  std::vector<float> blocks(static_cast<size_t>(nb * dim * kBlock));
-  float* out = blocks.data();
+  std::vector<float> blocks(static_cast<size_t>(nb * dim * kBlock) + kAlignPad / sizeof(float), 0.0f);
+  float* out = aligned_start(blocks.data());
   for (int64_t b = 0; b < nb; ++b) {
     const int64_t r0 = b * kBlock;
     const int lanes = static_cast<int>(std::min<int64_t>(kBlock, rows - r0));

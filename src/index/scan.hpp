@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "quadmotion/index.hpp"
+#include "quadmotion/parallel.hpp"
 
 namespace quadmotion::index::detail {
 
@@ -64,11 +65,51 @@ inline float float_of(uint32_t u) {
   return v;
 }
 
+// Block storage starts on a 64-byte boundary: a vector's buffer is only 16-byte aligned
+// (glibc puts large ones 16 bytes past a page), and an unaligned 64-byte AVX-512 load
+// then spans two cache lines, which made two copies of the same blocks differ in speed by
+// up to 24% depending on where malloc put them. Vectors of blocks keep kAlignPad spare
+// values at the end, and the blocks begin at aligned_start() of the buffer.
+constexpr size_t kAlignPad = 64;  // bytes
+template <class T>
+T* aligned_start(T* p) {
+  return reinterpret_cast<T*>((reinterpret_cast<uintptr_t>(p) + kAlignPad - 1) & ~uintptr_t{kAlignPad - 1});
+}
+
+// Asks the kernel to back the whole 2 MB pages inside [p, p + bytes) by huge pages, now
+// (MADV_HUGEPAGE, then MADV_COLLAPSE, Linux 6.1+; a failure is ignored: the memory stays in
+// 4 KB pages). A kd-tree query jumps between leaves all over its blocks, and with 4 KB pages
+// every leaf is a TLB miss: a 1-NN query at 524,288 x 10 rows costs about 2 us, mostly such
+// misses, and two identical trees differed by 1.25x. Regions under 2 MB are left alone.
+void advise_huge_pages(const void* p, size_t bytes);
+
+// knn_batch of KnnIndex and QuantisedKnnIndex: out resized to n, then query(i, out[i]) for
+// every i, in chunks of 8 queries handed to `threads` threads by parallel_for (an atomic
+// cursor, so a chunk of slow queries does not hold the others back); each result has its own
+// slot and each thread its own scratch (the thread_local buffers), so the answers are those
+// of the single-query loop whatever the thread count. Batches under 16 queries stay on the
+// calling thread: starting a thread costs about as much as a few 256-NN searches.
+template <class Query>
+void batch_in_chunks(int64_t n, int threads, std::vector<std::vector<Neighbour>>& out, Query&& query) {
+  out.resize(static_cast<size_t>(std::max<int64_t>(n, 0)));
+  if (n <= 0) return;
+  constexpr int64_t kBatchChunk = 8;
+  const auto chunks = static_cast<size_t>((n + kBatchChunk - 1) / kBatchChunk);
+  const int workers = n < 2 * kBatchChunk ? 1 : worker_count(threads, chunks);
+  parallel_for(chunks, workers, [&] {
+    return [&](size_t c) {
+      const int64_t first = static_cast<int64_t>(c) * kBatchChunk, last = std::min(n, first + kBatchChunk);
+      for (int64_t i = first; i < last; ++i) query(i, out[static_cast<size_t>(i)]);
+    };
+  });
+}
+
 // ---- the scan (scan.cpp) ----
 
 // Copies rows into blocks of kBlock rows stored dimension-major (block b, dimension d,
 // lane l at ((b * dim) + d) * kBlock + l), so that one vector holds one dimension of 16 (8)
-// rows; the last block is padded with zeros (its extra lanes are never offered).
+// rows; the last block is padded with zeros (its extra lanes are never offered). The blocks
+// begin at aligned_start(result.data()).
 std::vector<float> to_blocks(const float* data, int64_t rows, int dim);
 
 // Squared distances of the rows of blocks [b0, b1) into d2, bit-identical to

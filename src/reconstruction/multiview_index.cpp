@@ -169,10 +169,11 @@ void build_entries(const PoseDatabase& poses, const ViewGrid& grid, features::Ro
   const int64_t rows = poses.points.rows();
   const int64_t total = rows * nv;
   entries = features::RowMap{};
-  // Room for the kd-tree's padding to whole 16-row blocks: the index takes this vector over
-  // and builds in it, which must not reallocate (a second copy of every entry).
+  // Room for the kd-tree's padding to whole 16-row blocks and its 64-byte alignment (16
+  // floats): the index takes this vector over and builds in it, which must not reallocate (a
+  // second copy of every entry).
   values.clear();
-  values.reserve(static_cast<size_t>((total + 15) / 16 * 16) * kDim2D);
+  values.reserve(static_cast<size_t>((total + 15) / 16 * 16) * kDim2D + 16);
   values.resize(static_cast<size_t>(total) * kDim2D);
   entries.row_trial.resize(static_cast<size_t>(total));
   entries.row_frame.resize(static_cast<size_t>(total));
@@ -406,6 +407,75 @@ size_t MultiViewIndex::memory_bytes() const {
          entries_.trials.capacity() * sizeof(features::FeatureTrial) +
          entry_view_.capacity() * sizeof(int32_t) + entry_pose_trial_.capacity() * sizeof(int32_t) +
          index_.memory_bytes();
+}
+
+}  // namespace quadmotion::reconstruction
+
+namespace quadmotion::reconstruction {
+
+// The entries projected from the prior's poses when asked: what the quantised index codes at
+// build time and re-reads for its exact re-rank (project_f2d10 is deterministic, so a row is
+// the same floats whenever it is read, and the same as MultiViewIndex's).
+class CompactMultiViewIndex::Rows final : public index::RowSource {
+ public:
+  explicit Rows(const MultiViewPrior& prior) : prior_(prior) {}
+  int64_t rows() const override { return prior_.size(); }
+  int dim() const override { return kDim2D; }
+  void read(int64_t first, int64_t n, float* out) const override {
+    for (int64_t r = 0; r < n; ++r) {
+      const std::array<float, kDim2D> e = prior_.entry(first + r);
+      std::copy(e.begin(), e.end(), out + r * kDim2D);
+    }
+  }
+
+ private:
+  const MultiViewPrior& prior_;
+};
+
+CompactMultiViewIndex::CompactMultiViewIndex() = default;
+CompactMultiViewIndex::CompactMultiViewIndex(CompactMultiViewIndex&&) noexcept = default;
+CompactMultiViewIndex& CompactMultiViewIndex::operator=(CompactMultiViewIndex&&) noexcept = default;
+CompactMultiViewIndex::~CompactMultiViewIndex() = default;
+
+void CompactMultiViewIndex::index_entries(const MultiViewOptions& options) {
+  rows_ = std::make_unique<Rows>(*prior_);
+  index::QuantisedIndexOptions qo;
+  qo.leaf_size = options.index.leaf_size;
+  index_ = index::QuantisedKnnIndex(*rows_, qo);
+  assert(index_.rows() == prior_->size());
+}
+
+CompactMultiViewIndex CompactMultiViewIndex::build(const Database& db, const MultiViewOptions& options,
+                                                   Progress* progress) {
+  check(options);
+  const auto t0 = Clock::now();
+  CompactMultiViewIndex mv;
+  mv.prior_ = std::make_unique<MultiViewPrior>(build_poses(db, options, progress), options);
+  mv.index_entries(options);
+  mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (progress) progress->finish();
+  return mv;
+}
+
+CompactMultiViewIndex CompactMultiViewIndex::build(std::span<const Motion> motions,
+                                                   const MarkerSet& markerset,
+                                                   const MultiViewOptions& options, Progress* progress) {
+  check(options);
+  const auto t0 = Clock::now();
+  CompactMultiViewIndex mv;
+  mv.prior_ = std::make_unique<MultiViewPrior>(build_poses(motions, markerset, options, progress), options);
+  mv.index_entries(options);
+  mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (progress) progress->finish();
+  return mv;
+}
+
+// As IndexNeighbours: one query on the calling thread, several on the cores.
+std::vector<std::vector<index::Neighbour>> CompactMultiViewIndex::knn_batch(
+    const float* queries, int64_t n, int k, const index::RowRanges* excluded) const {
+  std::vector<std::vector<index::Neighbour>> out;
+  index_.knn_batch(queries, n, k, out, excluded, n == 1 ? 1 : 0);
+  return out;
 }
 
 }  // namespace quadmotion::reconstruction

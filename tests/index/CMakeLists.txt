@@ -1,1 +1,2 @@
 quadmotion_test(knn_index)
+quadmotion_test(quantised_index)

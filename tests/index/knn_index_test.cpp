@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "index/neighbours.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/features.hpp"
 #include "quadmotion/index.hpp"
@@ -27,14 +28,7 @@ std::vector<float> make_random(int64_t rows, int dim, uint32_t seed, int grid = 
   return v;
 }
 
-void expect_same(const std::vector<qi::Neighbour>& got, const std::vector<qi::Neighbour>& want,
-                 const std::string& what) {
-  ASSERT_EQ(got.size(), want.size()) << what;
-  for (size_t i = 0; i < got.size(); ++i) {
-    ASSERT_EQ(got[i].row, want[i].row) << what << " rank " << i;
-    ASSERT_EQ(got[i].distance, want[i].distance) << what << " rank " << i;
-  }
-}
+using quadmotion::index::test::expect_same;
 
 void compare_all(const std::vector<float>& data, int64_t rows, int dim, const std::vector<int>& ks,
                  const std::vector<float>& queries, int nq, const qi::RowRanges* excluded = nullptr) {

@@ -7,3 +7,4 @@ quadmotion_test(views)
 # The reference solver in this test uses Eigen directly (the library links it privately).
 target_link_libraries(reconstruction_reconstructor_test PRIVATE Eigen3::Eigen)
 quadmotion_test(neighbour_source)
+quadmotion_test(compact_multiview_index)

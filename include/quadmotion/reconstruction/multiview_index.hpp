@@ -13,6 +13,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -164,6 +165,53 @@ class MultiViewIndex {
   std::vector<int32_t> entry_view_;        // per pseudo-trial: view index
   std::vector<int32_t> entry_pose_trial_;  // per pseudo-trial: index into poses_.points.trials
   index::KnnIndex index_;
+  double build_seconds_ = 0;
+};
+
+}  // namespace quadmotion::reconstruction
+
+namespace quadmotion::reconstruction {
+
+// The multi-view index with compact entries, for databases whose float32 entries do not fit
+// in memory (1M frames x 360 views: 360 M entries, 20.6 GB as MultiViewIndex, 9.1 GB here;
+// docs/multiview.md, "Compact entries"). The entries are the same rows as MultiViewIndex's
+// (same order: MultiViewPrior's layout) but held as 16-bit codes in an
+// index::QuantisedKnnIndex; the candidates that can still make the k nearest are projected
+// again from the 3D poses (MultiViewPrior::entry, the index's value bit for bit) and ranked
+// exactly, so every kNN answer equals MultiViewIndex::index().knn's, rows and distances,
+// ties included. No per-entry row map is kept (2D recognition's LNG takes
+// prior().entry_map(), 8 B per entry, when it runs). Used through the MultiViewPrior and
+// NeighbourSource overloads: reconstruct(prior(), *this, ...), recognize_2d(prior(),
+// prior().entry_map(), *this, ...).
+class CompactMultiViewIndex final : public NeighbourSource {
+ public:
+  CompactMultiViewIndex();
+  CompactMultiViewIndex(CompactMultiViewIndex&&) noexcept;
+  CompactMultiViewIndex& operator=(CompactMultiViewIndex&&) noexcept;
+  ~CompactMultiViewIndex() override;
+
+  // As MultiViewIndex::build (options.index.leaf_size is the tree's leaf size; the method is
+  // always the quantised kd-tree). Throws InvalidArgument as it does.
+  static CompactMultiViewIndex build(const Database& db, const MultiViewOptions& options,
+                                     Progress* progress = nullptr);
+  static CompactMultiViewIndex build(std::span<const Motion> motions, const MarkerSet& markerset,
+                                     const MultiViewOptions& options, Progress* progress = nullptr);
+
+  const MultiViewPrior& prior() const { return *prior_; }
+  const index::QuantisedKnnIndex& index() const { return index_; }
+  int64_t size() const { return index_.rows(); }
+  // Bytes of the codes, the tree and its row map (what the 3D poses do not count).
+  size_t memory_bytes() const { return index_.memory_bytes(); }
+  double build_seconds() const { return build_seconds_; }
+  std::vector<std::vector<index::Neighbour>> knn_batch(const float* queries, int64_t n, int k,
+                                                       const index::RowRanges* excluded) const override;
+
+ private:
+  class Rows;  // the prior's entries as an index::RowSource
+  void index_entries(const MultiViewOptions& options);
+  std::unique_ptr<MultiViewPrior> prior_;  // heap-held: the index reads it by address
+  std::unique_ptr<Rows> rows_;
+  index::QuantisedKnnIndex index_;
   double build_seconds_ = 0;
 };
 
