@@ -575,9 +575,39 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
   return estimate_scale(mv.prior(), source, input, iterations, excluded);
 }
 
-// Over 80 lines: the size ratio, its median refinement and the residual search share one frame sample.
 double estimate_scale(const MultiViewPrior& mv, const NeighbourSource& source, const Input2D& input,
                       int iterations, const index::RowRanges* excluded) {
+  return estimate_scale_candidates(mv, source, input, iterations, excluded).scale;
+}
+
+bool ScaleEstimate::ambiguous(double spread) const {
+  for (const ScaleCandidate& c : candidates)
+    if (std::abs(c.scale / scale - 1.0) > spread) return true;
+  return false;
+}
+
+std::string scale_ambiguity_warning(const Input2D& input, const ScaleEstimate& estimate) {
+  std::ostringstream o;
+  o.precision(4);
+  o << "2D input '" << input.source << "': its scale is ambiguous: ";
+  for (size_t i = 0; i < estimate.candidates.size(); ++i)
+    o << (i == 0 ? "" : ", ") << estimate.candidates[i].scale << " (residual "
+      << estimate.candidates[i].criterion << ")";
+  o << " mm per unit fit about as well (the database holds animals of different sizes); used "
+    << estimate.scale << "; give --scale or --camera-file for an absolute size";
+  return o.str();
+}
+
+ScaleEstimate estimate_scale_candidates(const MultiViewIndex& mv, const Input2D& input, int iterations,
+                                        const index::RowRanges* excluded) {
+  const IndexNeighbours source(mv.index());
+  return estimate_scale_candidates(mv.prior(), source, input, iterations, excluded);
+}
+
+// Over 80 lines: the size ratio, its median refinement and the residual search share one frame sample.
+ScaleEstimate estimate_scale_candidates(const MultiViewPrior& mv, const NeighbourSource& source,
+                                        const Input2D& input, int iterations,
+                                        const index::RowRanges* excluded) {
   const features::FeatureMatrix fm = features_2d(input, 1.0);
   std::vector<int64_t> frames;
   for (int64_t f = 0; f < fm.frames; ++f)
@@ -657,15 +687,36 @@ double estimate_scale(const MultiViewPrior& mv, const NeighbourSource& source, c
         }
     };
     const double start = scale;
-    double best = start, best_c = std::numeric_limits<double>::infinity();
-    std::vector<double> coarse = {start}, fine;
+    std::vector<double> coarse;
     for (double m = 0.7; m <= 1.5 + 1e-9; m *= 1.03) coarse.push_back(start * m);
-    best_of(coarse, &best, &best_c);
-    for (double m = 0.975; m <= 1.025 + 1e-9; m += 0.005) fine.push_back(best * m);
-    best_of(fine, &best, &best_c);
-    scale = best;
+    // The start is searched first, so that it wins a tie.
+    std::vector<double> searched = {start};
+    searched.insert(searched.end(), coarse.begin(), coarse.end());
+    const std::vector<double> c = criteria(searched);
+    const size_t arg = static_cast<size_t>(std::min_element(c.begin(), c.end()) - c.begin());
+    // The coarse grid's local minima: each database animal of another size makes its own
+    // basin, so one input can fit two of them about equally (docs/reconstruction.md).
+    std::vector<size_t> minima = {arg};
+    for (size_t i = 1; i < searched.size(); ++i) {
+      const bool lower_left = i == 1 || c[i] < c[i - 1];
+      const bool lower_right = i + 1 == searched.size() || c[i] < c[i + 1];
+      if (i != arg && lower_left && lower_right && c[i] <= kScaleAmbiguity * c[arg]) minima.push_back(i);
+    }
+    ScaleEstimate out;
+    for (size_t i : minima) {
+      double best = searched[i], best_c = c[i];
+      std::vector<double> fine;
+      for (double m = 0.975; m <= 1.025 + 1e-9; m += 0.005) fine.push_back(searched[i] * m);
+      best_of(fine, &best, &best_c);
+      out.candidates.push_back({best, best_c});
+    }
+    // The coarse grid's best stays first (the chosen scale); the others by their criterion.
+    std::sort(out.candidates.begin() + 1, out.candidates.end(),
+              [](const ScaleCandidate& a, const ScaleCandidate& b) { return a.criterion < b.criterion; });
+    out.scale = out.candidates.front().scale;
+    return out;
   }
-  return scale;
+  return {scale, {{scale, std::numeric_limits<double>::quiet_NaN()}}};
 }
 
 }  // namespace quadmotion::reconstruction

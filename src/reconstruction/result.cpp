@@ -72,9 +72,13 @@ ReconstructionResult reconstruct(const MultiViewPrior& mv, const NeighbourSource
   if (o.scale <= 0 && input.units == "mm") o.scale = 1.0;
   // Unknown scale: start from the shape-based estimate over the whole input (the first
   // frame's size ratio alone is 10-20% low for side views; docs/reconstruction.md).
+  std::string ambiguity;
   if (o.scale <= 0 && o.scale_start <= 0) {
     try {
-      o.scale_start = estimate_scale(mv, source, input, 3, excluded.empty() ? nullptr : &excluded);
+      const ScaleEstimate est =
+          estimate_scale_candidates(mv, source, input, 3, excluded.empty() ? nullptr : &excluded);
+      o.scale_start = est.scale;
+      if (est.ambiguous()) ambiguity = scale_ambiguity_warning(input, est);
     } catch (const InvalidArgument&) {
       // No complete frame: the reconstructor falls back to the first frame's size ratio.
     }
@@ -84,6 +88,7 @@ ReconstructionResult reconstruct(const MultiViewPrior& mv, const NeighbourSource
   result.markers = mv.poses().markers;
   result.fps = input.fps;
   result.warnings = input.warnings;
+  if (!ambiguity.empty()) result.warnings.push_back(ambiguity);
   result.frames.reserve(static_cast<size_t>(input.frames));
   for (int64_t f = 0; f < input.frames; ++f) {
     const FrameReconstruction& fr = rec.push(input.frame(f), input.trunk_frame(f));

@@ -158,4 +158,30 @@ double estimate_scale(const MultiViewIndex& mv, const Input2D& input, int iterat
 double estimate_scale(const MultiViewPrior& prior, const NeighbourSource& source, const Input2D& input,
                       int iterations = 3, const index::RowRanges* excluded = nullptr);
 
+// One scale that fits, with its criterion (the median relative residual; lower is better).
+struct ScaleCandidate {
+  double scale = 0;
+  double criterion = 0;  // NaN when iterations == 0 (no residual search)
+};
+// A local minimum of the criterion within this factor of the best is reported as a candidate.
+inline constexpr double kScaleAmbiguity = 1.10;
+// What estimate_scale finds: `scale` (= candidates.front().scale, what estimate_scale returns)
+// and every scale that fits about as well (a local minimum of the coarse criterion within
+// kScaleAmbiguity of the best, refined like the best): the coarse grid's best first, then
+// the others by their criterion. More than one candidate
+// means the input's shape fits animals of different sizes in the database: one uncalibrated
+// view cannot tell which (give the scale or a camera file).
+struct ScaleEstimate {
+  double scale = 0;
+  std::vector<ScaleCandidate> candidates;
+  bool ambiguous(double spread = 0.05) const;  // two candidates differ by more than `spread`
+};
+// The warning for an ambiguous estimate: the candidates and the options that fix the scale.
+std::string scale_ambiguity_warning(const Input2D& input, const ScaleEstimate& estimate);
+ScaleEstimate estimate_scale_candidates(const MultiViewIndex& mv, const Input2D& input, int iterations = 3,
+                                        const index::RowRanges* excluded = nullptr);
+ScaleEstimate estimate_scale_candidates(const MultiViewPrior& prior, const NeighbourSource& source,
+                                        const Input2D& input, int iterations = 3,
+                                        const index::RowRanges* excluded = nullptr);
+
 }  // namespace quadmotion::reconstruction
