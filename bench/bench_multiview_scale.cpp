@@ -47,9 +47,8 @@ double peak_rss_gb() {
   return static_cast<double>(ru.ru_maxrss) * 1024.0 / 1e9;  // ru_maxrss is in KiB on Linux
 }
 
-void bm_scale(benchmark::State& state) {
-  const int64_t frames = std::stoll(env_or("QM_MV_FRAMES", "100000"));
-  qs::SynthOptions so;
+// Synthetic trials at 30 Hz, 5 horses x walk, trot, about `frames` frames in all.
+std::vector<quadmotion::Motion> make_motions(int64_t frames, qs::SynthOptions& so) {
   so.fps = 30;
   const int64_t per_trial = (frames + so.horses * 2 - 1) / (so.horses * 2);
   so.trials = static_cast<int>(std::max<int64_t>(1, per_trial / 18000));  // at most 10 min per trial
@@ -58,6 +57,38 @@ void bm_scale(benchmark::State& state) {
   for (int h = 0; h < so.horses; ++h)
     for (qs::Gait g : so.gaits)
       for (int t = 1; t <= so.trials; ++t) motions.push_back(qs::generate_trial(so, h, g, t).motion);
+  return motions;
+}
+
+// The query: the first 300 frames of `trial` seen at azimuth 45, elevation 20.
+qr::Input2D make_query(const quadmotion::Motion& trial, const quadmotion::MarkerSet& set) {
+  quadmotion::Motion query = trial;
+  const int64_t keep = std::min<int64_t>(300, query.num_frames);
+  query.xyz.resize(static_cast<size_t>(keep * query.num_markers() * 3));
+  query.num_frames = keep;
+  qr::SyntheticInputOptions si;
+  si.view = {45, 20};
+  return qr::synthetic_input(query, set, si);
+}
+
+// Seconds for one 256-NN search of every valid frame of q (their count into `searched`).
+template <class Index>
+double time_knn256(const Index& index, const quadmotion::features::FeatureMatrix& q,
+                   const quadmotion::index::RowRanges& excluded, int64_t& searched) {
+  std::vector<quadmotion::index::Neighbour> nn;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int64_t f = 0; f < q.frames; ++f) {
+    if (!q.valid[static_cast<size_t>(f)]) continue;
+    index.knn(q.row(f), 256, nn, &excluded);
+    ++searched;
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void bm_scale(benchmark::State& state) {
+  qs::SynthOptions so;
+  const std::vector<quadmotion::Motion> motions =
+      make_motions(std::stoll(env_or("QM_MV_FRAMES", "100000")), so);
   const auto& set = quadmotion::builtin_markerset(so.markerset);
   qr::MultiViewOptions mo;
   mo.grid = qr::ViewGrid::parse(env_or("QM_MV_AZ", "0:10:350"), env_or("QM_MV_EL", "0:10:90"));
@@ -93,33 +124,18 @@ void bm_scale(benchmark::State& state) {
     const qr::NeighbourSource& source =
         mv ? static_cast<const qr::NeighbourSource&>(*float_source) : *compact;
 
-    // The query: trial 1's first 300 frames at azimuth 45, elevation 20; its trial excluded
-    // (the entries of trial 1 are its pseudo-trials, the first nv x rows entries).
-    quadmotion::Motion query = motions[0];
-    const int64_t keep = std::min<int64_t>(300, query.num_frames);
-    query.xyz.resize(static_cast<size_t>(keep * query.num_markers() * 3));
-    query.num_frames = keep;
-    qr::SyntheticInputOptions si;
-    si.view = {45, 20};
-    const qr::Input2D input = qr::synthetic_input(query, set, si);
+    // Trial 1's frames as the query, its trial excluded (the entries of trial 1 are its
+    // pseudo-trials, the first nv x rows entries).
+    const qr::Input2D input = make_query(motions[0], set);
     quadmotion::index::RowRanges excluded;
     const auto& t1 = prior.poses().points.trials.front();
     excluded.add(0, t1.num_rows * prior.grid().size());
 
     // 256-NN latency: the query's frames one at a time, single-threaded.
     const quadmotion::features::FeatureMatrix q2d = qr::features_2d(input);
-    std::vector<quadmotion::index::Neighbour> nn;
     int64_t searched = 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int64_t f = 0; f < q2d.frames; ++f) {
-      if (!q2d.valid[static_cast<size_t>(f)]) continue;
-      if (mv)
-        mv->index().knn(q2d.row(f), 256, nn, &excluded);
-      else
-        compact->index().knn(q2d.row(f), 256, nn, &excluded);
-      ++searched;
-    }
-    const double knn_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double knn_s = mv ? time_knn256(mv->index(), q2d, excluded, searched)
+                            : time_knn256(compact->index(), q2d, excluded, searched);
     state.counters["knn256_ms"] = 1e3 * knn_s / static_cast<double>(std::max<int64_t>(searched, 1));
     if (compact)
       state.counters["exact_reads_per_query"] = static_cast<double>(compact->index().exact_reads()) /
