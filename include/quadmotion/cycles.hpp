@@ -66,6 +66,33 @@ struct CycleOptions {
   // false: no refinement, a contact is exactly the frames within the loose limits (what a
   // plain height-threshold analysis gives; the gait measures' default, include/quadmotion/gait.hpp).
   bool refine_strikes = true;
+  // Noisy hoof trajectories (reconstructions from one camera, keypoint-derived 3D, jittery
+  // markers). A hoof's per-frame height noise is estimated from its second differences (a
+  // robust standard deviation: median |d2 z| / 0.6745 / sqrt(6)). When for some hoof that noise
+  // exceeds noise_ratio x its contact height limit, the contact state would flicker, and the
+  // trial is analysed the noise-adapted way instead (TrialCycles::noise_adapted):
+  //  - the stride period T is estimated from the periodicity of the hooves' velocities (the
+  //    first autocorrelation peak within 0.9 of the highest, lags 0.2-4 s, pooled over hooves);
+  //  - heights and velocities are smoothed over max(smoothing_seconds, smoothing_period x T);
+  //  - each hoof's floor is a running 5% quantile over +-T (a floor that drifts, as the hooves of
+  //    a reconstruction do when its body size changes along the way, stays under the stances);
+  //  - the height and speed limits are at least noise_sigmas x the smoothed signals' noise;
+  //  - swings shorter than min_swing_period x T are merged, contacts shorter than
+  //    min_contact_period x T dropped, so that one strike is left per stride;
+  //  - the strike tolerance is at least noise_sigmas x the smoothed height noise.
+  // Without a period (autocorrelation peak below min_periodicity) the running floor spans
+  // +-1 s and only the absolute minimum durations apply. noise_ratio 0 = never adapt.
+  // The default leaves every clean recording of the shared data (VHDC, the MANN dog) on the
+  // plain detector: their noise is at most 0.09 x the limit (docs/evaluation.md).
+  double noise_ratio = 0.1;
+  double noise_sigmas = 3.0;
+  double smoothing_period = 0.15;
+  double min_swing_period = 0.2;
+  double min_contact_period = 0.1;
+  double min_periodicity = 0.5;
+  double noisy_height_fraction = 0.5;
+  double min_stride_period = 0.7;
+  double max_stride_period = 1.5;
 
   bool IsValid(std::string* error) const;
 };
@@ -87,8 +114,10 @@ struct FrameSpan {
 struct HoofCycles {
   std::string hoof;                 // "lf", "rf", "lh", "rh"
   std::string marker;               // marker name the hoof was read from
-  double floor_mm = 0;              // estimated floor level (height of the marker in stance), mm
+  double floor_mm = 0;              // estimated floor level (height of the marker in stance), mm;
+                                    // noise-adapted: the median of the running floor
   double height_threshold_mm = 0;   // contact height limit above the floor actually used
+  double noise_mm = 0;              // per-frame height noise (robust sd of second differences)
   double speed_threshold_mm_s = 0;  // contact speed limit actually used
   std::vector<FrameSpan> contacts;
   std::vector<int64_t> strikes;   // first frames of contacts that follow an observed swing
@@ -106,12 +135,19 @@ struct TrialCycles {
   std::array<HoofCycles, 4> hooves;            // lf, rf, lh, rh
   int reference_hoof = 0;
   StrideStats stride;  // = hooves[reference_hoof].stats
+  // The noise-adapted analysis ran (CycleOptions::noise_ratio), with this stride period (s;
+  // 0 = none found or not estimated) and periodicity (the autocorrelation at that lag, 0..1).
+  bool noise_adapted = false;
+  double period_s = 0;
+  double periodicity = 0;
 
   // Annotations for this trial (kinds "contact", "strike", "cycle"; source "cycles").
   std::vector<Annotation> to_annotations() const;
   // JSON object: {"trial_id","trial","label","fps","frames","belt_velocity_mm_s":[x,y],
-  //  "reference_hoof","strides","mean_s","sd_s","cv","frequency_hz",
-  //  "hooves":[{"hoof","marker","floor_mm","contacts":[[first,last],...],"strikes":[...],
+  //  "reference_hoof","strides","mean_s","sd_s","cv","frequency_hz","noise_adapted","period_s",
+  //  "periodicity",
+  //  "hooves":[{"hoof","marker","floor_mm","height_threshold_mm","speed_threshold_mm_s","noise_mm",
+  //             "contacts":[[first,last],...],"strikes":[...],
   //             "cycles":[[first,last],...],"strides","mean_s","sd_s","cv","frequency_hz"}]}
   std::string to_json() const;
 };

@@ -1,8 +1,10 @@
 // A reconstruction with a known camera keeps the animal's path through the world: a synthetic
 // overground walk of a horse the index does not hold, filmed at 30 fps by a known pinhole
 // camera from the side, reconstructed with ReconstructionOptions::camera; the root path
-// against the true withers, and (printed) the stride frequency from cycles on the
-// reconstruction against the truth's. Without the camera the poses are root-relative.
+// against the true withers, and the stride frequency from cycles and gait on the
+// reconstruction against the truth's (the hooves of the reconstruction are noisy: the
+// noise-adapted contact detection of include/quadmotion/cycles.hpp). Without the camera the
+// poses are root-relative.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +13,7 @@
 
 #include "quadmotion/camera.hpp"
 #include "quadmotion/cycles.hpp"
+#include "quadmotion/gait.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/synth.hpp"
@@ -46,17 +49,17 @@ struct Filmed {
   Input2D input;
 };
 
-// Horse 2 walks 6 s along +X past a camera 7 m to its side at 1.4 m height; every 4th frame
-// of the 120 Hz trial is a 30 fps image; the roles' points projected, no noise.
-const Filmed& filmed() {
-  static const Filmed f = [] {
+// A horse walks or trots 6 s along +X past a camera 7 m to its side at 1.4 m height; every 4th
+// frame of the 120 Hz trial is a 30 fps image; the roles' points projected, no noise.
+Filmed film(int horse, synth::Gait gait, int take) {
+  {
     Filmed out;
     synth::SynthOptions o;
     o.horses = 5;
     o.seconds = 6.0;
     o.overground = true;
     o.markerset = kSet;
-    out.trial = synth::generate_trial(o, 2, synth::Gait::kWalk, 1);
+    out.trial = synth::generate_trial(o, horse, gait, take);
     const Motion& m = out.trial.motion;
     const int64_t n = m.num_frames / 4;
     out.truth = Motion(n, m.markers, m.fps / 4);
@@ -94,8 +97,25 @@ const Filmed& filmed() {
     out.input = input_from_track(t, resolve_keypoint_map("roles"), cm);
     out.input.units = "normalised";
     return out;
-  }();
+  }
+}
+
+// Horse 2 (the database brackets its size) walking: the case docs/reconstruction.md tabulates.
+const Filmed& filmed() {
+  static const Filmed f = film(2, synth::Gait::kWalk, 1);
   return f;
+}
+
+// Stride frequency of a motion from cycles (the left fore's cycles) and from gait (the mean over
+// the used strides), overground.
+std::pair<double, double> stride_hz(const Motion& m) {
+  const RoleIndices roles = resolve_roles(builtin_markerset(kSet), m);
+  retrieval::CycleOptions co;
+  co.overground = true;
+  gait::GaitOptions go;
+  go.overground = true;
+  return {retrieval::detect_cycles(m, roles, co).stride.frequency_hz,
+          gait::analyse_gait(m, roles, go).summary.frequency_hz.mean};
 }
 
 TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
@@ -153,9 +173,16 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   // Measured (this input): root height within 3 mm on average, distance walked 1.07 x the
   // truth, mean horizontal error 0.91 m (the depth: the scale is 7-19% above the true depth,
   // the body-size against image-size ambiguity of one view), heading 0-13 degrees.
-  // NOT met: the stride frequency from cycles on the reconstruction is 3.38 Hz against the
-  // true 1.01 (hoof heights of the reconstruction too noisy for the contact test); printed
-  // above, not asserted (docs/reconstruction.md, "A known camera").
+  // Stride frequency: cycles 1.020 Hz, gait 1.026 Hz against the truth's 1.014 (the plain
+  // contact detector, noise_ratio 0, gives 3.38 Hz: the hooves flicker in and out of contact).
+  EXPECT_TRUE(c.noise_adapted);
+  EXPECT_NEAR(c.stride.frequency_hz / truth_hz, 1.0, 0.03);
+  const auto [cycles_hz, gait_hz] = stride_hz(rec);
+  EXPECT_NEAR(gait_hz / truth_hz, 1.0, 0.03);
+  EXPECT_DOUBLE_EQ(cycles_hz, c.stride.frequency_hz);
+  retrieval::CycleOptions plain = co;
+  plain.noise_ratio = 0;
+  EXPECT_GT(retrieval::detect_cycles(rec, rroles, plain).stride.frequency_hz / truth_hz, 1.5);
   EXPECT_LT(vertical, 20.0);
   EXPECT_NEAR(walked / true_walked, 1.0, 0.12);
   EXPECT_LT(horizontal, 1200.0);
@@ -165,6 +192,35 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   const float* q0 = rel.at(0, resolve_roles(builtin_markerset(kSet), rel).root);
   const float* q1 = rel.at(rel.num_frames - 1, resolve_roles(builtin_markerset(kSet), rel).root);
   EXPECT_LT(std::hypot(q1[0] - q0[0], q1[1] - q0[1]), 1.0);
+}
+
+// Other takes, the trot and a horse the index holds: the stride frequency from cycles and gait
+// on each world-placed reconstruction against cycles on the truth. Measured (cycles / gait, %
+// off the truth): walk take 2 -4.0 / -2.1, trot take 1 +0.6 / +1.3, trot take 2 +0.4 / +3.7,
+// horse 3 trot -3.1 / +1.4; asserted within 5%.
+TEST(WorldPath, StrideFrequencyOfOtherWalksAndTrots) {
+  struct Case {
+    int horse;
+    synth::Gait gait;
+    int take;
+  };
+  for (const Case k : {Case{2, synth::Gait::kWalk, 2}, Case{2, synth::Gait::kTrot, 1},
+                       Case{2, synth::Gait::kTrot, 2}, Case{3, synth::Gait::kTrot, 1}}) {
+    const Filmed f = film(k.horse, k.gait, k.take);
+    const double truth_hz = stride_hz(f.truth).first;
+    ReconstructionOptions o;
+    o.camera = f.camera;
+    const Motion rec = reconstruct(index(), f.input, o).to_motion();
+    const auto [cycles_hz, gait_hz] = stride_hz(rec);
+    const std::string what = "horse " + std::to_string(k.horse) + " " + synth::gait_name(k.gait) + " take " +
+                             std::to_string(k.take);
+    std::printf("%s: truth %.3f Hz, cycles %.3f Hz (%+.1f%%), gait %.3f Hz (%+.1f%%)\n", what.c_str(),
+                truth_hz, cycles_hz, 100 * (cycles_hz / truth_hz - 1), gait_hz,
+                100 * (gait_hz / truth_hz - 1));
+    EXPECT_NEAR(truth_hz / f.trial.stride_frequency_hz, 1.0, 0.03) << what;
+    EXPECT_NEAR(cycles_hz / truth_hz, 1.0, 0.05) << what;
+    EXPECT_NEAR(gait_hz / truth_hz, 1.0, 0.05) << what;
+  }
 }
 
 }  // namespace

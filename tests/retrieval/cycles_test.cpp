@@ -369,3 +369,47 @@ TEST(Cycles, CliTableJsonAndErrors) {
   r = run_cli("cycles /nonexistent/x.qmdb");
   EXPECT_EQ(r.exit_code, 1);
 }
+
+// Jitter far above what the plain detector's contact band tolerates (Gaussian, 5 and 10 mm sd per
+// coordinate, every frame: keypoint-derived 3D or a reconstruction) on the 12 VHDC trials: the
+// noise-adapted detection keeps one strike per stride, so the mean stride of every hoof stays
+// within 3% of the clean recording's; the plain detector (noise_ratio 0) on the same input is
+// printed beside it. Measured: see docs/evaluation.md.
+TEST(Cycles, VhdcHeavyJitterKeepsOneStrikePerStride) {
+  QM_SHARED_OR_SKIP(dir, "horse-vhdc");
+  for (const float sd : {5.0f, 10.0f}) {
+    double worst = 0, worst_plain = 0;
+    int adapted = 0, trials = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      if (entry.path().extension() != ".csv") continue;
+      const qm::Motion m = qm::io::read_marker_csv(entry.path());
+      const auto roles = roles_of(m);
+      const auto clean = rt::detect_cycles(m, roles);
+      qm::Motion noisy = m;
+      std::mt19937 rng(11 + trials);
+      std::normal_distribution<float> noise(0.0f, sd);
+      for (auto& v : noisy.xyz) v += noise(rng);
+      const auto c = rt::detect_cycles(noisy, roles);
+      rt::CycleOptions plain;
+      plain.noise_ratio = 0;
+      const auto p = rt::detect_cycles(noisy, roles, plain);
+      adapted += c.noise_adapted ? 1 : 0;
+      for (int h = 0; h < 4; ++h) {
+        const double ref = clean.hooves[h].stats.mean_s;
+        ASSERT_GT(ref, 0) << entry.path();
+        const double e = std::abs(c.hooves[h].stats.mean_s / ref - 1);
+        const double ep = p.hooves[h].stats.strides > 0 ? std::abs(p.hooves[h].stats.mean_s / ref - 1) : 1.0;
+        worst = std::max(worst, e);
+        worst_plain = std::max(worst_plain, ep);
+        EXPECT_LT(e, 0.03) << entry.path().filename() << " sd " << sd << " hoof " << rt::kHoofNames[h];
+        EXPECT_GE(c.hooves[h].stats.strides, clean.hooves[h].stats.strides - 2) << entry.path().filename();
+      }
+      ++trials;
+    }
+    std::printf(
+        "jitter %.0f mm: %d of %d trials noise-adapted, worst mean stride error %.1f%% (plain detector "
+        "%.1f%%)\n",
+        sd, adapted, trials, 100 * worst, 100 * worst_plain);
+    EXPECT_EQ(trials, 12);
+  }
+}
