@@ -194,7 +194,14 @@ void run_reconstruct(const ReconstructArgs& a) {
   io::prepare_output_path(a.out);
   reconstruction::ReconstructionOptions ro = a.r;
   std::string error;
-  if (!ro.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+  // The camera comes from --camera-file below; checked here before the index is built.
+  if (!std::isnan(ro.withers_height_mm) && a.in.camera_file.empty())
+    throw InvalidArgument(
+        "reconstruct: --withers-height needs a camera (--camera-file): it sets the depth of the "
+        "world path");
+  reconstruction::ReconstructionOptions early = ro;
+  if (!a.in.camera_file.empty()) early.camera = camera::PinholeCamera{};
+  if (!early.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
   const reconstruction::MultiViewOptions mo = multiview_options(a.in);
   const Database db = Database::open(a.db, /*read_only=*/true);
   if (db.trials().empty()) throw InvalidArgument("reconstruct: database " + a.db + " has no trials");
@@ -297,6 +304,10 @@ void add_reconstruct_command(CLI::App& app) {
   cmd->add_option("--alpha", r.alpha, "prior weight")->capture_default_str();
   cmd->add_option("--beta", r.beta, "2D control weight (per mm^2)")->capture_default_str();
   cmd->add_option("--gamma", r.gamma, "smoothness weight (per mm^2)")->capture_default_str();
+  cmd->add_option(
+      "--withers-height", r.withers_height_mm,
+      "with --camera-file: the animal's withers height in mm (root above the ground), which fixes "
+      "the depth of the world path (default: the database's body size)");
   cmd->add_option("--placement-sigma", r.placement_sigma,
                   "with trunk points: prior sigma (mm) of the marker placement offset, 0 = off")
       ->capture_default_str();

@@ -80,6 +80,12 @@ bool ReconstructionOptions::IsValid(std::string* error) const {
     std::string why;
     if (!camera->intrinsics.IsValid(&why)) return fail("the camera: " + why);
   }
+  if (!std::isnan(withers_height_mm)) {
+    if (!(withers_height_mm > 0 && std::isfinite(withers_height_mm)))
+      return fail("the withers height must be > 0 mm (or not given)");
+    if (!camera)
+      return fail("a withers height needs a camera (--camera-file): it sets the depth of the world path");
+  }
   return true;
 }
 

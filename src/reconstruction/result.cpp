@@ -127,7 +127,7 @@ ReconstructionResult reconstruct(const MultiViewPrior& mv, const NeighbourSource
       for (int w = 0; w < 2; ++w)
         if (counts[m][w] > 0) result.errors[methods[m]][which[w]] = sums[m][w] / counts[m][w] / 10.0;  // cm
   }
-  if (o.camera) place_in_world(result, *o.camera);
+  if (o.camera) place_in_world(result, *o.camera, 1.0, o.withers_height_mm);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

@@ -2,6 +2,7 @@
 // (include/quadmotion/reconstruction/reconstructor.hpp, place_in_world; docs/reconstruction.md).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -10,10 +11,45 @@
 
 namespace quadmotion::reconstruction {
 
-void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera,
-                    double smooth_seconds) {
+namespace {
+
+// The reconstruction's withers height: the median over the valid frames of the pose origin's
+// (the root's) height above the pose's lowest marker (a stance hoof); NaN without valid frames.
+double withers_height(const ReconstructionResult& result) {
+  std::vector<double> heights;
+  for (const FrameReconstruction& fr : result.frames) {
+    if (!fr.valid || fr.pose.size() < 3) continue;
+    double low = std::numeric_limits<double>::infinity();
+    for (size_t i = 2; i < fr.pose.size(); i += 3)
+      if (std::isfinite(fr.pose[i])) low = std::min(low, static_cast<double>(fr.pose[i]));
+    if (std::isfinite(low) && low < 0) heights.push_back(-low);
+  }
+  if (heights.empty()) return std::nan("");
+  const auto mid = heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2);
+  std::nth_element(heights.begin(), mid, heights.end());
+  return *mid;
+}
+
+}  // namespace
+
+void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera, double smooth_seconds,
+                    double withers_height_mm) {
   if (!(smooth_seconds >= 0) || !std::isfinite(smooth_seconds))
     throw InvalidArgument("quadmotion: place_in_world: smooth_seconds must be >= 0");
+  if (!std::isnan(withers_height_mm) && !(withers_height_mm > 0 && std::isfinite(withers_height_mm)))
+    throw InvalidArgument("quadmotion: place_in_world: the withers height must be > 0 mm");
+  if (!std::isnan(withers_height_mm)) {
+    // The animal's size fixes the depth: the same image size at k x the body size is k x as far.
+    const double own = withers_height(result);
+    if (std::isfinite(own) && own > 0) {
+      const double k = withers_height_mm / own;
+      for (FrameReconstruction& fr : result.frames) {
+        if (!fr.valid) continue;
+        for (float& v : fr.pose) v = static_cast<float>(v * k);
+        fr.scale *= k;
+      }
+    }
+  }
   const int64_t n = static_cast<int64_t>(result.frames.size());
   const int64_t half = static_cast<int64_t>(std::lround(0.5 * smooth_seconds * result.fps));
   // The depth per frame: the median of the valid frames' scales within the window.

@@ -101,6 +101,18 @@ TEST(CameraFileCli, ReconstructPlacesTheFramesInTheWorld) {
   EXPECT_NE(t.out.find("view confidence: "), std::string::npos) << t.out;
 }
 
+TEST(CameraFileCli, WithersHeightNeedsTheCameraFile) {
+  const Files& s = setup();
+  const auto out = s.dir / "rec_withers.csv";
+  const auto r = run_cli(base("reconstruct") + " --camera-file " + s.camera.string() +
+                         " --withers-height 1400 -o " + out.string() + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto bad = run_cli(base("reconstruct") + " --withers-height 1400 -o " + out.string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("needs a camera (--camera-file)"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+}
+
 TEST(CameraFileCli, RecognizeTakesTheIntrinsics) {
   const Files& s = setup();
   const auto r = run_cli(base("recognize") + " --camera-file " + s.camera.string() + " --json");

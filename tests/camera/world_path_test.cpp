@@ -7,6 +7,7 @@
 // poses are root-relative.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -192,6 +193,73 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   const float* q0 = rel.at(0, resolve_roles(builtin_markerset(kSet), rel).root);
   const float* q1 = rel.at(rel.num_frames - 1, resolve_roles(builtin_markerset(kSet), rel).root);
   EXPECT_LT(std::hypot(q1[0] - q0[0], q1[1] - q0[1]), 1.0);
+}
+
+// Mean horizontal distance (mm) of the reconstruction's root from the truth's over the frames
+// where it is known.
+double root_path_error(const Motion& rec, const Motion& truth) {
+  const int rr = resolve_roles(builtin_markerset(kSet), rec).root;
+  const int tr = resolve_roles(builtin_markerset(kSet), truth).root;
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t f = 0; f < rec.num_frames; ++f) {
+    const float* p = rec.at(f, rr);
+    const float* q = truth.at(f, tr);
+    if (!std::isfinite(p[0])) continue;
+    sum += std::hypot(p[0] - q[0], p[1] - q[1]);
+    ++n;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : std::nan("");
+}
+
+// The animal's size given (ReconstructionOptions::withers_height_mm: the truth's median withers
+// height above its lowest hoof) fixes the depth: the root path error drops. Measured: 914 mm
+// without, see the printout with.
+TEST(WorldPath, AKnownWithersHeightFixesTheDepth) {
+  const Filmed& f = filmed();
+  const RoleIndices roles = resolve_roles(builtin_markerset(kSet), f.truth);
+  std::vector<double> heights;
+  for (int64_t fr = 0; fr < f.truth.num_frames; ++fr) {
+    double low = 1e9;
+    for (int h : roles.hooves) low = std::min(low, static_cast<double>(f.truth.at(fr, h)[2]));
+    heights.push_back(f.truth.at(fr, roles.root)[2] - low);
+  }
+  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2),
+                   heights.end());
+  const double withers = heights[heights.size() / 2];
+  ReconstructionOptions o;
+  o.camera = f.camera;
+  const ReconstructionResult unknown = reconstruct(index(), f.input, o);
+  o.withers_height_mm = withers;
+  const ReconstructionResult known = reconstruct(index(), f.input, o);
+  const double e_unknown = root_path_error(unknown.to_motion(), f.truth);
+  const double e_known = root_path_error(known.to_motion(), f.truth);
+  double depth_unknown = 0, depth_known = 0, true_depth = 0;
+  int64_t n = 0;
+  for (size_t fr = 0; fr < known.frames.size(); ++fr) {
+    if (!known.frames[fr].valid || !unknown.frames[fr].valid) continue;
+    const float* q = f.truth.at(static_cast<int64_t>(fr), roles.root);
+    true_depth += f.camera.depth({q[0], q[1], q[2]});
+    depth_unknown += unknown.frames[fr].scale;
+    depth_known += known.frames[fr].scale;
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  std::printf(
+      "withers height %.0f mm: root path error %.0f mm without it, %.0f mm with it; mean depth %.2f / %.2f x "
+      "the "
+      "truth\n",
+      withers, e_unknown, e_known, depth_unknown / true_depth, depth_known / true_depth);
+  EXPECT_LT(e_known, 0.5 * e_unknown);
+  EXPECT_NEAR(depth_known / true_depth, 1.0, 0.05);
+  // Invalid sizes are refused; a size without a camera too.
+  std::string error;
+  o.withers_height_mm = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  o.withers_height_mm = 1500;
+  o.camera.reset();
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("camera"), std::string::npos) << error;
 }
 
 // Other takes, the trot and a horse the index holds: the stride frequency from cycles and gait

@@ -98,6 +98,12 @@ struct ReconstructionOptions {
   // then places every valid frame in the world (place_in_world). Camera roll is not modelled: the image y
   // axis is taken as the world vertical's image.
   std::optional<camera::PinholeCamera> camera;
+  // With a camera: the animal's withers height (mm, the root above the ground under the stance
+  // hooves), when known. One view cannot tell a big animal far away from a small one near: the
+  // depth comes from the reconstructed body, which has the database's size. Given the size,
+  // place_in_world scales the poses and the depth by withers_height_mm / the reconstruction's
+  // own withers height. NaN = not known (the database's size is assumed).
+  double withers_height_mm = std::numeric_limits<double>::quiet_NaN();
   bool IsValid(std::string* error) const;
 };
 
@@ -213,8 +219,12 @@ struct ReconstructionResult {
 // (the per-frame scale varies by a few % where the animal's depth does not), then R^T (Xc - t);
 // the heading is the world azimuth of the direction to the camera minus the view azimuth.
 // Sets result.world. smooth_seconds 0 = no smoothing.
+// With `withers_height_mm` (> 0; NaN = unknown) every pose and the depth are first scaled by
+// withers_height_mm / the reconstruction's withers height (the median over the valid frames
+// of the root's height above the lowest hoof): the animal's size fixes the depth.
 void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera,
-                    double smooth_seconds = 1.0);
+                    double smooth_seconds = 1.0,
+                    double withers_height_mm = std::numeric_limits<double>::quiet_NaN());
 
 // Every frame of `input` through one Reconstructor; errors filled when input has truth.
 // With options.camera the frames are placed in the world (place_in_world).
