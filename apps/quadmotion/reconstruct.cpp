@@ -215,6 +215,16 @@ void run_reconstruct(const ReconstructArgs& a) {
   // A camera file fixes the view up to the heading and places the frames in the world.
   if (q.camera) ro.camera = q.camera;
   reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
+  // An estimated view that puts the camera below the ground is wrong (docs/reconstruction.md,
+  // "A camera below the ground"); with a camera file the view is the camera's own.
+  if (!ro.camera) {
+    const reconstruction::GroundCheck g = r.ground_check(a.in.camera == "pinhole");
+    if (g.below)
+      throw InvalidArgument("reconstruct: " + (a.in.input2d.empty() ? a.in.from_trial : a.in.input2d) + ": " +
+                            g.message +
+                            "; refused (more frames give the view more evidence, or give the camera "
+                            "with --camera-file)");
+  }
   // reconstruct() carries the input's warnings into r.warnings.
   r.write(a.out);
   if (!a.figure.empty()) write_figure(a, mv, q, r);

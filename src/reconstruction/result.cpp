@@ -1,4 +1,5 @@
 // reconstruct(): one Reconstructor over an input, and the result's errors and writers.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +8,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
+#include <vector>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -266,6 +269,36 @@ ReconstructionResult::ViewConfidence ReconstructionResult::view_confidence() con
   c.azimuth_sd_deg = R > 0 ? std::sqrt(std::max(0.0, -2.0 * std::log(R))) * 180 / std::numbers::pi : 180.0;
   c.stable = c.agreeing >= 0.6 && c.spread_deg <= 30.0;
   return c;
+}
+
+double ReconstructionResult::withers_height() const {
+  std::vector<double> heights;
+  for (const FrameReconstruction& fr : frames) {
+    if (!fr.valid || fr.pose.size() < 3) continue;
+    double low = std::numeric_limits<double>::infinity();
+    for (size_t i = 2; i < fr.pose.size(); i += 3)
+      if (std::isfinite(fr.pose[i])) low = std::min(low, static_cast<double>(fr.pose[i]));
+    if (std::isfinite(low) && low < 0) heights.push_back(-low);
+  }
+  if (heights.empty()) return std::nan("");
+  const auto mid = heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2);
+  std::nth_element(heights.begin(), mid, heights.end());
+  return *mid;
+}
+
+GroundCheck ReconstructionResult::ground_check(bool depth_known) const {
+  const std::optional<View> view = mean_view();
+  if (!view) return GroundCheck{};
+  std::vector<double> scales;
+  for (const FrameReconstruction& fr : frames)
+    if (fr.valid && std::isfinite(fr.scale) && fr.scale > 0) scales.push_back(fr.scale);
+  double depth = std::nan("");
+  if (depth_known && !scales.empty()) {
+    const auto mid = scales.begin() + static_cast<std::ptrdiff_t>(scales.size() / 2);
+    std::nth_element(scales.begin(), mid, scales.end());
+    depth = *mid;
+  }
+  return check_camera_above_ground(*view, withers_height(), depth);
 }
 
 std::string ReconstructionResult::summary_json() const {

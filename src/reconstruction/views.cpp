@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <sstream>
 
@@ -126,6 +127,33 @@ std::array<double, 2> project_point(const std::array<double, 3>& p, const View& 
   const ViewBasis b = view_basis(view);
   return {b.right[0] * p[0] + b.right[1] * p[1] + b.right[2] * p[2],
           b.up[0] * p[0] + b.up[1] * p[1] + b.up[2] * p[2]};
+}
+
+GroundCheck check_camera_above_ground(const View& view, double withers_mm, double depth_mm,
+                                      double tolerance_deg) {
+  GroundCheck g;
+  g.elevation_deg = view.elevation;
+  g.withers_mm = withers_mm;
+  g.depth_mm = depth_mm;
+  char buf[320];
+  if (std::isfinite(depth_mm) && depth_mm > 0) {
+    g.camera_height_mm = withers_mm + depth_mm * std::sin(view.elevation * kDegree);
+    g.below = g.camera_height_mm < 0;
+    std::snprintf(
+        buf, sizeof buf,
+        "the estimated view (elevation %.1f deg at a depth of %.0f mm, the withers %.0f mm above the "
+        "ground) puts the camera %.0f mm below the ground",
+        view.elevation, depth_mm, withers_mm, -g.camera_height_mm);
+  } else {
+    g.camera_height_mm = std::nan("");
+    g.below = view.elevation < -tolerance_deg;
+    std::snprintf(buf, sizeof buf,
+                  "the estimated view (elevation %.1f deg, orthographic: the camera infinitely far) puts the "
+                  "camera below the ground (elevation below -%.0f deg)",
+                  view.elevation, tolerance_deg);
+  }
+  if (g.below) g.message = buf;
+  return g;
 }
 
 void project_f2d10(const float* points15, const View& view, float* out10) {

@@ -11,27 +11,6 @@
 
 namespace quadmotion::reconstruction {
 
-namespace {
-
-// The reconstruction's withers height: the median over the valid frames of the pose origin's
-// (the root's) height above the pose's lowest marker (a stance hoof); NaN without valid frames.
-double withers_height(const ReconstructionResult& result) {
-  std::vector<double> heights;
-  for (const FrameReconstruction& fr : result.frames) {
-    if (!fr.valid || fr.pose.size() < 3) continue;
-    double low = std::numeric_limits<double>::infinity();
-    for (size_t i = 2; i < fr.pose.size(); i += 3)
-      if (std::isfinite(fr.pose[i])) low = std::min(low, static_cast<double>(fr.pose[i]));
-    if (std::isfinite(low) && low < 0) heights.push_back(-low);
-  }
-  if (heights.empty()) return std::nan("");
-  const auto mid = heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2);
-  std::nth_element(heights.begin(), mid, heights.end());
-  return *mid;
-}
-
-}  // namespace
-
 void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera, double smooth_seconds,
                     double withers_height_mm) {
   if (!(smooth_seconds >= 0) || !std::isfinite(smooth_seconds))
@@ -40,7 +19,7 @@ void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& c
     throw InvalidArgument("quadmotion: place_in_world: the withers height must be > 0 mm");
   if (!std::isnan(withers_height_mm)) {
     // The animal's size fixes the depth: the same image size at k x the body size is k x as far.
-    const double own = withers_height(result);
+    const double own = result.withers_height();
     if (std::isfinite(own) && own > 0) {
       const double k = withers_height_mm / own;
       for (FrameReconstruction& fr : result.frames) {

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -11,6 +13,7 @@
 #include "quadmotion/camera.hpp"
 #include "quadmotion/io.hpp"
 #include "quadmotion/markerset.hpp"
+#include "quadmotion/reconstruction.hpp"
 #include "quadmotion/synth.hpp"
 #include "test_support.hpp"
 
@@ -21,7 +24,30 @@ using testing::run_cli;
 
 struct Files {
   std::filesystem::path dir, db, track, camera;
+  // Two frames (0 and 1) of the walk from the side camera and from one 3 m below the ground.
+  std::filesystem::path two_frames, two_frames_below;
 };
+
+// The roles' points of frames [first, first + count) of `m` seen by `camera`, as a DeepLabCut
+// CSV with a sidecar stating the 1280x720 image.
+void write_track(const Motion& m, const RoleIndices& roles, const PinholeCamera& camera, int64_t first,
+                 int64_t count, const std::filesystem::path& path) {
+  Track2D t(count, {"head", "root", "heading", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh"}, m.fps);
+  t.likelihood.assign(static_cast<size_t>(count) * 7, 1.0f);
+  for (int64_t f = 0; f < count; ++f) {
+    const int ids[7] = {roles.head[0],   roles.root,      roles.heading,  roles.hooves[0],
+                        roles.hooves[1], roles.hooves[2], roles.hooves[3]};
+    for (int p = 0; p < 7; ++p) {
+      const float* q = m.at(first + f, ids[p]);
+      const auto px = camera.project({q[0], q[1], q[2]});
+      t.at(f, p)[0] = static_cast<float>(px[0]);
+      t.at(f, p)[1] = static_cast<float>(px[1]);
+    }
+  }
+  io::TrackSidecar side;
+  side.width = 1280, side.height = 720;
+  io::write_dlc_csv(t, path, side);
+}
 
 // A small database, and a horse outside it walking 4 s past a 1280x720 camera 7 m away,
 // its roles projected into a DeepLabCut CSV (30 fps, sidecar with the image size).
@@ -52,22 +78,14 @@ const Files& setup() {
     file.height = 720;
     out.camera = out.dir / "camera.json";
     file.save(out.camera);
-    Track2D t(m.num_frames, {"head", "root", "heading", "hoof_lf", "hoof_rf", "hoof_lh", "hoof_rh"}, m.fps);
-    t.likelihood.assign(static_cast<size_t>(m.num_frames) * 7, 1.0f);
-    for (int64_t f = 0; f < m.num_frames; ++f) {
-      const int ids[7] = {roles.head[0],   roles.root,      roles.heading,  roles.hooves[0],
-                          roles.hooves[1], roles.hooves[2], roles.hooves[3]};
-      for (int p = 0; p < 7; ++p) {
-        const float* q = m.at(f, ids[p]);
-        const auto px = file.camera.project({q[0], q[1], q[2]});
-        t.at(f, p)[0] = static_cast<float>(px[0]);
-        t.at(f, p)[1] = static_cast<float>(px[1]);
-      }
-    }
-    io::TrackSidecar side;
-    side.width = 1280, side.height = 720;
     out.track = out.dir / "walk.csv";
-    io::write_dlc_csv(t, out.track, side);
+    write_track(m, roles, file.camera, 0, m.num_frames, out.track);
+    out.two_frames = out.dir / "two.csv";
+    write_track(m, roles, file.camera, 0, 2, out.two_frames);
+    const PinholeCamera below =
+        PinholeCamera::look_at({1000, 1000, 640, 360}, {mid[0], mid[1] - 7000, -3000}, mid);
+    out.two_frames_below = out.dir / "two_below.csv";
+    write_track(m, roles, below, 0, 2, out.two_frames_below);
     return out;
   }();
   return s;
@@ -111,6 +129,49 @@ TEST(CameraFileCli, WithersHeightNeedsTheCameraFile) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("needs a camera (--camera-file)"), std::string::npos) << bad.err;
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+}
+
+// A view estimate that puts the camera below the ground is refused: two frames from a camera
+// 3 m below the ground (the true elevation from the withers about -32 degrees), against the
+// same two frames from the side camera 1.4 m above it (accepted); as pixels of unknown scale
+// (orthographic: the elevation rule) and with the intrinsics (pinhole: the depth rule).
+TEST(CameraFileCli, ACameraBelowTheGroundIsRefused) {
+  const Files& s = setup();
+  const auto out = s.dir / "two_rec.csv";
+  const std::string db = "reconstruct " + s.db.string() + " --views-el 0:10:30 -o " + out.string();
+  for (const std::string camera : {"", " --camera pinhole --fx 1000 --fy 1000 --cx 640 --cy 360"}) {
+    const auto ok = run_cli(db + camera + " --input2d " + s.two_frames.string() + " --json");
+    ASSERT_EQ(ok.exit_code, 0) << ok.err;
+    const auto j = nlohmann::json::parse(ok.out);
+    std::printf("side camera, 2 frames%s: elevation %.1f\n", camera.c_str(),
+                j["mean_view"]["elevation"].get<double>());
+    std::filesystem::remove(out);
+    const auto bad = run_cli(db + camera + " --input2d " + s.two_frames_below.string());
+    EXPECT_EQ(bad.exit_code, 1) << bad.out;
+    EXPECT_NE(bad.err.find("two_below.csv: the estimated view (elevation -"), std::string::npos) << bad.err;
+    EXPECT_NE(bad.err.find(camera.empty() ? "below the ground (elevation below -5 deg); refused"
+                                          : " mm below the ground; refused"),
+              std::string::npos)
+        << bad.err;
+    EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << "no output for a refused input";
+    std::printf("%s", bad.err.c_str());
+  }
+}
+
+// The rule: withers + depth x sin(elevation) < 0 with a depth, elevation below -5 degrees
+// orthographic.
+TEST(CameraBelowGround, Rule) {
+  using reconstruction::check_camera_above_ground;
+  using reconstruction::View;
+  EXPECT_FALSE(check_camera_above_ground(View{90, -10}, 1400, 7000).below);  // 1400 - 1216 mm
+  const auto g = check_camera_above_ground(View{90, -12}, 1400, 7000);       // 1400 - 1455 mm
+  EXPECT_TRUE(g.below);
+  EXPECT_NEAR(g.camera_height_mm, 1400 - 7000 * std::sin(12 * M_PI / 180), 1e-6);
+  EXPECT_NE(g.message.find("55 mm below the ground"), std::string::npos) << g.message;
+  EXPECT_FALSE(check_camera_above_ground(View{90, -4}, 1400, std::nan("")).below);
+  EXPECT_TRUE(check_camera_above_ground(View{90, -6}, 1400, std::nan("")).below);
+  EXPECT_FALSE(check_camera_above_ground(View{90, 30}, 1400, 7000).below);
 }
 
 TEST(CameraFileCli, RecognizeTakesTheIntrinsics) {

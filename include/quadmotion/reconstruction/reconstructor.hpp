@@ -205,6 +205,15 @@ struct ReconstructionResult {
     bool stable = false;
   };
   ViewConfidence view_confidence() const;
+  // The reconstruction's withers height: the median over the valid frames of the pose origin's
+  // (the root's) height above the pose's lowest marker (a stance hoof), mm; NaN without valid
+  // frames.
+  double withers_height() const;
+  // Whether the mean view puts the camera below the ground (check_camera_above_ground, views.hpp),
+  // with the withers height above and, for pinhole input in normalised units (`depth_known`), the
+  // median scale as the depth. `quadmotion reconstruct` and `recognize --input2d` refuse such an
+  // input.
+  GroundCheck ground_check(bool depth_known) const;
   // CSV: frame, time (s), <marker>_x, _y, _z ..., azimuth, elevation, scale, e_prior, e_control,
   // e_smooth, points, neighbours, offset_x, _y, _z (keys documented in docs/reconstruction.md).
   // .c3d and .trc: markers only.

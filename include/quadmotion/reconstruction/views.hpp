@@ -52,4 +52,23 @@ void project_f2d10(const float* points15, const View& view, float* out10);
 // Orthographic projection of any 3D point at `view` (not centred): (x, y) in mm.
 std::array<double, 2> project_point(const std::array<double, 3>& p, const View& view);
 
+// Where a view puts the camera against the ground under the animal. The camera sits in the
+// view's direction from the root, which stands withers_mm above the ground (the stance hooves):
+// at a known distance depth_mm (pinhole input: the reconstruction's scale is the depth) its
+// height above the ground is withers_mm + depth_mm sin(elevation), below the ground when that
+// is negative. Orthographic input has no depth: the camera is infinitely far, so any
+// elevation below 0 puts it below the ground; the rule allows the estimate's error,
+// elevation < -tolerance_deg. A camera below the ground cannot see the animal (the ground is
+// opaque), so such a view estimate is wrong (a mirrored pose, too few frames to pool).
+struct GroundCheck {
+  double elevation_deg = 0;
+  double withers_mm = 0;
+  double depth_mm = 0;          // NaN: orthographic (unknown)
+  double camera_height_mm = 0;  // NaN: orthographic
+  bool below = false;
+  std::string message;  // the rule and the numbers, when below
+};
+GroundCheck check_camera_above_ground(const View& view, double withers_mm, double depth_mm,
+                                      double tolerance_deg = 5.0);
+
 }  // namespace quadmotion::reconstruction
