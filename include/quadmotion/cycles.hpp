@@ -67,23 +67,30 @@ struct CycleOptions {
   // plain height-threshold analysis gives; the gait measures' default, include/quadmotion/gait.hpp).
   bool refine_strikes = true;
   // Noisy hoof trajectories (reconstructions from one camera, keypoint-derived 3D, jittery
-  // markers). A hoof's per-frame height noise is estimated from its second differences (a
-  // robust standard deviation: median |d2 z| / 0.6745 / sqrt(6)). When for some hoof that noise
-  // exceeds noise_ratio x its contact height limit, the contact state would flicker, and the
-  // trial is analysed the noise-adapted way instead (TrialCycles::noise_adapted):
-  //  - the stride period T is estimated from the periodicity of the hooves' velocities (the
-  //    first autocorrelation peak within 0.9 of the highest, lags 0.2-4 s, pooled over hooves);
-  //  - heights and velocities are smoothed over max(smoothing_seconds, smoothing_period x T);
-  //  - each hoof's floor is a running 5% quantile over +-T (a floor that drifts, as the hooves of
-  //    a reconstruction do when its body size changes along the way, stays under the stances);
-  //  - the height and speed limits are at least noise_sigmas x the smoothed signals' noise;
-  //  - swings shorter than min_swing_period x T are merged, contacts shorter than
-  //    min_contact_period x T dropped, so that one strike is left per stride;
-  //  - the strike tolerance is at least noise_sigmas x the smoothed height noise.
-  // Without a period (autocorrelation peak below min_periodicity) the running floor spans
-  // +-1 s and only the absolute minimum durations apply. noise_ratio 0 = never adapt.
-  // The default leaves every clean recording of the shared data (VHDC, the MANN dog) on the
-  // plain detector: their noise is at most 0.09 x the limit (docs/evaluation.md).
+  // markers; docs/gait.md "Noisy trajectories"). A hoof's per-frame height noise is a robust
+  // standard deviation of its second differences (their 20% quantile / (0.2533 sqrt 6): the
+  // stance frames, where a clean hoof is still). When for some hoof it exceeds noise_ratio x
+  // its contact height limit, the stride period T is estimated from the hooves' velocities
+  // (normalised autocorrelation averaged over the hooves, the smallest local maximum within 0.9
+  // of the highest over lags 0.2-4 s). When the trial is periodic (that autocorrelation >=
+  // min_periodicity) and the plain answer contradicts T (a hoof strikes twice within T / 2, or
+  // its strikes account for fewer than half the strides), the trial is analysed again, the
+  // noise-adapted way (TrialCycles::noise_adapted):
+  //  - heights and velocities smoothed over max(smoothing_seconds, smoothing_period x T);
+  //  - each hoof's floor follows the height's trend: the mean height over one period around the
+  //    frame plus the 5% quantile of the height minus that mean (the hooves of a reconstruction
+  //    drift by 100-150 mm as its body size changes along the way);
+  //  - the height limit max(height_tolerance_mm, noisy_height_fraction x the swing height,
+  //    noise_sigmas x the smoothed noise), the speed limit at least noise_sigmas x the smoothed
+  //    velocity noise, the strike tolerance at least the noise term of the height limit;
+  //  - swings shorter than min_swing_period x T merged, contacts shorter than
+  //    min_contact_period x T dropped;
+  //  - one strike per period: of two strikes closer than min_stride_period x T the one whose
+  //    intervals to its neighbours lie further from T is dropped; an interval longer than
+  //    max_stride_period x T (a missed strike) is not a cycle.
+  // noise_ratio 0 = never adapt. On the shared data's clean recordings (VHDC, the MANN dog) the
+  // plain answer stands: VHDC noise is at most 0.067 x the limit; the dog clips above 0.1 are
+  // aperiodic or agree with their period (docs/gait.md).
   double noise_ratio = 0.1;
   double noise_sigmas = 3.0;
   double smoothing_period = 0.15;
@@ -115,7 +122,7 @@ struct HoofCycles {
   std::string hoof;                 // "lf", "rf", "lh", "rh"
   std::string marker;               // marker name the hoof was read from
   double floor_mm = 0;              // estimated floor level (height of the marker in stance), mm;
-                                    // noise-adapted: the median of the running floor
+                                    // noise-adapted: the median of the trend-following floor
   double height_threshold_mm = 0;   // contact height limit above the floor actually used
   double noise_mm = 0;              // per-frame height noise (robust sd of second differences)
   double speed_threshold_mm_s = 0;  // contact speed limit actually used
@@ -135,8 +142,9 @@ struct TrialCycles {
   std::array<HoofCycles, 4> hooves;            // lf, rf, lh, rh
   int reference_hoof = 0;
   StrideStats stride;  // = hooves[reference_hoof].stats
-  // The noise-adapted analysis ran (CycleOptions::noise_ratio), with this stride period (s;
-  // 0 = none found or not estimated) and periodicity (the autocorrelation at that lag, 0..1).
+  // The noise-adapted analysis ran (CycleOptions::noise_ratio). period_s and periodicity: the
+  // stride period estimate (s; 0 = not periodic) and its autocorrelation (0..1), set when some
+  // hoof's noise passed the gate (0 otherwise).
   bool noise_adapted = false;
   double period_s = 0;
   double periodicity = 0;

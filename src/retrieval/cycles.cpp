@@ -144,6 +144,10 @@ bool CycleOptions::IsValid(std::string* error) const {
   if (!(min_swing_period >= 0 && min_swing_period < 1 && min_contact_period >= 0 && min_contact_period < 1))
     return fail("min_swing_period and min_contact_period must be in [0, 1)");
   if (!(min_periodicity >= 0 && min_periodicity <= 1)) return fail("min_periodicity must be in [0, 1]");
+  if (!(noisy_height_fraction >= 0 && noisy_height_fraction < 1))
+    return fail("noisy_height_fraction must be in [0, 1)");
+  if (!(min_stride_period >= 0 && min_stride_period < 1 && max_stride_period > 1))
+    return fail("min_stride_period must be in [0, 1) and max_stride_period > 1");
   return true;
 }
 

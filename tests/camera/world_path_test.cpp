@@ -214,7 +214,7 @@ double root_path_error(const Motion& rec, const Motion& truth) {
 
 // The animal's size given (ReconstructionOptions::withers_height_mm: the truth's median withers
 // height above its lowest hoof) fixes the depth: the root path error drops. Measured: 914 mm
-// without, see the printout with.
+// without, 288 mm with it; the mean depth 1.12 and 0.99 x the truth.
 TEST(WorldPath, AKnownWithersHeightFixesTheDepth) {
   const Filmed& f = filmed();
   const RoleIndices roles = resolve_roles(builtin_markerset(kSet), f.truth);

@@ -103,6 +103,14 @@ TEST(Cycles, ParseHoofAndOptions) {
   o.speed_fraction = 0;
   o.speed_tolerance_mm_s = 0;
   EXPECT_FALSE(o.IsValid(&err));
+  o = {};
+  o.noise_ratio = -0.1;
+  EXPECT_FALSE(o.IsValid(&err));
+  EXPECT_NE(err.find("noise_ratio"), std::string::npos) << err;
+  o = {};
+  o.max_stride_period = 0.9;
+  EXPECT_FALSE(o.IsValid(&err));
+  EXPECT_NE(err.find("max_stride_period"), std::string::npos) << err;
 }
 
 TEST(Cycles, StrideStatsOfKnownDurations) {
