@@ -185,6 +185,29 @@ double mean_scale(const reconstruction::ReconstructionResult& r) {
   return n ? sum / n : 0.0;
 }
 
+// The options, before the index is built; the camera comes from --camera-file later.
+void check_options(const ReconstructArgs& a, const reconstruction::ReconstructionOptions& ro) {
+  if (!std::isnan(ro.withers_height_mm) && a.in.camera_file.empty())
+    throw InvalidArgument(
+        "reconstruct: --withers-height needs a camera (--camera-file): it sets the depth of the "
+        "world path");
+  reconstruction::ReconstructionOptions early = ro;
+  if (!a.in.camera_file.empty()) early.camera = camera::PinholeCamera{};
+  std::string error;
+  if (!early.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+}
+
+// An estimated view that puts the camera below the ground is wrong (docs/reconstruction.md,
+// "A camera below the ground"); with a camera file the view is the camera's own.
+void refuse_camera_below_ground(const ReconstructArgs& a, const reconstruction::ReconstructionResult& r) {
+  const reconstruction::GroundCheck g = r.ground_check(a.in.camera == "pinhole");
+  if (g.below)
+    throw InvalidArgument("reconstruct: " + (a.in.input2d.empty() ? a.in.from_trial : a.in.input2d) + ": " +
+                          g.message +
+                          "; refused (more frames give the view more evidence, or give the camera with "
+                          "--camera-file)");
+}
+
 void run_reconstruct(const ReconstructArgs& a) {
   if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.trc|.c3d is required");
   const std::string ext = std::filesystem::path(a.out).extension().string();
@@ -193,15 +216,7 @@ void run_reconstruct(const ReconstructArgs& a) {
   // Checked before the work: a missing folder is made only under the current directory.
   io::prepare_output_path(a.out);
   reconstruction::ReconstructionOptions ro = a.r;
-  std::string error;
-  // The camera comes from --camera-file below; checked here before the index is built.
-  if (!std::isnan(ro.withers_height_mm) && a.in.camera_file.empty())
-    throw InvalidArgument(
-        "reconstruct: --withers-height needs a camera (--camera-file): it sets the depth of the "
-        "world path");
-  reconstruction::ReconstructionOptions early = ro;
-  if (!a.in.camera_file.empty()) early.camera = camera::PinholeCamera{};
-  if (!early.IsValid(&error)) throw InvalidArgument("reconstruct: " + error);
+  check_options(a, ro);
   const reconstruction::MultiViewOptions mo = multiview_options(a.in);
   const Database db = Database::open(a.db, /*read_only=*/true);
   if (db.trials().empty()) throw InvalidArgument("reconstruct: database " + a.db + " has no trials");
@@ -215,16 +230,7 @@ void run_reconstruct(const ReconstructArgs& a) {
   // A camera file fixes the view up to the heading and places the frames in the world.
   if (q.camera) ro.camera = q.camera;
   reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
-  // An estimated view that puts the camera below the ground is wrong (docs/reconstruction.md,
-  // "A camera below the ground"); with a camera file the view is the camera's own.
-  if (!ro.camera) {
-    const reconstruction::GroundCheck g = r.ground_check(a.in.camera == "pinhole");
-    if (g.below)
-      throw InvalidArgument("reconstruct: " + (a.in.input2d.empty() ? a.in.from_trial : a.in.input2d) + ": " +
-                            g.message +
-                            "; refused (more frames give the view more evidence, or give the camera "
-                            "with --camera-file)");
-  }
+  if (!ro.camera) refuse_camera_below_ground(a, r);
   // reconstruct() carries the input's warnings into r.warnings.
   r.write(a.out);
   if (!a.figure.empty()) write_figure(a, mv, q, r);
