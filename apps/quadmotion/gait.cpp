@@ -233,6 +233,13 @@ void run_gait(GaitArgs& a) {
     if (!a.trials.empty()) throw InvalidArgument("gait: --trial needs a database, " + a.input + " is a file");
     all.push_back(analyse_file(a, o));
   }
+  for (const auto& g : all)
+    if (g.noise_adapted)
+      fmt::print(stderr,
+                 "quadmotion: note: {}: hoof heights noisier than the contact band, contacts found the "
+                 "noise-adapted "
+                 "way (stride period {:.3f} s; docs/gait.md, \"Noisy trajectories\")\n",
+                 g.trial, g.period_s);
   if (!a.json) {
     print_summary(all);
     if (a.strides)

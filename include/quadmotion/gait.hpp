@@ -124,6 +124,10 @@ struct GaitAnalysis {
   bool overground = false;
   double belt_speed_mm_s = kNaN;   // used for the stride length (given or estimated)
   std::string length_unit = "mm";  // "mm", or "px" for 2D input in image units
+  // The contacts were detected the noise-adapted way (retrieval::CycleOptions::noise_ratio:
+  // hoof heights noisier than the contact band), with this stride period (s); 3D input only.
+  bool noise_adapted = false;
+  double period_s = 0;
   std::array<std::vector<retrieval::FrameSpan>, 4> contacts;  // all contacts per hoof
   std::vector<Stride> strides;
   GaitSummary summary;

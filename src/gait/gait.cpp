@@ -279,6 +279,8 @@ GaitAnalysis analyse_gait(const Motion& motion, const RoleIndices& roles, const 
   a.reference_hoof = options.reference_hoof;
   a.cue = options.cue;
   a.overground = options.overground;
+  a.noise_adapted = tc.noise_adapted;
+  a.period_s = tc.noise_adapted ? tc.period_s : 0.0;
 
   // Ground velocity under the stance hooves: the treadmill belt (estimated by the cycles
   // detector from the low hooves; zero overground), or the given belt speed.
@@ -317,6 +319,8 @@ std::string GaitAnalysis::to_json() const {
   j["overground"] = overground;
   j["belt_speed_mm_s"] = num(belt_speed_mm_s);
   j["length_unit"] = length_unit;
+  j["noise_adapted"] = noise_adapted;
+  j["period_s"] = period_s;
   json s;
   s["strides"] = summary.strides;
   s["used"] = summary.used;

@@ -181,6 +181,12 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   const auto [cycles_hz, gait_hz] = stride_hz(rec);
   EXPECT_NEAR(gait_hz / truth_hz, 1.0, 0.03);
   EXPECT_DOUBLE_EQ(cycles_hz, c.stride.frequency_hz);
+  gait::GaitOptions go;
+  go.overground = true;
+  const gait::GaitAnalysis ga = gait::analyse_gait(rec, rroles, go);
+  EXPECT_TRUE(ga.noise_adapted);
+  EXPECT_NEAR(ga.period_s, 1.0 / truth_hz, 0.05);
+  EXPECT_FALSE(gait::analyse_gait(f.truth, roles, go).noise_adapted);
   retrieval::CycleOptions plain = co;
   plain.noise_ratio = 0;
   EXPECT_GT(retrieval::detect_cycles(rec, rroles, plain).stride.frequency_hz / truth_hz, 1.5);
