@@ -45,6 +45,13 @@ void run_cycles(const CyclesArgs& a) {
   if (ids.empty() && db.trials().empty())
     throw InvalidArgument("cycles: database " + a.db + " has no trials");
   const auto results = retrieval::detect_cycles(db, options, ids, !a.no_store);
+  for (const auto& r : results)
+    if (r.noise_adapted)
+      fmt::print(stderr,
+                 "quadmotion: note: {}: hoof heights noisier than the contact band, contacts found the "
+                 "noise-adapted "
+                 "way (stride period {:.3f} s; docs/gait.md, \"Noisy trajectories\")\n",
+                 r.trial, r.period_s);
   if (!a.c3d_dir.empty()) {
     // Each trial's markers with its strikes and lift-offs as C3D events (Foot Strike / Foot
     // Off, contexts Left / Right), for other C3D tools.
