@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "noise_note.hpp"
 #include "quadmotion/cycle_events.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
@@ -46,12 +47,7 @@ void run_cycles(const CyclesArgs& a) {
     throw InvalidArgument("cycles: database " + a.db + " has no trials");
   const auto results = retrieval::detect_cycles(db, options, ids, !a.no_store);
   for (const auto& r : results)
-    if (r.noise_adapted)
-      fmt::print(stderr,
-                 "quadmotion: note: {}: hoof heights noisier than the contact band, contacts found the "
-                 "noise-adapted "
-                 "way (stride period {:.3f} s; docs/gait.md, \"Noisy trajectories\")\n",
-                 r.trial, r.period_s);
+    if (r.noise_adapted) print_noise_note(r.trial, r.period_s);
   if (!a.c3d_dir.empty()) {
     // Each trial's markers with its strikes and lift-offs as C3D events (Foot Strike / Foot
     // Off, contexts Left / Right), for other C3D tools.

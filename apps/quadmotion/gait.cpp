@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "input_kind.hpp"
+#include "noise_note.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -234,12 +235,7 @@ void run_gait(GaitArgs& a) {
     all.push_back(analyse_file(a, o));
   }
   for (const auto& g : all)
-    if (g.noise_adapted)
-      fmt::print(stderr,
-                 "quadmotion: note: {}: hoof heights noisier than the contact band, contacts found the "
-                 "noise-adapted "
-                 "way (stride period {:.3f} s; docs/gait.md, \"Noisy trajectories\")\n",
-                 g.trial, g.period_s);
+    if (g.noise_adapted) print_noise_note(g.trial, g.period_s);
   if (!a.json) {
     print_summary(all);
     if (a.strides)
