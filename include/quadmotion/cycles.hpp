@@ -66,6 +66,40 @@ struct CycleOptions {
   // false: no refinement, a contact is exactly the frames within the loose limits (what a
   // plain height-threshold analysis gives; the gait measures' default, include/quadmotion/gait.hpp).
   bool refine_strikes = true;
+  // Noisy hoof trajectories (reconstructions from one camera, keypoint-derived 3D, jittery
+  // markers; docs/gait.md "Noisy trajectories"). A hoof's per-frame height noise is a robust
+  // standard deviation of its second differences (their 20% quantile / (0.2533 sqrt 6): the
+  // stance frames, where a clean hoof is still). When for some hoof it exceeds noise_ratio x
+  // its contact height limit, the stride period T is estimated from the hooves' velocities
+  // (normalised autocorrelation averaged over the hooves, the smallest local maximum within 0.9
+  // of the highest over lags 0.2-4 s). When the trial is periodic (that autocorrelation >=
+  // min_periodicity) and the plain answer contradicts T (a hoof strikes twice within T / 2, or
+  // its strikes account for fewer than half the strides), the trial is analysed again, the
+  // noise-adapted way (TrialCycles::noise_adapted):
+  //  - heights and velocities smoothed over max(smoothing_seconds, smoothing_period x T);
+  //  - each hoof's floor follows the height's trend: the mean height over one period around the
+  //    frame plus the 5% quantile of the height minus that mean (the hooves of a reconstruction
+  //    drift by 100-150 mm as its body size changes along the way);
+  //  - the height limit max(height_tolerance_mm, noisy_height_fraction x the swing height,
+  //    noise_sigmas x the smoothed noise), the speed limit at least noise_sigmas x the smoothed
+  //    velocity noise, the strike tolerance at least the noise term of the height limit;
+  //  - swings shorter than min_swing_period x T merged, contacts shorter than
+  //    min_contact_period x T dropped;
+  //  - one strike per period: of two strikes closer than min_stride_period x T the one whose
+  //    intervals to its neighbours lie further from T is dropped; an interval longer than
+  //    max_stride_period x T (a missed strike) is not a cycle.
+  // noise_ratio 0 = never adapt. On the shared data's clean recordings (VHDC, the MANN dog) the
+  // plain answer stands: VHDC noise is at most 0.067 x the limit; the dog clips above 0.1 are
+  // aperiodic or agree with their period (docs/gait.md).
+  double noise_ratio = 0.1;
+  double noise_sigmas = 3.0;
+  double smoothing_period = 0.15;
+  double min_swing_period = 0.2;
+  double min_contact_period = 0.1;
+  double min_periodicity = 0.5;
+  double noisy_height_fraction = 0.5;
+  double min_stride_period = 0.7;
+  double max_stride_period = 1.5;
 
   bool IsValid(std::string* error) const;
 };
@@ -87,8 +121,10 @@ struct FrameSpan {
 struct HoofCycles {
   std::string hoof;                 // "lf", "rf", "lh", "rh"
   std::string marker;               // marker name the hoof was read from
-  double floor_mm = 0;              // estimated floor level (height of the marker in stance), mm
+  double floor_mm = 0;              // estimated floor level (height of the marker in stance), mm;
+                                    // noise-adapted: the median of the trend-following floor
   double height_threshold_mm = 0;   // contact height limit above the floor actually used
+  double noise_mm = 0;              // per-frame height noise (robust sd of second differences)
   double speed_threshold_mm_s = 0;  // contact speed limit actually used
   std::vector<FrameSpan> contacts;
   std::vector<int64_t> strikes;   // first frames of contacts that follow an observed swing
@@ -106,12 +142,20 @@ struct TrialCycles {
   std::array<HoofCycles, 4> hooves;            // lf, rf, lh, rh
   int reference_hoof = 0;
   StrideStats stride;  // = hooves[reference_hoof].stats
+  // The noise-adapted analysis ran (CycleOptions::noise_ratio). period_s and periodicity: the
+  // stride period estimate (s; 0 = not periodic) and its autocorrelation (0..1), set when some
+  // hoof's noise passed the gate (0 otherwise).
+  bool noise_adapted = false;
+  double period_s = 0;
+  double periodicity = 0;
 
   // Annotations for this trial (kinds "contact", "strike", "cycle"; source "cycles").
   std::vector<Annotation> to_annotations() const;
   // JSON object: {"trial_id","trial","label","fps","frames","belt_velocity_mm_s":[x,y],
-  //  "reference_hoof","strides","mean_s","sd_s","cv","frequency_hz",
-  //  "hooves":[{"hoof","marker","floor_mm","contacts":[[first,last],...],"strikes":[...],
+  //  "reference_hoof","strides","mean_s","sd_s","cv","frequency_hz","noise_adapted","period_s",
+  //  "periodicity",
+  //  "hooves":[{"hoof","marker","floor_mm","height_threshold_mm","speed_threshold_mm_s","noise_mm",
+  //             "contacts":[[first,last],...],"strikes":[...],
   //             "cycles":[[first,last],...],"strides","mean_s","sd_s","cv","frequency_hz"}]}
   std::string to_json() const;
 };

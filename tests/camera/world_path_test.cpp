@@ -1,16 +1,20 @@
 // A reconstruction with a known camera keeps the animal's path through the world: a synthetic
 // overground walk of a horse the index does not hold, filmed at 30 fps by a known pinhole
 // camera from the side, reconstructed with ReconstructionOptions::camera; the root path
-// against the true withers, and (printed) the stride frequency from cycles on the
-// reconstruction against the truth's. Without the camera the poses are root-relative.
+// against the true withers, and the stride frequency from cycles and gait on the
+// reconstruction against the truth's (the hooves of the reconstruction are noisy: the
+// noise-adapted contact detection of include/quadmotion/cycles.hpp). Without the camera the
+// poses are root-relative.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include "quadmotion/camera.hpp"
 #include "quadmotion/cycles.hpp"
+#include "quadmotion/gait.hpp"
 #include "quadmotion/markerset.hpp"
 #include "quadmotion/reconstruction.hpp"
 #include "quadmotion/synth.hpp"
@@ -46,17 +50,17 @@ struct Filmed {
   Input2D input;
 };
 
-// Horse 2 walks 6 s along +X past a camera 7 m to its side at 1.4 m height; every 4th frame
-// of the 120 Hz trial is a 30 fps image; the roles' points projected, no noise.
-const Filmed& filmed() {
-  static const Filmed f = [] {
+// A horse walks or trots 6 s along +X past a camera 7 m to its side at 1.4 m height; every 4th
+// frame of the 120 Hz trial is a 30 fps image; the roles' points projected, no noise.
+Filmed film(int horse, synth::Gait gait, int take) {
+  {
     Filmed out;
     synth::SynthOptions o;
     o.horses = 5;
     o.seconds = 6.0;
     o.overground = true;
     o.markerset = kSet;
-    out.trial = synth::generate_trial(o, 2, synth::Gait::kWalk, 1);
+    out.trial = synth::generate_trial(o, horse, gait, take);
     const Motion& m = out.trial.motion;
     const int64_t n = m.num_frames / 4;
     out.truth = Motion(n, m.markers, m.fps / 4);
@@ -94,8 +98,25 @@ const Filmed& filmed() {
     out.input = input_from_track(t, resolve_keypoint_map("roles"), cm);
     out.input.units = "normalised";
     return out;
-  }();
+  }
+}
+
+// Horse 2 (the database brackets its size) walking: the case docs/reconstruction.md tabulates.
+const Filmed& filmed() {
+  static const Filmed f = film(2, synth::Gait::kWalk, 1);
   return f;
+}
+
+// Stride frequency of a motion from cycles (the left fore's cycles) and from gait (the mean over
+// the used strides), overground.
+std::pair<double, double> stride_hz(const Motion& m) {
+  const RoleIndices roles = resolve_roles(builtin_markerset(kSet), m);
+  retrieval::CycleOptions co;
+  co.overground = true;
+  gait::GaitOptions go;
+  go.overground = true;
+  return {retrieval::detect_cycles(m, roles, co).stride.frequency_hz,
+          gait::analyse_gait(m, roles, go).summary.frequency_hz.mean};
 }
 
 TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
@@ -153,9 +174,22 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   // Measured (this input): root height within 3 mm on average, distance walked 1.07 x the
   // truth, mean horizontal error 0.91 m (the depth: the scale is 7-19% above the true depth,
   // the body-size against image-size ambiguity of one view), heading 0-13 degrees.
-  // NOT met: the stride frequency from cycles on the reconstruction is 3.38 Hz against the
-  // true 1.01 (hoof heights of the reconstruction too noisy for the contact test); printed
-  // above, not asserted (docs/reconstruction.md, "A known camera").
+  // Stride frequency: cycles 1.020 Hz, gait 1.026 Hz against the truth's 1.014 (the plain
+  // contact detector, noise_ratio 0, gives 3.38 Hz: the hooves flicker in and out of contact).
+  EXPECT_TRUE(c.noise_adapted);
+  EXPECT_NEAR(c.stride.frequency_hz / truth_hz, 1.0, 0.03);
+  const auto [cycles_hz, gait_hz] = stride_hz(rec);
+  EXPECT_NEAR(gait_hz / truth_hz, 1.0, 0.03);
+  EXPECT_DOUBLE_EQ(cycles_hz, c.stride.frequency_hz);
+  gait::GaitOptions go;
+  go.overground = true;
+  const gait::GaitAnalysis ga = gait::analyse_gait(rec, rroles, go);
+  EXPECT_TRUE(ga.noise_adapted);
+  EXPECT_NEAR(ga.period_s, 1.0 / truth_hz, 0.05);
+  EXPECT_FALSE(gait::analyse_gait(f.truth, roles, go).noise_adapted);
+  retrieval::CycleOptions plain = co;
+  plain.noise_ratio = 0;
+  EXPECT_GT(retrieval::detect_cycles(rec, rroles, plain).stride.frequency_hz / truth_hz, 1.5);
   EXPECT_LT(vertical, 20.0);
   EXPECT_NEAR(walked / true_walked, 1.0, 0.12);
   EXPECT_LT(horizontal, 1200.0);
@@ -165,6 +199,102 @@ TEST(WorldPath, StrideFrequencyAndRootPathWithAKnownCamera) {
   const float* q0 = rel.at(0, resolve_roles(builtin_markerset(kSet), rel).root);
   const float* q1 = rel.at(rel.num_frames - 1, resolve_roles(builtin_markerset(kSet), rel).root);
   EXPECT_LT(std::hypot(q1[0] - q0[0], q1[1] - q0[1]), 1.0);
+}
+
+// Mean horizontal distance (mm) of the reconstruction's root from the truth's over the frames
+// where it is known.
+double root_path_error(const Motion& rec, const Motion& truth) {
+  const int rr = resolve_roles(builtin_markerset(kSet), rec).root;
+  const int tr = resolve_roles(builtin_markerset(kSet), truth).root;
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t f = 0; f < rec.num_frames; ++f) {
+    const float* p = rec.at(f, rr);
+    const float* q = truth.at(f, tr);
+    if (!std::isfinite(p[0])) continue;
+    sum += std::hypot(p[0] - q[0], p[1] - q[1]);
+    ++n;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : std::nan("");
+}
+
+// The animal's size given (ReconstructionOptions::withers_height_mm: the truth's median withers
+// height above its lowest hoof) fixes the depth: the root path error drops. Measured: 914 mm
+// without, 288 mm with it; the mean depth 1.12 and 0.99 x the truth.
+TEST(WorldPath, AKnownWithersHeightFixesTheDepth) {
+  const Filmed& f = filmed();
+  const RoleIndices roles = resolve_roles(builtin_markerset(kSet), f.truth);
+  std::vector<double> heights;
+  for (int64_t fr = 0; fr < f.truth.num_frames; ++fr) {
+    double low = 1e9;
+    for (int h : roles.hooves) low = std::min(low, static_cast<double>(f.truth.at(fr, h)[2]));
+    heights.push_back(f.truth.at(fr, roles.root)[2] - low);
+  }
+  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2),
+                   heights.end());
+  const double withers = heights[heights.size() / 2];
+  ReconstructionOptions o;
+  o.camera = f.camera;
+  const ReconstructionResult unknown = reconstruct(index(), f.input, o);
+  o.withers_height_mm = withers;
+  const ReconstructionResult known = reconstruct(index(), f.input, o);
+  const double e_unknown = root_path_error(unknown.to_motion(), f.truth);
+  const double e_known = root_path_error(known.to_motion(), f.truth);
+  double depth_unknown = 0, depth_known = 0, true_depth = 0;
+  int64_t n = 0;
+  for (size_t fr = 0; fr < known.frames.size(); ++fr) {
+    if (!known.frames[fr].valid || !unknown.frames[fr].valid) continue;
+    const float* q = f.truth.at(static_cast<int64_t>(fr), roles.root);
+    true_depth += f.camera.depth({q[0], q[1], q[2]});
+    depth_unknown += unknown.frames[fr].scale;
+    depth_known += known.frames[fr].scale;
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  std::printf(
+      "withers height %.0f mm: root path error %.0f mm without it, %.0f mm with it; mean depth %.2f / %.2f x "
+      "the "
+      "truth\n",
+      withers, e_unknown, e_known, depth_unknown / true_depth, depth_known / true_depth);
+  EXPECT_LT(e_known, 0.5 * e_unknown);
+  EXPECT_NEAR(depth_known / true_depth, 1.0, 0.05);
+  // Invalid sizes are refused; a size without a camera too.
+  std::string error;
+  o.withers_height_mm = -1;
+  EXPECT_FALSE(o.IsValid(&error));
+  o.withers_height_mm = 1500;
+  o.camera.reset();
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("camera"), std::string::npos) << error;
+}
+
+// Other takes, the trot and a horse the index holds: the stride frequency from cycles and gait
+// on each world-placed reconstruction against cycles on the truth. Measured (cycles / gait, %
+// off the truth): walk take 2 -4.0 / -2.1, trot take 1 +0.6 / +1.3, trot take 2 +0.4 / +3.7,
+// horse 3 trot -3.1 / +1.4; asserted within 5%.
+TEST(WorldPath, StrideFrequencyOfOtherWalksAndTrots) {
+  struct Case {
+    int horse;
+    synth::Gait gait;
+    int take;
+  };
+  for (const Case k : {Case{2, synth::Gait::kWalk, 2}, Case{2, synth::Gait::kTrot, 1},
+                       Case{2, synth::Gait::kTrot, 2}, Case{3, synth::Gait::kTrot, 1}}) {
+    const Filmed f = film(k.horse, k.gait, k.take);
+    const double truth_hz = stride_hz(f.truth).first;
+    ReconstructionOptions o;
+    o.camera = f.camera;
+    const Motion rec = reconstruct(index(), f.input, o).to_motion();
+    const auto [cycles_hz, gait_hz] = stride_hz(rec);
+    const std::string what = "horse " + std::to_string(k.horse) + " " + synth::gait_name(k.gait) + " take " +
+                             std::to_string(k.take);
+    std::printf("%s: truth %.3f Hz, cycles %.3f Hz (%+.1f%%), gait %.3f Hz (%+.1f%%)\n", what.c_str(),
+                truth_hz, cycles_hz, 100 * (cycles_hz / truth_hz - 1), gait_hz,
+                100 * (gait_hz / truth_hz - 1));
+    EXPECT_NEAR(truth_hz / f.trial.stride_frequency_hz, 1.0, 0.03) << what;
+    EXPECT_NEAR(cycles_hz / truth_hz, 1.0, 0.05) << what;
+    EXPECT_NEAR(gait_hz / truth_hz, 1.0, 0.05) << what;
+  }
 }
 
 }  // namespace
