@@ -154,6 +154,40 @@ std::vector<Config> configs() {
       {"nq0.05", [](O& o) { o.recognizer.gate_novel_quantile = 0.05; }},
       {"nq0.25", [](O& o) { o.recognizer.gate_novel_quantile = 0.25; }},
       {"k512", [](O& o) { o.recognizer.k = 512; }},
+      {"warp1.4", [](O& o) { o.recognizer.max_warp = 1.4; }},
+      {"warp1.6", [](O& o) { o.recognizer.max_warp = 1.6; }},
+      {"warp2", [](O& o) { o.recognizer.max_warp = 2.0; }},
+      {"warp1.3", [](O& o) { o.recognizer.max_warp = 1.3; }},
+      {"w15-warp1.6",
+       [](O& o) {
+         o.recognizer.graph.window = 15;
+         o.recognizer.max_warp = 1.6;
+       }},
+      {"w20-warp1.6",
+       [](O& o) {
+         o.recognizer.graph.window = 20;
+         o.recognizer.max_warp = 1.6;
+       }},
+      {"w20", [](O& o) { o.recognizer.graph.window = 20; }},
+      {"warp1.6-distinct",
+       [](O& o) {
+         o.recognizer.max_warp = 1.6;
+         o.recognizer.distinct_paths = true;
+       }},
+      {"warp1.6-gap2-distinct",
+       [](O& o) {
+         o.recognizer.max_warp = 1.6;
+         o.recognizer.graph.max_gap = 2;
+         o.recognizer.distinct_paths = true;
+       }},
+      {"warp1.6-gap1",
+       [](O& o) {
+         o.recognizer.max_warp = 1.6;
+         o.recognizer.graph.max_gap = 1;
+       }},
+      {"slack0.1", [](O& o) { o.recognizer.path_slack = 0.1; }},
+      {"slack0.25", [](O& o) { o.recognizer.path_slack = 0.25; }},
+      {"slack0.5", [](O& o) { o.recognizer.path_slack = 0.5; }},
   };
 }
 

@@ -177,6 +177,7 @@ nlohmann::json settings_json(const RecognizeArgs& a, const recognition::Recogniz
   j["s_max"] = ro.graph.s_max;
   j["allow_zero_step"] = ro.graph.allow_zero_step;
   j["path_fraction"] = ro.path_fraction;
+  j["max_warp"] = ro.max_warp;
   j["features"] = a.features;
   j["fps"] = a.fps;
   j["min_votes"] = ro.min_votes;

@@ -29,6 +29,10 @@ inline void add_recognizer_options(CLI::App* cmd, recognition::RecognizerOptions
   cmd->add_option("--distinct-paths", o.distinct_paths,
                   "LNG: paths over overlapping database frames of one trial cast one vote")
       ->capture_default_str();
+  cmd->add_option("--max-warp", o.max_warp,
+                  "LNG: a voting path's net rate of database frames per query frame lies within [1/R, R] "
+                  "(0 = unbounded)")
+      ->capture_default_str();
   cmd->add_option("--min-votes", o.min_votes, "fewer votes than this: unknown")->capture_default_str();
   cmd->add_option("--margin", o.margin,
                   "unknown when the best class leads by less than this fraction of the votes")

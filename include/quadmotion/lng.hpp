@@ -109,6 +109,8 @@ class LngGraph {
   // Paths of the newest layer whose length is at least `min_length`.
   int64_t count_paths(int min_length) const;
   const LngGraphOptions& options() const { return options_; }
+  // The database's row -> (trial, frame) mapping the graph was built over.
+  const features::RowMap& db() const { return *db_; }
 
  private:
   struct Layer {

@@ -113,6 +113,17 @@ struct RecognizerOptions {
   // the query for long (a slow or still phase, whose consecutive frames all join the kNN
   // set) counts once, like a match of the motion search. false = one vote per end node.
   bool distinct_paths = false;
+  // LNG time-warp bound: a path votes only when its net rate, the database frames it
+  // advances per query frame ((frame(end) - frame(start)) / (length - 1)), lies within
+  // [1 / max_warp, max_warp] (half a frame of rounding allowed over the path). Each step may
+  // still be 0 (zero steps) to s_max, so a query slower or faster than the database follows
+  // it, but not a gait of the same footfalls at another tempo (the synthetic tölt has twice
+  // the walk's stride frequency). 0 = unbounded (s_max and zero steps alone bound the steps).
+  double max_warp = 0;
+  // LNG: only the voting paths whose cost is at most (1 + path_slack) x the cheapest voting
+  // path's cost vote (within the gate), so that many connected but worse paths into one class
+  // do not outvote fewer, closer ones into another. 0 = every path votes.
+  double path_slack = 0;
   // Distance gate in feature units (mm, mm/s, ...; the index's Euclidean distance): kNN
   // neighbours farther than `radius` do not vote; LNG paths whose cost exceeds
   // `path_radius` do not vote (path_radius 0 = use `radius` for the paths too). 0 and 0 = no

@@ -444,6 +444,7 @@ std::string RecognitionEvaluation::to_json() const {
   j["gate_novel_quantile"] = radius.empty() ? 0.0 : recognizer.gate_novel_quantile;
   j["gate_mix"] = recognizer.gate_mix;
   j["allow_zero_step"] = recognizer.graph.allow_zero_step;
+  j["max_warp"] = recognizer.max_warp;
   if (recognizer.radius > 0) j["fixed_radius"] = recognizer.radius;
   if (recognizer.path_radius > 0) j["fixed_path_radius"] = recognizer.path_radius;
   j["classes"] = classes;

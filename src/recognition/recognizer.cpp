@@ -66,6 +66,11 @@ bool RecognizerOptions::IsValid(std::string* error) const {
     return fail("path_radius must be finite and >= 0 (0 = radius), found " + std::to_string(path_radius));
   if (graph.max_gap >= graph.window)
     return fail("max_gap must be in [0, window), found " + std::to_string(graph.max_gap));
+  if (!(max_warp == 0 || (max_warp >= 1 && std::isfinite(max_warp))))
+    return fail("max_warp must be 0 (unbounded) or a finite ratio >= 1, found " + std::to_string(max_warp));
+  if (!(path_slack >= 0) || !std::isfinite(path_slack))
+    return fail("path_slack must be finite and >= 0 (0 = every path votes), found " +
+                std::to_string(path_slack));
   if (!(path_fraction > 0 && path_fraction <= 1))
     return fail("path_fraction must be in (0, 1], found " + std::to_string(path_fraction));
   if (!(gate_quantile >= 0 && gate_quantile <= 1))

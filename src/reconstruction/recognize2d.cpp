@@ -535,10 +535,11 @@ Recognition2DResult recognize_2d(const MultiViewPrior& mv, const features::RowMa
   const int nvar = options.swap_invariant ? 4 : 1;
   // The methods of recognition::kMethods vote as in the Recognizer, under the 2D rule: no
   // gate (its radius is calibrated on 3D features), and only paths over the whole window vote,
-  // each one (no shorter-path fallback, no joining of overlapping paths).
+  // each one (no shorter-path fallback, no joining of overlapping paths, no time-warp bound).
   recognition::RecognizerOptions vote_options = ro;
   vote_options.path_fraction = 1.0;
   vote_options.distinct_paths = false;
+  vote_options.max_warp = 0;  // the time-warp bound was cross-validated on 3D features only
   constexpr double kNoGate = std::numeric_limits<double>::infinity();
   std::vector<std::pair<int64_t, int64_t>> segments;
   std::vector<Neighbour> knn, merged, by_row;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 
 #include "quadmotion/error.hpp"
 #include "quadmotion/recognition.hpp"
@@ -68,6 +69,14 @@ TEST(Options, Validation) {
   o = {};
   o.margin = 1.0;
   EXPECT_FALSE(o.IsValid(&error));
+  o = {};
+  o.max_warp = 0.5;  // a ratio below 1 would admit no rate at all
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("max_warp"), std::string::npos);
+  o = {};
+  o.path_slack = -0.1;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("path_slack"), std::string::npos);
   const FeatureDatabase& db = small_db();
   const ClassMap classes = class_map(db);
   const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
@@ -129,6 +138,8 @@ TEST(Recognizer, MatchesBruteForceKnnAndExhaustiveLng) {
     o.k = 24;
     o.graph.window = 6;
     o.graph.allow_zero_step = zero;
+    o.max_warp = 0;  // every reachable end node votes (the paper's rule; the bound is tested below)
+    o.path_slack = 0;
     int64_t lng_votes = 0, frames = 0;
     for (int ti : {0, 3, 5}) {
       const auto who = retrieval::identity_of(db, ti);
@@ -488,6 +499,67 @@ TEST(Gate, PathRadiusGatesPathsByCost) {
   }
   EXPECT_GE(with_votes, static_cast<int>(t.num_rows / 2));
   EXPECT_LT(with_votes, static_cast<int>(t.num_rows));
+}
+
+// The LNG votes with the time-warp bound and the path slack, against the graph's own paths
+// filtered by the two definitions: a path of L frames advancing A database frames may vote
+// when steps / R - 0.5 <= A <= steps R + 0.5 (steps = L - 1), and only when its cost is at most
+// (1 + slack) x the cheapest such path's. Queries at the database's speed and twice it (every
+// second frame): the bound removes the paths that follow the faster query at twice the rate.
+std::vector<int32_t> filtered_lng(const FeatureDatabase& db, const ClassMap& classes,
+                                  const retrieval::LngGraph& graph, double warp, double slack) {
+  std::vector<const retrieval::LngPath*> eligible;
+  double cheapest = std::numeric_limits<double>::infinity();
+  for (const retrieval::LngPath& p : graph.paths()) {
+    if (p.length < graph.layers()) continue;
+    const double steps = p.length - 1;
+    const int advance =
+        db.row_frame[static_cast<size_t>(p.row)] - db.row_frame[static_cast<size_t>(p.start_row)];
+    if (warp > 0 && p.length > 1 && (advance < steps / warp - 0.5 || advance > steps * warp + 0.5)) continue;
+    eligible.push_back(&p);
+    cheapest = std::min(cheapest, p.cost());
+  }
+  std::vector<int32_t> counts(static_cast<size_t>(classes.size()), 0);
+  for (const retrieval::LngPath* p : eligible)
+    if (slack == 0 || p->cost() <= (1 + slack) * cheapest)
+      ++counts[static_cast<size_t>(classes.row_class[static_cast<size_t>(p->row)])];
+  return counts;
+}
+
+TEST(Recognizer, WarpBoundAndPathSlackMatchTheirDefinitions) {
+  const FeatureDatabase& db = small_db();
+  const ClassMap classes = class_map(db);
+  const index::KnnIndex index(db.values().data(), db.rows(), db.dim());
+  const index::RowRanges excluded =
+      retrieval::excluded_rows(db, retrieval::Exclude::kSameSubject, retrieval::identity_of(db, 0));
+  const auto& t = db.trials[0];
+  std::map<std::tuple<int, double, double>, int64_t> voters;  // (speed, warp, slack) -> voters
+  for (int speed : {1, 2})
+    for (double warp : {0.0, 1.5})
+      for (double slack : {0.0, 0.25}) {
+        RecognizerOptions o;
+        o.k = 32;
+        o.graph.window = 6;
+        o.max_warp = warp;
+        o.path_slack = slack;
+        Recognizer rec(db, index, classes, o, excluded);
+        retrieval::LngGraph graph(db, o.graph);
+        for (int64_t r = t.first_row; r < t.first_row + t.num_rows; r += speed) {
+          const FrameResult& fr = rec.push(db.row(r));
+          graph.push(
+              index::brute_force_knn(db.values().data(), db.rows(), db.dim(), db.row(r), o.k, &excluded));
+          ASSERT_EQ(fr.votes(Method::kLng).counts, filtered_lng(db, classes, graph, warp, slack))
+              << "speed " << speed << " warp " << warp << " slack " << slack << " row " << r;
+          voters[{speed, warp, slack}] += fr.votes(Method::kLng).voters;
+        }
+      }
+  auto v = [&](int speed, double warp, double slack) { return voters.at({speed, warp, slack}); };
+  // At the database's speed the bound keeps most paths; at twice it, it removes most.
+  EXPECT_GT(v(1, 1.5, 0.0), v(1, 0.0, 0.0) * 8 / 10);
+  EXPECT_LT(v(2, 1.5, 0.0), v(2, 0.0, 0.0) / 2);
+  // The slack only removes voters.
+  EXPECT_LT(v(1, 0.0, 0.25), v(1, 0.0, 0.0));
+  EXPECT_GT(v(1, 0.0, 0.25), 0);
 }
 
 // posvel (the combined feature set): positions and velocities x kPosVelSeconds side by
