@@ -127,7 +127,8 @@ struct Config {
 };
 
 // The configurations compared (docs/recognition.md, "Decisions"); each changes
-// one setting of the defaults, except "paper" (the one-sided gate without zero steps).
+// one setting of the defaults (or sets it to an absolute value: warp*, w*), except "paper"
+// (the one-sided gate without zero steps or time-warp bound) and the combinations.
 std::vector<Config> configs() {
   using O = RecognitionOptions;
   return {
@@ -136,7 +137,9 @@ std::vector<Config> configs() {
        [](O& o) {
          o.recognizer.gate_novel_quantile = 0;
          o.recognizer.graph.allow_zero_step = false;
+         o.recognizer.max_warp = 0;
        }},
+      {"nowarp", [](O& o) { o.recognizer.max_warp = 0; }},
       {"onesided", [](O& o) { o.recognizer.gate_novel_quantile = 0; }},
       {"nozero", [](O& o) { o.recognizer.graph.allow_zero_step = false; }},
       {"nogate", [](O& o) { o.recognizer.gate_quantile = 0; }},
@@ -177,6 +180,12 @@ std::vector<Config> configs() {
       {"warp1.6-gap2-distinct",
        [](O& o) {
          o.recognizer.max_warp = 1.6;
+         o.recognizer.graph.max_gap = 2;
+         o.recognizer.distinct_paths = true;
+       }},
+      {"warp1.3-gap2-distinct",
+       [](O& o) {
+         o.recognizer.max_warp = 1.3;
          o.recognizer.graph.max_gap = 2;
          o.recognizer.distinct_paths = true;
        }},

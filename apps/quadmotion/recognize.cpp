@@ -347,6 +347,7 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
   reconstruction::Recognition2DOptions o = robust2d_options(a.robust2d);
   o.recognizer = ro;
+  o.recognizer.max_warp = 0;  // 2D votes have no time-warp bound (recognize_2d)
   // 2D input has its own default for zero steps (recognizer_2d_defaults); --zero-step sets it.
   if (!a.zero_step_given)
     o.recognizer.graph.allow_zero_step = reconstruction::recognizer_2d_defaults().graph.allow_zero_step;

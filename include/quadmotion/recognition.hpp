@@ -119,7 +119,11 @@ struct RecognizerOptions {
   // still be 0 (zero steps) to s_max, so a query slower or faster than the database follows
   // it, but not a gait of the same footfalls at another tempo (the synthetic tölt has twice
   // the walk's stride frequency). 0 = unbounded (s_max and zero steps alone bound the steps).
-  double max_warp = 0;
+  // 1.3 (over a full window of 10 frames: 7 to 12 database frames in 9 steps) was chosen by
+  // cross-validation over every stand-in (docs/recognition.md, "Decisions": walk left out of
+  // the database 17.09% -> 80.93% unknown, tölt 84.00% -> 98.40%, a new horse 1.25 x as fast
+  // 97.97% -> 98.79%; the dog's walk clips 74.80% -> 68.80%).
+  double max_warp = 1.3;
   // LNG: only the voting paths whose cost is at most (1 + path_slack) x the cheapest voting
   // path's cost vote (within the gate), so that many connected but worse paths into one class
   // do not outvote fewer, closer ones into another. 0 = every path votes.

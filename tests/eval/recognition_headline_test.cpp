@@ -86,7 +86,7 @@ TEST(Headline, VhdcSessionAgainstSessionVelocity) {
   const MethodEval* knn = r.find(Method::kKnn);
   ASSERT_TRUE(lng && knn);
   EXPECT_EQ(lng->known.frames, 3600);      // 12 trials x 10 s at 30 Hz, every frame counted
-  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 98.92%
+  EXPECT_GE(lng->known.accuracy(), 0.98);  // measured 99.03% (98.92% without the warp bound)
   EXPECT_GE(knn->known.accuracy(), 0.93);  // measured 94.81%
   ASSERT_EQ(lng->groups.size(), 2u);       // M1 -> M2 and M2 -> M1
   // Zero steps (the default) cost M2 -> M1 a third of a point (98.17% without them).
@@ -124,7 +124,7 @@ TEST(Headline, VhdcSessionAgainstSessionPosVel) {
   ASSERT_TRUE(lng && knn);
   EXPECT_EQ(lng->known.frames, 3600);
   EXPECT_GE(knn->known.accuracy(), 0.99);  // measured 99.44%
-  EXPECT_GE(lng->known.accuracy(), 0.99);  // measured 99.33%
+  EXPECT_GE(lng->known.accuracy(), 0.99);  // measured 99.22% (99.33% without the warp bound)
   for (const auto& [g, s] : lng->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
   for (const auto& [g, s] : knn->groups) EXPECT_GE(s.accuracy(), 0.98) << g;
 }
@@ -170,7 +170,7 @@ TEST(Headline, SixGaitsLeaveOneHorseOut) {
   ASSERT_EQ(db.trials.size(), 90u);
   const RecognitionEvaluation r = loho(db);
   EXPECT_EQ(r.classes.size(), 6u);
-  EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.95);  // measured 99.58%
+  EXPECT_GE(r.find(Method::kLng)->known.accuracy(), 0.98);  // measured 99.91% (99.58% without the warp bound)
 }
 
 // Open set with the one configuration (velocity features, gate at 0.99 calibrated on LNG
@@ -181,8 +181,22 @@ TEST(Headline, OpenSetToltLeftOut) {
   const MethodEval* lng = r.find(Method::kLng);
   ASSERT_EQ(r.classes.size(), 5u);
   EXPECT_EQ(lng->novel.frames, 15 * 300);
-  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 84.00%
-  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.98%
+  // The goal is 80%; the floor guards the time-warp bound's gain (84.00% without it).
+  EXPECT_GE(lng->novel.unknown_rate(), 0.95);  // measured 98.40%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.99%
+}
+
+// Walk left out: tölt has walk's footfall sequence at twice its stride frequency, so with
+// zero steps walk's frames followed tölt at half its rate (17.09% unknown without the
+// time-warp bound). The bound (max_warp 1.3) leaves the goal met by 0.93 points only: a floor
+// this close to the result may fail under another compiler (docs/recognition.md).
+TEST(Headline, OpenSetWalkLeftOut) {
+  const RecognitionEvaluation r = loho(six_gaits(), {"walk"});
+  const MethodEval* lng = r.find(Method::kLng);
+  ASSERT_EQ(r.classes.size(), 5u);
+  EXPECT_EQ(lng->novel.frames, 15 * 300);
+  EXPECT_GE(lng->novel.unknown_rate(), 0.80);  // measured 80.93%
+  EXPECT_GE(lng->known.accuracy(), 0.95);      // measured 99.99%
 }
 
 TEST(Headline, OpenSetGallopLeftOut) {
@@ -195,7 +209,7 @@ TEST(Headline, OpenSetGallopLeftOut) {
   EXPECT_EQ(r.radius.size(), 5u);
   // Without the gate LNG calls much of gallop canter (connected, but far, paths).
   const RecognitionEvaluation plain = loho(six_gaits(), {"gallop"}, 0.0);
-  EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 76.44%
+  EXPECT_LT(plain.find(Method::kLng)->novel.unknown_rate(), 0.80);  // measured 77.18%
 }
 
 // ---- stand-ins for data from elsewhere (docs/recognition.md, "Data from elsewhere") ----
@@ -232,10 +246,12 @@ TEST(Headline, NewHorseAtAnotherSpeed) {
     const MethodEval* lng = r.find(Method::kLng);
     const MethodEval* knn = r.find(Method::kKnn);
     EXPECT_EQ(r.radius.size(), 5u) << scale;  // a gate per held-out horse
-    // Measured: at 0.8 LNG 100.00%, kNN 99.33%; at 1.25 LNG 97.97%, kNN 90.54% (a faster
-    // horse's velocities lie beyond the gate for single frames more often: kNN misses 95%).
-    EXPECT_GE(lng->known.accuracy(), scale < 1 ? 0.98 : 0.975) << scale;
-    EXPECT_GE(knn->known.accuracy(), scale < 1 ? 0.95 : 0.90) << scale;
+    // Measured: at 0.8 LNG 99.96%, kNN 99.33%; at 1.25 LNG 98.79% (97.97% without the
+    // time-warp bound; the goal 98% met by 0.79 points only), kNN 90.54% (a faster horse's
+    // velocities lie beyond the gate for single frames more often: kNN misses 95%; its floor
+    // sits below the measured value by 1.5 points because a clang -O1 build gives 89.88%).
+    EXPECT_GE(lng->known.accuracy(), 0.98) << scale;
+    EXPECT_GE(knn->known.accuracy(), scale < 1 ? 0.95 : 0.89) << scale;
     EXPECT_GE(lng->known.accuracy(), knn->known.accuracy()) << scale;
   }
 }
@@ -255,7 +271,9 @@ TEST(Headline, DogLeaveOneClipOut) {
                                         r.query_classes.begin());
   ASSERT_LT(walk, r.query_classes.size());
   EXPECT_GE(knn->per_class[walk].accuracy(), 0.93);  // measured 94.5%
-  EXPECT_GE(lng->per_class[walk].accuracy(), 0.72);  // measured 74.8% (64.0% without zero steps)
+  // Measured 68.80% (74.80% without the time-warp bound, 64.0% without zero steps; 83.0% with
+  // --max-gap 2 --distinct-paths true, which costs the open set: docs, "Decisions").
+  EXPECT_GE(lng->per_class[walk].accuracy(), 0.67);
 }
 
 }  // namespace

@@ -35,10 +35,12 @@ struct Input2D;
 // The recognizer's defaults for 2D input: those of RecognizerOptions without LNG zero steps,
 // chosen on the DeepLabCut-like stand-in (VHDC M1 -> M2, LNG: 93.3% walk / 4.1% trot without
 // them, 91.1% / 6.2% with them; docs/recognition2d.md). `recognize --input2d --zero-step
-// true` and `eval recognition-2d --zero-step true` turn them on.
+// true` and `eval recognition-2d --zero-step true` turn them on. No time-warp bound
+// (max_warp 0): it was cross-validated on 3D features only, and recognize_2d does not use it.
 inline recognition::RecognizerOptions recognizer_2d_defaults() {
   recognition::RecognizerOptions o;
   o.graph.allow_zero_step = false;
+  o.max_warp = 0;
   return o;
 }
 
