@@ -17,6 +17,7 @@
 
 #include "commands.hpp"
 #include "input_kind.hpp"
+#include "noise_note.hpp"
 #include "quadmotion/database.hpp"
 #include "quadmotion/error.hpp"
 #include "quadmotion/io.hpp"
@@ -233,6 +234,8 @@ void run_gait(GaitArgs& a) {
     if (!a.trials.empty()) throw InvalidArgument("gait: --trial needs a database, " + a.input + " is a file");
     all.push_back(analyse_file(a, o));
   }
+  for (const auto& g : all)
+    if (g.noise_adapted) print_noise_note(g.trial, g.period_s);
   if (!a.json) {
     print_summary(all);
     if (a.strides)

@@ -177,6 +177,7 @@ nlohmann::json settings_json(const RecognizeArgs& a, const recognition::Recogniz
   j["s_max"] = ro.graph.s_max;
   j["allow_zero_step"] = ro.graph.allow_zero_step;
   j["path_fraction"] = ro.path_fraction;
+  j["max_warp"] = ro.max_warp;
   j["features"] = a.features;
   j["fps"] = a.fps;
   j["min_votes"] = ro.min_votes;
@@ -346,6 +347,7 @@ void run_recognize_2d(const RecognizeArgs& a, recognition::Method method,
   const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
   reconstruction::Recognition2DOptions o = robust2d_options(a.robust2d);
   o.recognizer = ro;
+  o.recognizer.max_warp = 0;  // 2D votes have no time-warp bound (recognize_2d)
   // 2D input has its own default for zero steps (recognizer_2d_defaults); --zero-step sets it.
   if (!a.zero_step_given)
     o.recognizer.graph.allow_zero_step = reconstruction::recognizer_2d_defaults().graph.allow_zero_step;

@@ -2,6 +2,7 @@
 // (include/quadmotion/reconstruction/reconstructor.hpp, place_in_world; docs/reconstruction.md).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -10,10 +11,24 @@
 
 namespace quadmotion::reconstruction {
 
-void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera,
-                    double smooth_seconds) {
+void place_in_world(ReconstructionResult& result, const camera::PinholeCamera& camera, double smooth_seconds,
+                    double withers_height_mm) {
   if (!(smooth_seconds >= 0) || !std::isfinite(smooth_seconds))
     throw InvalidArgument("quadmotion: place_in_world: smooth_seconds must be >= 0");
+  if (!std::isnan(withers_height_mm) && !(withers_height_mm > 0 && std::isfinite(withers_height_mm)))
+    throw InvalidArgument("quadmotion: place_in_world: the withers height must be > 0 mm");
+  if (!std::isnan(withers_height_mm)) {
+    // The animal's size fixes the depth: the same image size at k x the body size is k x as far.
+    const double own = result.withers_height();
+    if (std::isfinite(own) && own > 0) {
+      const double k = withers_height_mm / own;
+      for (FrameReconstruction& fr : result.frames) {
+        if (!fr.valid) continue;
+        for (float& v : fr.pose) v = static_cast<float>(v * k);
+        fr.scale *= k;
+      }
+    }
+  }
   const int64_t n = static_cast<int64_t>(result.frames.size());
   const int64_t half = static_cast<int64_t>(std::lround(0.5 * smooth_seconds * result.fps));
   // The depth per frame: the median of the valid frames' scales within the window.
