@@ -98,7 +98,8 @@ struct RecognizerOptions {
   // slower than every database motion of its class: a new animal or session walking
   // slower). Zero steps are on here: chosen by cross-validation (docs/recognition.md,
   // "Decisions": a new horse at 0.8 x speed 34.7% -> 100% with the two-sided gate; VHDC
-  // session against session 99.08% -> 98.92%; open set unchanged).
+  // session against session 99.08% -> 98.92%; unbounded, they let walk's frames follow tölt
+  // in the open set, which max_warp below prevents).
   retrieval::LngGraphOptions graph{.allow_zero_step = true, .window = 10};
   int min_votes = 1;  // fewer votes than this: unknown
   double margin = 0;  // (best - second) / votes below this: unknown; 0 = a plain majority
