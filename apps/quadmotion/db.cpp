@@ -130,7 +130,11 @@ void run_import(ImportArgs& a) {
                "left", "swaps", "warnings"},
               rows, {true, false, false, false, false, false, false, true, true, true, true, true, true});
   for (const auto& s : sums)
-    for (const auto& w : s.warnings) fmt::print("warning: {}: {}\n", s.file, w);
+    for (const auto& w : s.warnings)  // the readers' warnings name the file already
+      if (w.rfind(s.file + ":", 0) == 0)
+        fmt::print("warning: {}\n", w);
+      else
+        fmt::print("warning: {}: {}\n", s.file, w);
   fmt::print("imported {} trial{} ({} frames) into {} in {:.2f} s\n", sums.size(),
              sums.size() == 1 ? "" : "s", frames, a.db, secs);
 }

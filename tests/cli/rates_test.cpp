@@ -154,6 +154,19 @@ TEST(RatesCli, DbImportTakesInputFpsForAFileWithoutARate) {
   EXPECT_EQ(nlohmann::json::parse(r.out)[0]["fps"], 50.0);
 }
 
+// A reader's rate warning names the file once (the import printed it twice before).
+TEST(RatesCli, DbImportNamesTheFileOnceInAReadersWarning) {
+  QM_SHARED_OR_SKIP(clip, "dog-mann/joints/dog_walk00_joint_pos.txt");
+  const auto db = dir() / "dog.qmdb";
+  ASSERT_EQ(run_cli("db create " + db.string() + " --force").exit_code, 0);
+  const auto r = run_cli("db import " + db.string() + " " + clip.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string all = r.out + r.err;
+  const std::string line = "warning: " + clip.string() + ": dog joint text carries no frame rate";
+  EXPECT_NE(all.find(line), std::string::npos) << all;
+  EXPECT_EQ(all.find(clip.string() + ": " + clip.string()), std::string::npos) << all;
+}
+
 // A 3D marker CSV without a Time column: refused without a rate, resampled from the given one.
 TEST(RatesCli, RecognizeInputTakesInputFpsForA3dFileWithoutARate) {
   const Database db = Database::open(small_db(), true);
