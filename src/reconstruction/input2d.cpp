@@ -593,7 +593,9 @@ std::string scale_ambiguity_warning(const Input2D& input, const ScaleEstimate& e
   for (size_t i = 0; i < estimate.candidates.size(); ++i)
     o << (i == 0 ? "" : ", ") << estimate.candidates[i].scale << " (residual "
       << estimate.candidates[i].criterion << ")";
-  o << " mm per unit fit about as well (the database holds animals of different sizes); used "
+  o << " mm per unit fit about as well (one view fixes the size only up to the sizes of the database's "
+       "animals "
+       "and the fit's noise); used "
     << estimate.scale << "; give --scale or --camera-file for an absolute size";
   return o.str();
 }
