@@ -208,48 +208,11 @@ void refuse_camera_below_ground(const ReconstructArgs& a, const reconstruction::
                           "--camera-file)");
 }
 
-void run_reconstruct(const ReconstructArgs& a) {
-  if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.trc|.c3d is required");
-  const std::string ext = std::filesystem::path(a.out).extension().string();
-  if (ext != ".csv" && ext != ".c3d" && ext != ".trc")
-    throw InvalidArgument("reconstruct: -o: expected a .csv, .trc or .c3d file, found '" + a.out + "'");
-  // Checked before the work: a missing folder is made only under the current directory.
-  io::prepare_output_path(a.out);
-  reconstruction::ReconstructionOptions ro = a.r;
-  check_options(a, ro);
-  const reconstruction::MultiViewOptions mo = multiview_options(a.in);
-  const Database db = Database::open(a.db, /*read_only=*/true);
-  if (db.trials().empty()) throw InvalidArgument("reconstruct: database " + a.db + " has no trials");
-  Progress build_progress("multi-view index", static_cast<int64_t>(db.trials().size()));
-  const reconstruction::MultiViewIndex mv = reconstruction::MultiViewIndex::build(db, mo, &build_progress);
-  const Input2DQuery q = load_input2d(a.in, db, mv, "reconstruct");
-  const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
-  // A known scale is fixed; an unknown one (pixels, pinhole) is estimated and refined per
-  // frame by the reconstructor (docs/reconstruction.md, step 7).
-  ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
-  // A camera file fixes the view up to the heading and places the frames in the world.
-  if (q.camera) ro.camera = q.camera;
-  reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
-  if (!ro.camera) refuse_camera_below_ground(a, r);
-  // reconstruct() carries the input's warnings into r.warnings.
-  r.write(a.out);
-  if (!a.figure.empty()) write_figure(a, mv, q, r);
-  int64_t valid = 0;
-  for (const auto& f : r.frames) valid += f.valid ? 1 : 0;
-  // Warnings (an assumed frame rate, missing points) go to stderr with --json too.
-  for (const auto& w : r.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
-  if (a.json) {
-    nlohmann::ordered_json j = nlohmann::ordered_json::parse(r.summary_json());
-    j["input"] = {{"source", q.input.source},
-                  {"frames", q.input.frames},
-                  {"fps", q.input.fps},
-                  {"units", q.input.units},
-                  {"scale_mm_per_unit", mean_scale(r)},
-                  {"exclude", retrieval::exclude_name(q.exclude)}};
-    j["index"] = {{"entries", mv.size()}, {"views", mv.grid().size()}, {"build_seconds", mv.build_seconds()}};
-    fmt::print("{}\n", j.dump(2));
-    return;
-  }
+// The human-readable summary: counts and timing, the view and its confidence, the world path
+// (with a camera file), the placement offset and the errors against a ground truth.
+void print_summary(const reconstruction::ReconstructionOptions& ro, const Input2DQuery& q,
+                   const reconstruction::MultiViewIndex& mv, const reconstruction::ReconstructionResult& r,
+                   int64_t valid) {
   fmt::print(
       "{}: {} frames, {} reconstructed (k = {}, alpha {:g}, beta {:g}, gamma {:g}) in {:.2f} s; index {} "
       "entries ({} views) built in {:.2f} s\n",
@@ -305,6 +268,51 @@ void run_reconstruct(const ReconstructArgs& a) {
       fmt::print("{:<10} {:>14.2f} {:>10.2f}\n", m, get("head+hooves"), get("all"));
     }
   }
+}
+
+void run_reconstruct(const ReconstructArgs& a) {
+  if (a.out.empty()) throw InvalidArgument("reconstruct: -o OUT.csv|.trc|.c3d is required");
+  const std::string ext = std::filesystem::path(a.out).extension().string();
+  if (ext != ".csv" && ext != ".c3d" && ext != ".trc")
+    throw InvalidArgument("reconstruct: -o: expected a .csv, .trc or .c3d file, found '" + a.out + "'");
+  // Checked before the work: a missing folder is made only under the current directory.
+  io::prepare_output_path(a.out);
+  reconstruction::ReconstructionOptions ro = a.r;
+  check_options(a, ro);
+  const reconstruction::MultiViewOptions mo = multiview_options(a.in);
+  const Database db = Database::open(a.db, /*read_only=*/true);
+  if (db.trials().empty()) throw InvalidArgument("reconstruct: database " + a.db + " has no trials");
+  Progress build_progress("multi-view index", static_cast<int64_t>(db.trials().size()));
+  const reconstruction::MultiViewIndex mv = reconstruction::MultiViewIndex::build(db, mo, &build_progress);
+  const Input2DQuery q = load_input2d(a.in, db, mv, "reconstruct");
+  const index::RowRanges excluded = retrieval::excluded_rows(mv.entries(), q.exclude, q.who);
+  // A known scale is fixed; an unknown one (pixels, pinhole) is estimated and refined per
+  // frame by the reconstructor (docs/reconstruction.md, step 7).
+  ro.scale = a.scale > 0 ? a.scale : (q.scale > 0 ? q.scale : 0.0);
+  // A camera file fixes the view up to the heading and places the frames in the world.
+  if (q.camera) ro.camera = q.camera;
+  reconstruction::ReconstructionResult r = reconstruction::reconstruct(mv, q.input, ro, excluded);
+  if (!ro.camera) refuse_camera_below_ground(a, r);
+  // reconstruct() carries the input's warnings into r.warnings.
+  r.write(a.out);
+  if (!a.figure.empty()) write_figure(a, mv, q, r);
+  int64_t valid = 0;
+  for (const auto& f : r.frames) valid += f.valid ? 1 : 0;
+  // Warnings (an assumed frame rate, missing points) go to stderr with --json too.
+  for (const auto& w : r.warnings) fmt::print(stderr, "quadmotion: warning: {}\n", w);
+  if (a.json) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(r.summary_json());
+    j["input"] = {{"source", q.input.source},
+                  {"frames", q.input.frames},
+                  {"fps", q.input.fps},
+                  {"units", q.input.units},
+                  {"scale_mm_per_unit", mean_scale(r)},
+                  {"exclude", retrieval::exclude_name(q.exclude)}};
+    j["index"] = {{"entries", mv.size()}, {"views", mv.grid().size()}, {"build_seconds", mv.build_seconds()}};
+    fmt::print("{}\n", j.dump(2));
+    return;
+  }
+  print_summary(ro, q, mv, r, valid);
   fmt::print("wrote {}{}\n", a.out, a.figure.empty() ? "" : " and " + a.figure);
 }
 
