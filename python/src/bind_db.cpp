@@ -36,6 +36,7 @@ py::dict summary_dict(const db::ImportSummary& s) {
 
 }  // namespace
 
+// Over 80 lines: the module's registrations, one per bound name, read as a table.
 void bind_db(py::module_& m) {
   py::class_<TrialInfo>(m, "TrialInfo", "One stored trial's metadata.")
       .def_readonly("id", &TrialInfo::id)

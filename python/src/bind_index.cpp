@@ -115,6 +115,7 @@ py::tuple batch_arrays(const std::vector<std::vector<index::Neighbour>>& res) {
   return py::make_tuple(own(std::move(rows), {n, kk}), own(std::move(dist), {n, kk}));
 }
 
+// Over 80 lines: the module's registrations, one per bound name, read as a table.
 void bind_index(py::module_& m) {
   // ---- features ----
   m.def("feature_sets", [] { return std::vector<std::string>{"pos", "vel", "acc", "posvel"}; });

@@ -51,6 +51,7 @@ io::UpAxis parse_up(const std::string& s) {
 
 }  // namespace
 
+// Over 80 lines: the module's registrations, one per bound name, read as a table.
 void bind_io(py::module_& m) {
   py::class_<MotionMeta>(m, "MotionMeta", "Descriptive metadata of one recording (all optional text).")
       .def(py::init<>())

@@ -160,6 +160,7 @@ class PyNeighbourSource : public rs::NeighbourSource {
 
 }  // namespace
 
+// Over 80 lines: the module's registrations, one per bound name, read as a table.
 void bind_reconstruction(py::module_& m) {
   py::class_<rs::View>(m, "View",
                        "An orthographic view: azimuth and elevation in degrees (90, 0 = the left side).")

@@ -32,6 +32,7 @@ py::list keyframes_list(const std::vector<video::KeyFrame>& keys) {
 
 }  // namespace
 
+// Over 80 lines: the module's registrations, one per bound name, read as a table.
 void bind_video(py::module_& m) {
   m.def(
       "render_synthetic_video",

@@ -660,6 +660,7 @@ ApiResponse Api::State::recognize(const Params& p, const std::string* body) cons
   return json_response(j);
 }
 
+// Over 80 lines: the request's parameters, the 2D input, the run and the response, read top down.
 ApiResponse Api::State::reconstruct(const Params& p, const std::string& body) const {
   p.only({"name", "likelihood", "map", "pixels_per_mm"});
   const Reconstruction& rc = reconstruction_state();
