@@ -351,16 +351,20 @@ std::vector<std::vector<index::Neighbour>> IndexNeighbours::knn_batch(
   return index_->knn_batch(queries, n, k, excluded);
 }
 
+void MultiViewIndex::build_entries_and_index(const MultiViewOptions& options) {
+  std::vector<float> values;
+  build_entries(prior_.poses(), options.grid, entries_, values, entry_view_, entry_pose_trial_);
+  index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
+  assert(index_.rows() == entries_.rows());
+}
+
 MultiViewIndex MultiViewIndex::build(const Database& db, const MultiViewOptions& options,
                                      Progress* progress) {
   check(options);
   const auto t0 = Clock::now();
   MultiViewIndex mv;
   mv.prior_ = MultiViewPrior(build_poses(db, options, progress), options);
-  std::vector<float> values;
-  build_entries(mv.prior_.poses(), options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
-  assert(mv.index_.rows() == mv.entries_.rows());
+  mv.build_entries_and_index(options);
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;
@@ -372,10 +376,7 @@ MultiViewIndex MultiViewIndex::build(std::span<const Motion> motions, const Mark
   const auto t0 = Clock::now();
   MultiViewIndex mv;
   mv.prior_ = MultiViewPrior(build_poses(motions, markerset, options, progress), options);
-  std::vector<float> values;
-  build_entries(mv.prior_.poses(), options.grid, mv.entries_, values, mv.entry_view_, mv.entry_pose_trial_);
-  mv.index_ = index::KnnIndex(std::move(values), kDim2D, options.index);
-  assert(mv.index_.rows() == mv.entries_.rows());
+  mv.build_entries_and_index(options);
   mv.build_seconds_ = std::chrono::duration<double>(Clock::now() - t0).count();
   if (progress) progress->finish();
   return mv;

@@ -160,6 +160,8 @@ class MultiViewIndex {
   double build_seconds() const { return build_seconds_; }
 
  private:
+  // The entries of every pose in every view of the grid, and their index (both builds end here).
+  void build_entries_and_index(const MultiViewOptions& options);
   MultiViewPrior prior_;
   features::RowMap entries_;
   std::vector<int32_t> entry_view_;        // per pseudo-trial: view index
